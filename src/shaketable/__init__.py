@@ -1,0 +1,58 @@
+"""shaketable: harmonic distortion of hydraulic servo shaking tables.
+
+Estimate the amplitude and phase of every harmonic of a shaking table's
+acceleration (Yao, Wan and Fu, "Acceleration Harmonic Estimation for Hydraulic
+Servo Shaking Table by Using Simulated Annealing Algorithm").
+
+>>> import numpy as np, shaketable
+>>> t = np.arange(1000) / 1000.0
+>>> a = 4 * np.sin(2 * np.pi * 5 * t) + 0.5 * np.sin(2 * np.pi * 15 * t + 0.3)
+>>> est = shaketable.estimate(a, 1000.0, f0=5.0, method="ls")
+>>> round(est.thd, 4)
+0.125
+"""
+
+from .distortion import sine_distortion, thd_f, thd_r
+from .errors import (
+    InputFileError,
+    InvalidParameterError,
+    InvalidSignalError,
+    InvalidTypeError,
+    MissingFileError,
+    ShaketableError,
+)
+from .estimation import estimate
+from .estimators import available_methods, get_estimator, register
+from .harmonics import (
+    HarmonicEstimate,
+    amplitude_phase_to_weights,
+    regressor,
+    synthesize,
+    weights_to_amplitude_phase,
+    wrap_phase,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "estimate",
+    "HarmonicEstimate",
+    "regressor",
+    "synthesize",
+    "weights_to_amplitude_phase",
+    "amplitude_phase_to_weights",
+    "wrap_phase",
+    "thd_f",
+    "thd_r",
+    "sine_distortion",
+    "available_methods",
+    "get_estimator",
+    "register",
+    "ShaketableError",
+    "InvalidParameterError",
+    "InvalidSignalError",
+    "InvalidTypeError",
+    "InputFileError",
+    "MissingFileError",
+    "__version__",
+]

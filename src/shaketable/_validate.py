@@ -1,0 +1,74 @@
+"""Argument checks shared by the public functions.
+
+Each check either returns the value in canonical form or raises an error that
+names the bad value and the valid range (see ``docs/conventions.md``).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
+
+
+def positive_float(value, name: str, unit: str = "") -> float:
+    """Return ``value`` as a float that is finite and > 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidTypeError(f"{name}={value!r} is not a number; {name} must be a finite real > 0")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        suffix = f" {unit}" if unit else ""
+        raise InvalidParameterError(f"{name}={value}{suffix} is out of range; {name} must be finite and > 0")
+    return value
+
+
+def integer(value, name: str, *, minimum: int, maximum: int | None = None) -> int:
+    """Return ``value`` as an int within ``[minimum, maximum]``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InvalidTypeError(f"{name}={value!r} is not an integer")
+    value = int(value)
+    if value < minimum or (maximum is not None and value > maximum):
+        upper = "" if maximum is None else f" and <= {maximum}"
+        raise InvalidParameterError(f"{name}={value} is out of range; {name} must be >= {minimum}{upper}")
+    return value
+
+
+def signal_array(signal, name: str = "signal") -> np.ndarray:
+    """Return ``signal`` as a 1-D float64 array of finite samples."""
+    try:
+        array = np.asarray(signal)
+    except Exception as exc:  # ragged lists and the like
+        raise InvalidTypeError(f"{name} cannot be read as an array: {exc}") from None
+    if array.dtype == bool or not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
+        raise InvalidTypeError(f"{name} has dtype {array.dtype}; it must hold real numbers")
+    if array.ndim != 1:
+        raise InvalidSignalError(f"{name} has shape {array.shape}; it must be one-dimensional")
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    finite = np.isfinite(array)
+    if not finite.all():
+        k = int(np.flatnonzero(~finite)[0])
+        raise InvalidSignalError(
+            f"{name} holds {array[k]} at sample {k} ({int((~finite).sum())} non-finite samples); all samples must be finite"
+        )
+    return array
+
+
+def seed_value(seed) -> int:
+    """Turn a user seed into the non-negative 64-bit integer the kernels use.
+
+    ``None`` draws fresh entropy; an int is used as it is; a
+    ``numpy.random.Generator`` gives one draw.
+    """
+    if seed is None:
+        return int(np.random.SeedSequence().entropy) % (1 << 63)
+    if isinstance(seed, np.random.Generator):
+        return int(seed.integers(0, 1 << 63))
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        raise InvalidTypeError(f"seed={seed!r} is not valid; use None, an integer >= 0 or a numpy Generator")
+    seed = int(seed)
+    if not 0 <= seed < (1 << 64):
+        raise InvalidParameterError(f"seed={seed} is out of range; it must be in [0, 2**64)")
+    return seed

@@ -1,0 +1,105 @@
+"""The protocol every estimator follows, the problem it is given, and the registry."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ..errors import InvalidParameterError, InvalidTypeError
+from ..harmonics import regressor
+
+__all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "available_methods"]
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """One validated estimation problem: a record, its sampling and the model size.
+
+    Built by :func:`shaketable.estimate`, which has already checked every field.
+    """
+
+    signal: np.ndarray
+    fs: float
+    f0: float
+    harmonics: int
+    offset: bool = True
+
+    @property
+    def n_samples(self) -> int:
+        return self.signal.size
+
+    @property
+    def unknowns(self) -> int:
+        """Number of unknowns: 2N weights, plus one for the offset."""
+        return 2 * self.harmonics + int(self.offset)
+
+    @property
+    def cycles(self) -> float:
+        """Number of fundamental periods in the record, ``n f0 / fs``."""
+        return self.n_samples * self.f0 / self.fs
+
+    @cached_property
+    def t(self) -> np.ndarray:
+        """Sample times [s] from the first sample."""
+        return np.arange(self.n_samples) / self.fs
+
+    @cached_property
+    def design(self) -> np.ndarray:
+        """Regressor of eq. (9), with the offset column last when ``offset`` is on."""
+        return regressor(self.t, self.f0, self.harmonics, offset=self.offset)
+
+
+@dataclass(frozen=True, eq=False)
+class Fit:
+    """What an estimator returns: the solution vector and notes on it."""
+
+    weights: np.ndarray
+    offset: float = 0.0
+    warnings: tuple[str, ...] = field(default=())
+    seed: int | None = None
+
+
+@runtime_checkable
+class Estimator(Protocol):
+    """An estimator turns a :class:`Problem` into a :class:`Fit`.
+
+    ``stochastic`` estimators receive an integer seed; deterministic ones get ``None``.
+    """
+
+    name: str
+    stochastic: bool
+
+    def fit(self, problem: Problem, seed: int | None = None) -> Fit: ...
+
+
+_REGISTRY: dict[str, Estimator] = {}
+
+
+def register(estimator: Estimator) -> Estimator:
+    """Add an estimator instance to the registry under ``estimator.name``."""
+    if not isinstance(estimator, Estimator):
+        raise InvalidTypeError(f"{estimator!r} does not follow the Estimator protocol (name, stochastic, fit)")
+    _REGISTRY[estimator.name] = estimator
+    return estimator
+
+
+def available_methods() -> tuple[str, ...]:
+    """Names of the registered estimators."""
+    return tuple(sorted(_REGISTRY))
+
+
+def get_estimator(method) -> Estimator:
+    """Look up an estimator by name, or pass an :class:`Estimator` instance through."""
+    if isinstance(method, str):
+        try:
+            return _REGISTRY[method]
+        except KeyError:
+            raise InvalidParameterError(
+                f"method={method!r} is not known; choose one of {', '.join(available_methods())}"
+            ) from None
+    if isinstance(method, Estimator):
+        return method
+    raise InvalidTypeError(f"method={method!r} must be a method name or an Estimator instance")

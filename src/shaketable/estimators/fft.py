@@ -1,0 +1,65 @@
+"""``fft``: harmonic amplitudes and phases from the spectrum.
+
+For a record of whole periods the harmonics sit exactly on FFT bins and the bins
+give the least-squares answer. For any other record a Hann window is applied
+and the windowed spectrum is evaluated at the exact harmonic frequencies (the
+limit of interpolating between bins); leakage from the other harmonics then
+limits the accuracy, and the result says so in its warnings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._base import Fit, Problem
+
+# A record counts as whole periods when n f0 / fs is within this of an integer.
+COHERENCE_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class FourierBins:
+    """Spectral estimator: FFT bins for coherent records, Hann window otherwise."""
+
+    name: str = "fft"
+    stochastic: bool = False
+
+    def fit(self, problem: Problem, seed: int | None = None) -> Fit:
+        cycles = problem.cycles
+        whole = round(cycles)
+        if whole >= 1 and abs(cycles - whole) <= COHERENCE_TOLERANCE * max(1.0, cycles):
+            return self._coherent(problem, whole)
+        return self._windowed(problem)
+
+    @staticmethod
+    def _coherent(problem: Problem, cycles: int) -> Fit:
+        n = problem.n_samples
+        spectrum = np.fft.rfft(problem.signal)
+        bins = spectrum[cycles * np.arange(1, problem.harmonics + 1)]
+        weights = np.empty(2 * problem.harmonics)
+        # x1 sin + x2 cos puts (n/2)(x2 - j x1) in the bin.
+        weights[0::2] = -2.0 * bins.imag / n
+        weights[1::2] = 2.0 * bins.real / n
+        offset = float(spectrum[0].real / n) if problem.offset else 0.0
+        return Fit(weights=weights, offset=offset)
+
+    @staticmethod
+    def _windowed(problem: Problem) -> Fit:
+        window = np.hanning(problem.n_samples)
+        gain = window.sum()
+        signal = problem.signal
+        offset = 0.0
+        if problem.offset:
+            offset = float(window @ signal / gain)  # windowed mean: little leakage from the harmonics
+            signal = signal - offset
+        h = problem.design[:, : 2 * problem.harmonics]
+        # Windowed spectrum at n f0: sum w a sin / (gain/2) -> x_n1, sum w a cos / (gain/2) -> x_n2.
+        weights = 2.0 * (h.T @ (window * signal)) / gain
+        warning = (
+            f"the record holds {problem.cycles:.4g} periods of f0, not a whole number: FFT leakage "
+            "limits accuracy (Hann window, spectrum evaluated at the harmonic frequencies); "
+            "use method 'ls' or 'sa' for the exact least-squares answer"
+        )
+        return Fit(weights=weights, offset=offset, warnings=(warning,))

@@ -1,0 +1,119 @@
+"""``sa``: the paper's simulated annealing (section 3), taken to the exact optimum.
+
+Metropolis acceptance, an initial temperature at which nearly every move is
+accepted, geometric cooling ``T <- alpha T`` and a fixed number of neighbour
+solutions per temperature, minimising eq. (11). Two choices make it reach the
+least-squares optimum instead of stopping near 1e-3: eq. (11) is evaluated as a
+quadratic form built once (a move costs O(1), not O(samples)), and each
+coordinate's step size adapts to its acceptance rate, so the chain closes in on
+the optimum geometrically. See ``docs/paper-notes.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate
+from ..errors import InvalidParameterError
+from ._base import Fit, Problem
+
+_NO_TRACE = np.empty((0, 2))
+
+
+@dataclass(frozen=True)
+class AnnealingInfo:
+    """What one annealing run did."""
+
+    stages: int
+    moves: int
+    accepted: int
+    initial_temperature: float
+    first_stage_acceptance: float
+    converged: bool
+
+
+@dataclass(frozen=True)
+class SimulatedAnnealing:
+    """Simulated annealing on eq. (11).
+
+    Parameters
+    ----------
+    alpha : float
+        Cooling factor, ``T <- alpha T`` after each temperature stage, in (0, 1).
+    sweeps : int
+        Neighbour solutions per temperature, in passes over the ``m`` coordinates
+        (``sweeps * m`` moves per stage).
+    initial_acceptance : float
+        Probability with which the mean uphill trial move is accepted at ``T0``.
+    target_acceptance : float
+        Acceptance rate the per-coordinate step sizes steer towards.
+    xtol : float
+        Relative tolerance on the weights at which the chain stops.
+    max_moves : int
+        Budget of neighbour evaluations; the result warns when it runs out.
+    start : {"zero", "random"}
+        Start from the zero vector or from a seeded random point.
+    """
+
+    alpha: float = 0.3
+    sweeps: int = 3
+    initial_acceptance: float = 0.95
+    target_acceptance: float = 0.3
+    step_gain: float = 1.5
+    xtol: float = 1e-13
+    max_moves: int = 20_000_000
+    start: str = "zero"
+    name: str = "sa"
+    stochastic: bool = True
+
+    def __post_init__(self):
+        for name in ("alpha", "initial_acceptance", "target_acceptance"):
+            value = _validate.positive_float(getattr(self, name), name)
+            if value >= 1.0:
+                raise InvalidParameterError(f"{name}={value} is out of range; it must be in (0, 1)")
+        _validate.positive_float(self.step_gain, "step_gain")
+        _validate.positive_float(self.xtol, "xtol")
+        _validate.integer(self.sweeps, "sweeps", minimum=1)
+        _validate.integer(self.max_moves, "max_moves", minimum=1)
+        if self.start not in ("zero", "random"):
+            raise InvalidParameterError(f"start={self.start!r} is not known; use 'zero' or 'random'")
+
+    def anneal(self, gram, b, c, seed: int, *, x0=None, trace=None):
+        """Run the kernel on a prebuilt quadratic form; returns ``(x, AnnealingInfo, n_trace)``."""
+        from . import _sa_kernel  # numba is loaded on first use only
+
+        gram = np.ascontiguousarray(gram, dtype=np.float64)
+        b = np.ascontiguousarray(b, dtype=np.float64)
+        if x0 is None:
+            x0 = np.zeros(b.size)
+            if self.start == "random":
+                # A seeded random point at the scale of the weights, |x_i| ~ sqrt(c / G_ii).
+                scale = np.sqrt(max(c, 0.0) / np.maximum(np.diag(gram), 1e-300))
+                x0 = np.random.default_rng(seed).uniform(-1.0, 1.0, b.size) * scale
+        x0 = np.ascontiguousarray(x0, dtype=np.float64)
+        trace = _NO_TRACE if trace is None else trace
+        x, stages, moves, accepted, t0, first, converged, n_trace = _sa_kernel.anneal(
+            gram, b, float(c), x0, np.uint64(seed), float(self.alpha), int(self.sweeps),
+            float(self.initial_acceptance), float(self.target_acceptance), float(self.step_gain),
+            float(self.xtol), int(self.max_moves), trace,
+        )
+        info = AnnealingInfo(int(stages), int(moves), int(accepted), float(t0), float(first), bool(converged))
+        return x, info, int(n_trace)
+
+    def fit(self, problem: Problem, seed: int | None = None) -> Fit:
+        seed = _validate.seed_value(seed)
+        h = problem.design
+        a = problem.signal
+        # eq. (11) as a quadratic form, built once: f(x) = a'a - 2 b'x + x'Gx.
+        x, info, _ = self.anneal(h.T @ h, h.T @ a, float(a @ a), seed)
+        warnings = ()
+        if not info.converged:
+            warnings = (
+                f"simulated annealing stopped after its budget of {info.moves} moves without "
+                f"converging (record of {problem.cycles:.3g} periods); the weights may be inexact",
+            )
+        weights = x[: 2 * problem.harmonics]
+        offset = float(x[-1]) if problem.offset else 0.0
+        return Fit(weights=weights, offset=offset, warnings=warnings, seed=seed)

@@ -1,0 +1,290 @@
+"""The harmonic model of the paper, eq. (5)-(13): the one home of its conventions.
+
+A record ``a(k)``, ``k = 0 .. n-1``, sampled at ``fs`` is modelled as
+
+    a(k) = offset + sum_n  x_n1 sin(n w t_k) + x_n2 cos(n w t_k),   t_k = k / fs,  w = 2 pi f0
+
+(eq. 8 with the time origin at the first sample), where ``x_n1 = A_n cos(phi_n)``
+and ``x_n2 = A_n sin(phi_n)`` so that each harmonic is ``A_n sin(n w t + phi_n)``
+(eq. 5). Every estimator, tracker, report and canceller builds its regressor and
+reads amplitudes and phases here, so the sine/cosine order and the phase
+convention cannot drift. See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate
+from .distortion import sine_distortion, thd_f, thd_r
+from .errors import InvalidParameterError, InvalidSignalError
+
+__all__ = [
+    "sample_times",
+    "regressor",
+    "weights_to_amplitude_phase",
+    "amplitude_phase_to_weights",
+    "wrap_phase",
+    "synthesize",
+    "HarmonicEstimate",
+]
+
+
+def sample_times(n_samples: int, fs: float) -> np.ndarray:
+    """Times ``t_k = k / fs`` [s] of ``n_samples`` samples, origin at the first one."""
+    n_samples = _validate.integer(n_samples, "n_samples", minimum=0)
+    fs = _validate.positive_float(fs, "fs", "Hz")
+    return np.arange(n_samples) / fs
+
+
+def regressor(t, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarray:
+    """The regressor of eq. (9), one row ``h(k)`` per time in ``t``.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s], origin at the first sample of the record.
+    f0 : float
+        Fundamental frequency [Hz].
+    harmonics : int
+        Number of harmonics ``N`` (>= 1).
+    offset : bool, optional
+        Append a column of ones for the offset (DC) term. It is the last column
+        and never part of the weight vector.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(t), 2N)`` (``2N + 1`` with the offset column), columns
+        ``[sin wt, cos wt, sin 2wt, cos 2wt, ..., sin Nwt, cos Nwt]``.
+    """
+    f0 = _validate.positive_float(f0, "f0", "Hz")
+    harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
+    t = np.asarray(t, dtype=np.float64).reshape(-1)
+    theta = (2.0 * math.pi * f0) * t
+    # The n-th harmonic is the n-th power of exp(j w t): one sin/cos per sample and
+    # N-1 complex products, each adding about one rounding error (|err| <= N eps).
+    z1 = np.cos(theta) + 1j * np.sin(theta)
+    z = np.empty((t.size, harmonics), dtype=np.complex128)
+    z[:, 0] = z1
+    for n in range(1, harmonics):
+        np.multiply(z[:, n - 1], z1, out=z[:, n])
+    h = np.empty((t.size, 2 * harmonics + int(bool(offset))), dtype=np.float64)
+    h[:, 0 : 2 * harmonics : 2] = z.imag  # sin n w t
+    h[:, 1 : 2 * harmonics : 2] = z.real  # cos n w t
+    if offset:
+        h[:, -1] = 1.0
+    return h
+
+
+def wrap_phase(phase):
+    """Wrap phases [rad] to the interval (-pi, pi]."""
+    wrapped = np.pi - np.mod(np.pi - np.asarray(phase, dtype=np.float64), 2.0 * np.pi)
+    return wrapped if np.ndim(wrapped) else float(wrapped)
+
+
+def weights_to_amplitude_phase(weights) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitudes and phases from the weight vector, eq. (12).
+
+    The paper prints ``phi_n = tan(x_n2 / x_n1)``; the quadrant-safe reading used
+    here is ``phi_n = atan2(x_n2, x_n1)``, wrapped to (-pi, pi].
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    if w.ndim < 1 or w.shape[-1] % 2 or w.shape[-1] == 0:
+        raise InvalidParameterError(f"weights have shape {w.shape}; the last axis must have even length 2N >= 2")
+    x1 = w[..., 0::2]
+    x2 = w[..., 1::2]
+    amplitudes = np.hypot(x1, x2)  # eq. (12): A_n = sqrt(x_n1^2 + x_n2^2)
+    phases = np.arctan2(x2, x1)  # eq. (12), corrected: atan2, not tan
+    phases = np.where(phases == -np.pi, np.pi, phases)  # (-pi, pi]: atan2 gives -pi for x2 = -0.0
+    return amplitudes, phases
+
+
+def amplitude_phase_to_weights(amplitudes, phases) -> np.ndarray:
+    """The weight vector ``[x11, x12, x21, x22, ...]`` from amplitudes and phases."""
+    a = np.asarray(amplitudes, dtype=np.float64)
+    p = np.asarray(phases, dtype=np.float64)
+    if a.shape != p.shape or a.ndim < 1 or a.shape[-1] == 0:
+        raise InvalidParameterError(
+            f"amplitudes {a.shape} and phases {p.shape} must have the same non-empty shape"
+        )
+    w = np.empty(a.shape[:-1] + (2 * a.shape[-1],), dtype=np.float64)
+    w[..., 0::2] = a * np.cos(p)  # x_n1 = A_n cos(phi_n)
+    w[..., 1::2] = a * np.sin(p)  # x_n2 = A_n sin(phi_n)
+    return w
+
+
+def _orders_mask(order, harmonics: int) -> np.ndarray:
+    """Boolean mask over harmonic orders 1..N selected by ``order``."""
+    orders = np.atleast_1d(np.asarray(order))
+    if orders.dtype == bool or not np.issubdtype(orders.dtype, np.integer):
+        raise InvalidParameterError(f"order={order!r} must be an integer or a sequence of integers in 1..{harmonics}")
+    bad = orders[(orders < 1) | (orders > harmonics)]
+    if bad.size:
+        raise InvalidParameterError(f"order={int(bad[0])} is out of range; orders run from 1 to {harmonics}")
+    mask = np.zeros(harmonics, dtype=bool)
+    mask[orders - 1] = True
+    return mask
+
+
+def synthesize(t, weights, f0: float, *, offset: float = 0.0, order=None) -> np.ndarray:
+    """Evaluate the model at times ``t`` [s]: eq. (10), or eq. (13) for single orders.
+
+    With ``order=None`` the whole signal including ``offset`` is returned; with an
+    integer (or a sequence of integers) only those harmonics, without the offset.
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    if w.ndim != 1 or w.size % 2 or w.size == 0:
+        raise InvalidParameterError(f"weights have shape {w.shape}; they must be a vector of even length 2N >= 2")
+    harmonics = w.size // 2
+    h = regressor(t, f0, harmonics)
+    if order is None:
+        return h @ w + float(offset)
+    mask = np.repeat(_orders_mask(order, harmonics), 2)
+    return h[:, mask] @ w[mask]  # eq. (13): a_n(k) = x_n1 sin(n w k) + x_n2 cos(n w k)
+
+
+def _json_float(value: float):
+    """A float for JSON: NaN and infinities become ``None``."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+@dataclass(frozen=True, eq=False)
+class HarmonicEstimate:
+    """Amplitudes and phases of the harmonics of one record.
+
+    Attributes
+    ----------
+    weights : numpy.ndarray
+        The paper's weight vector ``[x11, x12, ..., xN1, xN2]`` (eq. 9), read-only.
+    f0, fs : float
+        Fundamental and sampling frequency [Hz].
+    n_samples : int
+        Length of the record the estimate was made from.
+    offset : float
+        The offset (DC) term, in signal units; not part of ``weights``.
+    residual_rms : float
+        RMS of ``a(k) - a_hat(k)`` over the record (eq. 11, as an RMS).
+    total_rms : float
+        RMS of the record after removing ``offset``.
+    method : str
+        Name of the estimator that produced it.
+    seed : int or None
+        The seed a stochastic estimator used (``None`` for deterministic ones).
+    warnings : tuple of str
+        Anything that limits the accuracy of the estimate.
+    """
+
+    weights: np.ndarray
+    f0: float
+    fs: float
+    n_samples: int
+    offset: float = 0.0
+    residual_rms: float = math.nan
+    total_rms: float = math.nan
+    method: str = ""
+    seed: int | None = None
+    warnings: tuple[str, ...] = field(default=())
+
+    def __post_init__(self):
+        w = np.array(self.weights, dtype=np.float64)
+        if w.ndim != 1 or w.size % 2 or w.size == 0:
+            raise InvalidParameterError(f"weights have shape {w.shape}; they must be a vector of even length 2N >= 2")
+        w.setflags(write=False)
+        object.__setattr__(self, "weights", w)
+        object.__setattr__(self, "warnings", tuple(self.warnings))
+
+    @property
+    def harmonics(self) -> int:
+        """Number of harmonics ``N``."""
+        return self.weights.size // 2
+
+    @property
+    def orders(self) -> np.ndarray:
+        """Harmonic orders ``1 .. N``."""
+        return np.arange(1, self.harmonics + 1)
+
+    @property
+    def frequencies(self) -> np.ndarray:
+        """Harmonic frequencies ``n f0`` [Hz]."""
+        return self.orders * self.f0
+
+    @property
+    def amplitudes(self) -> np.ndarray:
+        """Peak amplitudes ``A_n`` (eq. 12), signal units."""
+        return weights_to_amplitude_phase(self.weights)[0]
+
+    @property
+    def phases(self) -> np.ndarray:
+        """Phases ``phi_n`` [rad] (eq. 12 with atan2), sine convention, wrapped to (-pi, pi]."""
+        return weights_to_amplitude_phase(self.weights)[1]
+
+    @property
+    def thd(self) -> float:
+        """THD relative to the fundamental, eq. (14), as a fraction."""
+        return thd_f(self.amplitudes)
+
+    @property
+    def thd_r(self) -> float:
+        """THD relative to the RMS of all harmonics, as a fraction."""
+        return thd_r(self.amplitudes)
+
+    @property
+    def distortion(self) -> float:
+        """Sine-test distortion incl. noise, ``sqrt(a_rms^2 - a1_rms^2) / a1_rms``."""
+        return sine_distortion(self.total_rms, self.amplitudes[0])
+
+    @property
+    def duration(self) -> float:
+        """Length of the record [s], ``n_samples / fs``."""
+        return self.n_samples / self.fs
+
+    def reconstruct(self, t=None, order=None) -> np.ndarray:
+        """The estimated signal at times ``t`` [s from the first sample].
+
+        ``t=None`` means the record's own sample times. ``order=None`` gives the
+        whole signal with its offset (eq. 10); an integer or a sequence of
+        integers gives only those harmonics (eq. 13).
+        """
+        if t is None:
+            t = np.arange(self.n_samples) / self.fs
+        return synthesize(t, self.weights, self.f0, offset=self.offset, order=order)
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dictionary (fractions, not percent; NaN/inf as ``None``)."""
+        return {
+            "method": self.method,
+            "f0": self.f0,
+            "fs": self.fs,
+            "n_samples": self.n_samples,
+            "offset": self.offset,
+            "harmonics": [
+                {"order": int(n), "frequency": float(f), "amplitude": float(a), "phase": float(p)}
+                for n, f, a, p in zip(self.orders, self.frequencies, self.amplitudes, self.phases)
+            ],
+            "thd": _json_float(self.thd),
+            "thd_r": _json_float(self.thd_r),
+            "distortion": _json_float(self.distortion),
+            "residual_rms": _json_float(self.residual_rms),
+            "seed": self.seed,
+            "warnings": list(self.warnings),
+        }
+
+    def plot(self, signal=None, *, ax=None):
+        """Plot the estimate (and the record, if given); see :mod:`shaketable.plotting`."""
+        from . import plotting
+
+        return plotting.plot_estimate(self, signal, ax=ax)
+
+
+def check_signal_length(n_samples: int, unknowns: int) -> None:
+    """Raise if a record has fewer samples than the model has unknowns."""
+    if n_samples < unknowns:
+        raise InvalidSignalError(
+            f"signal has {n_samples} samples but the model has {unknowns} unknowns; "
+            f"at least {unknowns} samples are needed"
+        )

@@ -1,0 +1,46 @@
+"""The one type every reader returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class Channel:
+    """One uniformly sampled signal read from a file.
+
+    Attributes
+    ----------
+    values : numpy.ndarray
+        The samples (float64, finite), read-only.
+    fs : float
+        Sampling frequency [Hz].
+    name : str
+        Column or channel name.
+    t0 : float
+        Time of the first sample [s] as written in the file (0 if the file has none).
+        Phases are always referred to the first sample, whatever ``t0`` is.
+    source : str
+        Where the channel came from (file path).
+    """
+
+    values: np.ndarray
+    fs: float
+    name: str = ""
+    t0: float = 0.0
+    source: str = ""
+
+    def __post_init__(self):
+        v = np.array(self.values, dtype=np.float64)
+        v.setflags(write=False)
+        object.__setattr__(self, "values", v)
+
+    @property
+    def n_samples(self) -> int:
+        return self.values.size
+
+    @property
+    def duration(self) -> float:
+        return self.values.size / self.fs

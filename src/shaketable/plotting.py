@@ -1,0 +1,87 @@
+"""Figures. The only module that imports matplotlib (no pyplot, no global state)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InvalidParameterError
+
+__all__ = ["plot_estimate", "estimate_figure", "save_estimate_figure"]
+
+
+def _spectrum(signal: np.ndarray, fs: float):
+    """Single-sided peak-amplitude spectrum of the Hann-windowed, offset-removed signal."""
+    window = np.hanning(signal.size)
+    spectrum = np.fft.rfft((signal - signal.mean()) * window)
+    return np.fft.rfftfreq(signal.size, 1.0 / fs), 2.0 * np.abs(spectrum) / window.sum()
+
+
+def plot_estimate(estimate, signal=None, *, ax=None):
+    """Time-domain plot of the reconstruction (and the record) on ``ax``.
+
+    Without ``ax`` a new figure is made with :func:`estimate_figure`; the figure is returned.
+    """
+    if ax is None:
+        return estimate_figure(estimate, signal)
+    t = np.arange(estimate.n_samples) / estimate.fs
+    if signal is not None:
+        ax.plot(t, np.asarray(signal, dtype=float), color="0.6", lw=1.0, label="record")
+    ax.plot(t, estimate.reconstruct(), color="C0", lw=1.2, label="reconstruction (eq. 10)")
+    ax.set_xlabel("time from first sample [s]")
+    ax.set_ylabel("acceleration")
+    ax.legend(loc="upper right", fontsize="small")
+    return ax.figure
+
+
+def estimate_figure(estimate, signal=None):
+    """Figure with the record and reconstruction, each harmonic, and the spectrum."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 8.0), constrained_layout=True)
+    ax_time, ax_harm, ax_spec = fig.subplots(3, 1)
+    # Show at most five periods so the waveform stays readable.
+    shown = min(estimate.n_samples, int(np.ceil(5 * estimate.fs / estimate.f0)))
+    t = np.arange(shown) / estimate.fs
+    if signal is not None:
+        signal = np.asarray(signal, dtype=float)
+        ax_time.plot(t, signal[:shown], color="0.75", lw=3.0, label="record")
+    ax_time.plot(t, estimate.reconstruct(t), color="C0", lw=1.3, label="reconstruction (eq. 10)")
+    ax_time.set_title(
+        f"{estimate.method}: f0 = {estimate.f0:g} Hz, THD = {100 * estimate.thd:.2f} %, "
+        f"residual RMS = {estimate.residual_rms:.3g}"
+    )
+    ax_time.set_ylabel("acceleration")
+    ax_time.legend(loc="upper right", fontsize="small")
+    for n in estimate.orders:
+        ax_harm.plot(t, estimate.reconstruct(t, order=int(n)), lw=1.0, label=f"n = {n}")
+    ax_harm.set_ylabel("harmonic (eq. 13)")
+    ax_harm.set_xlabel("time from first sample [s]")
+    ax_harm.legend(loc="upper right", fontsize="x-small", ncol=min(6, estimate.harmonics))
+    if signal is not None:
+        freqs, amps = _spectrum(signal, estimate.fs)
+        ax_spec.semilogy(freqs, np.maximum(amps, 1e-12), color="0.55", lw=1.0, label="spectrum (Hann)")
+    ax_spec.semilogy(estimate.frequencies, np.maximum(estimate.amplitudes, 1e-12), "o", color="C3",
+                     label="estimated A_n")
+    ax_spec.set_xlim(0, (estimate.harmonics + 1.5) * estimate.f0)
+    ax_spec.set_xlabel("frequency [Hz]")
+    ax_spec.set_ylabel("peak amplitude")
+    ax_spec.legend(loc="upper right", fontsize="small")
+    return fig
+
+
+def save_estimate_figure(estimate, signal, path) -> Path:
+    """Write :func:`estimate_figure` to ``path`` (format from the extension)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    path = Path(path)
+    fig = estimate_figure(estimate, signal)
+    FigureCanvasAgg(fig)
+    fmt = path.suffix.lstrip(".").lower()
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise InvalidParameterError(f"plot file {path}: format {fmt or '(none)'!r} is not one of {', '.join(sorted(supported))}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
