@@ -157,7 +157,7 @@ def _table3_text(result) -> str:
         lines.append(f"{n:>5}  {n * result.f0:>14.1f}  {a:>17.4f}")
     lines += [
         "",
-        f"THD_F (eq. 14)  {_percent(result.thd)}   (paper: {_percent(result.paper_thd)})",
+        f"THD_F (eq. 14)  {100 * result.thd:.3f} %   (paper prints {_percent(result.paper_thd)}: it truncates)",
         f"THD_R           {_percent(result.thd_r)}",
     ]
     return "\n".join(lines)

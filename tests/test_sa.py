@@ -1,0 +1,112 @@
+"""The `sa` estimator is annealing: it moves only by accepted random moves."""
+
+import numpy as np
+import pytest
+
+from shaketable import estimate, paper, regressor
+from shaketable.errors import InvalidParameterError
+from shaketable.estimators import SimulatedAnnealing
+
+
+@pytest.fixture
+def quadratic(paper_record):
+    t, a, fs, f0 = paper_record
+    h = regressor(t, f0, 6, offset=True)
+    return h.T @ h, h.T @ a, float(a @ a), np.linalg.lstsq(h, a, rcond=None)[0]
+
+
+def test_reaches_least_squares_optimum_from_zero(quadratic):
+    gram, b, c, x_ls = quadratic
+    x, info, _ = SimulatedAnnealing().anneal(gram, b, c, seed=7)
+    assert info.converged
+    np.testing.assert_allclose(x, x_ls, rtol=0, atol=1e-9)
+
+
+def test_optimum_is_reached_only_through_accepted_moves(quadratic):
+    gram, b, c, x_ls = quadratic
+    trace = np.zeros((200_000, 2))
+    x, info, n_trace = SimulatedAnnealing().anneal(gram, b, c, seed=3, trace=trace)
+    assert n_trace == info.accepted < trace.shape[0]
+    # Starting from zero, the final point is exactly the sum of the accepted steps.
+    rebuilt = np.zeros_like(x)
+    for i, d in trace[:n_trace]:
+        rebuilt[int(i)] += d
+    np.testing.assert_allclose(rebuilt, x, rtol=0, atol=1e-12)
+    assert 0 < info.accepted < info.moves
+    np.testing.assert_allclose(x, x_ls, rtol=0, atol=1e-9)
+
+
+def test_initial_temperature_accepts_nearly_every_move(quadratic):
+    gram, b, c, _ = quadratic
+    _, info, _ = SimulatedAnnealing().anneal(gram, b, c, seed=0)
+    assert info.first_stage_acceptance >= 0.8
+    assert info.initial_temperature > 0
+
+
+def test_small_budget_does_not_reach_the_optimum_and_says_so(paper_record):
+    _, a, fs, f0 = paper_record
+    est = estimate(a, fs, f0=f0, method=SimulatedAnnealing(max_moves=300), seed=0)
+    assert np.abs(est.amplitudes - paper.TABLE2_AMPLITUDES).max() > 1e-3
+    assert any("budget" in w for w in est.warnings)
+
+
+def test_no_linear_solver_is_called(monkeypatch, paper_record):
+    _, a, fs, f0 = paper_record
+    estimate(a, fs, f0=f0, method="sa", seed=0)  # compile first, outside the patch
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("sa called a linear solver")
+
+    for name in ("lstsq", "solve", "inv", "pinv", "cholesky", "qr", "svd", "eig", "eigh"):
+        monkeypatch.setattr(np.linalg, name, forbidden)
+    est = estimate(a, fs, f0=f0, method="sa", seed=1)
+    np.testing.assert_allclose(est.amplitudes, paper.TABLE2_AMPLITUDES, atol=1e-9)
+
+
+def test_different_seeds_take_different_paths_to_the_same_optimum(quadratic):
+    gram, b, c, x_ls = quadratic
+    x1, i1, _ = SimulatedAnnealing().anneal(gram, b, c, seed=1)
+    x2, i2, _ = SimulatedAnnealing().anneal(gram, b, c, seed=2)
+    assert (i1.moves, i1.accepted) != (i2.moves, i2.accepted) or not np.array_equal(x1, x2)
+    np.testing.assert_allclose(x1, x2, rtol=0, atol=1e-9)
+
+
+def test_random_start_is_seeded(quadratic):
+    gram, b, c, x_ls = quadratic
+    sa = SimulatedAnnealing(start="random")
+    x1, _, _ = sa.anneal(gram, b, c, seed=5)
+    x2, _, _ = sa.anneal(gram, b, c, seed=5)
+    np.testing.assert_array_equal(x1, x2)
+    np.testing.assert_allclose(x1, x_ls, rtol=0, atol=1e-9)
+
+
+def test_seed_from_generator_is_reproducible(paper_record):
+    _, a, fs, f0 = paper_record
+    one = estimate(a, fs, f0=f0, seed=np.random.default_rng(9))
+    two = estimate(a, fs, f0=f0, seed=np.random.default_rng(9))
+    assert one.seed == two.seed
+    np.testing.assert_array_equal(one.weights, two.weights)
+    assert estimate(a, fs, f0=f0, seed=None).seed is not None
+
+
+def test_zero_signal_gives_zero_weights():
+    est = estimate(np.zeros(500), 1000.0, f0=5.0, seed=0)
+    np.testing.assert_allclose(est.weights, 0.0, rtol=0, atol=1e-12)
+    assert est.warnings == () and est.residual_rms < 1e-12
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"alpha": 1.0}, "alpha"),
+        ({"alpha": 0.0}, "alpha"),
+        ({"sweeps": 0}, "sweeps"),
+        ({"initial_acceptance": 1.5}, "initial_acceptance"),
+        ({"xtol": -1.0}, "xtol"),
+        ({"max_moves": 0}, "max_moves"),
+        ({"start": "middle"}, "start"),
+    ],
+)
+def test_bad_options(kwargs, match):
+    with pytest.raises(InvalidParameterError, match=match):
+        SimulatedAnnealing(**kwargs)

@@ -1,0 +1,83 @@
+"""Bad input to the library: a ValueError/TypeError subclass naming the value and range."""
+
+import math
+
+import numpy as np
+import pytest
+
+from shaketable import estimate
+from shaketable.errors import (
+    InvalidParameterError,
+    InvalidSignalError,
+    InvalidTypeError,
+    ShaketableError,
+)
+
+GOOD = np.sin(2 * np.pi * 5 * np.arange(1000) / 1000.0)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_sample(bad):
+    a = GOOD.copy()
+    a[17] = bad
+    with pytest.raises(InvalidSignalError, match="sample 17"):
+        estimate(a, 1000.0, f0=5.0)
+
+
+def test_fewer_samples_than_unknowns():
+    with pytest.raises(InvalidSignalError, match="12 samples but the model has 13 unknowns"):
+        estimate(GOOD[:12], 1000.0, f0=5.0)
+    estimate(GOOD[:12], 1000.0, f0=5.0, offset=False, method="ls")  # 12 unknowns: enough
+
+
+@pytest.mark.parametrize("f0", [0.0, -5.0, math.nan, math.inf])
+def test_bad_f0(f0):
+    with pytest.raises(InvalidParameterError, match="f0="):
+        estimate(GOOD, 1000.0, f0=f0)
+
+
+@pytest.mark.parametrize("fs", [0.0, -1.0, math.nan])
+def test_bad_fs(fs):
+    with pytest.raises(InvalidParameterError, match="fs="):
+        estimate(GOOD, fs, f0=5.0)
+
+
+@pytest.mark.parametrize("n", [0, -2])
+def test_bad_harmonics(n):
+    with pytest.raises(InvalidParameterError, match="harmonics"):
+        estimate(GOOD, 1000.0, f0=5.0, harmonics=n)
+
+
+def test_harmonics_must_be_integer():
+    with pytest.raises(InvalidTypeError, match="harmonics"):
+        estimate(GOOD, 1000.0, f0=5.0, harmonics=2.5)
+
+
+def test_harmonic_at_or_above_nyquist():
+    with pytest.raises(InvalidParameterError, match="harmonic 6 at 600 Hz, at or above Nyquist"):
+        estimate(GOOD, 1000.0, f0=100.0, harmonics=6)
+    with pytest.raises(InvalidParameterError, match="Nyquist"):
+        estimate(GOOD, 1000.0, f0=100.0, harmonics=5)  # exactly at Nyquist
+
+
+def test_unknown_method():
+    with pytest.raises(InvalidParameterError, match="method='magic'.*fft, ls, sa"):
+        estimate(GOOD, 1000.0, f0=5.0, method="magic")
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, "x"])
+def test_bad_seed(seed):
+    with pytest.raises((InvalidParameterError, InvalidTypeError), match="seed"):
+        estimate(GOOD, 1000.0, f0=5.0, seed=seed)
+
+
+@pytest.mark.parametrize("signal", [np.zeros((10, 10)), ["a", "b"], np.ones(10, dtype=complex), 3.0])
+def test_bad_signal_shape_or_type(signal):
+    with pytest.raises((InvalidSignalError, InvalidTypeError), match="signal"):
+        estimate(signal, 1000.0, f0=5.0)
+
+
+def test_errors_are_builtin_subclasses():
+    for cls in (InvalidParameterError, InvalidSignalError):
+        assert issubclass(cls, ValueError) and issubclass(cls, ShaketableError)
+    assert issubclass(InvalidTypeError, TypeError)
