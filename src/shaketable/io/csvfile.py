@@ -18,9 +18,10 @@ from ..errors import InputFileError
 from ._channel import Channel
 
 TIME_NAMES = ("time", "t")
-# Sample times may jitter by this fraction of the sampling interval (rounding in
-# the file) before the record counts as non-uniform.
-UNIFORM_TOLERANCE = 0.01
+# Sample times may deviate from the fitted uniform grid by this fraction of the
+# sampling interval (rounding of the printed times) before the record counts as
+# non-uniform; a dropped or doubled sample deviates by about half a step or more.
+UNIFORM_TOLERANCE = 0.05
 
 
 def _sniff_delimiter(header: str) -> str:
@@ -67,10 +68,13 @@ def fs_from_times(times: np.ndarray, source: str) -> float:
     """Sampling frequency from sample times, checking that they are uniform."""
     if times.size < 2:
         raise InputFileError(f"{source}: a time column needs at least 2 samples to give the sampling")
-    dt = (times[-1] - times[0]) / (times.size - 1)
-    if not dt > 0:
-        raise InputFileError(f"{source}: time does not increase (from {times[0]} to {times[-1]} s)")
-    deviation = np.abs(times - (times[0] + dt * np.arange(times.size)))
+    if not np.all(np.diff(times) > 0):
+        k = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
+        raise InputFileError(f"{source}: time does not increase at sample {k} ({times[k - 1]} s, then {times[k]} s)")
+    # Least-squares grid t_k = t_0 + k dt: robust to the rounding of printed times.
+    k = np.arange(times.size) - (times.size - 1) / 2.0
+    dt = float(k @ (times - times.mean()) / (k @ k))
+    deviation = np.abs(times - (times.mean() + dt * k))
     worst = int(np.argmax(deviation))
     if deviation[worst] > UNIFORM_TOLERANCE * dt:
         raise InputFileError(

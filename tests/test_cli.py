@@ -1,0 +1,170 @@
+"""The CLI through main([...]): output formats and every bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from shaketable import paper
+from shaketable.cli import main
+from shaketable.signals import harmonic_signal
+
+
+@pytest.fixture
+def record(tmp_path):
+    t, a = harmonic_signal(paper.TABLE3_AMPLITUDES, [0.1, 0.2, 0.3, -0.4, 0.5, -0.6], f0=5.0, fs=1000.0,
+                           duration=1.0, offset=0.25)
+    p = tmp_path / "rec.csv"
+    np.savetxt(p, np.column_stack([t, a]), delimiter=",", header="time,accel", comments="", fmt="%.10f")
+    return p
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_estimate_json(capsys, record):
+    code, out, err = run(capsys, "estimate", str(record), "--f0", "5", "--json", "--seed", "3")
+    assert code == 0 and err == ""
+    d = json.loads(out)
+    assert set(d) >= {"method", "f0", "fs", "n_samples", "offset", "harmonics", "thd", "thd_r", "residual_rms"}
+    assert d["method"] == "sa" and d["n_samples"] == 1000 and d["fs"] == pytest.approx(1000.0)
+    assert d["offset"] == pytest.approx(0.25, abs=1e-8)
+    assert [h["order"] for h in d["harmonics"]] == [1, 2, 3, 4, 5, 6]
+    assert set(d["harmonics"][0]) == {"order", "frequency", "amplitude", "phase"}
+    np.testing.assert_allclose([h["amplitude"] for h in d["harmonics"]], paper.TABLE3_AMPLITUDES, atol=1e-8)
+    assert d["thd"] == pytest.approx(0.22227, abs=1e-5)  # a fraction, not percent
+
+
+@pytest.mark.parametrize("method", ["sa", "ls", "fft"])
+def test_estimate_table(capsys, record, method):
+    code, out, err = run(capsys, "estimate", str(record), "--f0", "5", "--method", method)
+    assert code == 0
+    assert "order" in out and "phase [rad]" in out and "THD_F (eq. 14)  22.23 %" in out
+    assert len([line for line in out.splitlines() if line.strip()[:1].isdigit()]) == 6
+
+
+def test_estimate_npy_with_fs_and_harmonics(capsys, tmp_path):
+    t = np.arange(2000) / 2000.0
+    p = tmp_path / "x.npy"
+    np.save(p, 2.0 * np.sin(2 * np.pi * 10 * t) + 0.2 * np.sin(2 * np.pi * 20 * t))
+    code, out, _ = run(capsys, "estimate", str(p), "--f0", "10", "--fs", "2000", "--harmonics", "3", "--method", "ls",
+                       "--json", "--no-offset")
+    d = json.loads(out)
+    assert code == 0 and len(d["harmonics"]) == 3 and d["offset"] == 0.0
+    assert d["thd"] == pytest.approx(0.1, abs=1e-10)
+
+
+def test_estimate_plot(capsys, record, tmp_path):
+    out_png = tmp_path / "fig" / "e.png"
+    code, _, _ = run(capsys, "estimate", str(record), "--f0", "5", "--plot", str(out_png), "--seed", "0")
+    assert code == 0
+    assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_estimate_warning_goes_to_stderr(capsys, record):
+    code, out, err = run(capsys, "estimate", str(record), "--f0", "4.7", "--method", "fft", "--json")
+    assert code == 0 and "leakage" in err
+    assert json.loads(out)["warnings"]
+
+
+def test_reproduce_table2_json(capsys):
+    code, out, _ = run(capsys, "reproduce", "table2", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["method"] == "sa" and d["seed"] == 0
+    assert d["max_amplitude_error"] <= 1e-9 and d["max_phase_error"] <= 1e-9
+    assert set(d["rows"][0]) >= {"order", "given_amplitude", "given_phase", "amplitude", "phase"}
+
+
+def test_reproduce_table2_text(capsys):
+    code, out, _ = run(capsys, "reproduce", "table2")
+    assert code == 0 and "max amplitude error" in out and "9.999816" in out
+
+
+def test_reproduce_table3(capsys):
+    code, out, _ = run(capsys, "reproduce", "table3", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["thd"] == pytest.approx(0.2222, abs=1e-4)
+    code, out, _ = run(capsys, "reproduce", "table3")
+    assert "22.227 %" in out
+
+
+def test_help_and_version(capsys):
+    code, out, _ = run(capsys, "--help")
+    assert code == 0 and "estimate" in out and "reproduce" in out
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out.startswith("shaketable ")
+
+
+def test_help_loads_no_compiler():
+    code = "import sys; from shaketable.cli import main; main(['--help']); print('numba' in sys.modules)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_python_dash_m(record):
+    proc = subprocess.run([sys.executable, "-m", "shaketable", "estimate", str(record), "--f0", "5", "--method", "ls",
+                           "--json"], capture_output=True, text=True)
+    assert proc.returncode == 0 and json.loads(proc.stdout)["method"] == "ls"
+
+
+def _bad(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+BAD_CASES = {
+    "nan sample": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,nan\n0.2,3\n"), "--f0", "1"], "finite"),
+    "too few samples": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.001,2\n0.002,3\n"), "--f0", "5"], "unknowns"),
+    "f0 zero": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,2\n"), "--f0", "0"], "f0="),
+    "f0 negative": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,2\n"), "--f0", "-3"], "f0="),
+    "f0 not a number": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n"), "--f0", "five"], "--f0"),
+    "harmonics zero": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,2\n"), "--f0", "1", "--harmonics", "0"],
+                       "harmonics"),
+    "above nyquist": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,2\n"), "--f0", "1", "--harmonics", "5"],
+                      "Nyquist"),
+    "missing column": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n"), "--f0", "1", "--column", "b"],
+                       "no column named"),
+    "non-numeric column": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n1,x\n"), "--f0", "1"], "not numeric"),
+    "non-uniform time": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n1,2\n3,3\n4,4\n"), "--f0", "0.1"],
+                         "uniformly"),
+    "empty file": (lambda d: ["estimate", _bad(d, "a.csv", ""), "--f0", "1"], "empty"),
+    "missing file": (lambda d: ["estimate", str(d / "nope.csv"), "--f0", "1"], "no such file"),
+    "no fs": (lambda d: ["estimate", _bad(d, "a.csv", "a\n1\n2\n"), "--f0", "1"], "fs"),
+    "bad method": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--method", "x"], "method"),
+    "bad plot format": (lambda d: ["estimate", _ramp(d),
+                                   "--f0", "1", "--method", "ls", "--plot", str(d / "f.xyz")], "format"),
+    "pickled npy": (lambda d: ["estimate", _pickled(d), "--f0", "1", "--fs", "100"], "npy"),
+    "no command": (lambda d: [], "required"),
+    "unknown table": (lambda d: ["reproduce", "table9"], "invalid choice"),
+    "missing f0": (lambda d: ["estimate", "x.csv"], "--f0"),
+    "negative seed": (lambda d: ["estimate", _ramp(d),
+                                 "--f0", "1", "--seed", "-4"], "seed"),
+}
+
+
+def _ramp(d):
+    return _bad(d, "a.csv", "t,a\n" + "".join(f"{k / 100},{k % 7}\n" for k in range(99)))
+
+
+def _pickled(d):
+    p = d / "p.npy"
+    np.save(p, np.array([object()], dtype=object), allow_pickle=True)
+    return str(p)
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CASES))
+def test_bad_input_is_one_line_on_stderr_and_exit_2(capsys, tmp_path, case):
+    argv, expected = BAD_CASES[case]
+    code, out, err = run(capsys, *argv(tmp_path))
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert expected in lines[0]
+    assert "Traceback" not in err
