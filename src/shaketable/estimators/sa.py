@@ -82,7 +82,7 @@ class SimulatedAnnealing:
 
     def anneal(self, gram, b, c, seed: int, *, x0=None, trace=None):
         """Run the kernel on a prebuilt quadratic form; returns ``(x, AnnealingInfo, n_trace)``."""
-        from . import _sa_kernel  # numba is loaded on first use only
+        from .._kernels import annealing  # numba is loaded on first use only
 
         gram = np.ascontiguousarray(gram, dtype=np.float64)
         b = np.ascontiguousarray(b, dtype=np.float64)
@@ -94,7 +94,7 @@ class SimulatedAnnealing:
                 x0 = np.random.default_rng(seed).uniform(-1.0, 1.0, b.size) * scale
         x0 = np.ascontiguousarray(x0, dtype=np.float64)
         trace = _NO_TRACE if trace is None else trace
-        x, stages, moves, accepted, t0, first, converged, n_trace = _sa_kernel.anneal(
+        x, stages, moves, accepted, t0, first, converged, n_trace = annealing.anneal(
             gram, b, float(c), x0, np.uint64(seed), float(self.alpha), int(self.sweeps),
             float(self.initial_acceptance), float(self.target_acceptance), float(self.step_gain),
             float(self.xtol), int(self.max_moves), trace,

@@ -1,9 +1,11 @@
-"""Compiled inner loop of the simulated-annealing estimator (numba, cached on disk).
+"""Simulated-annealing kernels (numba, cached on disk).
 
 Imported only when annealing is first needed, so ``import shaketable`` and the
-CLI's ``--help`` never load numba or compile anything.
+CLI's ``--help`` never load numba or compile anything. The Metropolis test and
+the step adaptation are shared by every annealer in the project: the weight
+annealer here and the frequency annealer in ``projection.py``.
 
-The objective is eq. (11) written as a quadratic form,
+The weight annealer's objective is eq. (11) written as a quadratic form,
 
     f(x) = c - 2 b'x + x'G x,   G = H'H,  b = H'a,  c = a'a,
 
@@ -54,6 +56,24 @@ def rng_uniform(state):
     state[2] ^= t
     state[3] = _rotl(state[3], 45)
     return (result >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, inline="always")
+def metropolis(df, temperature, state):
+    """Metropolis criterion: accept a downhill move, an uphill one with probability exp(-df / T)."""
+    if df <= 0.0:
+        return True
+    if temperature > 0.0 and df < 700.0 * temperature:
+        return rng_uniform(state) < math.exp(-df / temperature)
+    return False
+
+
+@njit(cache=True, inline="always")
+def adapt_step(step, rate, target, gain, step_max):
+    """Grow a step when more than `target` of its moves were accepted, shrink it when fewer
+    (after Corana et al. 1987), never beyond `step_max`."""
+    step *= math.exp(gain * (rate - target))
+    return step if step < step_max else step_max
 
 
 @njit(cache=True)
@@ -126,11 +146,7 @@ def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, x
                 d = step[i] * (2.0 * rng_uniform(state) - 1.0)
                 df = d * (2.0 * (g[i] - b[i]) + G[i, i] * d)
                 moves += 1
-                ok = df <= 0.0
-                # Metropolis: accept an uphill move with probability exp(-df / T).
-                if not ok and temperature > 0.0 and df < 700.0 * temperature:
-                    ok = rng_uniform(state) < math.exp(-df / temperature)
-                if ok:
+                if metropolis(df, temperature, state):
                     x[i] += d
                     for j in range(m):
                         g[j] += d * G[j, i]
@@ -142,14 +158,10 @@ def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, x
                         n_trace += 1
         if stages == 1:
             first_acceptance = accepted_here.sum() / (sweeps * m)
-        # Adaptive step per coordinate (after Corana et al. 1987): grow when more than
-        # `target` of the moves were accepted, shrink when fewer.
+        # Adaptive step per coordinate, towards an acceptance rate of `target`.
         x_max = 0.0
         for i in range(m):
-            rate = accepted_here[i] / sweeps
-            step[i] *= math.exp(gain * (rate - target))
-            if step[i] > step_max[i]:
-                step[i] = step_max[i]
+            step[i] = adapt_step(step[i], accepted_here[i] / sweeps, target, gain, step_max[i])
             x_max = max(x_max, abs(x[i]))
         _refresh_gradient(G, x, g)
         temperature *= alpha  # geometric cooling, T <- alpha T
