@@ -56,6 +56,15 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
     return array
 
 
+def signal_length(n_samples: int, unknowns: int) -> None:
+    """Raise if a record has fewer samples than the model has unknowns."""
+    if n_samples < unknowns:
+        raise InvalidSignalError(
+            f"signal has {n_samples} samples but the model has {unknowns} unknowns; "
+            f"at least {unknowns} samples are needed"
+        )
+
+
 def seed_value(seed) -> int:
     """Turn a user seed into the non-negative 64-bit integer the kernels use.
 

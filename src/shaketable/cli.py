@@ -46,7 +46,13 @@ def _build_parser() -> argparse.ArgumentParser:
         description="Estimate the harmonics of f0 in one channel of a CSV or .npy file.",
     )
     est.add_argument("input", metavar="INPUT", help="CSV file (header row; 'time'/'t' column) or .npy file")
-    est.add_argument("--f0", type=float, required=True, metavar="HZ", help="fundamental frequency [Hz]")
+    est.add_argument("--f0", type=_f0_value, required=True, metavar="HZ|auto",
+                     help="fundamental frequency [Hz], or 'auto' to search the whole band")
+    est.add_argument("--refine", action="store_true", help="take --f0 as nominal and search within +-10 %% of it")
+    est.add_argument("--band", type=float, nargs=2, metavar=("LO", "HI"), help="with --f0 auto: band to search [Hz]")
+    est.add_argument("--detrend", action="store_true", help="estimate a linear trend alongside the harmonics")
+    est.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
+    est.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
     est.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
     est.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
     est.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
@@ -56,6 +62,26 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
     est.set_defaults(handler=_cmd_estimate)
+
+    gen = commands.add_parser(
+        "generate",
+        help="write a test signal (the paper's, or any harmonic set) to a file",
+        description="Write offset + trend t + sum A_n sin(2 pi n f0 t + phi_n) + noise to a CSV (time,accel) or .npy file.",
+    )
+    gen.add_argument("output", metavar="OUTPUT", help="file to write: .csv (with a time column) or .npy")
+    gen.add_argument("--amplitudes", type=float, nargs="+", metavar="A",
+                     help="peak amplitudes A_1..A_N (default: the paper's section-5 signal)")
+    gen.add_argument("--phases", type=float, nargs="+", metavar="PHI", help="phases [rad] (default 0)")
+    gen.add_argument("--f0", type=float, default=5.0, metavar="HZ", help="fundamental [Hz] (default 5)")
+    gen.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="sampling frequency [Hz] (default 1000)")
+    gen.add_argument("--duration", type=float, default=1.0, metavar="S", help="length [s] (default 1)")
+    gen.add_argument("--offset", type=float, default=0.0, help="constant offset (default 0)")
+    gen.add_argument("--trend", type=float, default=0.0, help="linear trend per second (default 0)")
+    noise = gen.add_mutually_exclusive_group()
+    noise.add_argument("--snr", type=float, metavar="DB", help="signal-to-noise ratio of white Gaussian noise [dB]")
+    noise.add_argument("--noise-rms", type=float, default=0.0, metavar="RMS", help="RMS of white Gaussian noise")
+    gen.add_argument("--seed", type=int, metavar="S", help="seed of the noise")
+    gen.set_defaults(handler=_cmd_generate)
 
     rep = commands.add_parser(
         "reproduce",
@@ -70,6 +96,22 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _f0_value(text: str):
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid f0 {text!r}: give a frequency in Hz or 'auto'") from None
+
+
+def _f0_line(est) -> str:
+    if est.f0_source == "given":
+        return f"{est.f0:g} Hz (given)"
+    how = f"refined from nominal {est.f0_nominal:g} Hz" if est.f0_source == "refined" else "found"
+    return f"{est.f0:.9g} Hz ({how}, std {est.f0_std:.2g} Hz)"
+
+
 def _percent(value: float) -> str:
     return "n/a" if not math.isfinite(value) else f"{100.0 * value:.2f} %"
 
@@ -82,8 +124,8 @@ def _estimate_table(est, source: str) -> str:
     lines = [
         f"record        {source}: {est.n_samples} samples at {est.fs:g} Hz ({est.duration:g} s)",
         f"method        {est.method}" + (f" (seed {est.seed})" if est.seed is not None else ""),
-        f"f0            {est.f0:g} Hz (given)",
-        f"offset        {est.offset:.6g}",
+        f"f0            {_f0_line(est)}",
+        f"offset        {est.offset:.6g}" + (f"   trend {est.trend:.6g} /s" if est.trend else ""),
         "",
         f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude':>12}  {'phase [rad]':>11}",
     ]
@@ -102,22 +144,64 @@ def _estimate_table(est, source: str) -> str:
 def _cmd_estimate(args) -> int:
     from .estimation import estimate
     from .io import read_signal
+    from .records import segment
 
+    if args.refine and args.f0 == "auto":
+        raise _UsageError("shaketable estimate: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
+    if args.band is not None and args.f0 != "auto":
+        raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     channel = read_signal(args.input, column=args.column, fs=args.fs)
+    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
     est = estimate(
-        channel.values, channel.fs, f0=args.f0, harmonics=args.harmonics,
-        method=args.method, seed=args.seed, offset=args.offset,
+        values, channel.fs, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
+        offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band,
     )
     if args.plot:
         from .plotting import save_estimate_figure
 
-        save_estimate_figure(est, channel.values, args.plot)
+        save_estimate_figure(est, values, args.plot)
     if args.json:
         _print_json(est.to_dict())
     else:
-        print(_estimate_table(est, f"{channel.source}, column '{channel.name}'"))
+        where = ""
+        if args.start is not None or args.end is not None:
+            where = f", {args.start or 0:g} s to {args.end if args.end is not None else channel.duration:g} s"
+        print(_estimate_table(est, f"{channel.source}, column '{channel.name}'{where}"))
     for warning in est.warnings:
         print(f"shaketable: warning: {warning}", file=sys.stderr)
+    return 0
+
+
+def _cmd_generate(args) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from . import paper
+    from .errors import InvalidParameterError
+    from .signals import harmonic_signal
+
+    amplitudes = paper.TABLE2_AMPLITUDES if args.amplitudes is None else args.amplitudes
+    if args.phases is None:
+        phases = paper.TABLE2_PHASES if args.amplitudes is None else [0.0] * len(amplitudes)
+    else:
+        phases = args.phases
+    if len(phases) != len(amplitudes):
+        raise InvalidParameterError(f"{len(amplitudes)} amplitudes but {len(phases)} phases; give one phase per amplitude")
+    out = Path(args.output)
+    if out.suffix.lower() not in (".csv", ".npy"):
+        raise InvalidParameterError(f"output {out}: give a .csv or .npy file name")
+    t, a = harmonic_signal(
+        amplitudes, phases, f0=args.f0, fs=args.fs, duration=args.duration, offset=args.offset, trend=args.trend,
+        noise_rms=args.noise_rms, snr_db=args.snr, seed=args.seed,
+    )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix.lower() == ".npy":
+        np.save(out, a)
+    else:
+        np.savetxt(out, np.column_stack([t, a]), delimiter=",", header="time,accel", comments="", fmt="%.10g")
+    noise = f", SNR {args.snr:g} dB" if args.snr is not None else (f", noise RMS {args.noise_rms:g}" if args.noise_rms else "")
+    print(f"wrote {out}: {t.size} samples at {args.fs:g} Hz, f0 {args.f0:g} Hz, {len(amplitudes)} harmonics{noise}")
     return 0
 
 

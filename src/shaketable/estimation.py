@@ -7,31 +7,41 @@ import math
 import numpy as np
 
 from . import _validate
-from .errors import InvalidParameterError
+from .errors import InvalidParameterError, InvalidTypeError
 from .estimators import Problem, get_estimator
-from .harmonics import HarmonicEstimate, check_signal_length
+from .harmonics import HarmonicEstimate, trend_column
 
 __all__ = ["estimate", "make_problem"]
 
+# The frequency search draws its own random stream from the same seed.
+_F0_STREAM = 0x9E3779B97F4A7C15
 
-def make_problem(signal, fs, *, f0, harmonics=6, offset=True) -> Problem:
+
+def _flag(value, name: str) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidTypeError(f"{name}={value!r} must be True or False")
+    return bool(value)
+
+
+def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> Problem:
     """Validate a record and its model size; raises naming the bad value and the valid range."""
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     f0 = _validate.positive_float(f0, "f0", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
-    if not isinstance(offset, (bool, np.bool_)):
-        raise InvalidParameterError(f"offset={offset!r} must be True or False")
+    offset = _flag(offset, "offset")
+    detrend = _flag(detrend, "detrend")
     if harmonics * f0 >= fs / 2.0:
         raise InvalidParameterError(
             f"f0={f0:g} Hz puts harmonic {harmonics} at {harmonics * f0:g} Hz, at or above Nyquist "
             f"({fs / 2.0:g} Hz); use at most {max(math.ceil(fs / (2.0 * f0)) - 1, 0)} harmonics or a higher fs"
         )
-    check_signal_length(a.size, 2 * harmonics + int(bool(offset)))
-    return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=bool(offset))
+    _validate.signal_length(a.size, 2 * harmonics + int(offset) + int(detrend))
+    return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
 
 
-def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True) -> HarmonicEstimate:
+def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
+             band=None) -> HarmonicEstimate:
     """Estimate amplitude and phase of every harmonic of ``f0`` in a record.
 
     Parameters
@@ -40,43 +50,82 @@ def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True
         One-dimensional record ``a(k)``, uniformly sampled, finite.
     fs : float
         Sampling frequency [Hz].
-    f0 : float
-        Fundamental frequency [Hz], known exactly.
+    f0 : float or "auto"
+        Fundamental frequency [Hz]. A number is taken as exact unless ``refine``;
+        ``"auto"`` searches the whole band (or ``band``) for it.
     harmonics : int, optional
         Number of harmonics ``N``; ``N f0`` must stay below ``fs / 2``. Default 6.
     method : str or Estimator, optional
         ``"sa"`` (default), ``"ls"``, ``"fft"``, or an estimator instance.
     seed : None, int or numpy.random.Generator, optional
-        Seed of a stochastic method; the same seed gives the same bits.
+        Seed of the stochastic parts (the ``sa`` method, the frequency search); the
+        same seed gives the same bits. The seed used is recorded in the result.
     offset : bool, optional
         Estimate an offset (DC) term alongside the harmonics. Default True.
+    refine : bool, optional
+        Take ``f0`` as a nominal value and search the fundamental within +-10 % of it.
+    detrend : bool, optional
+        Estimate a linear trend alongside the harmonics (reported as ``trend``).
+    band : (float, float), optional
+        With ``f0="auto"``: the band [Hz] to search; default from two periods in the
+        record up to the frequency whose N-th harmonic reaches Nyquist.
 
     Returns
     -------
     HarmonicEstimate
         Phases use the sine convention of eq. (5) with the time origin at the first sample.
     """
-    problem = make_problem(signal, fs, f0=f0, harmonics=harmonics, offset=offset)
+    a = _validate.signal_array(signal)
+    fs = _validate.positive_float(fs, "fs", "Hz")
+    harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
+    refine = _flag(refine, "refine")
+    detrend = _flag(detrend, "detrend")
     estimator = get_estimator(method)
-    seed_used = _validate.seed_value(seed) if estimator.stochastic else None
-    fit = estimator.fit(problem, seed_used)
-    return _to_estimate(problem, estimator.name, fit)
+    search = isinstance(f0, str)
+    if search and f0 != "auto":
+        raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
+    if search and refine:
+        raise InvalidParameterError("refine=True needs a nominal f0 in Hz, not f0='auto'")
+    if band is not None and not search:
+        raise InvalidParameterError("band is only used with f0='auto'; with refine=True the band is f0 +-10 %")
+    seed_used = _validate.seed_value(seed) if (estimator.stochastic or search or refine) else None
+
+    found = None
+    if search or refine:
+        from .frequency import find_f0
+
+        nominal = None if search else _validate.positive_float(f0, "f0", "Hz")
+        _validate.signal_length(a.size, 2 * harmonics + 1 + int(_flag(offset, "offset")) + int(detrend))
+        found = find_f0(a, fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset, detrend=detrend,
+                        seed=(seed_used + _F0_STREAM) % (1 << 64))
+        f0 = found.f0
+    problem = make_problem(a, fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
+    fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
+    est = _to_estimate(problem, estimator.name, fit, seed_used)
+    if found is None:
+        return est
+    from dataclasses import replace
+
+    return replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=found.f0_std)
 
 
-def _to_estimate(problem: Problem, method: str, fit) -> HarmonicEstimate:
+def _to_estimate(problem: Problem, method: str, fit, seed) -> HarmonicEstimate:
     h = problem.design
     m = 2 * problem.harmonics
-    residual = problem.signal - h[:, :m] @ fit.weights - fit.offset
-    ac = problem.signal - fit.offset
+    baseline = fit.offset + (fit.trend * trend_column(problem.n_samples, problem.fs) if problem.detrend else 0.0)
+    ac = problem.signal - baseline
+    residual = ac - h[:, :m] @ fit.weights
     return HarmonicEstimate(
         weights=fit.weights,
         f0=problem.f0,
         fs=problem.fs,
         n_samples=problem.n_samples,
         offset=fit.offset,
+        trend=fit.trend,
         residual_rms=float(np.sqrt(residual @ residual / problem.n_samples)),
         total_rms=float(np.sqrt(ac @ ac / problem.n_samples)),
         method=method,
-        seed=fit.seed,
+        seed=seed,
         warnings=fit.warnings,
+        f0_nominal=problem.f0,
     )

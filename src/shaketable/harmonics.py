@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _validate
 from .distortion import sine_distortion, thd_f, thd_r
-from .errors import InvalidParameterError, InvalidSignalError
+from .errors import InvalidParameterError
 
 __all__ = [
     "sample_times",
@@ -29,6 +29,7 @@ __all__ = [
     "amplitude_phase_to_weights",
     "wrap_phase",
     "synthesize",
+    "trend_column",
     "HarmonicEstimate",
 ]
 
@@ -59,25 +60,37 @@ def regressor(t, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarr
     -------
     numpy.ndarray
         Shape ``(len(t), 2N)`` (``2N + 1`` with the offset column), columns
-        ``[sin wt, cos wt, sin 2wt, cos 2wt, ..., sin Nwt, cos Nwt]``.
+        ``[sin wt, cos wt, sin 2wt, cos 2wt, ..., sin Nwt, cos Nwt]``
+        (Fortran-ordered).
     """
     f0 = _validate.positive_float(f0, "f0", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
     t = np.asarray(t, dtype=np.float64).reshape(-1)
     theta = (2.0 * math.pi * f0) * t
-    # The n-th harmonic is the n-th power of exp(j w t): one sin/cos per sample and
-    # N-1 complex products, each adding about one rounding error (|err| <= N eps).
-    z1 = np.cos(theta) + 1j * np.sin(theta)
-    z = np.empty((t.size, harmonics), dtype=np.complex128)
-    z[:, 0] = z1
+    # Harmonic n+1 from harmonic n by the angle-addition formulas: one sin/cos per
+    # sample, each further order adds about one rounding error (|err| <= N eps).
+    s1, c1 = np.sin(theta), np.cos(theta)
+    rows = np.empty((2 * harmonics + int(bool(offset)), t.size))  # one row per column of h
+    rows[0], rows[1] = s1, c1
     for n in range(1, harmonics):
-        np.multiply(z[:, n - 1], z1, out=z[:, n])
-    h = np.empty((t.size, 2 * harmonics + int(bool(offset))), dtype=np.float64)
-    h[:, 0 : 2 * harmonics : 2] = z.imag  # sin n w t
-    h[:, 1 : 2 * harmonics : 2] = z.real  # cos n w t
+        s_prev, c_prev = rows[2 * n - 2], rows[2 * n - 1]
+        np.multiply(s_prev, c1, out=rows[2 * n])
+        rows[2 * n] += c_prev * s1  # sin((n+1) wt) = sin(n wt) cos(wt) + cos(n wt) sin(wt)
+        np.multiply(c_prev, c1, out=rows[2 * n + 1])
+        rows[2 * n + 1] -= s_prev * s1  # cos((n+1) wt) = cos(n wt) cos(wt) - sin(n wt) sin(wt)
     if offset:
-        h[:, -1] = 1.0
+        rows[-1] = 1.0
+    h = rows.T  # built row-wise for speed; a Fortran-ordered view
     return h
+
+
+def trend_column(n_samples: int, fs: float) -> np.ndarray:
+    """The trend regressor ``t_k - t_mid`` [s], centred on the record's midpoint ``(n - 1) / (2 fs)``.
+
+    With a trend estimated, ``offset`` is the level at the midpoint and ``trend`` the
+    slope in signal units per second.
+    """
+    return (np.arange(n_samples) - (n_samples - 1) / 2.0) / fs
 
 
 def wrap_phase(phase):
@@ -130,11 +143,12 @@ def _orders_mask(order, harmonics: int) -> np.ndarray:
     return mask
 
 
-def synthesize(t, weights, f0: float, *, offset: float = 0.0, order=None) -> np.ndarray:
+def synthesize(t, weights, f0: float, *, offset: float = 0.0, trend: float = 0.0, t_mid: float = 0.0,
+               order=None) -> np.ndarray:
     """Evaluate the model at times ``t`` [s]: eq. (10), or eq. (13) for single orders.
 
-    With ``order=None`` the whole signal including ``offset`` is returned; with an
-    integer (or a sequence of integers) only those harmonics, without the offset.
+    With ``order=None`` the whole signal including ``offset + trend (t - t_mid)`` is
+    returned; with an integer (or a sequence of integers) only those harmonics.
     """
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim != 1 or w.size % 2 or w.size == 0:
@@ -142,7 +156,10 @@ def synthesize(t, weights, f0: float, *, offset: float = 0.0, order=None) -> np.
     harmonics = w.size // 2
     h = regressor(t, f0, harmonics)
     if order is None:
-        return h @ w + float(offset)
+        out = h @ w + float(offset)
+        if trend:
+            out += float(trend) * (np.asarray(t, dtype=np.float64).reshape(-1) - t_mid)
+        return out
     mask = np.repeat(_orders_mask(order, harmonics), 2)
     return h[:, mask] @ w[mask]  # eq. (13): a_n(k) = x_n1 sin(n w k) + x_n2 cos(n w k)
 
@@ -166,7 +183,10 @@ class HarmonicEstimate:
     n_samples : int
         Length of the record the estimate was made from.
     offset : float
-        The offset (DC) term, in signal units; not part of ``weights``.
+        The offset (DC) term, in signal units; not part of ``weights``. With a trend,
+        the level at the record's midpoint.
+    trend : float
+        Slope of the linear trend [signal units / s] when one was estimated (``detrend``), else 0.
     residual_rms : float
         RMS of ``a(k) - a_hat(k)`` over the record (eq. 11, as an RMS).
     total_rms : float
@@ -177,6 +197,12 @@ class HarmonicEstimate:
         The seed a stochastic estimator used (``None`` for deterministic ones).
     warnings : tuple of str
         Anything that limits the accuracy of the estimate.
+    f0_source : str
+        ``"given"`` (f0 taken as exact), ``"refined"`` (from a nominal value) or ``"found"``.
+    f0_nominal : float or None
+        The f0 the user gave (the nominal value when refined); ``None`` when found.
+    f0_std : float or None
+        Standard deviation of f0 [Hz] when it was estimated; ``None`` when given.
     """
 
     weights: np.ndarray
@@ -189,8 +215,14 @@ class HarmonicEstimate:
     method: str = ""
     seed: int | None = None
     warnings: tuple[str, ...] = field(default=())
+    trend: float = 0.0
+    f0_source: str = "given"
+    f0_nominal: float | None = None
+    f0_std: float | None = None
 
     def __post_init__(self):
+        if self.f0_source not in ("given", "refined", "found"):
+            raise InvalidParameterError(f"f0_source={self.f0_source!r} must be 'given', 'refined' or 'found'")
         w = np.array(self.weights, dtype=np.float64)
         if w.ndim != 1 or w.size % 2 or w.size == 0:
             raise InvalidParameterError(f"weights have shape {w.shape}; they must be a vector of even length 2N >= 2")
@@ -252,16 +284,21 @@ class HarmonicEstimate:
         """
         if t is None:
             t = np.arange(self.n_samples) / self.fs
-        return synthesize(t, self.weights, self.f0, offset=self.offset, order=order)
+        t_mid = (self.n_samples - 1) / (2.0 * self.fs)
+        return synthesize(t, self.weights, self.f0, offset=self.offset, trend=self.trend, t_mid=t_mid, order=order)
 
     def to_dict(self) -> dict:
         """A JSON-ready dictionary (fractions, not percent; NaN/inf as ``None``)."""
         return {
             "method": self.method,
             "f0": self.f0,
+            "f0_source": self.f0_source,
+            "f0_nominal": self.f0_nominal,
+            "f0_std": None if self.f0_std is None else _json_float(self.f0_std),
             "fs": self.fs,
             "n_samples": self.n_samples,
             "offset": self.offset,
+            "trend": self.trend,
             "harmonics": [
                 {"order": int(n), "frequency": float(f), "amplitude": float(a), "phase": float(p)}
                 for n, f, a, p in zip(self.orders, self.frequencies, self.amplitudes, self.phases)
@@ -279,12 +316,3 @@ class HarmonicEstimate:
         from . import plotting
 
         return plotting.plot_estimate(self, signal, ax=ax)
-
-
-def check_signal_length(n_samples: int, unknowns: int) -> None:
-    """Raise if a record has fewer samples than the model has unknowns."""
-    if n_samples < unknowns:
-        raise InvalidSignalError(
-            f"signal has {n_samples} samples but the model has {unknowns} unknowns; "
-            f"at least {unknowns} samples are needed"
-        )

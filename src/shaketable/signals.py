@@ -1,6 +1,14 @@
-"""Test signals: the paper's six-harmonic signal and any harmonic set."""
+"""Test signals: the paper's six-harmonic signal and any harmonic set.
+
+Noise is white and Gaussian, drawn from ``numpy.random.default_rng(seed)``: the
+same seed gives the same samples. Its level is set either as an RMS or as a
+signal-to-noise ratio, the power of the harmonics (without offset and trend)
+over the power of the noise, in dB.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -8,36 +16,65 @@ from . import _validate, paper
 from .errors import InvalidParameterError
 from .harmonics import amplitude_phase_to_weights, synthesize
 
-__all__ = ["harmonic_signal", "paper_signal"]
+__all__ = ["harmonic_signal", "paper_signal", "noise_rms_for_snr"]
 
 
-def harmonic_signal(amplitudes, phases, *, f0, fs, duration, offset=0.0, noise_rms=0.0, seed=None):
-    """Sample ``offset + sum_n A_n sin(2 pi n f0 t + phi_n)`` plus white Gaussian noise.
+def noise_rms_for_snr(amplitudes, snr_db: float) -> float:
+    """Noise RMS that gives ``snr_db`` against harmonics of peak ``amplitudes``."""
+    snr_db = float(snr_db)
+    if not math.isfinite(snr_db):
+        raise InvalidParameterError(f"snr_db={snr_db} must be a finite number of dB")
+    power = float(np.sum(np.asarray(amplitudes, dtype=np.float64) ** 2) / 2.0)
+    return math.sqrt(power / 10.0 ** (snr_db / 10.0))
 
-    Returns ``(t, a)`` with ``t = k / fs`` for ``k = 0 .. round(duration fs) - 1``.
-    The noise is drawn from ``numpy.random.default_rng(seed)``: the same seed gives the
-    same samples.
+
+def harmonic_signal(amplitudes, phases, *, f0, fs, duration, offset=0.0, trend=0.0, noise_rms=0.0, snr_db=None,
+                    seed=None):
+    """Sample ``offset + trend t + sum_n A_n sin(2 pi n f0 t + phi_n)`` plus white Gaussian noise.
+
+    Returns ``(t, a)`` with ``t = k / fs`` for ``k = 0 .. round(duration fs) - 1``; the
+    duration need not hold a whole number of periods. Give the noise as ``noise_rms``
+    or as ``snr_db`` (not both).
     """
     fs = _validate.positive_float(fs, "fs", "Hz")
+    f0 = _validate.positive_float(f0, "f0", "Hz")
     duration = _validate.positive_float(duration, "duration", "s")
     n = int(round(duration * fs))
     if n < 1:
         raise InvalidParameterError(f"duration={duration} s at fs={fs} Hz gives no samples")
-    noise_rms = float(noise_rms)
-    if not np.isfinite(noise_rms) or noise_rms < 0:
-        raise InvalidParameterError(f"noise_rms={noise_rms} must be finite and >= 0")
     amplitudes = np.atleast_1d(np.asarray(amplitudes, dtype=np.float64))
-    if (amplitudes < 0).any() or not np.isfinite(amplitudes).all():
-        raise InvalidParameterError(f"amplitudes {amplitudes.tolist()} must be finite and >= 0")
+    phases = np.atleast_1d(np.asarray(phases, dtype=np.float64))
+    if amplitudes.ndim != 1 or amplitudes.shape != phases.shape:
+        raise InvalidParameterError(f"amplitudes {amplitudes.shape} and phases {phases.shape} must be vectors of one length")
+    if (amplitudes < 0).any() or not np.isfinite(amplitudes).all() or not np.isfinite(phases).all():
+        raise InvalidParameterError(f"amplitudes {amplitudes.tolist()} must be finite and >= 0, phases finite")
+    if amplitudes.size * f0 >= fs / 2.0:
+        raise InvalidParameterError(
+            f"f0={f0:g} Hz with {amplitudes.size} harmonics reaches {amplitudes.size * f0:g} Hz, at or above "
+            f"Nyquist ({fs / 2:g} Hz)"
+        )
+    if snr_db is not None:
+        if noise_rms:
+            raise InvalidParameterError("give the noise as noise_rms or as snr_db, not both")
+        noise_rms = noise_rms_for_snr(amplitudes, snr_db)
+    noise_rms = float(noise_rms)
+    if not math.isfinite(noise_rms) or noise_rms < 0:
+        raise InvalidParameterError(f"noise_rms={noise_rms} must be finite and >= 0")
+    for name, value in (("offset", offset), ("trend", trend)):
+        if not math.isfinite(float(value)):
+            raise InvalidParameterError(f"{name}={value} must be finite")
     t = np.arange(n) / fs
-    a = synthesize(t, amplitude_phase_to_weights(amplitudes, np.atleast_1d(phases)), f0, offset=float(offset))
+    a = synthesize(t, amplitude_phase_to_weights(amplitudes, phases), f0, offset=float(offset), trend=float(trend))
     if noise_rms > 0:
         a = a + np.random.default_rng(seed).normal(0.0, noise_rms, n)
     return t, a
 
 
-def paper_signal(*, fs=paper.TABLE2_FS, duration=paper.TABLE2_DURATION):
-    """The six-harmonic signal of the paper's section 5 (Table 2), as ``(t, a)``."""
-    return harmonic_signal(
-        paper.TABLE2_AMPLITUDES, paper.TABLE2_PHASES, f0=paper.TABLE2_F0, fs=fs, duration=duration
-    )
+def paper_signal(*, f0=paper.TABLE2_F0, fs=paper.TABLE2_FS, duration=paper.TABLE2_DURATION, **noise):
+    """The six-harmonic signal of the paper's section 5 (Table 2), as ``(t, a)``.
+
+    ``f0`` moves the fundamental (the paper's is 5 Hz); ``noise`` takes the keyword
+    arguments ``offset``, ``trend``, ``noise_rms``, ``snr_db`` and ``seed`` of
+    :func:`harmonic_signal`.
+    """
+    return harmonic_signal(paper.TABLE2_AMPLITUDES, paper.TABLE2_PHASES, f0=f0, fs=fs, duration=duration, **noise)

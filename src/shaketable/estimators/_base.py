@@ -9,7 +9,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ..errors import InvalidParameterError, InvalidTypeError
-from ..harmonics import regressor
+from ..harmonics import regressor, trend_column
 
 __all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "available_methods"]
 
@@ -26,6 +26,7 @@ class Problem:
     f0: float
     harmonics: int
     offset: bool = True
+    detrend: bool = False
 
     @property
     def n_samples(self) -> int:
@@ -33,8 +34,8 @@ class Problem:
 
     @property
     def unknowns(self) -> int:
-        """Number of unknowns: 2N weights, plus one for the offset."""
-        return 2 * self.harmonics + int(self.offset)
+        """Number of unknowns: 2N weights, plus one each for the offset and the trend."""
+        return 2 * self.harmonics + int(self.offset) + int(self.detrend)
 
     @property
     def cycles(self) -> float:
@@ -48,8 +49,18 @@ class Problem:
 
     @cached_property
     def design(self) -> np.ndarray:
-        """Regressor of eq. (9), with the offset column last when ``offset`` is on."""
-        return regressor(self.t, self.f0, self.harmonics, offset=self.offset)
+        """Regressor of eq. (9), then the offset column (``offset``), then the trend column (``detrend``)."""
+        h = regressor(self.t, self.f0, self.harmonics, offset=self.offset)
+        if self.detrend:
+            h = np.column_stack([h, trend_column(self.n_samples, self.fs)])
+        return h
+
+    def split(self, solution: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """Split a solution over ``design``'s columns into (weights, offset, trend)."""
+        m = 2 * self.harmonics
+        offset = float(solution[m]) if self.offset else 0.0
+        trend = float(solution[m + int(self.offset)]) if self.detrend else 0.0
+        return solution[:m], offset, trend
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,6 +71,7 @@ class Fit:
     offset: float = 0.0
     warnings: tuple[str, ...] = field(default=())
     seed: int | None = None
+    trend: float = 0.0
 
 
 @runtime_checkable

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..harmonics import trend_column
 from ._base import Fit, Problem
 
 # A record counts as whole periods when n f0 / fs is within this of an integer.
@@ -27,16 +28,27 @@ class FourierBins:
     stochastic: bool = False
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
+        signal, trend, notes = problem.signal, 0.0, ()
+        if problem.detrend:
+            # A straight-line fit removed before the transform; it ignores the harmonics,
+            # so it is only approximate for a record of partial periods.
+            u = trend_column(problem.n_samples, problem.fs)
+            trend = float(u @ signal / (u @ u))
+            signal = signal - trend * u
+            notes = ("fft removes the trend by a straight-line fit before the transform, which biases it "
+                     "slightly; use method 'ls' or 'sa' for a joint fit",)
         cycles = problem.cycles
         whole = round(cycles)
         if whole >= 1 and abs(cycles - whole) <= COHERENCE_TOLERANCE * max(1.0, cycles):
-            return self._coherent(problem, whole)
-        return self._windowed(problem)
+            fit = self._coherent(problem, signal, whole)
+        else:
+            fit = self._windowed(problem, signal)
+        return Fit(weights=fit.weights, offset=fit.offset, trend=trend, warnings=notes + fit.warnings)
 
     @staticmethod
-    def _coherent(problem: Problem, cycles: int) -> Fit:
+    def _coherent(problem: Problem, signal: np.ndarray, cycles: int) -> Fit:
         n = problem.n_samples
-        spectrum = np.fft.rfft(problem.signal)
+        spectrum = np.fft.rfft(signal)
         bins = spectrum[cycles * np.arange(1, problem.harmonics + 1)]
         weights = np.empty(2 * problem.harmonics)
         # x1 sin + x2 cos puts (n/2)(x2 - j x1) in the bin.
@@ -46,10 +58,9 @@ class FourierBins:
         return Fit(weights=weights, offset=offset)
 
     @staticmethod
-    def _windowed(problem: Problem) -> Fit:
+    def _windowed(problem: Problem, signal: np.ndarray) -> Fit:
         window = np.hanning(problem.n_samples)
         gain = window.sum()
-        signal = problem.signal
         offset = 0.0
         if problem.offset:
             offset = float(window @ signal / gain)  # windowed mean: little leakage from the harmonics

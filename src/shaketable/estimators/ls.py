@@ -25,6 +25,5 @@ class LeastSquares:
                 f"the regressor has rank {rank} < {h.shape[1]} unknowns: the record "
                 f"({problem.cycles:.3g} periods) is too short to separate the harmonics",
             )
-        weights = solution[: 2 * problem.harmonics]
-        offset = float(solution[-1]) if problem.offset else 0.0
-        return Fit(weights=weights, offset=offset, warnings=warnings)
+        weights, offset, trend = problem.split(solution)
+        return Fit(weights=weights, offset=offset, trend=trend, warnings=warnings)

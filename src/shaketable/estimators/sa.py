@@ -114,6 +114,5 @@ class SimulatedAnnealing:
                 f"simulated annealing stopped after its budget of {info.moves} moves without "
                 f"converging (record of {problem.cycles:.3g} periods); the weights may be inexact",
             )
-        weights = x[: 2 * problem.harmonics]
-        offset = float(x[-1]) if problem.offset else 0.0
-        return Fit(weights=weights, offset=offset, warnings=warnings, seed=seed)
+        weights, offset, trend = problem.split(x)
+        return Fit(weights=weights, offset=offset, trend=trend, warnings=warnings, seed=seed)

@@ -1,0 +1,231 @@
+"""Variable projection over the fundamental frequency (numba, cached on disk).
+
+For a candidate fundamental, the harmonic weights (and offset, trend) enter the
+model linearly, so the best residual of eq. (11) at that frequency is
+
+    r(f0) = a'a - b' G^-1 b,   G = H(f0)'H(f0),  b = H(f0)'a,
+
+with the weights solved exactly. G comes from closed-form sums (Dirichlet
+kernels), b from one pass over the samples, so one evaluation costs O(n N).
+``anneal_frequency`` minimises r(f0) over an interval with the project's
+annealing rules (Metropolis test, geometric cooling, adaptive step).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .annealing import adapt_step, metropolis, rng_state, rng_uniform
+
+# Re-anchor the sample phasor exp(j theta k) with an exact sin/cos this often, so
+# the recurrence's rounding never accumulates over long records.
+_ANCHOR = 64
+
+
+@njit(cache=True)
+def _dirichlet(phi, n):
+    """S = sum_{k=0}^{n-1} exp(j phi k) as (re, im), from the closed form."""
+    half = 0.5 * phi
+    s = math.sin(half)
+    if abs(s) < 1e-300:
+        return float(n), 0.0
+    d = math.sin(n * half) / s
+    centre = half * (n - 1)
+    return d * math.cos(centre), d * math.sin(centre)
+
+
+@njit(cache=True)
+def normal_equations(a, theta, harmonics, offset, trend):
+    """G, b and c = a'a of the linear model at a fundamental of theta rad/sample.
+
+    Columns: [sin theta k, cos theta k, ..., sin N theta k, cos N theta k], then a
+    column of ones if ``offset``, then the centred ramp u_k in [-1, 1] if ``trend``.
+    """
+    n = a.shape[0]
+    nh = harmonics
+    m = 2 * nh + offset + trend
+    bre = np.zeros(nh)
+    bim = np.zeros(nh)
+    tre = np.zeros(nh)
+    tim = np.zeros(nh)
+    c = 0.0
+    s_a = 0.0
+    s_u = 0.0
+    s_uu = 0.0
+    s_ua = 0.0
+    step_re = math.cos(theta)
+    step_im = math.sin(theta)
+    zr = 1.0
+    zi = 0.0
+    scale = 2.0 / (n - 1) if n > 1 else 0.0
+    for k in range(n):
+        if k % _ANCHOR == 0:
+            zr = math.cos(theta * k)
+            zi = math.sin(theta * k)
+        ak = a[k]
+        u = k * scale - 1.0
+        pr = zr
+        pi = zi
+        for p in range(nh):
+            bre[p] += ak * pr
+            bim[p] += ak * pi
+            if trend:
+                tre[p] += u * pr
+                tim[p] += u * pi
+            pr, pi = pr * zr - pi * zi, pr * zi + pi * zr
+        c += ak * ak
+        s_a += ak
+        s_u += u
+        s_uu += u * u
+        s_ua += u * ak
+        zr, zi = zr * step_re - zi * step_im, zr * step_im + zi * step_re
+
+    sre = np.empty(2 * nh + 1)
+    sim = np.empty(2 * nh + 1)
+    for j in range(2 * nh + 1):
+        sre[j], sim[j] = _dirichlet(j * theta, n)
+
+    G = np.empty((m, m))
+    b = np.empty(m)
+    for p in range(1, nh + 1):
+        sp = 2 * (p - 1)
+        cp = sp + 1
+        b[sp] = bim[p - 1]
+        b[cp] = bre[p - 1]
+        for q in range(1, nh + 1):
+            sq = 2 * (q - 1)
+            cq = sq + 1
+            d = abs(p - q)
+            sign = 1.0 if p >= q else -1.0
+            # sin p sin q = (cos (p-q) - cos (p+q)) / 2, etc.
+            G[sp, sq] = 0.5 * (sre[d] - sre[p + q])
+            G[cp, cq] = 0.5 * (sre[d] + sre[p + q])
+            G[sp, cq] = 0.5 * (sim[p + q] + sign * sim[d])
+            G[cq, sp] = G[sp, cq]
+        if offset:
+            o = 2 * nh
+            G[sp, o] = G[o, sp] = sim[p]
+            G[cp, o] = G[o, cp] = sre[p]
+        if trend:
+            r = 2 * nh + offset
+            G[sp, r] = G[r, sp] = tim[p - 1]
+            G[cp, r] = G[r, cp] = tre[p - 1]
+    if offset:
+        o = 2 * nh
+        G[o, o] = n
+        b[o] = s_a
+    if trend:
+        r = 2 * nh + offset
+        G[r, r] = s_uu
+        b[r] = s_ua
+        if offset:
+            G[2 * nh, r] = G[r, 2 * nh] = s_u
+    return G, b, c
+
+
+@njit(cache=True)
+def _cholesky_solve(G, b):
+    """Solve G x = b for symmetric positive definite G; returns (x, ok)."""
+    m = b.shape[0]
+    L = np.zeros((m, m))
+    for j in range(m):
+        s = G[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 1e-300:
+            return b * 0.0, False
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, m):
+            s = G[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    y = np.empty(m)
+    for i in range(m):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    x = np.empty(m)
+    for i in range(m - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, m):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    return x, True
+
+
+@njit(cache=True)
+def projected_residual(a, fs, f0, harmonics, offset, trend):
+    """r(f0) = min over the linear terms of sum_k e(k)^2 (eq. 11); +inf if G is singular."""
+    G, b, c = normal_equations(a, 2.0 * math.pi * f0 / fs, harmonics, offset, trend)
+    x, ok = _cholesky_solve(G, b)
+    if not ok:
+        return math.inf
+    r = c
+    for i in range(b.shape[0]):
+        r -= b[i] * x[i]
+    return r
+
+
+@njit(cache=True)
+def anneal_frequency(a, fs, harmonics, offset, trend, lo, hi, f_start, seed, alpha, moves, initial_acceptance,
+                     target, gain, ftol, max_evals):
+    """Anneal f0 in [lo, hi] on the projected residual r(f0).
+
+    Returns ``(best_f0, best_r, evaluations, stages)``. Stops once the step is below
+    ``ftol`` [Hz] or after ``max_evals`` evaluations of r.
+    """
+    state = rng_state(seed)
+    width = hi - lo
+    f = min(max(f_start, lo), hi)
+    r = projected_residual(a, fs, f, harmonics, offset, trend)
+    best_f = f
+    best_r = r
+    evals = 1
+    step = 0.25 * width
+    step_max = 0.5 * width
+
+    # Initial temperature: the mean uphill change of trial moves is accepted with
+    # probability `initial_acceptance`.
+    uphill = 0.0
+    n_uphill = 0
+    for _ in range(moves):
+        cand = lo + width * rng_uniform(state)
+        rc = projected_residual(a, fs, cand, harmonics, offset, trend)
+        evals += 1
+        if rc < best_r:
+            best_f = cand
+            best_r = rc
+        if rc > r and rc < math.inf:
+            uphill += rc - r
+            n_uphill += 1
+    temperature = (uphill / n_uphill) / -math.log(initial_acceptance) if n_uphill > 0 else 0.0
+
+    stages = 0
+    while evals < max_evals:
+        stages += 1
+        accepted = 0
+        for _ in range(moves):
+            cand = f + step * (2.0 * rng_uniform(state) - 1.0)
+            if cand < lo:  # reflect at the interval's ends
+                cand = min(2.0 * lo - cand, hi)
+            elif cand > hi:
+                cand = max(2.0 * hi - cand, lo)
+            rc = projected_residual(a, fs, cand, harmonics, offset, trend)
+            evals += 1
+            if metropolis(rc - r, temperature, state):
+                f = cand
+                r = rc
+                accepted += 1
+                if r < best_r:
+                    best_f = f
+                    best_r = r
+        step = adapt_step(step, accepted / moves, target, gain, step_max)
+        temperature *= alpha  # geometric cooling
+        if step < ftol:
+            break
+    return best_f, best_r, evals, stages
