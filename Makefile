@@ -14,10 +14,15 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --disable-pip-version-check -q -e '.[test]'
 	touch $(STAMP)
 
+# The demo record: the paper's measured harmonic amplitudes (Table 3) with phases of
+# our choosing, an offset, noise, and a table clock 0.4 % off the nominal 5 Hz.
+DEMO_HARMONICS := --amplitudes 3.9830 0.4162 0.3510 0.1971 0.5824 0.3306 --phases -0.12 0.9 -2.1 0.4 2.6 -1.3
+
 demo: install
 	$(VENV)/bin/shaketable reproduce table2
-	$(PY) examples/demo_signal.py build/demo/distorted.csv
-	$(VENV)/bin/shaketable estimate build/demo/distorted.csv --f0 5 --seed 0 --plot build/demo/estimate.png
+	$(VENV)/bin/shaketable generate build/demo/distorted.csv $(DEMO_HARMONICS) \
+		--f0 5.02 --duration 2.3 --offset 0.05 --noise-rms 0.02 --seed 2024
+	$(VENV)/bin/shaketable estimate build/demo/distorted.csv --f0 5 --refine --seed 0 --plot build/demo/estimate.png
 	@echo "figure written to build/demo/estimate.png"
 
 test: install
@@ -25,6 +30,7 @@ test: install
 
 bench: install
 	$(PY) benchmarks/bench_sa.py
+	$(PY) benchmarks/bench_f0.py
 
 clean:
 	rm -rf $(VENV) build .pytest_cache .hypothesis

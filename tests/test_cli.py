@@ -158,6 +158,77 @@ def _pickled(d):
     return str(p)
 
 
+@pytest.fixture
+def drifted(tmp_path, capsys):
+    p = tmp_path / "drift.csv"
+    assert main(["generate", str(p), "--f0", "5.07", "--duration", "2.3", "--snr", "40", "--seed", "1",
+                 "--offset", "0.2"]) == 0
+    capsys.readouterr()
+    return p
+
+
+def test_generate_writes_a_readable_record(capsys, tmp_path):
+    p = tmp_path / "g.csv"
+    code, out, _ = run(capsys, "generate", str(p), "--amplitudes", "2", "0.2", "--phases", "0", "1", "--f0", "10",
+                       "--fs", "2000", "--duration", "0.75")
+    assert code == 0 and "1500 samples" in out
+    code, out, _ = run(capsys, "estimate", str(p), "--f0", "10", "--harmonics", "2", "--method", "ls", "--json")
+    d = json.loads(out)
+    assert d["thd"] == pytest.approx(0.1, abs=1e-8) and d["harmonics"][1]["phase"] == pytest.approx(1.0, abs=1e-7)
+    q = tmp_path / "g.npy"
+    assert main(["generate", str(q)]) == 0 and np.load(q).size == 1000
+
+
+def test_estimate_f0_auto_json(capsys, drifted):
+    code, out, _ = run(capsys, "estimate", str(drifted), "--f0", "auto", "--json", "--seed", "0")
+    d = json.loads(out)
+    assert code == 0 and d["f0_source"] == "found" and d["f0_nominal"] is None
+    assert abs(d["f0"] - 5.07) < 5 * d["f0_std"]
+
+
+def test_estimate_refine_table_and_segment(capsys, drifted):
+    code, out, _ = run(capsys, "estimate", str(drifted), "--f0", "5", "--refine", "--start", "0.3", "--end", "2.0",
+                       "--seed", "0")
+    assert code == 0 and "refined from nominal 5 Hz" in out and "1700 samples" in out
+    code, out, _ = run(capsys, "estimate", str(drifted), "--f0", "5", "--json")
+    d = json.loads(out)
+    assert d["f0_source"] == "given" and d["f0_nominal"] == 5.0 and d["f0_std"] is None
+
+
+def test_estimate_detrend(capsys, tmp_path):
+    p = tmp_path / "t.csv"
+    main(["generate", str(p), "--offset", "50", "--trend", "30", "--f0", "5.2", "--duration", "1.3"])
+    capsys.readouterr()
+    code, out, _ = run(capsys, "estimate", str(p), "--f0", "5", "--refine", "--detrend", "--json", "--seed", "0")
+    d = json.loads(out)
+    assert code == 0 and d["f0"] == pytest.approx(5.2, rel=1e-9) and d["trend"] == pytest.approx(30.0, rel=1e-9)
+
+
+def _noise(d):
+    p = d / "noise.npy"
+    np.save(p, np.random.default_rng(0).normal(size=1000))
+    return str(p)
+
+
+BAD_CASES.update({
+    "auto on pure noise": (lambda d: ["estimate", _noise(d), "--fs", "1000", "--f0", "auto"],
+                           "no fundamental found in the searched band"),
+    "auto on a constant": (lambda d: ["estimate", _bad(d, "c.csv", "a\n" + "3\n" * 500), "--fs", "1000", "--f0", "auto"],
+                           "no fundamental found"),
+    "refine without f0": (lambda d: ["estimate", _ramp(d), "--f0", "auto", "--refine"], "--refine needs --f0 HZ"),
+    "start beyond record": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--start", "5"], "beyond the record"),
+    "end before start": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--start", "0.5", "--end", "0.2"], "empty"),
+    "band past nyquist": (lambda d: ["estimate", _noise(d), "--fs", "1000", "--f0", "auto", "--band", "10", "90"],
+                          "Nyquist"),
+    "refine past nyquist": (lambda d: ["estimate", _noise(d), "--fs", "1000", "--f0", "80", "--refine"], "Nyquist"),
+    "band without auto": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--band", "1", "2"], "--band is for --f0 auto"),
+    "generate bad phases": (lambda d: ["generate", str(d / "x.csv"), "--amplitudes", "1", "2", "--phases", "0"],
+                            "phases"),
+    "generate bad suffix": (lambda d: ["generate", str(d / "x.txt")], ".csv or .npy"),
+    "generate nyquist": (lambda d: ["generate", str(d / "x.csv"), "--f0", "100"], "Nyquist"),
+})
+
+
 @pytest.mark.parametrize("case", sorted(BAD_CASES))
 def test_bad_input_is_one_line_on_stderr_and_exit_2(capsys, tmp_path, case):
     argv, expected = BAD_CASES[case]

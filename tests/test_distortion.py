@@ -58,3 +58,24 @@ def test_bad_amplitudes(bad):
 def test_bad_rms():
     with pytest.raises(InvalidParameterError, match="total_rms"):
         sine_distortion(-1.0, 1.0)
+
+
+def test_estimate_distortion_agrees_with_textbook_form_on_whole_periods():
+    from shaketable import estimate
+    from shaketable.signals import harmonic_signal
+
+    _, a = harmonic_signal([2.0, 0.3, 0.1], [0.0, 1.0, 2.0], f0=5.0, fs=1000.0, duration=2.0, noise_rms=0.05, seed=1)
+    est = estimate(a, 1000.0, f0=5.0, harmonics=3, method="ls")
+    assert est.distortion == pytest.approx(sine_distortion(est.total_rms, est.amplitudes[0]), rel=1e-9)
+    assert est.distortion > est.thd  # noise adds to it
+
+
+def test_estimate_distortion_is_not_biased_by_partial_periods():
+    from shaketable import estimate
+    from shaketable.signals import harmonic_signal
+
+    amps = [2.0, 0.3, 0.1]
+    _, a = harmonic_signal(amps, [0.0, 1.0, 2.0], f0=5.0, fs=1000.0, duration=2.3)
+    est = estimate(a, 1000.0, f0=5.0, harmonics=3, method="ls")
+    # Noiseless: the distortion incl. noise is the THD.
+    assert est.distortion == pytest.approx(thd_f(amps), rel=1e-9)

@@ -190,7 +190,7 @@ class HarmonicEstimate:
     residual_rms : float
         RMS of ``a(k) - a_hat(k)`` over the record (eq. 11, as an RMS).
     total_rms : float
-        RMS of the record after removing ``offset``.
+        RMS of the record after removing ``offset`` (and ``trend``).
     method : str
         Name of the estimator that produced it.
     seed : int or None
@@ -267,8 +267,15 @@ class HarmonicEstimate:
 
     @property
     def distortion(self) -> float:
-        """Sine-test distortion incl. noise, ``sqrt(a_rms^2 - a1_rms^2) / a1_rms``."""
-        return sine_distortion(self.total_rms, self.amplitudes[0])
+        """Sine-test distortion incl. noise, ``sqrt(a_rms^2 - a1_rms^2) / a1_rms``.
+
+        ``a_rms^2 - a1_rms^2`` is taken as the power of the harmonics 2..N plus the
+        residual, ``sum_{n>=2} A_n^2 / 2 + residual_rms^2``: on whole periods that is the
+        textbook value exactly (Parseval), and a partial last period does not bias it.
+        """
+        a = self.amplitudes
+        rest = float(np.sum(a[1:] ** 2) / 2.0) + self.residual_rms**2
+        return sine_distortion(math.sqrt(rest + a[0] ** 2 / 2.0), a[0])
 
     @property
     def duration(self) -> float:
