@@ -1,0 +1,301 @@
+"""Per-sample tracker kernels (numba, cached on disk).
+
+Every kernel runs one block of samples through one tracker's update, in place on
+the tracker's state arrays, and optionally writes the per-sample history. The
+regressor row h(k) of eq. (9) is computed from the sample index k (phase
+2 pi frac(k f0 / fs), then angle addition for the harmonics), so nothing drifts
+however long a tracker runs. Each kernel records the a-priori error
+e(k) = a(k) - h(k)'x(k-1), the prediction error before sample k is used.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .annealing import adapt_step, metropolis, rng_uniform
+
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, inline="always")
+def _row(k, ratio, nh, offset, h):
+    """h(k) = [sin w k, cos w k, ..., sin N w k, cos N w k, (1)] with w k = 2 pi k f0 / fs."""
+    cycles = k * ratio
+    cycles -= math.floor(cycles)
+    theta = _TWO_PI * cycles
+    s1 = math.sin(theta)
+    c1 = math.cos(theta)
+    s = s1
+    c = c1
+    for n in range(nh):
+        h[2 * n] = s
+        h[2 * n + 1] = c
+        s, c = s * c1 + c * s1, c * c1 - s * s1
+    if offset:
+        h[2 * nh] = 1.0
+
+
+@njit(cache=True, inline="always")
+def _dot(a, b):
+    v = 0.0
+    for i in range(a.shape[0]):
+        v += a[i] * b[i]
+    return v
+
+
+@njit(cache=True, inline="always")
+def _record(i, x, e, stats, beta, a, hist_w, hist_e):
+    """Running statistics (exponentially weighted by beta) and the history row of sample i."""
+    stats[0] = beta * stats[0] + 1.0
+    stats[1] = beta * stats[1] + e * e
+    stats[2] = beta * stats[2] + a
+    stats[3] = beta * stats[3] + a * a
+    if hist_w.shape[0] > 0:
+        for j in range(hist_w.shape[1]):
+            hist_w[i, j] = x[j]
+        hist_e[i] = e
+
+
+@njit(cache=True)
+def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist_e):
+    """Recursive least squares with forgetting ``lam`` in Potter's square-root form.
+
+    The covariance is kept as P = S S', symmetric and positive semi-definite by
+    construction: with phi = S'h, alpha = lam + phi'phi, the gain is S phi / alpha and
+    S <- (S - beta_p (S phi) phi') / sqrt(lam), beta_p = 1 / (alpha (1 + sqrt(lam / alpha))).
+    """
+    m = x.shape[0]
+    h = np.empty(m)
+    phi = np.empty(m)
+    sphi = np.empty(m)
+    root_lam = math.sqrt(lam)
+    for i in range(samples.shape[0]):
+        _row(k0 + i, ratio, nh, offset, h)
+        a = samples[i]
+        e = a - _dot(h, x)
+        for j in range(m):  # phi = S' h
+            v = 0.0
+            for r in range(m):
+                v += S[r, j] * h[r]
+            phi[j] = v
+        alpha = lam + _dot(phi, phi)
+        for r in range(m):  # S phi
+            v = 0.0
+            for j in range(m):
+                v += S[r, j] * phi[j]
+            sphi[r] = v
+        for r in range(m):
+            x[r] += sphi[r] * (e / alpha)
+        beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
+        for r in range(m):
+            br = beta_p * sphi[r]
+            for j in range(m):
+                S[r, j] = (S[r, j] - br * phi[j]) / root_lam
+        _record(i, x, e, stats, beta, a, hist_w, hist_e)
+
+
+@njit(cache=True)
+def nlms_run(samples, k0, ratio, nh, offset, x, mu, eps, stats, beta, hist_w, hist_e):
+    """Normalised LMS: x <- x + mu e h / (eps + h'h)."""
+    m = x.shape[0]
+    h = np.empty(m)
+    for i in range(samples.shape[0]):
+        _row(k0 + i, ratio, nh, offset, h)
+        a = samples[i]
+        e = a - _dot(h, x)
+        g = mu * e / (eps + _dot(h, h))
+        for j in range(m):
+            x[j] += g * h[j]
+        _record(i, x, e, stats, beta, a, hist_w, hist_e)
+
+
+@njit(cache=True)
+def kalman_run(samples, k0, ratio, nh, offset, x, P, q, r, stats, beta, hist_w, hist_e):
+    """Kalman filter on a random-walk weight state: x(k) = x(k-1) + w, a(k) = h'x + v.
+
+    Var(w) = q I, Var(v) = r. The covariance is re-symmetrised after every update.
+    """
+    m = x.shape[0]
+    h = np.empty(m)
+    ph = np.empty(m)
+    for i in range(samples.shape[0]):
+        _row(k0 + i, ratio, nh, offset, h)
+        for j in range(m):  # time update: P <- P + q I
+            P[j, j] += q
+        a = samples[i]
+        e = a - _dot(h, x)
+        for j in range(m):
+            v = 0.0
+            for c in range(m):
+                v += P[j, c] * h[c]
+            ph[j] = v
+        s = _dot(h, ph) + r
+        for j in range(m):
+            x[j] += ph[j] * (e / s)
+        for j in range(m):  # P <- P - (P h)(P h)' / s, kept symmetric
+            for c in range(j, m):
+                v = P[j, c] - ph[j] * ph[c] / s
+                P[j, c] = v
+                P[c, j] = v
+        _record(i, x, e, stats, beta, a, hist_w, hist_e)
+
+
+@njit(cache=True, inline="always")
+def _adapt_rates(j, tried, taken, rates, steps, rate_memory, target, gain):
+    if tried > 0.0:
+        rates[j] = rate_memory * rates[j] + (1.0 - rate_memory) * (taken / tried)
+        steps[j] = max(adapt_step(steps[j], rates[j], target, gain, 2.0), 1e-12)
+
+
+@njit(cache=True)
+def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, innovation_moves, theta, target,
+                    gain, steps, rates, rate_memory, rng, stats, beta, hist_w, hist_e, counters):
+    """The paper's SA online, in whitened coordinates z with x = x* + S (z - z*), S S' = G^-1.
+
+    The objective J_k(x) = sum_i lam^(k-i) e_i(x)^2 + lam^k x'x / prior is kept up to
+    date without forming G (which is too ill-conditioned in the first fraction of a
+    period): S by the Potter update, the whitened gradient r = S'(G x - b) = z - z*
+    and the energy J_k(x) by the exact recursions
+
+        r <- sqrt(lam) (r - beta_p phi (phi'r)) - e phi / sqrt(alpha),
+        J <- lam J + e^2,
+
+    with phi = S'h, alpha = lam + phi'phi, e = a - h'x. In z the energy is isotropic,
+    J = J_min + |r|^2, so a move z_j += d changes it by d (2 r_j + d), exactly.
+    After each sample: ``innovation_moves`` random steps along phi (the direction the
+    sample moved the optimum), then ``moves`` coordinate steps in z, each accepted by
+    Metropolis at T = theta J_min / (n_eff - m), a fraction of the noise variance.
+    ``state`` holds (J, n_eff); ``counters`` accumulates (moves, accepted).
+    """
+    m = x.shape[0]
+    h = np.empty(m)
+    phi = np.empty(m)
+    sphi = np.empty(m)
+    root_lam = math.sqrt(lam)
+    for i in range(samples.shape[0]):
+        _row(k0 + i, ratio, nh, offset, h)
+        a = samples[i]
+        e = a - _dot(h, x)
+        for j in range(m):  # phi = S'h
+            v = 0.0
+            for q in range(m):
+                v += S[q, j] * h[q]
+            phi[j] = v
+        alpha = lam + _dot(phi, phi)
+        for q in range(m):
+            v = 0.0
+            for j in range(m):
+                v += S[q, j] * phi[j]
+            sphi[q] = v
+        beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
+        phir = _dot(phi, r)
+        for j in range(m):
+            r[j] = root_lam * (r[j] - beta_p * phi[j] * phir) - e * phi[j] / math.sqrt(alpha)
+        for q in range(m):
+            bq = beta_p * sphi[q]
+            for j in range(m):
+                S[q, j] = (S[q, j] - bq * phi[j]) / root_lam
+        state[0] = lam * state[0] + e * e  # J_k at the current x
+        state[1] = lam * state[1] + 1.0  # n_eff
+        excess = _dot(r, r)
+        dof = state[1] - m
+        noise = max(state[0] - excess, 0.0) / dof if dof > 1.0 else 0.0
+        temperature = theta * noise
+        length = math.sqrt(excess / m + temperature)
+        accepted = 0
+        # Innovation moves along v = phi / |phi|; x moves along S_new v = S_old phi / (|phi| sqrt(alpha)).
+        norm = math.sqrt(_dot(phi, phi))
+        tried_v = 0.0
+        taken_v = 0.0
+        if norm > 0.0:
+            rv = _dot(r, phi) / norm  # the component of r along v
+            for t in range(innovation_moves):
+                step = steps[m] * length * (2.0 * rng_uniform(rng) - 1.0)
+                df = step * (2.0 * rv + step)
+                tried_v += 1.0
+                if metropolis(df, temperature, rng):
+                    scale = step / (norm * math.sqrt(alpha))
+                    for q in range(m):
+                        x[q] += scale * sphi[q]
+                        r[q] += step * phi[q] / norm
+                    rv += step
+                    state[0] += df
+                    taken_v += 1.0
+        _adapt_rates(m, tried_v, taken_v, rates, steps, rate_memory, target, gain)
+        for t in range(moves):
+            j = t % m
+            step = steps[j] * length * (2.0 * rng_uniform(rng) - 1.0)
+            df = step * (2.0 * r[j] + step)
+            if metropolis(df, temperature, rng):
+                for q in range(m):
+                    x[q] += step * S[q, j]
+                r[j] += step
+                state[0] += df
+                accepted += 1
+                rates[j] = rate_memory * rates[j] + (1.0 - rate_memory)
+            else:
+                rates[j] = rate_memory * rates[j]
+            steps[j] = max(adapt_step(steps[j], rates[j], target, gain / max(moves // m, 1), 2.0), 1e-12)
+        counters[0] += moves + int(tried_v)
+        counters[1] += accepted + int(taken_v)
+        _record(i, x, e, stats, beta, a, hist_w, hist_e)
+
+
+@njit(cache=True)
+def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves, theta, target, gain, steps, rates,
+                      rate_memory, rng, stats, beta, hist_w, hist_e, counters):
+    """The paper's SA online with moves in the weight coordinates, as the batch annealer.
+
+    J_k = c - 2 b'x + x'G x with G <- lam G + h h', b <- lam b + a h (G starts at the
+    prior's I / prior); a move x_j += d changes it by d (2 d_j + G_jj d) with d = G x - b.
+    Metropolis at T = theta J_min / (n_eff - m) with J_min estimated as
+    J(x) - sum_j d_j^2 / G_jj. ``state`` holds (c, n_eff).
+    """
+    m = x.shape[0]
+    h = np.empty(m)
+    d = np.empty(m)
+    for i in range(samples.shape[0]):
+        _row(k0 + i, ratio, nh, offset, h)
+        a = samples[i]
+        e = a - _dot(h, x)
+        state[0] = lam * state[0] + a * a
+        state[1] = lam * state[1] + 1.0
+        for p in range(m):
+            b[p] = lam * b[p] + a * h[p]
+            for c in range(p, m):
+                v = lam * G[p, c] + h[p] * h[c]
+                G[p, c] = v
+                G[c, p] = v
+        for p in range(m):
+            v = -b[p]
+            for c in range(m):
+                v += G[p, c] * x[c]
+            d[p] = v
+        energy = state[0] - _dot(b, x) + _dot(x, d)
+        excess = 0.0
+        for j in range(m):
+            excess += d[j] * d[j] / G[j, j]
+        dof = state[1] - m
+        noise = max(energy - excess, 0.0) / dof if dof > 1.0 else 0.0
+        temperature = theta * noise
+        length = math.sqrt(excess / m + temperature)
+        accepted = 0
+        for t in range(moves):
+            j = t % m
+            step = steps[j] * length / math.sqrt(G[j, j]) * (2.0 * rng_uniform(rng) - 1.0)
+            df = step * (2.0 * d[j] + G[j, j] * step)
+            if metropolis(df, temperature, rng):
+                x[j] += step
+                for q in range(m):
+                    d[q] += step * G[q, j]
+                accepted += 1
+                rates[j] = rate_memory * rates[j] + (1.0 - rate_memory)
+            else:
+                rates[j] = rate_memory * rates[j]
+            steps[j] = max(adapt_step(steps[j], rates[j], target, gain / max(moves // m, 1), 2.0), 1e-12)
+        counters[0] += moves
+        counters[1] += accepted
+        _record(i, x, e, stats, beta, a, hist_w, hist_e)

@@ -1,0 +1,126 @@
+"""The streaming protocol every tracker follows, and the shared loop around its kernel."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _validate
+from ..errors import InvalidParameterError, InvalidSignalError
+from ..harmonics import HarmonicEstimate
+
+_NO_HISTORY = np.empty((0, 1))
+_NO_ERRORS = np.empty(0)
+
+
+def forgetting_factor(value, name: str = "forgetting") -> float:
+    """A forgetting factor in (0, 1]."""
+    value = _validate.positive_float(value, name)
+    if value > 1.0:
+        raise InvalidParameterError(f"{name}={value} is out of range; a forgetting factor must be in (0, 1]")
+    return value
+
+
+class Tracker:
+    """Base of the trackers: one update per sample, memory independent of the samples seen.
+
+    Subclasses set ``name``, hold their state in numpy arrays and implement
+    ``_run(block, history, errors)``, which calls their compiled kernel.
+    ``update(samples)`` takes one sample or a block; the result is the same as
+    feeding the samples one by one.
+    """
+
+    name = ""
+    stochastic = False
+
+    def __init__(self, *, fs, f0, harmonics=6, offset=True):
+        self.fs = _validate.positive_float(fs, "fs", "Hz")
+        self.f0 = _validate.positive_float(f0, "f0", "Hz")
+        self.harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
+        if not isinstance(offset, (bool, np.bool_)):
+            raise InvalidParameterError(f"offset={offset!r} must be True or False")
+        self.offset = bool(offset)
+        if self.harmonics * self.f0 >= self.fs / 2.0:
+            raise InvalidParameterError(
+                f"f0={self.f0:g} Hz puts harmonic {self.harmonics} at {self.harmonics * self.f0:g} Hz, at or "
+                f"above Nyquist ({self.fs / 2:g} Hz)"
+            )
+        self.unknowns = 2 * self.harmonics + int(self.offset)
+        self._x = np.zeros(self.unknowns)
+        self._k = 0
+        self._stats = np.zeros(4)  # exponentially weighted: count, e^2, a, a^2
+
+    # --- the protocol -------------------------------------------------------------
+    @property
+    def n_samples(self) -> int:
+        """Samples seen so far."""
+        return self._k
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Current weight vector of eq. (9) (a copy; the offset is not part of it)."""
+        return self._x[: 2 * self.harmonics].copy()
+
+    @property
+    def ratio(self) -> float:
+        return self.f0 / self.fs
+
+    @property
+    def statistics_memory(self) -> float:
+        """Factor of the running RMS values of the estimate (the forgetting factor, or 0.999)."""
+        return 0.999
+
+    def update(self, samples) -> HarmonicEstimate:
+        """Feed one sample or a block of samples; returns the current estimate.
+
+        A block with a NaN or Inf is rejected whole and the state is left untouched.
+        """
+        block = self._block(samples)
+        if block.size:
+            self._run(block, _NO_HISTORY, _NO_ERRORS)
+            self._k += block.size
+        return self.estimate
+
+    def run(self, samples) -> tuple[np.ndarray, np.ndarray]:
+        """Feed a block and return its history: weights incl. offset (n, m) and a-priori errors (n,)."""
+        block = self._block(samples)
+        history = np.empty((block.size, self.unknowns))
+        errors = np.empty(block.size)
+        if block.size:
+            self._run(block, history, errors)
+            self._k += block.size
+        return history, errors
+
+    @property
+    def estimate(self) -> HarmonicEstimate:
+        """The current estimate; residual and total RMS are running (exponentially weighted)."""
+        count, e2, s1, s2 = self._stats
+        offset = float(self._x[-1]) if self.offset else 0.0
+        residual = math.sqrt(e2 / count) if count > 0 else math.nan
+        total = math.sqrt(max(s2 / count - 2 * offset * s1 / count + offset**2, 0.0)) if count > 0 else math.nan
+        return HarmonicEstimate(
+            weights=self._x[: 2 * self.harmonics], f0=self.f0, fs=self.fs, n_samples=self._k, offset=offset,
+            residual_rms=residual, total_rms=total, method=self.name, seed=getattr(self, "seed", None),
+        )
+
+    # --- helpers ---------------------------------------------------------------------
+    @staticmethod
+    def _block(samples) -> np.ndarray:
+        block = np.atleast_1d(np.asarray(samples, dtype=np.float64) if not isinstance(samples, str) else samples)
+        if block.dtype.kind not in "fiu":
+            raise InvalidSignalError(f"samples of dtype {block.dtype} cannot be tracked; they must be real numbers")
+        if block.ndim != 1:
+            raise InvalidSignalError(f"samples have shape {block.shape}; give one sample or a 1-D block")
+        block = np.ascontiguousarray(block, dtype=np.float64)
+        bad = ~np.isfinite(block)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise InvalidSignalError(
+                f"block rejected: sample {k} of the block is {block[k]}; all samples must be finite "
+                "(the tracker's state is unchanged)"
+            )
+        return block
+
+    def _run(self, block, history, errors):  # pragma: no cover - abstract
+        raise NotImplementedError

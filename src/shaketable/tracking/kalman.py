@@ -1,0 +1,42 @@
+"""``kalman``: a Kalman filter whose state is the weight vector, as a random walk."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import _validate
+from ._base import Tracker
+
+
+class KalmanTracker(Tracker):
+    """x(k) = x(k-1) + w(k), a(k) = h(k)'x(k) + v(k); follows slowly drifting amplitudes.
+
+    Parameters
+    ----------
+    q : float
+        Variance of each weight's random-walk step per sample, relative to ``r``.
+    r : float
+        Measurement-noise variance (signal units^2); only q / r and prior / r matter for
+        the weights.
+    prior : float
+        Initial covariance P(0) = prior * I, in the units of ``r``.
+    """
+
+    name = "kalman"
+
+    def __init__(self, *, fs, f0, harmonics=6, offset=True, q=1e-6, r=1.0, prior=1e6):
+        super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
+        self.r = _validate.positive_float(r, "r")
+        self.q = _validate.positive_float(q, "q") if q != 0 else 0.0
+        self.prior = _validate.positive_float(prior, "prior")
+        self._P = np.eye(self.unknowns) * (self.prior * self.r)
+
+    @property
+    def covariance(self) -> np.ndarray:
+        return self._P.copy()
+
+    def _run(self, block, history, errors):
+        from .._kernels import trackers
+
+        trackers.kalman_run(block, self._k, self.ratio, self.harmonics, self.offset, self._x, self._P,
+                            self.q * self.r, self.r, self._stats, self.statistics_memory, history, errors)

@@ -1,0 +1,106 @@
+"""``sa``: the paper's simulated annealing, online.
+
+After every sample the objective J_k(x) = sum_i forgetting^(k-i) (a_i - h_i'x)^2,
+plus the same prior as ``rls``, is brought up to date recursively as the quadratic
+form c - 2 b'x + x'Gx, and annealed for a fixed budget of neighbour evaluations,
+warm-started from the previous estimate. Exponential forgetting (not a sliding
+window) keeps the update O(m^2) per sample with no sample buffer.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import _validate
+from ..errors import InvalidParameterError
+from ._base import Tracker, forgetting_factor
+
+
+class SATracker(Tracker):
+    """Simulated annealing on the exponentially weighted objective, a fixed budget per sample.
+
+    Parameters
+    ----------
+    forgetting : float
+        Forgetting factor in (0, 1].
+    prior : float
+        Prior covariance, as for ``rls``: J includes forgetting^k x'x / prior.
+    moves : int or None
+        Neighbour evaluations per sample; default ``2 m`` (two passes over the coordinates).
+    proposal : {"whitened", "coordinate"}
+        ``"coordinate"`` moves one weight at a time, as the batch annealer; ``"whitened"``
+        moves along the columns of a square root of G^-1 (updated like the RLS
+        covariance), where the energy is isotropic, which is what lets the chain keep up
+        in the first, ill-conditioned fraction of a period.
+    theta : float
+        Temperature as a fraction of the current mean squared error J_k(x) / n_eff.
+    target_acceptance, step_gain, rate_memory : float
+        Step adaptation: towards this acceptance rate, with this gain, on acceptance rates
+        averaged with this memory.
+    seed : None, int or numpy.random.Generator
+        The same seed gives the same bits.
+    """
+
+    name = "sa"
+    stochastic = True
+
+    def __init__(self, *, fs, f0, harmonics=6, offset=True, forgetting=0.999, prior=1e10, moves=None,
+                 proposal="whitened", innovation_moves=32, theta=0.1, target_acceptance=0.3, step_gain=1.0,
+                 rate_memory=0.5, seed=None):
+        super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
+        from .._kernels.annealing import rng_state
+
+        self.forgetting = forgetting_factor(forgetting)
+        self.prior = _validate.positive_float(prior, "prior")
+        self.moves = self.unknowns if moves is None else _validate.integer(moves, "moves", minimum=0)
+        if proposal not in ("whitened", "coordinate"):
+            raise InvalidParameterError(f"proposal={proposal!r} is not known; use 'whitened' or 'coordinate'")
+        self.proposal = proposal
+        self.innovation_moves = _validate.integer(innovation_moves, "innovation_moves", minimum=0)
+        self.theta = _validate.positive_float(theta, "theta")
+        self.target_acceptance = _validate.positive_float(target_acceptance, "target_acceptance")
+        if self.target_acceptance >= 1:
+            raise InvalidParameterError(f"target_acceptance={target_acceptance} must be in (0, 1)")
+        self.step_gain = _validate.positive_float(step_gain, "step_gain")
+        self.rate_memory = float(rate_memory)
+        if not 0.0 <= self.rate_memory < 1.0:
+            raise InvalidParameterError(f"rate_memory={rate_memory} must be in [0, 1)")
+        self.seed = _validate.seed_value(seed)
+        m = self.unknowns
+        if proposal == "whitened":
+            self._S = np.eye(m) * math.sqrt(self.prior)  # S S' = G^-1; G starts at the prior I / prior
+            self._r = np.zeros(m)  # whitened gradient S'(G x - b); zero at x = 0 with b = 0
+        else:
+            self._G = np.eye(m) / self.prior
+            self._b = np.zeros(m)
+        self._state = np.zeros(2)  # (J or c, n_eff)
+        # Step factors on the length scale sqrt(|r|^2 / m + T), adapted per coordinate.
+        self._steps = np.ones(m + 1)  # the last one is for the innovation moves
+        self._rates = np.full(m + 1, self.target_acceptance)
+        self._rng = rng_state(np.uint64(self.seed))
+        self._counters = np.zeros(2, dtype=np.int64)
+
+    @property
+    def statistics_memory(self) -> float:
+        return self.forgetting
+
+    @property
+    def moves_made(self) -> tuple[int, int]:
+        """(neighbour evaluations, accepted moves) so far."""
+        return int(self._counters[0]), int(self._counters[1])
+
+    def _run(self, block, history, errors):
+        from .._kernels import trackers
+
+        common = (block, self._k, self.ratio, self.harmonics, self.offset, self._x)
+        tail = (self._rng, self._stats, self.statistics_memory, history, errors, self._counters)
+        if self.proposal == "whitened":
+            trackers.sa_whitened_run(*common, self._S, self._r, self._state, self.forgetting, self.moves,
+                                     self.innovation_moves, self.theta, self.target_acceptance, self.step_gain,
+                                     self._steps, self._rates, self.rate_memory, *tail)
+        else:
+            trackers.sa_coordinate_run(*common, self._G, self._b, self._state, self.forgetting, self.moves,
+                                       self.theta, self.target_acceptance, self.step_gain, self._steps, self._rates,
+                                       self.rate_memory, *tail)
