@@ -63,6 +63,26 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
     est.set_defaults(handler=_cmd_estimate)
 
+    trk = commands.add_parser(
+        "track",
+        help="follow the harmonics sample by sample (online trackers)",
+        description="Run an online tracker over a recording; convergence is measured against the batch "
+                    "least-squares estimate of the whole record (TVE within 1 %%).",
+    )
+    _add_track_arguments(trk)
+    trk.add_argument("--method", default="sa", metavar="NAME", help="tracker: sa (default), rls, nlms or kalman")
+    trk.add_argument("--forgetting", type=float, metavar="F", help="forgetting factor in (0, 1] (sa, rls)")
+    trk.set_defaults(handler=_cmd_track)
+
+    cmp_ = commands.add_parser(
+        "compare",
+        help="trackers side by side: convergence time and cost per sample",
+        description="Run several trackers over one recording, as the paper's Figures 11-12.",
+    )
+    _add_track_arguments(cmp_)
+    cmp_.add_argument("--methods", default="sa,rls,nlms,kalman", metavar="LIST", help="comma-separated trackers")
+    cmp_.set_defaults(handler=_cmd_compare)
+
     gen = commands.add_parser(
         "generate",
         help="write a test signal (the paper's, or any harmonic set) to a file",
@@ -86,14 +106,39 @@ def _build_parser() -> argparse.ArgumentParser:
     rep = commands.add_parser(
         "reproduce",
         help="reproduce a table of the paper",
-        description="Reproduce the paper's Table 2 (simulation) or Table 3 (THD of the experiment).",
+        description="Reproduce the paper's Table 2 (simulation), Table 3 (THD of the experiment) or "
+                    "Figures 6-8 and 11-13 (tracking over time).",
     )
-    rep.add_argument("table", choices=("table2", "table3"), help="which table")
+    rep.add_argument("table", choices=("table2", "table3", "figures"), help="which table (or the figures)")
+    rep.add_argument("--out", default="build/figures", metavar="DIR", help="figures: output folder (default build/figures)")
     rep.add_argument("--method", default="sa", metavar="NAME", help="estimator for table2 (default sa)")
     rep.add_argument("--seed", type=int, default=0, metavar="S", help="seed for table2 (default 0)")
     rep.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     rep.set_defaults(handler=_cmd_reproduce)
     return parser
+
+
+def _add_track_arguments(p) -> None:
+    p.add_argument("input", metavar="INPUT", help="CSV file (header row; 'time'/'t' column) or .npy file")
+    p.add_argument("--f0", type=float, required=True, metavar="HZ", help="fundamental frequency [Hz]")
+    p.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
+    p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    p.add_argument("--column", metavar="NAME|INDEX", help="signal column (default: first non-time column)")
+    p.add_argument("--seed", type=int, metavar="S", help="seed of the sa tracker")
+    p.add_argument("--no-offset", dest="offset", action="store_false", help="do not track an offset (DC) term")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--plot", metavar="FILE.png", help="write amplitudes, phases, TVE and error against time")
+
+
+def _tracker_options(method: str, args) -> dict:
+    options = {"offset": args.offset}
+    if method == "sa" and args.seed is not None:
+        options["seed"] = args.seed
+    if getattr(args, "forgetting", None) is not None:
+        if method not in ("sa", "rls"):
+            raise _UsageError(f"shaketable track: --forgetting applies to sa and rls, not {method}")
+        options["forgetting"] = args.forgetting
+    return options
 
 
 def _f0_value(text: str):
@@ -169,6 +214,59 @@ def _cmd_estimate(args) -> int:
         print(_estimate_table(est, f"{channel.source}, column '{channel.name}'{where}"))
     for warning in est.warnings:
         print(f"shaketable: warning: {warning}", file=sys.stderr)
+    return 0
+
+
+def _cmd_track(args) -> int:
+    from .io import read_signal
+    from .tracking import track
+
+    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    tr = track(channel.values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
+               **_tracker_options(args.method, args))
+    if args.plot:
+        tr.plot(path=args.plot)
+    if args.json:
+        _print_json(tr.to_dict())
+        return 0
+    tc = tr.convergence_time
+    print(f"record        {channel.source}, column '{channel.name}': {channel.n_samples} samples at {channel.fs:g} Hz")
+    print(f"tracker       {tr.method}   {tr.per_sample_us:.3f} us per sample")
+    print(f"convergence   {'never (TVE stays above 1 %)' if tc is None else f'{tc:.4f} s'}   (TVE <= 1 % against batch LS)")
+    if tc is not None:
+        print(f"worst amplitude error at convergence  {tr.amplitude_error_at_convergence:.4g}")
+    print()
+    print(_estimate_table(tr.final, f"{channel.source} (final estimate)"))
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from .io import read_signal
+    from .tracking import TRACKERS, track
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    unknown = [m for m in methods if m not in TRACKERS]
+    if not methods or unknown:
+        raise _UsageError(f"shaketable compare: unknown tracker(s) {', '.join(unknown) or '(none given)'}; "
+                          f"choose from {', '.join(sorted(TRACKERS))}")
+    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    tracks = [track(channel.values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
+                    **_tracker_options(m, args)) for m in methods]
+    if args.plot:
+        from .plotting import track_figure
+
+        track_figure(tracks, path=args.plot)
+    if args.json:
+        _print_json({"tracks": [tr.to_dict() for tr in tracks]})
+        return 0
+    print(f"record  {channel.source}, column '{channel.name}': {channel.n_samples} samples at {channel.fs:g} Hz")
+    print()
+    print(f"{'method':>8}  {'convergence [s]':>15}  {'amp. error':>10}  {'us/sample':>9}  {'final THD':>9}")
+    for tr in tracks:
+        tc = tr.convergence_time
+        err = tr.amplitude_error_at_convergence
+        print(f"{tr.method:>8}  {'never' if tc is None else f'{tc:.4f}':>15}  {'-' if err is None else f'{err:.3g}':>10}  "
+              f"{tr.per_sample_us:>9.3f}  {_percent(tr.final.thd):>9}")
     return 0
 
 
@@ -250,6 +348,16 @@ def _table3_text(result) -> str:
 def _cmd_reproduce(args) -> int:
     from . import reproduce
 
+    if args.table == "figures":
+        result = reproduce.figures(args.out, seed=args.seed)
+        if args.json:
+            _print_json(result)
+        else:
+            for name, path in result["files"].items():
+                print(f"{name:6s} {path}")
+            for name, tc in result["convergence_time"].items():
+                print(f"convergence {name:14s} {'never' if tc is None else f'{tc:.3f} s'} (TVE <= 1 %)")
+        return 0
     if args.table == "table2":
         result = reproduce.table2(method=args.method, seed=args.seed)
         text = _table2_text

@@ -8,7 +8,7 @@ import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["plot_estimate", "estimate_figure", "save_estimate_figure"]
+__all__ = ["plot_estimate", "estimate_figure", "save_estimate_figure", "track_figure", "track_panel", "single_panel_figure"]
 
 
 def _spectrum(signal: np.ndarray, fs: float):
@@ -73,10 +73,13 @@ def estimate_figure(estimate, signal=None):
 
 def save_estimate_figure(estimate, signal, path) -> Path:
     """Write :func:`estimate_figure` to ``path`` (format from the extension)."""
+    return _save(estimate_figure(estimate, signal), path)
+
+
+def _save(fig, path):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     path = Path(path)
-    fig = estimate_figure(estimate, signal)
     FigureCanvasAgg(fig)
     fmt = path.suffix.lstrip(".").lower()
     supported = fig.canvas.get_supported_filetypes()
@@ -85,3 +88,67 @@ def save_estimate_figure(estimate, signal, path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
+
+
+def track_panel(ax, tracks, quantity, *, given=None, orders=None):
+    """Draw one quantity of one or more tracks against time on ``ax``.
+
+    ``quantity`` is ``"amplitudes"``, ``"phases"``, ``"error"``, ``"tve"`` or ``"harmonics"``;
+    ``given`` draws reference values (amplitudes or phases) as dashed lines.
+    """
+    styles = ["-", "--", ":", "-."]
+    for i, tr in enumerate(tracks):
+        ls = styles[i % len(styles)]
+        label = tr.method
+        if quantity in ("amplitudes", "phases"):
+            values = tr.amplitudes if quantity == "amplitudes" else tr.phases
+            for n in range(values.shape[1]) if orders is None else [o - 1 for o in orders]:
+                ax.plot(tr.t, values[:, n], ls, color=f"C{n}", lw=1.1, label=f"{label} n={n + 1}" if len(tracks) > 1 else f"n={n + 1}")
+            ax.set_ylabel("amplitude" if quantity == "amplitudes" else "phase [rad]")
+        elif quantity == "error":
+            ax.plot(tr.t, tr.error, ls, lw=0.9, label=label)
+            ax.set_ylabel("error e(k) = a(k) - a_hat(k)")
+        elif quantity == "tve":
+            ax.semilogy(tr.t, np.maximum(tr.tve, 1e-16), ls, lw=1.0, label=label)
+            ax.axhline(0.01, color="0.5", lw=0.8)
+            ax.set_ylabel("total vector error")
+        elif quantity == "harmonics":
+            for n in range(1, tr.weights.shape[1] // 2 + 1):
+                ax.plot(tr.t, tr.harmonic(n), lw=0.9, label=f"n={n}")
+            ax.set_ylabel("harmonic (eq. 13)")
+        else:
+            raise InvalidParameterError(f"quantity={quantity!r} is not one of amplitudes, phases, error, tve, harmonics")
+    if given is not None:
+        for n, value in enumerate(given):
+            ax.axhline(value, color=f"C{n}", lw=0.7, ls=(0, (2, 3)), alpha=0.8)
+    ax.set_xlabel("time [s]")
+    ax.legend(loc="upper right", fontsize="x-small", ncol=2)
+    return ax
+
+
+def track_figure(tracks, *, path=None):
+    """Amplitudes, phases, TVE and error of one or more tracks; written to ``path`` if given."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 10.0), constrained_layout=True)
+    axes = fig.subplots(4, 1, sharex=True)
+    for ax, quantity in zip(axes, ("amplitudes", "phases", "tve", "error")):
+        track_panel(ax, tracks, quantity)
+    names = ", ".join(
+        f"{tr.method}: {'n/a' if tr.convergence_time is None else f'{tr.convergence_time:.3f} s'}" for tr in tracks
+    )
+    axes[0].set_title(f"convergence (TVE <= 1 %): {names}")
+    if path is not None:
+        _save(fig, path)
+    return fig
+
+
+def single_panel_figure(tracks, quantity, path, *, title, given=None):
+    """One quantity against time, as one of the paper's figures."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.0, 4.5), constrained_layout=True)
+    ax = fig.subplots()
+    track_panel(ax, tracks, quantity, given=given)
+    ax.set_title(title)
+    return _save(fig, path)

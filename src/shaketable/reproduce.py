@@ -111,3 +111,52 @@ class Table3:
 def table3() -> Table3:
     """THD (eq. 14) of the paper's Table 3 amplitudes."""
     return Table3()
+
+
+# The distorted response of Figures 11-13: the paper's measured amplitudes (Table 3)
+# with phases of our choosing (the paper prints none), an offset and 40 dB of noise.
+FIGURE_RESPONSE_PHASES = (-0.12, 0.9, -2.1, 0.4, 2.6, -1.3)
+
+
+def figures(out_dir, *, seed=0) -> dict:
+    """Figures 6-8 (SA on the section-5 signal) and 11-13 (SA against RLS on a distorted response).
+
+    Writes ``fig6.png`` ... ``fig13.png`` to ``out_dir``; returns the paths and the
+    convergence times (TVE within 1 %) of the tracks drawn.
+    """
+    from pathlib import Path
+
+    from .harmonics import amplitude_phase_to_weights
+    from .plotting import single_panel_figure
+    from .signals import harmonic_signal
+    from .tracking import track
+
+    out = Path(out_dir)
+    fs, f0 = paper.TABLE2_FS, paper.TABLE2_F0
+    _, a = paper_signal(duration=1.0)
+    truth = amplitude_phase_to_weights(paper.TABLE2_AMPLITUDES, paper.TABLE2_PHASES)
+    sim = track(a, fs, f0=f0, method="sa", offset=False, reference=truth, seed=seed)
+    paths = {
+        "fig6": single_panel_figure([sim], "amplitudes", out / "fig6.png", given=paper.TABLE2_AMPLITUDES,
+                                    title="Figure 6: estimated amplitudes (SA, section-5 signal)"),
+        "fig7": single_panel_figure([sim], "phases", out / "fig7.png", given=paper.TABLE2_PHASES,
+                                    title="Figure 7: estimated phases (SA, section-5 signal)"),
+        "fig8": single_panel_figure([sim], "error", out / "fig8.png",
+                                    title="Figure 8: estimation error e(k) (SA, section-5 signal)"),
+    }
+    _, response = harmonic_signal(paper.TABLE3_AMPLITUDES, FIGURE_RESPONSE_PHASES, f0=paper.TABLE3_F0, fs=fs,
+                                  duration=2.0, offset=0.05, snr_db=40.0, seed=seed)
+    sa = track(response, fs, f0=paper.TABLE3_F0, method="sa", seed=seed)
+    rls = track(response, fs, f0=paper.TABLE3_F0, method="rls")
+    paths["fig11"] = single_panel_figure([sa, rls], "amplitudes", out / "fig11.png",
+                                         title="Figure 11: amplitudes, SA (solid) against RLS (dashed)")
+    paths["fig12"] = single_panel_figure([sa, rls], "phases", out / "fig12.png",
+                                         title="Figure 12: phases, SA (solid) against RLS (dashed)")
+    paths["fig13"] = single_panel_figure([sa], "harmonics", out / "fig13.png",
+                                         title="Figure 13: each harmonic extracted over time (SA)")
+    return {
+        "files": {name: str(p) for name, p in paths.items()},
+        "convergence_time": {"sa_simulation": sim.convergence_time, "sa_response": sa.convergence_time,
+                             "rls_response": rls.convergence_time},
+        "seed": seed,
+    }
