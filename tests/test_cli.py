@@ -148,6 +148,11 @@ BAD_CASES = {
 }
 
 
+def _directory(d, name):
+    (d / name).mkdir()
+    return str(d / name)
+
+
 def _ramp(d):
     return _bad(d, "a.csv", "t,a\n" + "".join(f"{k / 100},{k % 7}\n" for k in range(99)))
 
@@ -211,6 +216,16 @@ def _noise(d):
 
 
 BAD_CASES.update({
+    "harmonics too many": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--harmonics", "9" * 400], "harmonics"),
+    "huge csv cell": (lambda d: ["estimate", _bad(d, "h.csv", "time,accel\n0," + "1" * 200_000 + "\n0.001,1\n"),
+                                 "--f0", "1"], "not a readable CSV"),
+    "duplicate header": (lambda d: ["estimate", _bad(d, "dup.csv", "t,a,a\n0,1,1\n1,2,2\n"), "--f0", "1"],
+                         "more than once"),
+    "generate into a directory": (lambda d: ["generate", _directory(d, "isdir.csv"), "--duration", "0.1"], "directory"),
+    "generate negative seed": (lambda d: ["generate", str(d / "g.csv"), "--snr", "20", "--seed", "-1"], "seed"),
+    "generate overflow": (lambda d: ["generate", str(d / "g.csv"), "--offset", "1e308", "--trend", "1e308"],
+                          "overflow"),
+    "generate too long": (lambda d: ["generate", str(d / "g.csv"), "--fs", "1e9", "--duration", "1"], "at most"),
     "auto on pure noise": (lambda d: ["estimate", _noise(d), "--fs", "1000", "--f0", "auto"],
                            "no fundamental found in the searched band"),
     "auto on a constant": (lambda d: ["estimate", _bad(d, "c.csv", "a\n" + "3\n" * 500), "--fs", "1000", "--f0", "auto"],
@@ -239,3 +254,19 @@ def test_bad_input_is_one_line_on_stderr_and_exit_2(capsys, tmp_path, case):
     assert len(lines) == 1, err
     assert expected in lines[0]
     assert "Traceback" not in err
+
+
+def test_unwritable_plot_is_one_line_and_exit_2(capsys, record):
+    code, out, err = run(capsys, "estimate", str(record), "--f0", "5", "--method", "ls", "--plot", "/proc/no/such/x.png")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "order" in out  # the result was printed before the figure failed
+
+
+def test_generate_keeps_full_precision(capsys, tmp_path):
+    p = tmp_path / "p.csv"
+    assert main(["generate", str(p), "--offset", "1e6", "--amplitudes", "0.001", "0.0001", "--phases", "0.3", "1.0"]) == 0
+    capsys.readouterr()
+    code, out, _ = run(capsys, "estimate", str(p), "--f0", "5", "--harmonics", "2", "--method", "ls", "--json")
+    d = json.loads(out)
+    assert d["harmonics"][1]["phase"] == pytest.approx(1.0, abs=1e-5)
+    assert d["harmonics"][0]["amplitude"] == pytest.approx(1e-3, rel=1e-6)

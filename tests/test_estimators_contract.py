@@ -145,3 +145,11 @@ def test_ls_warns_when_rank_deficient():
     a = np.ones(20)
     est = estimate(a, 100.0, f0=0.001, harmonics=6, method="ls")
     assert any("rank" in w for w in est.warnings)
+
+
+def test_short_ill_conditioned_records_are_flagged():
+    _, a = harmonic_signal([4, 0.4, 0.3, 0.2, 0.1, 0.05], [0] * 6, f0=5.0, fs=FS, duration=0.05, noise_rms=1e-3, seed=0)
+    ls = estimate(a, FS, f0=5.0, method="ls")
+    assert any("ill-conditioned" in w for w in ls.warnings)
+    for method in available_methods():
+        assert any("only 0.25 periods" in w for w in estimate(a, FS, f0=5.0, method=method, seed=0).warnings)

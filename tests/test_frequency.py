@@ -166,3 +166,18 @@ def test_find_f0_reports_the_search():
     assert found.band == pytest.approx((4.5, 5.5))
     assert found.source == "refined" and found.evaluations > 10
     assert found.initial == pytest.approx(5.05, abs=0.05)
+
+
+def test_missing_fundamental_is_flagged():
+    _, a = harmonic_signal([0, 1, 1, 1], [0] * 4, f0=5.0, fs=FS, duration=1.0)
+    est = estimate(a, FS, f0="auto", harmonics=4, seed=0)
+    assert any("residual still holds a tone" in w for w in est.warnings)
+    # The same signal with its fundamental present: no such warning.
+    _, b = harmonic_signal([0.5, 1, 1, 1], [0] * 4, f0=5.0, fs=FS, duration=1.0)
+    assert not any("residual" in w for w in estimate(b, FS, f0="auto", harmonics=4, seed=0).warnings)
+
+
+def test_band_must_leave_one_and_a_half_periods():
+    _, a = paper_signal()
+    with pytest.raises(InvalidParameterError, match="must start at 1.5 Hz"):
+        estimate(a, FS, f0="auto", band=(0.01, 80.0), harmonics=2)

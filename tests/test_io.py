@@ -164,3 +164,30 @@ def test_npy_corrupt_empty_and_non_numeric(tmp_path):
     np.save(z, np.zeros(0))
     with pytest.raises(InputFileError, match="no samples"):
         read_signal(z, fs=1.0)
+
+
+def test_csv_default_column_skips_every_time_column(tmp_path):
+    p = write(tmp_path, "a.csv", "time,t,accel\n0,0,5\n0.1,0.1,6\n0.2,0.2,7\n")
+    assert read_signal(p).name == "accel"
+
+
+def test_csv_duplicate_header(tmp_path):
+    with pytest.raises(InputFileError, match="more than once"):
+        read_signal(write(tmp_path, "a.csv", "t,a,a\n0,1,2\n1,2,3\n"))
+
+
+def test_csv_line_numbers_count_blank_lines(tmp_path):
+    p = write(tmp_path, "a.csv", "t,a\n\n0,1\n\n0.1,2\n0.2,x\n")
+    with pytest.raises(InputFileError, match="line 6 holds 'x'"):
+        read_signal(p)
+
+
+def test_csv_underscored_numbers_are_not_numbers(tmp_path):
+    with pytest.raises(InputFileError, match="not numeric"):
+        read_signal(write(tmp_path, "a.csv", "t,a\n0,1_0\n0.1,2\n"))
+
+
+def test_csv_huge_field(tmp_path):
+    p = write(tmp_path, "a.csv", "time,accel\n0," + "1" * 200_000 + "\n0.001,1\n")
+    with pytest.raises(InputFileError, match="not a readable CSV"):
+        read_signal(p)

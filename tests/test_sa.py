@@ -110,3 +110,23 @@ def test_zero_signal_gives_zero_weights():
 def test_bad_options(kwargs, match):
     with pytest.raises(InvalidParameterError, match=match):
         SimulatedAnnealing(**kwargs)
+
+
+@pytest.mark.parametrize("scale", [1e140, 1e-200, 1.0])
+def test_result_does_not_depend_on_units(scale):
+    a = np.sin(2 * np.pi * 5 * np.arange(1000) / 1000.0) + 0.1 * np.cos(2 * np.pi * 10 * np.arange(1000) / 1000.0)
+    est = estimate(scale * a, 1000.0, f0=5.0, seed=0)
+    np.testing.assert_allclose(est.amplitudes[:2] / scale, [1.0, 0.1], rtol=1e-12)
+    assert est.thd == pytest.approx(0.1, rel=1e-10)
+
+
+@pytest.mark.parametrize("offset", [1e3, 1e6, 1e8])
+def test_large_offset_costs_no_precision(offset):
+    from shaketable.signals import harmonic_signal
+
+    amps = [4.0, 0.4, 0.3, 0.2, 0.1, 0.05]
+    _, a = harmonic_signal(amps, [0, 1, 2, 3, -1, -2], f0=5.0, fs=1000.0, duration=1.37, offset=offset)
+    for method in ("sa", "ls"):
+        est = estimate(a, 1000.0, f0=5.0, seed=0, method=method)
+        np.testing.assert_allclose(est.amplitudes, amps, rtol=0, atol=1e-9 * max(1.0, offset / 1e3))
+        assert est.offset == pytest.approx(offset, rel=1e-12)

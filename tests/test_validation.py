@@ -81,3 +81,22 @@ def test_errors_are_builtin_subclasses():
     for cls in (InvalidParameterError, InvalidSignalError):
         assert issubclass(cls, ValueError) and issubclass(cls, ShaketableError)
     assert issubclass(InvalidTypeError, TypeError)
+
+
+def test_samples_whose_squares_overflow_are_refused():
+    with pytest.raises(InvalidSignalError, match=r"within \+-1e\+150"):
+        estimate(GOOD * 1e200, 1000.0, f0=5.0)
+
+
+def test_numbers_too_large_for_a_float():
+    with pytest.raises(InvalidParameterError, match="too large to be a float"):
+        estimate(GOOD, 10**400, f0=5.0)
+    with pytest.raises((InvalidSignalError, InvalidTypeError), match="signal"):
+        estimate([10**400, 1], 1000.0, f0=5.0)
+
+
+def test_memory_budget():
+    with pytest.raises(InvalidParameterError, match="harmonics"):
+        estimate(GOOD, 1000.0, f0=1e-9, harmonics=10**9)
+    with pytest.raises(InvalidParameterError, match="regressor elements exceeds"):
+        estimate(np.zeros(2_000_000), 1e6, f0=0.1, harmonics=100)

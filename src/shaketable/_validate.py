@@ -14,11 +14,21 @@ import numpy as np
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 
 
+# Samples larger than this would overflow when squared in eq. (11); no instrument records them.
+MAX_ABS_SAMPLE = 1e150
+# A regressor larger than this many elements (8 bytes each, 800 MB) is refused rather
+# than exhausting the machine's memory.
+MAX_REGRESSOR_ELEMENTS = 100_000_000
+
+
 def positive_float(value, name: str, unit: str = "") -> float:
     """Return ``value`` as a float that is finite and > 0."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidTypeError(f"{name}={value!r} is not a number; {name} must be a finite real > 0")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise InvalidParameterError(f"{name} is too large to be a float; {name} must be finite and > 0") from None
     if not math.isfinite(value) or value <= 0.0:
         suffix = f" {unit}" if unit else ""
         raise InvalidParameterError(f"{name}={value}{suffix} is out of range; {name} must be finite and > 0")
@@ -46,14 +56,32 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
         raise InvalidTypeError(f"{name} has dtype {array.dtype}; it must hold real numbers")
     if array.ndim != 1:
         raise InvalidSignalError(f"{name} has shape {array.shape}; it must be one-dimensional")
-    array = np.ascontiguousarray(array, dtype=np.float64)
+    try:
+        array = np.ascontiguousarray(array, dtype=np.float64)
+    except OverflowError:
+        raise InvalidSignalError(f"{name} holds integers too large for a float") from None
     finite = np.isfinite(array)
     if not finite.all():
         k = int(np.flatnonzero(~finite)[0])
         raise InvalidSignalError(
             f"{name} holds {array[k]} at sample {k} ({int((~finite).sum())} non-finite samples); all samples must be finite"
         )
+    if array.size and np.max(np.abs(array)) > MAX_ABS_SAMPLE:
+        k = int(np.argmax(np.abs(array)))
+        raise InvalidSignalError(
+            f"{name} holds {array[k]:g} at sample {k}; samples must stay within +-{MAX_ABS_SAMPLE:g} "
+            "(their squares must not overflow)"
+        )
     return array
+
+
+def regressor_size(n_samples: int, unknowns: int) -> None:
+    """Refuse a model whose regressor would not fit the memory budget."""
+    if n_samples * unknowns > MAX_REGRESSOR_ELEMENTS:
+        raise InvalidParameterError(
+            f"{n_samples} samples x {unknowns} unknowns = {n_samples * unknowns:.3g} regressor elements exceeds the "
+            f"limit of {MAX_REGRESSOR_ELEMENTS:.0e}; use fewer harmonics or a shorter segment (--start/--end)"
+        )
 
 
 def signal_length(n_samples: int, unknowns: int) -> None:

@@ -1,4 +1,4 @@
-"""Command line: ``shaketable estimate`` and ``shaketable reproduce``.
+"""Command line: ``shaketable estimate | track | compare | generate | reproduce``.
 
 A thin layer over the public API: parse, call, print. ``main(argv) -> int``;
 errors are one line on stderr and exit status 2. Heavy modules (numba, the
@@ -9,8 +9,10 @@ is fast.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
+import os
 import sys
 
 __all__ = ["main"]
@@ -152,7 +154,7 @@ def _f0_value(text: str):
 
 def _f0_line(est) -> str:
     if est.f0_source == "given":
-        return f"{est.f0:g} Hz (given)"
+        return f"{est.f0:.10g} Hz (given)"
     how = f"refined from nominal {est.f0_nominal:g} Hz" if est.f0_source == "refined" else "found"
     return f"{est.f0:.9g} Hz ({how}, std {est.f0_std:.2g} Hz)"
 
@@ -175,7 +177,7 @@ def _estimate_table(est, source: str) -> str:
         f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude':>12}  {'phase [rad]':>11}",
     ]
     for n, f, a, p in zip(est.orders, est.frequencies, est.amplitudes, est.phases):
-        lines.append(f"{n:>5}  {f:>14.4f}  {a:>12.6f}  {p:>11.6f}")
+        lines.append(f"{n:>5}  {f:>14.6g}  {a:>12.6g}  {p:>11.6f}")
     lines += [
         "",
         f"THD_F (eq. 14)  {_percent(est.thd)}",
@@ -195,25 +197,27 @@ def _cmd_estimate(args) -> int:
         raise _UsageError("shaketable estimate: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
+    _check_plot_path(args.plot)
     channel = read_signal(args.input, column=args.column, fs=args.fs)
     values = segment(channel.values, channel.fs, start=args.start, end=args.end)
     est = estimate(
         values, channel.fs, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
         offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band,
     )
-    if args.plot:
-        from .plotting import save_estimate_figure
-
-        save_estimate_figure(est, values, args.plot)
     if args.json:
         _print_json(est.to_dict())
     else:
         where = ""
         if args.start is not None or args.end is not None:
-            where = f", {args.start or 0:g} s to {args.end if args.end is not None else channel.duration:g} s"
+            end = channel.duration if args.end is None else min(args.end, channel.duration)
+            where = f", {args.start or 0:g} s to {end:g} s"
         print(_estimate_table(est, f"{channel.source}, column '{channel.name}'{where}"))
     for warning in est.warnings:
         print(f"shaketable: warning: {warning}", file=sys.stderr)
+    if args.plot:
+        from .plotting import save_estimate_figure
+
+        save_estimate_figure(est, values, args.plot)
     return 0
 
 
@@ -221,13 +225,14 @@ def _cmd_track(args) -> int:
     from .io import read_signal
     from .tracking import track
 
+    _check_plot_path(args.plot)
     channel = read_signal(args.input, column=args.column, fs=args.fs)
     tr = track(channel.values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
                **_tracker_options(args.method, args))
-    if args.plot:
-        tr.plot(path=args.plot)
     if args.json:
         _print_json(tr.to_dict())
+        if args.plot:
+            tr.plot(path=args.plot)
         return 0
     tc = tr.convergence_time
     print(f"record        {channel.source}, column '{channel.name}': {channel.n_samples} samples at {channel.fs:g} Hz")
@@ -237,6 +242,8 @@ def _cmd_track(args) -> int:
         print(f"worst amplitude error at convergence  {tr.amplitude_error_at_convergence:.4g}")
     print()
     print(_estimate_table(tr.final, f"{channel.source} (final estimate)"))
+    if args.plot:
+        tr.plot(path=args.plot)
     return 0
 
 
@@ -249,16 +256,22 @@ def _cmd_compare(args) -> int:
     if not methods or unknown:
         raise _UsageError(f"shaketable compare: unknown tracker(s) {', '.join(unknown) or '(none given)'}; "
                           f"choose from {', '.join(sorted(TRACKERS))}")
+    _check_plot_path(args.plot)
     channel = read_signal(args.input, column=args.column, fs=args.fs)
     tracks = [track(channel.values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
                     **_tracker_options(m, args)) for m in methods]
+    if args.json:
+        _print_json({"tracks": [tr.to_dict() for tr in tracks]})
+    else:
+        _compare_table(tracks, channel)
     if args.plot:
         from .plotting import track_figure
 
         track_figure(tracks, path=args.plot)
-    if args.json:
-        _print_json({"tracks": [tr.to_dict() for tr in tracks]})
-        return 0
+    return 0
+
+
+def _compare_table(tracks, channel) -> None:
     print(f"record  {channel.source}, column '{channel.name}': {channel.n_samples} samples at {channel.fs:g} Hz")
     print()
     print(f"{'method':>8}  {'convergence [s]':>15}  {'amp. error':>10}  {'us/sample':>9}  {'final THD':>9}")
@@ -267,7 +280,6 @@ def _cmd_compare(args) -> int:
         err = tr.amplitude_error_at_convergence
         print(f"{tr.method:>8}  {'never' if tc is None else f'{tc:.4f}':>15}  {'-' if err is None else f'{err:.3g}':>10}  "
               f"{tr.per_sample_us:>9.3f}  {_percent(tr.final.thd):>9}")
-    return 0
 
 
 def _cmd_generate(args) -> int:
@@ -293,11 +305,16 @@ def _cmd_generate(args) -> int:
         amplitudes, phases, f0=args.f0, fs=args.fs, duration=args.duration, offset=args.offset, trend=args.trend,
         noise_rms=args.noise_rms, snr_db=args.snr, seed=args.seed,
     )
+    if not np.isfinite(a).all():
+        raise InvalidParameterError("the generated signal overflows (offset, trend or amplitudes too large)")
+    if out.is_dir():
+        raise InvalidParameterError(f"output {out} is a directory")
     out.parent.mkdir(parents=True, exist_ok=True)
     if out.suffix.lower() == ".npy":
         np.save(out, a)
     else:
-        np.savetxt(out, np.column_stack([t, a]), delimiter=",", header="time,accel", comments="", fmt="%.10g")
+        # 17 significant digits: the file holds the generated doubles exactly.
+        np.savetxt(out, np.column_stack([t, a]), delimiter=",", header="time,accel", comments="", fmt="%.17g")
     noise = f", SNR {args.snr:g} dB" if args.snr is not None else (f", noise RMS {args.noise_rms:g}" if args.noise_rms else "")
     print(f"wrote {out}: {t.size} samples at {args.fs:g} Hz, f0 {args.f0:g} Hz, {len(amplitudes)} harmonics{noise}")
     return 0
@@ -330,8 +347,11 @@ def _table2_text(result) -> str:
 
 
 def _table3_text(result) -> str:
+    from . import paper
+
     lines = [
-        f"Table 3: THD of the response to 4 sin(2 pi {result.f0:g} t) m/s^2 (paper's A1..A6)",
+        f"Table 3: THD of the response to {paper.TABLE3_EXCITATION_AMPLITUDE:g} sin(2 pi {result.f0:g} t) m/s^2 "
+        "(paper's A1..A6)",
         "",
         f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude [m/s^2]':>17}",
     ]
@@ -384,12 +404,39 @@ def main(argv=None) -> int:
     except _UsageError as exc:
         print(f"{exc} (see 'shaketable --help')", file=sys.stderr)
         return EXIT_USAGE
-    except (ShaketableError, ValueError, TypeError) as exc:
+    except (ShaketableError, ValueError, OverflowError, csv.Error) as exc:
+        # User errors; a TypeError from a bug still shows its traceback.
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"shaketable: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"shaketable: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
 
 
 def main_entry() -> None:
     """Console-script entry point."""
-    sys.exit(main())
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 0
+    sys.exit(code)
+
+
+def _check_plot_path(path) -> None:
+    """Fail before any work if a figure could not be written to ``path``."""
+    from pathlib import Path
+
+    from .errors import InvalidParameterError
+
+    if path is None:
+        return
+    path = Path(path)
+    formats = ("png", "pdf", "svg", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp", "pgf", "raw", "rgba", "svgz")
+    if path.suffix.lstrip(".").lower() not in formats:
+        raise InvalidParameterError(f"plot file {path}: format {path.suffix or '(none)'!r} is not one of {', '.join(formats)}")
+    if path.is_dir():
+        raise InvalidParameterError(f"plot file {path} is a directory")

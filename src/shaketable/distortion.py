@@ -34,13 +34,19 @@ def _ratio(numerator: float, denominator: float) -> float:
     return math.nan if numerator == 0.0 else math.inf
 
 
+def _scaled(a: np.ndarray) -> np.ndarray:
+    """Amplitudes divided by the largest, so squaring neither overflows nor underflows."""
+    top = float(a.max())
+    return a / top if top > 0 else a
+
+
 def thd_f(amplitudes) -> float:
     """THD relative to the fundamental, eq. (14): ``sqrt(A_2^2 + ... + A_N^2) / A_1``.
 
     ``amplitudes[0]`` is the fundamental. A pure sine gives 0; a zero fundamental
     gives ``inf`` (``nan`` if everything is zero).
     """
-    a = _amplitudes(amplitudes)
+    a = _scaled(_amplitudes(amplitudes))
     return _ratio(float(np.sqrt(np.sum(a[1:] ** 2))), float(a[0]))
 
 
@@ -49,7 +55,7 @@ def thd_r(amplitudes) -> float:
 
     Always in [0, 1]; ``thd_r = thd_f / sqrt(1 + thd_f^2)``.
     """
-    a = _amplitudes(amplitudes)
+    a = _scaled(_amplitudes(amplitudes))
     return _ratio(float(np.sqrt(np.sum(a[1:] ** 2))), float(np.sqrt(np.sum(a**2))))
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -13,6 +14,10 @@ from .harmonics import HarmonicEstimate, trend_column
 
 __all__ = ["estimate", "make_problem"]
 
+# More harmonics than this is never a shaking-table question and only exhausts memory.
+MAX_HARMONICS = 10_000
+# Records shorter than this many periods of f0 get a warning.
+SHORT_RECORD_PERIODS = 1.0
 # The frequency search draws its own random stream from the same seed.
 _F0_STREAM = 0x9E3779B97F4A7C15
 
@@ -28,7 +33,7 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> 
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     f0 = _validate.positive_float(f0, "f0", "Hz")
-    harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
+    harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
     offset = _flag(offset, "offset")
     detrend = _flag(detrend, "detrend")
     if harmonics * f0 >= fs / 2.0:
@@ -37,6 +42,7 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> 
             f"({fs / 2.0:g} Hz); use at most {max(math.ceil(fs / (2.0 * f0)) - 1, 0)} harmonics or a higher fs"
         )
     _validate.signal_length(a.size, 2 * harmonics + int(offset) + int(detrend))
+    _validate.regressor_size(a.size, 2 * harmonics + int(offset) + int(detrend))
     return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
 
 
@@ -67,7 +73,7 @@ def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True
     detrend : bool, optional
         Estimate a linear trend alongside the harmonics (reported as ``trend``).
     band : (float, float), optional
-        With ``f0="auto"``: the band [Hz] to search; default from two periods in the
+        With ``f0="auto"``: the band [Hz] to search; default from 1.5 periods in the
         record up to the frequency whose N-th harmonic reaches Nyquist.
 
     Returns
@@ -77,7 +83,7 @@ def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True
     """
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
-    harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
+    harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
     refine = _flag(refine, "refine")
     detrend = _flag(detrend, "detrend")
     estimator = get_estimator(method)
@@ -96,17 +102,31 @@ def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True
 
         nominal = None if search else _validate.positive_float(f0, "f0", "Hz")
         _validate.signal_length(a.size, 2 * harmonics + 1 + int(_flag(offset, "offset")) + int(detrend))
+        _validate.regressor_size(a.size, 2 * harmonics + 2 + int(detrend))
         found = find_f0(a, fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset, detrend=detrend,
                         seed=(seed_used + _F0_STREAM) % (1 << 64))
         f0 = found.f0
     problem = make_problem(a, fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
     fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
     est = _to_estimate(problem, estimator.name, fit, seed_used)
+    notes = []
+    if problem.cycles < SHORT_RECORD_PERIODS:
+        notes.append(
+            f"the record holds only {problem.cycles:.3g} periods of f0: the harmonics are poorly separated "
+            "and the estimate is sensitive to noise"
+        )
     if found is None:
-        return est
-    from dataclasses import replace
+        return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
+    from .frequency import residual_tone
 
-    return replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=found.f0_std)
+    tone = residual_tone(a - est.reconstruct(), fs, level=est.total_rms)
+    if tone is not None:
+        notes.append(
+            f"the residual still holds a tone at {tone:.6g} Hz: the fundamental may be a sub-multiple of "
+            f"the {est.f0:.6g} Hz found, or more harmonics are needed"
+        )
+    return replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=found.f0_std,
+                   warnings=est.warnings + tuple(notes))
 
 
 def _to_estimate(problem: Problem, method: str, fit, seed) -> HarmonicEstimate:

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import _validate
 from .errors import InvalidParameterError, InvalidSignalError
-from .harmonics import regressor, trend_column
+from .harmonics import trend_column
 
 __all__ = [
     "NoFundamentalError",
@@ -38,6 +38,8 @@ __all__ = [
     "find_f0",
 ]
 
+# A fundamental must complete at least this many periods in the record to be searched for.
+MIN_PERIODS = 1.5
 # With refine=True the fundamental is searched within +-10 % of the nominal value.
 REFINE_SPAN = 0.10
 # A spectral peak counts as a fundamental when its power is this many times the
@@ -101,11 +103,11 @@ def _check_band(band, fs: float, harmonics: int, n_samples: int) -> tuple[float,
             f"band=({lo:g}, {hi:g}) Hz puts harmonic {harmonics} up to {harmonics * hi:g} Hz, at or above "
             f"Nyquist ({fs / 2:g} Hz); the band must stay below {fs / (2 * harmonics):g} Hz"
         )
-    shortest = fs / n_samples  # one period in the record
-    if hi <= shortest:
+    lowest = MIN_PERIODS * fs / n_samples
+    if lo < lowest * (1 - 1e-12):
         raise InvalidParameterError(
-            f"band=({lo:g}, {hi:g}) Hz: the record of {n_samples / fs:g} s holds less than one period "
-            f"of any frequency in it; it needs frequencies above {shortest:g} Hz"
+            f"band=({lo:g}, {hi:g}) Hz: the record of {n_samples / fs:g} s holds fewer than {MIN_PERIODS:g} periods "
+            f"below {lowest:g} Hz; the band must start at {lowest:g} Hz or above"
         )
     return lo, hi
 
@@ -113,7 +115,7 @@ def _check_band(band, fs: float, harmonics: int, n_samples: int) -> tuple[float,
 def default_band(fs: float, n_samples: int, harmonics: int) -> tuple[float, float]:
     """The whole band: at least 1.5 periods in the record, every harmonic below Nyquist."""
     fs = _validate.positive_float(fs, "fs", "Hz")
-    lo = 1.5 * fs / n_samples
+    lo = MIN_PERIODS * fs / n_samples
     hi = fs / (2.0 * harmonics) * (1.0 - 1e-9)
     if lo >= hi:
         raise InvalidSignalError(
@@ -123,9 +125,14 @@ def default_band(fs: float, n_samples: int, harmonics: int) -> tuple[float, floa
     return lo, hi
 
 
-def nominal_band(nominal: float, fs: float, harmonics: int) -> tuple[float, float]:
-    """``nominal`` +-10 %, checked against Nyquist."""
+def nominal_band(nominal: float, fs: float, harmonics: int, n_samples: int | None = None) -> tuple[float, float]:
+    """``nominal`` +-10 %, checked against Nyquist (and against the record length if given)."""
     lo, hi = nominal * (1 - REFINE_SPAN), nominal * (1 + REFINE_SPAN)
+    if n_samples is not None and lo < MIN_PERIODS * fs / n_samples:
+        raise InvalidParameterError(
+            f"refining f0={nominal:g} Hz searches down to {lo:g} Hz, which completes fewer than {MIN_PERIODS:g} "
+            f"periods in the record of {n_samples / fs:g} s; use a longer record"
+        )
     if harmonics * hi >= fs / 2.0:
         raise InvalidParameterError(
             f"refining f0={nominal:g} Hz searches up to {hi:g} Hz, which puts harmonic {harmonics} at "
@@ -217,10 +224,10 @@ def projected_residual(signal, fs, f0, *, harmonics=6, offset=True, detrend=Fals
 
 
 def _design(t, f0, harmonics, offset, detrend, n, fs):
-    h = regressor(t, f0, harmonics, offset=offset)
-    if detrend:
-        h = np.column_stack([h, trend_column(n, fs)])
-    return h
+    from .estimators import Problem
+
+    return Problem(signal=np.empty(0), fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend,
+                   n=n).design
 
 
 def _f0_jacobian(h, x, t, harmonics):
@@ -282,13 +289,42 @@ def refine_f0(signal, fs, start, *, band, harmonics=6, offset=True, detrend=Fals
         a, fs, int(harmonics), int(bool(offset)), int(bool(detrend)), lo, hi, float(start), np.uint64(seed),
         _ALPHA, _MOVES, 0.95, 0.3, _GAIN, ftol, _MAX_EVALS,
     )
-    f0, f0_std = gauss_newton_f0(a, fs, float(f_sa), harmonics=harmonics, offset=offset, detrend=detrend)
+    try:
+        f0, f0_std = gauss_newton_f0(a, fs, float(f_sa), harmonics=harmonics, offset=offset, detrend=detrend)
+    except np.linalg.LinAlgError:
+        raise NoFundamentalError(
+            f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the joint fit of f0 and the "
+            "harmonics is singular there"
+        ) from None
+    if not math.isfinite(f0):
+        raise NoFundamentalError(f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the fit diverged")
     lo, hi = band if accept is None else accept
     if not lo * (1 - 1e-9) <= f0 <= hi * (1 + 1e-9):
         raise NoFundamentalError(
             f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the fit left the band (reached {f0:g} Hz)"
         )
     return f0, f0_std, int(evals)
+
+
+def residual_tone(residual, fs, *, level) -> float | None:
+    """Frequency [Hz] of a tone that stands out of a residual's spectrum, or None.
+
+    A tone counts when its power is 300 times the spectrum's median and its peak
+    amplitude at least 1e-6 of ``level`` (the record's RMS), so rounding noise never does.
+    """
+    x = np.asarray(residual, dtype=np.float64)
+    x = x - x.mean()
+    if x.size < 8 or not np.any(x):
+        return None
+    window = np.hanning(x.size)
+    spectrum = np.abs(np.fft.rfft(x * window))
+    power = spectrum**2
+    floor = float(np.median(power))
+    i = 1 + int(np.argmax(power[1:]))
+    amplitude = 2.0 * spectrum[i] / window.sum()
+    if floor > 0 and power[i] >= 10 * DETECTION_RATIO * floor and amplitude >= 1e-6 * level:
+        return i * fs / x.size
+    return None
 
 
 def find_f0(signal, fs, *, nominal=None, band=None, harmonics=6, offset=True, detrend=False, seed=None) -> F0Estimate:
@@ -300,7 +336,7 @@ def find_f0(signal, fs, *, nominal=None, band=None, harmonics=6, offset=True, de
         nominal = _validate.positive_float(nominal, "f0", "Hz")
         if band is not None:
             raise InvalidParameterError("band is for f0='auto'; with a nominal f0 the band is f0 +-10 %")
-        band = nominal_band(nominal, fs, harmonics)
+        band = nominal_band(nominal, fs, harmonics, a.size)
         search = "near"
     else:
         band = default_band(fs, a.size, harmonics) if band is None else band

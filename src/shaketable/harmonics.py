@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validate
-from .distortion import sine_distortion, thd_f, thd_r
+from .distortion import thd_f, thd_r
 from .errors import InvalidParameterError
 
 __all__ = [
@@ -274,8 +274,12 @@ class HarmonicEstimate:
         textbook value exactly (Parseval), and a partial last period does not bias it.
         """
         a = self.amplitudes
-        rest = float(np.sum(a[1:] ** 2) / 2.0) + self.residual_rms**2
-        return sine_distortion(math.sqrt(rest + a[0] ** 2 / 2.0), a[0])
+        if a[0] == 0.0:
+            return math.nan if not (np.any(a[1:]) or self.residual_rms) else math.inf
+        # In ratios to A_1, so that nothing is squared out of range.
+        ratios = a[1:] / a[0]
+        noise = self.residual_rms / (a[0] / math.sqrt(2.0))
+        return float(math.sqrt(float(ratios @ ratios) + noise * noise))
 
     @property
     def duration(self) -> float:

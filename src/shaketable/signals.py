@@ -18,6 +18,9 @@ from .harmonics import amplitude_phase_to_weights, synthesize
 
 __all__ = ["harmonic_signal", "paper_signal", "noise_rms_for_snr"]
 
+# The generator refuses records longer than this (800 MB of samples).
+MAX_SAMPLES = 100_000_000
+
 
 def noise_rms_for_snr(amplitudes, snr_db: float) -> float:
     """Noise RMS that gives ``snr_db`` against harmonics of peak ``amplitudes``."""
@@ -39,9 +42,16 @@ def harmonic_signal(amplitudes, phases, *, f0, fs, duration, offset=0.0, trend=0
     fs = _validate.positive_float(fs, "fs", "Hz")
     f0 = _validate.positive_float(f0, "f0", "Hz")
     duration = _validate.positive_float(duration, "duration", "s")
-    n = int(round(duration * fs))
+    n_float = duration * fs
+    if n_float > MAX_SAMPLES:
+        raise InvalidParameterError(
+            f"duration={duration:g} s at fs={fs:g} Hz is {n_float:.3g} samples; at most {MAX_SAMPLES:.0e} are generated"
+        )
+    n = int(round(n_float))
     if n < 1:
         raise InvalidParameterError(f"duration={duration} s at fs={fs} Hz gives no samples")
+    if noise_rms or snr_db is not None:
+        seed = _validate.seed_value(seed) if not isinstance(seed, np.random.Generator) else seed
     amplitudes = np.atleast_1d(np.asarray(amplitudes, dtype=np.float64))
     phases = np.atleast_1d(np.asarray(phases, dtype=np.float64))
     if amplitudes.ndim != 1 or amplitudes.shape != phases.shape:
@@ -64,7 +74,10 @@ def harmonic_signal(amplitudes, phases, *, f0, fs, duration, offset=0.0, trend=0
         if not math.isfinite(float(value)):
             raise InvalidParameterError(f"{name}={value} must be finite")
     t = np.arange(n) / fs
-    a = synthesize(t, amplitude_phase_to_weights(amplitudes, phases), f0, offset=float(offset), trend=float(trend))
+    with np.errstate(over="ignore", invalid="ignore"):
+        a = synthesize(t, amplitude_phase_to_weights(amplitudes, phases), f0, offset=float(offset), trend=float(trend))
+    if not np.isfinite(a).all():
+        raise InvalidParameterError("the generated signal overflows: offset, trend or amplitudes are too large")
     if noise_rms > 0:
         a = a + np.random.default_rng(seed).normal(0.0, noise_rms, n)
     return t, a

@@ -27,10 +27,11 @@ class Problem:
     harmonics: int
     offset: bool = True
     detrend: bool = False
+    n: int | None = None  # the record length when only the design is wanted (no signal)
 
     @property
     def n_samples(self) -> int:
-        return self.signal.size
+        return self.signal.size if self.n is None else self.n
 
     @property
     def unknowns(self) -> int:
@@ -70,7 +71,6 @@ class Fit:
     weights: np.ndarray
     offset: float = 0.0
     warnings: tuple[str, ...] = field(default=())
-    seed: int | None = None
     trend: float = 0.0
 
 

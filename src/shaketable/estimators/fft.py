@@ -35,8 +35,8 @@ class FourierBins:
             u = trend_column(problem.n_samples, problem.fs)
             trend = float(u @ signal / (u @ u))
             signal = signal - trend * u
-            notes = ("fft removes the trend by a straight-line fit before the transform, which biases it "
-                     "slightly; use method 'ls' or 'sa' for a joint fit",)
+            notes = ("fft removes the trend by a straight-line fit before the transform, which takes part of "
+                     "the harmonics with it (strongly on short records); use method 'ls' or 'sa' for a joint fit",)
         cycles = problem.cycles
         whole = round(cycles)
         if whole >= 1 and abs(cycles - whole) <= COHERENCE_TOLERANCE * max(1.0, cycles):
@@ -69,7 +69,7 @@ class FourierBins:
         # Windowed spectrum at n f0: sum w a sin / (gain/2) -> x_n1, sum w a cos / (gain/2) -> x_n2.
         weights = 2.0 * (h.T @ (window * signal)) / gain
         warning = (
-            f"the record holds {problem.cycles:.4g} periods of f0, not a whole number: FFT leakage "
+            f"the record holds {problem.cycles:.6g} periods of f0, not a whole number: FFT leakage "
             "limits accuracy (Hann window, spectrum evaluated at the harmonic frequencies); "
             "use method 'ls' or 'sa' for the exact least-squares answer"
         )

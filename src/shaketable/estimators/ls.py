@@ -8,6 +8,10 @@ import numpy as np
 
 from ._base import Fit, Problem
 
+# Above this condition number of the regressor the estimate is flagged: noise of
+# 1e-3 of the signal becomes errors of order one.
+CONDITION_LIMIT = 1e6
+
 
 @dataclass(frozen=True)
 class LeastSquares:
@@ -18,12 +22,15 @@ class LeastSquares:
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
         h = problem.design
-        solution, _, rank, _ = np.linalg.lstsq(h, problem.signal, rcond=None)
+        # Centre first when an offset is estimated: a large offset then costs no precision.
+        mean = float(problem.signal.mean()) if problem.offset else 0.0
+        solution, _, rank, singular = np.linalg.lstsq(h, problem.signal - mean, rcond=None)
         warnings = ()
-        if rank < h.shape[1]:
+        condition = singular[0] / singular[-1] if singular[-1] > 0 else np.inf
+        if rank < h.shape[1] or condition > CONDITION_LIMIT:
             warnings = (
-                f"the regressor has rank {rank} < {h.shape[1]} unknowns: the record "
-                f"({problem.cycles:.3g} periods) is too short to separate the harmonics",
+                f"the regressor is ill-conditioned (condition number {condition:.2g}, rank {rank} of {h.shape[1]}): "
+                f"the record ({problem.cycles:.3g} periods) is too short to separate the harmonics reliably",
             )
         weights, offset, trend = problem.split(solution)
-        return Fit(weights=weights, offset=offset, trend=trend, warnings=warnings)
+        return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)

@@ -49,6 +49,8 @@ class SimulatedAnnealing:
         Probability with which the mean uphill trial move is accepted at ``T0``.
     target_acceptance : float
         Acceptance rate the per-coordinate step sizes steer towards.
+    step_gain : float
+        Gain of the step adaptation, ``s_i <- s_i exp(step_gain (rate - target_acceptance))``.
     xtol : float
         Relative tolerance on the weights at which the chain stops.
     max_moves : int
@@ -105,9 +107,18 @@ class SimulatedAnnealing:
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
         seed = _validate.seed_value(seed)
         h = problem.design
-        a = problem.signal
+        # Centre (when an offset is estimated) and scale the record first, so the
+        # quadratic form neither cancels on a large offset nor over/underflows; the
+        # weights scale back exactly and the offset takes the mean back.
+        mean = float(problem.signal.mean()) if problem.offset else 0.0
+        a = problem.signal - mean
+        scale = float(np.max(np.abs(a)))
+        if scale == 0.0:
+            return Fit(weights=np.zeros(2 * problem.harmonics), offset=mean, trend=0.0)
+        a = a / scale
         # eq. (11) as a quadratic form, built once: f(x) = a'a - 2 b'x + x'Gx.
         x, info, _ = self.anneal(h.T @ h, h.T @ a, float(a @ a), seed)
+        x = x * scale
         warnings = ()
         if not info.converged:
             warnings = (
@@ -115,4 +126,4 @@ class SimulatedAnnealing:
                 f"converging (record of {problem.cycles:.3g} periods); the weights may be inexact",
             )
         weights, offset, trend = problem.split(x)
-        return Fit(weights=weights, offset=offset, trend=trend, warnings=warnings, seed=seed)
+        return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)

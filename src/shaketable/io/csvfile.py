@@ -32,10 +32,10 @@ def _sniff_delimiter(header: str) -> str:
 
 def _column_index(names: list[str], column, path: Path, time_index: int | None) -> int:
     if column is None:
-        for i in range(len(names)):
-            if i != time_index:
+        for i, name in enumerate(names):
+            if i != time_index and name.lower() not in TIME_NAMES:
                 return i
-        raise InputFileError(f"{path}: no signal column besides the time column '{names[time_index]}'")
+        raise InputFileError(f"{path}: no signal column besides the time column(s) {', '.join(map(repr, names))}")
     if isinstance(column, str) and column in names:
         return names.index(column)
     try:
@@ -49,18 +49,19 @@ def _column_index(names: list[str], column, path: Path, time_index: int | None) 
     return index
 
 
-def _numeric(rows: list[list[str]], index: int, name: str, path: Path) -> np.ndarray:
+def _numeric(rows: list[tuple[int, list[str]]], index: int, name: str, path: Path) -> np.ndarray:
+    """One column as floats; ``rows`` pairs each row with its line number in the file."""
     out = np.empty(len(rows))
-    for r, row in enumerate(rows):
+    for r, (line, row) in enumerate(rows):
         cell = row[index].strip() if index < len(row) else ""
         try:
+            if "_" in cell:  # float() accepts 1_0; a data file does not mean it
+                raise ValueError(cell)
             out[r] = float(cell)
         except ValueError:
-            # Row numbers count the header as line 1, as an editor shows them.
-            raise InputFileError(f"{path}: column '{name}' is not numeric: line {r + 2} holds {cell!r}") from None
-    if not np.isfinite(out).all():
-        k = int(np.flatnonzero(~np.isfinite(out))[0])
-        raise InputFileError(f"{path}: column '{name}' holds {out[k]} at line {k + 2}; all values must be finite")
+            raise InputFileError(f"{path}: column '{name}' is not numeric: line {line} holds {cell!r}") from None
+        if not math.isfinite(out[r]):
+            raise InputFileError(f"{path}: column '{name}' holds {out[r]} at line {line}; all values must be finite")
     return out
 
 
@@ -92,10 +93,16 @@ def read_csv(path, *, column=None, fs=None) -> Channel:
     if not lines or not text.strip():
         raise InputFileError(f"{path}: file is empty")
     reader = csv.reader(lines, delimiter=_sniff_delimiter(lines[0]))
-    names = [n.strip() for n in next(reader)]
-    rows = [row for row in reader if any(cell.strip() for cell in row)]
+    try:
+        names = [n.strip() for n in next(reader)]
+        rows = [(line, row) for line, row in enumerate(reader, start=2) if any(cell.strip() for cell in row)]
+    except csv.Error as exc:
+        raise InputFileError(f"{path}: not a readable CSV file ({exc})") from None
     if not rows:
         raise InputFileError(f"{path}: no data rows below the header {names}")
+    duplicates = sorted({n for n in names if names.count(n) > 1 and n})
+    if duplicates:
+        raise InputFileError(f"{path}: the header names column(s) {', '.join(map(repr, duplicates))} more than once")
     lowered = [n.lower() for n in names]
     time_index = next((lowered.index(n) for n in TIME_NAMES if n in lowered), None)
     index = _column_index(names, column, path, time_index)
