@@ -57,6 +57,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     t, clean = paper_signal(f0=F0)
+    missed = []
     print(f"benchmark: paper signal, {t.size} samples at {FS:g} Hz, f0 = {F0} Hz, nominal {NOMINAL} Hz")
     for snr in (40.0, 20.0):
         sigma = noise_rms_for_snr(paper.TABLE2_AMPLITUDES, snr)
@@ -70,6 +71,8 @@ def main(argv=None) -> int:
             print(f"{snr:.0f} dB {mode:6s} f0 error std / CRB std:    {errors.std() / bound:.3f}   (target <= 1.2; "
                   f"CRB std {bound:.3g} Hz, {args.records} records)")
             print(f"{snr:.0f} dB {mode:6s} worst |f0 error| / CRB std: {np.abs(errors).max() / bound:.2f}   (target <= 5)")
+            if errors.std() / bound > 1.2 or np.abs(errors).max() / bound > 5:
+                missed.append(f"{snr:.0f} dB {mode}")
 
     _, a = paper_signal(f0=F0, snr_db=40.0, seed=1)
     shaketable.estimate(a, FS, f0="auto", seed=0)  # compile / load caches
@@ -98,7 +101,12 @@ def main(argv=None) -> int:
     print(f"dual_annealing over f0, median time: {t_da * 1e3:.1f} ms   (same inner least squares)")
     print(f"dual_annealing relative f0 error:    {statistics.median(da_errs):.1e}")
     print(f"auto speed-up over dual_annealing:   {t_da / t_auto:.0f}x")
-    return 0
+    if t_auto / t_ls > 20:
+        missed.append("auto time")
+    if abs(est.f0 - F0) / F0 > 1e-9:
+        missed.append("noiseless f0")
+    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
+    return 1 if missed else 0
 
 
 if __name__ == "__main__":

@@ -82,7 +82,10 @@ def main(argv=None) -> int:
     print(f"dual_annealing max |x - ls|:         {statistics.median(da_errs):.2e}   (median of {args.da_repeat} seeds)")
     print(f"dual_annealing median time:          {t_da * 1e3:.1f} ms")
     print(f"sa speed-up over dual_annealing:     {t_da / t_sa:.0f}x   (target >= 1000x)")
-    return 0
+    missed = [name for name, ok in (("sa error", sa_err <= 1e-9), ("sa / lstsq time", t_sa / t_lstsq <= 5.0),
+                                    ("speed-up over dual_annealing", t_da / t_sa >= 1000.0)) if not ok]
+    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
+    return 1 if missed else 0
 
 
 if __name__ == "__main__":

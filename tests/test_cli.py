@@ -64,6 +64,11 @@ def test_estimate_plot(capsys, record, tmp_path):
     code, _, _ = run(capsys, "estimate", str(record), "--f0", "5", "--plot", str(out_png), "--seed", "0")
     assert code == 0
     assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    import matplotlib.image
+
+    image = matplotlib.image.imread(out_png)
+    assert image.shape[0] > 500 and image.shape[1] > 500  # a real figure, not an empty canvas
+    assert image[..., :3].std() > 0.05
 
 
 def test_estimate_warning_goes_to_stderr(capsys, record):

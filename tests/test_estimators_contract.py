@@ -141,10 +141,10 @@ def test_an_estimator_instance_can_be_passed(paper_record):
 
 
 def test_ls_warns_when_rank_deficient():
-    # 13 unknowns, 13 samples at a frequency that makes columns coincide.
+    # 13 unknowns from 20 samples of a fundamental so slow that the columns coincide.
     a = np.ones(20)
     est = estimate(a, 100.0, f0=0.001, harmonics=6, method="ls")
-    assert any("rank" in w for w in est.warnings)
+    assert any("ill-conditioned" in w for w in est.warnings)
 
 
 def test_short_ill_conditioned_records_are_flagged():

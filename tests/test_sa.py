@@ -67,7 +67,7 @@ def test_different_seeds_take_different_paths_to_the_same_optimum(quadratic):
     gram, b, c, x_ls = quadratic
     x1, i1, _ = SimulatedAnnealing().anneal(gram, b, c, seed=1)
     x2, i2, _ = SimulatedAnnealing().anneal(gram, b, c, seed=2)
-    assert (i1.moves, i1.accepted) != (i2.moves, i2.accepted) or not np.array_equal(x1, x2)
+    assert not np.array_equal(x1, x2)  # different random paths end on different last bits
     np.testing.assert_allclose(x1, x2, rtol=0, atol=1e-9)
 
 
