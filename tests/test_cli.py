@@ -214,6 +214,36 @@ def test_estimate_detrend(capsys, tmp_path):
     assert code == 0 and d["f0"] == pytest.approx(5.2, rel=1e-9) and d["trend"] == pytest.approx(30.0, rel=1e-9)
 
 
+def test_track_json_and_table(capsys, record, tmp_path):
+    code, out, _ = run(capsys, "track", str(record), "--f0", "5", "--method", "rls", "--json")
+    d = json.loads(out)
+    assert code == 0 and set(d) >= {"method", "convergence_time", "per_sample_us", "final"}
+    assert d["method"] == "rls" and 0 < d["convergence_time"] < 0.3
+    assert d["final"]["harmonics"][0]["amplitude"] == pytest.approx(paper.TABLE3_AMPLITUDES[0], rel=1e-6)
+    png = tmp_path / "t.png"
+    code, out, _ = run(capsys, "track", str(record), "--f0", "5", "--seed", "1", "--forgetting", "0.99",
+                       "--plot", str(png))
+    assert code == 0 and "convergence" in out and "sa" in out and png.stat().st_size > 10_000
+
+
+def test_compare_table(capsys, record):
+    code, out, _ = run(capsys, "compare", str(record), "--f0", "5", "--methods", "sa,rls", "--seed", "0")
+    assert code == 0
+    rows = [line.split() for line in out.splitlines() if line.strip().split()[:1] in (["sa"], ["rls"])]
+    assert [r[0] for r in rows] == ["sa", "rls"]
+    code, out, _ = run(capsys, "compare", str(record), "--f0", "5", "--json")
+    assert [t["method"] for t in json.loads(out)["tracks"]] == ["sa", "rls", "nlms", "kalman"]
+
+
+def test_reproduce_figures(capsys, tmp_path):
+    code, out, _ = run(capsys, "reproduce", "figures", "--out", str(tmp_path / "figs"), "--json")
+    d = json.loads(out)
+    assert code == 0 and sorted(d["files"]) == ["fig11", "fig12", "fig13", "fig6", "fig7", "fig8"]
+    for path in d["files"].values():
+        assert (tmp_path / "figs" / path.split("/")[-1]).stat().st_size > 10_000
+    assert d["convergence_time"]["sa_simulation"] < 0.4  # the paper's SA: about 0.4 s
+
+
 def _noise(d):
     p = d / "noise.npy"
     np.save(p, np.random.default_rng(0).normal(size=1000))
@@ -221,6 +251,12 @@ def _noise(d):
 
 
 BAD_CASES.update({
+    "track bad forgetting": (lambda d: ["track", _ramp(d), "--f0", "1", "--forgetting", "2"], "forgetting"),
+    "track unknown method": (lambda d: ["track", _ramp(d), "--f0", "1", "--method", "lms"], "not a tracker"),
+    "track forgetting for nlms": (lambda d: ["track", _ramp(d), "--f0", "1", "--method", "nlms", "--forgetting",
+                                             "0.9"], "--forgetting applies"),
+    "compare unknown method": (lambda d: ["compare", _ramp(d), "--f0", "1", "--methods", "sa,foo"], "foo"),
+    "track nan": (lambda d: ["track", _bad(d, "n.csv", "t,a\n0,1\n0.1,nan\n0.2,3\n"), "--f0", "1"], "finite"),
     "harmonics too many": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--harmonics", "9" * 400], "harmonics"),
     "huge csv cell": (lambda d: ["estimate", _bad(d, "h.csv", "time,accel\n0," + "1" * 200_000 + "\n0.001,1\n"),
                                  "--f0", "1"], "not a readable CSV"),

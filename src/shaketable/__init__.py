@@ -12,6 +12,7 @@ Servo Shaking Table by Using Simulated Annealing Algorithm").
 0.125
 """
 
+from . import paper
 from .distortion import sine_distortion, thd_f, thd_r
 from .errors import (
     InputFileError,

@@ -100,8 +100,9 @@ class Track:
         return convergence_time(self.t, self.weights, self.reference)
 
     def convergence_after(self, after: float):
-        """Convergence time measured from ``after`` [s] (e.g. a step in the signal)."""
-        return convergence_time(self.t, self.weights, self.reference, after=after)
+        """Seconds from ``after`` (e.g. a step in the signal) until the TVE stays within 1 %; None if never."""
+        tc = convergence_time(self.t, self.weights, self.reference, after=after)
+        return None if tc is None else tc - after
 
     @property
     def amplitude_error_at_convergence(self):
@@ -161,7 +162,6 @@ def track(signal, fs, *, f0, method="sa", harmonics=6, reference=None, **options
         raise InvalidParameterError(
             f"reference has shape {reference.shape}; it must be ({2 * tr.harmonics},) or ({a.size}, {2 * tr.harmonics})"
         )
-    tr.update(a[:0])  # nothing; keeps the call symmetric
     warm = make_tracker(method, fs=fs, f0=f0, harmonics=harmonics, **options)
     warm.run(a[: min(a.size, 16)])  # compile (or load) the kernel before timing
     t0 = time.perf_counter()
