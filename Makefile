@@ -31,6 +31,7 @@ test: install
 bench: install
 	$(PY) benchmarks/bench_sa.py
 	$(PY) benchmarks/bench_f0.py
+	$(PY) benchmarks/bench_tracking.py
 
 clean:
 	rm -rf $(VENV) build .pytest_cache .hypothesis

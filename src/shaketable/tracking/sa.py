@@ -28,14 +28,18 @@ class SATracker(Tracker):
     prior : float
         Prior covariance, as for ``rls``: J includes forgetting^k x'x / prior.
     moves : int or None
-        Neighbour evaluations per sample; default ``2 m`` (two passes over the coordinates).
+        Coordinate neighbour evaluations per sample; default ``2 m`` (two passes).
     proposal : {"whitened", "coordinate"}
-        ``"coordinate"`` moves one weight at a time, as the batch annealer; ``"whitened"``
-        moves along the columns of a square root of G^-1 (updated like the RLS
-        covariance), where the energy is isotropic, which is what lets the chain keep up
-        in the first, ill-conditioned fraction of a period.
+        ``"coordinate"`` moves one weight at a time and keeps G explicitly, as the batch
+        annealer; ``"whitened"`` (default) moves along the columns of a square root S of
+        G^-1, kept by the Potter update, where the energy is isotropic and its change
+        is exact without forming G, which is too ill-conditioned in the first
+        fraction of a period for weight-coordinate moves to keep up.
+    innovation_moves : int
+        Whitened only: extra neighbour evaluations per sample along the direction in
+        which the new sample moved the optimum.
     theta : float
-        Temperature as a fraction of the current mean squared error J_k(x) / n_eff.
+        Temperature as a fraction of the estimated noise variance J_min / (n_eff - m).
     target_acceptance, step_gain, rate_memory : float
         Step adaptation: towards this acceptance rate, with this gain, on acceptance rates
         averaged with this memory.
@@ -46,7 +50,7 @@ class SATracker(Tracker):
     name = "sa"
     stochastic = True
 
-    def __init__(self, *, fs, f0, harmonics=6, offset=True, forgetting=0.999, prior=1e10, moves=None,
+    def __init__(self, *, fs, f0, harmonics=6, offset=True, forgetting=0.999, prior=1e11, moves=None,
                  proposal="whitened", innovation_moves=32, theta=0.1, target_acceptance=0.3, step_gain=1.0,
                  rate_memory=0.5, seed=None):
         super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
@@ -54,7 +58,7 @@ class SATracker(Tracker):
 
         self.forgetting = forgetting_factor(forgetting)
         self.prior = _validate.positive_float(prior, "prior")
-        self.moves = self.unknowns if moves is None else _validate.integer(moves, "moves", minimum=0)
+        self.moves = 2 * self.unknowns if moves is None else _validate.integer(moves, "moves", minimum=0)
         if proposal not in ("whitened", "coordinate"):
             raise InvalidParameterError(f"proposal={proposal!r} is not known; use 'whitened' or 'coordinate'")
         self.proposal = proposal
