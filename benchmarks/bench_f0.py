@@ -22,6 +22,7 @@ import numpy as np
 from scipy.optimize import dual_annealing
 
 import shaketable
+from _timing import median_time
 from shaketable import paper
 from shaketable.frequency import projected_residual
 from shaketable.signals import noise_rms_for_snr, paper_signal
@@ -37,16 +38,6 @@ def crb_f0(t, f0, amplitudes, phases, noise_rms):
     jac = 2 * np.pi * t * ((h[:, 1:-1:2] * x[0::2] - h[:, 0:-1:2] * x[1::2]) @ orders)
     full = np.column_stack([h, jac])
     return noise_rms**2 * np.linalg.inv(full.T @ full)[-1, -1]
-
-
-def median_time(fn, repeat, number):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return statistics.median(times)
 
 
 def main(argv=None) -> int:

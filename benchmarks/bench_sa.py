@@ -22,19 +22,9 @@ import numpy as np
 from scipy.optimize import dual_annealing
 
 import shaketable
+from _timing import median_time
 from shaketable import paper
 from shaketable.signals import paper_signal
-
-
-def median_time(fn, repeat: int, number: int) -> float:
-    """Median over `repeat` runs of the mean time of `number` calls [s]."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return statistics.median(times)
 
 
 def main(argv=None) -> int:

@@ -59,6 +59,34 @@ def _record(i, x, e, stats, beta, a, hist_w, hist_e):
         hist_e[i] = e
 
 
+@njit(cache=True, inline="always")
+def _potter(S, h, lam, phi, sphi):
+    """Potter's square-root update S <- (S - beta_p (S phi) phi') / sqrt(lam) for P = S S'.
+
+    Leaves phi = S_old' h and sphi = S_old phi in the work arrays; returns
+    (alpha, beta_p) with alpha = lam + phi'phi, beta_p = 1 / (alpha (1 + sqrt(lam / alpha))).
+    """
+    m = h.shape[0]
+    for j in range(m):
+        v = 0.0
+        for q in range(m):
+            v += S[q, j] * h[q]
+        phi[j] = v
+    alpha = lam + _dot(phi, phi)
+    for q in range(m):
+        v = 0.0
+        for j in range(m):
+            v += S[q, j] * phi[j]
+        sphi[q] = v
+    beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
+    root_lam = math.sqrt(lam)
+    for q in range(m):
+        bq = beta_p * sphi[q]
+        for j in range(m):
+            S[q, j] = (S[q, j] - bq * phi[j]) / root_lam
+    return alpha, beta_p
+
+
 @njit(cache=True)
 def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist_e):
     """Recursive least squares with forgetting ``lam`` in Potter's square-root form.
@@ -71,29 +99,13 @@ def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist
     h = np.empty(m)
     phi = np.empty(m)
     sphi = np.empty(m)
-    root_lam = math.sqrt(lam)
     for i in range(samples.shape[0]):
         _row(k0 + i, ratio, nh, offset, h)
         a = samples[i]
         e = a - _dot(h, x)
-        for j in range(m):  # phi = S' h
-            v = 0.0
-            for r in range(m):
-                v += S[r, j] * h[r]
-            phi[j] = v
-        alpha = lam + _dot(phi, phi)
-        for r in range(m):  # S phi
-            v = 0.0
-            for j in range(m):
-                v += S[r, j] * phi[j]
-            sphi[r] = v
-        for r in range(m):
+        alpha, _ = _potter(S, h, lam, phi, sphi)
+        for r in range(m):  # gain S_old phi / alpha
             x[r] += sphi[r] * (e / alpha)
-        beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
-        for r in range(m):
-            br = beta_p * sphi[r]
-            for j in range(m):
-                S[r, j] = (S[r, j] - br * phi[j]) / root_lam
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
 
 
@@ -179,25 +191,10 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
         _row(k0 + i, ratio, nh, offset, h)
         a = samples[i]
         e = a - _dot(h, x)
-        for j in range(m):  # phi = S'h
-            v = 0.0
-            for q in range(m):
-                v += S[q, j] * h[q]
-            phi[j] = v
-        alpha = lam + _dot(phi, phi)
-        for q in range(m):
-            v = 0.0
-            for j in range(m):
-                v += S[q, j] * phi[j]
-            sphi[q] = v
-        beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
+        alpha, beta_p = _potter(S, h, lam, phi, sphi)
         phir = _dot(phi, r)
         for j in range(m):
             r[j] = root_lam * (r[j] - beta_p * phi[j] * phir) - e * phi[j] / math.sqrt(alpha)
-        for q in range(m):
-            bq = beta_p * sphi[q]
-            for j in range(m):
-                S[q, j] = (S[q, j] - bq * phi[j]) / root_lam
         state[0] = lam * state[0] + e * e  # J_k at the current x
         state[1] = lam * state[1] + 1.0  # n_eff
         excess = _dot(r, r)
