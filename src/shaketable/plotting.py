@@ -152,3 +152,27 @@ def single_panel_figure(tracks, quantity, path, *, title, given=None):
     track_panel(ax, tracks, quantity, given=given)
     ax.set_title(title)
     return _save(fig, path)
+
+
+def simulation_figure(result, *, path=None, periods=None):
+    """Command and response against time, and the response's spectrum (Figures 9 and 10)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 7.0), constrained_layout=True)
+    ax_t, ax_f = fig.subplots(2, 1)
+    t = result.t
+    ax_t.plot(t, result.command, color="0.6", lw=1.0, label="command")
+    ax_t.plot(t, result.acceleration, color="C0", lw=1.0, label="acceleration response")
+    ax_t.set_xlabel("time [s]")
+    ax_t.set_ylabel("acceleration [m/s^2]")
+    ax_t.legend(loc="upper right", fontsize="small")
+    ax_t.set_title("response in the time domain")
+    freqs, amps = _spectrum(np.asarray(result.acceleration), result.fs)
+    ax_f.plot(freqs, amps, color="C0", lw=1.0)
+    ax_f.set_xlim(0, min(result.fs / 2, 60.0))
+    ax_f.set_xlabel("frequency [Hz]")
+    ax_f.set_ylabel("peak amplitude [m/s^2]")
+    ax_f.set_title("response in the frequency domain")
+    if path is not None:
+        _save(fig, path)
+    return fig

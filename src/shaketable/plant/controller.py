@@ -1,0 +1,156 @@
+"""The three-variable controller (paper section 2.2, Figure 3), discrete at its control rate.
+
+Reference generator: a first-order input filter on the acceleration command, then two
+leaky integrators giving the velocity and displacement references (the leak keeps them
+free of drift; corner ``reference_highpass``). Control law at sample k:
+
+    u = Kdr d_r + Kvr v_r + Kar a_r - (Kdf d_f + Kvf v_f + Kaf a_f),
+
+with the feedback velocity synthesised from the measured displacement (low
+frequencies) and acceleration (high frequencies) by complementary first-order filters,
+v_f = (w_c s d + a) / (s + w_c). The output is clipped to the D/A range, quantised and
+held for one control period. ``closed_loop_response`` gives the linear closed loop of
+exactly these difference equations with the ZOH-discretised linear plant.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidParameterError
+from .parameters import PlantParameters
+
+
+@dataclass(frozen=True)
+class ControllerParameters:
+    """Gains and filters of the three-variable controller (SI units; u is the normalised valve command).
+
+    The feedforward gains default to the feedback gains plus the inverse of the plant's
+    velocity gain (and of the spool lag), so the references are tracked without a
+    steady error: Kdr = Kdf, Kvr = Kvf + A / K_q, Kar = Kaf + A / (K_q w_v).
+    ``docs/plant.md`` explains the tuning.
+    """
+
+    rate: float = 1000.0  # Hz
+    kdf: float = 60.0  # 1/m
+    kvf: float = 0.3  # s/m
+    kaf: float = 0.002  # s^2/m
+    kdr: float | None = None
+    kvr: float | None = None
+    kar: float | None = None
+    input_filter: float = 200.0  # Hz, first order on the command
+    reference_highpass: float = 0.2  # Hz, leak of the reference integrators
+    velocity_crossover: float = 5.0  # Hz, w_c of the velocity synthesis
+    displacement_range: float = 0.0125  # m, A/D full scale (the half stroke)
+    acceleration_range: float = 100.0  # m/s^2, A/D full scale
+    adc_bits: int = 16
+    dac_bits: int = 16
+
+    def __post_init__(self):
+        for name in ("rate", "kdf", "input_filter", "reference_highpass", "velocity_crossover", "displacement_range",
+                     "acceleration_range"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+                raise InvalidParameterError(f"{name}={value!r} is not valid; it must be a finite number > 0")
+        for name in ("kvf", "kaf", "kdr", "kvr", "kar"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not math.isfinite(value) or value < 0):
+                raise InvalidParameterError(f"{name}={value!r} is not valid; it must be a finite number >= 0")
+        for name in ("adc_bits", "dac_bits"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 32:
+                raise InvalidParameterError(f"{name}={value!r} must be an integer from 0 (no quantisation) to 32")
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.rate
+
+    def gains(self, plant: PlantParameters) -> tuple[float, float, float, float, float, float]:
+        """(Kdr, Kvr, Kar, Kdf, Kvf, Kaf) with the feedforward defaults resolved for ``plant``."""
+        velocity_gain = plant.flow_gain / plant.area  # m/s per unit command
+        wv = 2.0 * math.pi * plant.valve_bandwidth
+        kdr = self.kdf if self.kdr is None else self.kdr
+        kvr = self.kvf + 1.0 / velocity_gain if self.kvr is None else self.kvr
+        kar = self.kaf + 1.0 / (velocity_gain * wv) if self.kar is None else self.kar
+        return kdr, kvr, kar, self.kdf, self.kvf, self.kaf
+
+    def as_array(self, plant: PlantParameters) -> np.ndarray:
+        T = self.period
+        return np.array([
+            T, *self.gains(plant), 1.0 - math.exp(-2.0 * math.pi * self.input_filter * T),
+            math.exp(-2.0 * math.pi * self.reference_highpass * T), 2.0 * math.pi * self.velocity_crossover,
+            self.displacement_range, self.acceleration_range, float(self.adc_bits), float(self.dac_bits),
+        ])
+
+
+def linear_plant(plant: PlantParameters):
+    """Continuous state space of the linear plant: spool, eqs. (1)-(3); outputs displacement and acceleration."""
+    a, m, be, vt = plant.area, plant.moving_mass, plant.bulk_modulus, plant.total_volume
+    wv, kq, kce, b = 2.0 * math.pi * plant.valve_bandwidth, plant.flow_gain, plant.flow_pressure_coefficient + plant.leakage, plant.viscous_damping
+    k = 4.0 * be / vt
+    A = np.array([
+        [-wv, 0.0, 0.0, 0.0],
+        [k * kq, -k * kce, 0.0, -k * a],
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, a / m, 0.0, -b / m],
+    ])
+    B = np.array([[wv], [0.0], [0.0], [0.0]])
+    C = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, a / m, 0.0, -b / m]])
+    return A, B, C
+
+
+def _response(Ad, Bd, C, z):
+    """C (z I - Ad)^-1 Bd for each z, shape (len(z), outputs)."""
+    eye = np.eye(Ad.shape[0])
+    return np.array([C @ np.linalg.solve(zk * eye - Ad, Bd)[:, 0] for zk in z])
+
+
+def closed_loop_response(frequencies, plant: PlantParameters | None = None,
+                         controller: ControllerParameters | None = None) -> np.ndarray:
+    """Linear closed loop, measured acceleration over acceleration command, at ``frequencies`` [Hz]."""
+    from scipy.signal import cont2discrete
+
+    plant = PlantParameters() if plant is None else plant
+    controller = ControllerParameters() if controller is None else controller
+    T = controller.period
+    A, B, C = linear_plant(plant)
+    Ad, Bd, _, _, _ = cont2discrete((A, B, C, np.zeros((2, 1))), T, method="zoh")
+    z = np.exp(2j * np.pi * np.asarray(frequencies, dtype=np.float64) * T)
+    g = _response(Ad, Bd, C, z)
+    g_d, g_a = g[:, 0], g[:, 1]
+    kdr, kvr, kar, kdf, kvf, kaf = controller.gains(plant)
+    c = controller.as_array(plant)
+    beta, rho, wc = c[7], c[8], c[9]
+    zi = 1.0 / z
+    a_r = beta / (1.0 - (1.0 - beta) * zi)
+    v_r = T * a_r / (1.0 - rho * zi)
+    d_r = T * v_r / (1.0 - rho * zi)
+    feedforward = kdr * d_r + kvr * v_r + kar * a_r
+    # v_f = w + w_c d with w[k+1] = w[k] + T (a - w_c v_f):  w = T (a - w_c^2 d) / (z - 1 + T w_c)
+    wd = -T * wc**2 / (z - 1.0 + T * wc)
+    wa = T / (z - 1.0 + T * wc)
+    h_d = kdf + kvf * (wc + wd)
+    h_a = kaf + kvf * wa
+    return g_a * feedforward / (1.0 + h_d * g_d + h_a * g_a)
+
+
+def closed_loop_poles(plant: PlantParameters | None = None, controller: ControllerParameters | None = None):
+    """Poles (in z) of the linear closed loop; all inside the unit circle means stable."""
+    from scipy.signal import cont2discrete
+
+    plant = PlantParameters() if plant is None else plant
+    controller = ControllerParameters() if controller is None else controller
+    T = controller.period
+    A, B, C = linear_plant(plant)
+    Ad, Bd, _, _, _ = cont2discrete((A, B, C, np.zeros((2, 1))), T, method="zoh")
+    _, _, _, kdf, kvf, kaf = controller.gains(plant)
+    wc = 2.0 * math.pi * controller.velocity_crossover
+    # Augmented state [x (4), w]: u = -Kdf d - Kvf (w + wc d) - Kaf a
+    cd, ca = C[0], C[1]
+    k_x = (kdf + kvf * wc) * cd + kaf * ca
+    top = np.hstack([Ad - Bd @ k_x[None, :], -Bd * kvf])
+    bottom = np.hstack([(T * (ca - wc * wc * cd))[None, :], np.array([[1.0 - T * wc]])])
+    return np.linalg.eigvals(np.vstack([top, bottom]))

@@ -1,0 +1,189 @@
+"""``simulate``: the table driven by an acceleration command, closed loop by default."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _validate
+from ..errors import InvalidParameterError
+from .controller import ControllerParameters
+from .nonlinearities import Nonlinearities
+from .parameters import PlantParameters
+
+# Internal RK4 steps per control period (50 us at 1 kHz); halving the step changes the
+# response by less than 1e-6 of its amplitude (tests/test_plant.py).
+SUBSTEPS = 20
+# At most this many control periods per simulation (about 28 hours at 1 kHz).
+MAX_PERIODS = 100_000_000
+
+SIGNALS = ("command", "displacement_reference", "velocity_reference", "acceleration_reference", "displacement",
+           "velocity", "acceleration", "acceleration_true", "valve_position", "pressure_1", "pressure_2",
+           "valve_command")
+
+
+@dataclass(frozen=True)
+class Sine:
+    """The command a sin(2 pi f t) [m/s^2], faded in over ``ramp`` seconds.
+
+    The fade-in (a raised cosine) is what a shaker controller does at start-up: a sine
+    switched on at full amplitude would put a constant A / w into the integrated
+    velocity reference and walk the table off its stroke.
+    """
+
+    amplitude: float
+    frequency: float
+    ramp: float = 0.5
+
+    def __post_init__(self):
+        _validate.positive_float(self.amplitude, "amplitude", "m/s^2")
+        _validate.positive_float(self.frequency, "frequency", "Hz")
+        if isinstance(self.ramp, bool) or not math.isfinite(self.ramp) or self.ramp < 0:
+            raise InvalidParameterError(f"ramp={self.ramp!r} s must be finite and >= 0")
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        envelope = np.ones_like(t) if self.ramp == 0 else 0.5 - 0.5 * np.cos(np.pi * np.clip(t / self.ramp, 0.0, 1.0))
+        return self.amplitude * envelope * np.sin(2.0 * math.pi * self.frequency * t)
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Every signal of a simulation, sampled at ``fs``, SI units.
+
+    ``acceleration`` is what the accelerometer and its A/D give (noise and
+    quantisation included); ``acceleration_true`` the table's acceleration itself.
+    """
+
+    t: np.ndarray
+    signals: dict
+    fs: float
+    saturated: bool
+    warnings: tuple = ()
+    flags: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):
+        signals = self.__dict__.get("signals", {})
+        if name in signals:
+            return signals[name]
+        raise AttributeError(name)
+
+    def to_csv(self, path) -> None:
+        """Write a CSV with a header: ``time``, ``acceleration`` and every other signal."""
+        from pathlib import Path
+
+        names = ["acceleration"] + [s for s in SIGNALS if s != "acceleration"]
+        data = np.column_stack([self.t] + [self.signals[n] for n in names])
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(path, data, delimiter=",", header=",".join(["time"] + names), comments="", fmt="%.17g")
+
+    def plot(self, *, path=None):
+        from .. import plotting
+
+        return plotting.simulation_figure(self, path=path)
+
+
+def _command_samples(command, n: int, rate: float) -> np.ndarray:
+    if callable(command):
+        values = np.asarray(command(np.arange(n) / rate), dtype=np.float64)
+        if values.shape != (n,):
+            raise InvalidParameterError(f"the command returned shape {values.shape} for {n} times; it must give one value per time")
+    else:
+        values = np.asarray(command, dtype=np.float64)
+        if values.ndim != 1 or values.size < n:
+            raise InvalidParameterError(
+                f"the command has {values.size} samples; {n} are needed (one per control period for the duration)"
+            )
+        values = values[:n]
+    if not np.isfinite(values).all():
+        raise InvalidParameterError("the command holds NaN or Inf")
+    return values
+
+
+def simulate(command, duration, *, plant=None, controller=None, nonlinearities=None, fs=None, seed=None,
+             closed_loop=True, allow_out_of_range=False, substeps=SUBSTEPS) -> SimulationResult:
+    """Simulate the table for ``duration`` seconds.
+
+    Parameters
+    ----------
+    command : Sine, callable or array
+        Acceleration command [m/s^2] (closed loop), as a ``Sine``, a function of time,
+        or samples at the control rate. With ``closed_loop=False`` it is the valve
+        command itself (normalised, -1..1).
+    plant, controller, nonlinearities
+        ``PlantParameters``, ``ControllerParameters`` and ``Nonlinearities``; defaults
+        are the documented table with its default nonlinearities.
+    fs : float, optional
+        Output sampling [Hz]; the control rate (default) or an integer fraction of it.
+    seed : None, int or Generator
+        Seed of the measurement noise.
+    allow_out_of_range : bool
+        Permit a sine command above the table's frequency range (Table 1: 50 Hz).
+    substeps : int
+        RK4 steps per control period (default 20: 50 us at 1 kHz).
+    """
+    plant = PlantParameters() if plant is None else plant
+    controller = ControllerParameters() if controller is None else controller
+    nonlinearities = Nonlinearities() if nonlinearities is None else nonlinearities
+    for value, cls in ((plant, PlantParameters), (controller, ControllerParameters), (nonlinearities, Nonlinearities)):
+        if not isinstance(value, cls):
+            raise InvalidParameterError(f"{value!r} is not a {cls.__name__}")
+    duration = _validate.positive_float(duration, "duration", "s")
+    substeps = _validate.integer(substeps, "substeps", minimum=1, maximum=10_000)
+    rate = controller.rate
+    fs = rate if fs is None else _validate.positive_float(fs, "fs", "Hz")
+    step = rate / fs
+    if abs(step - round(step)) > 1e-9 or round(step) < 1:
+        raise InvalidParameterError(f"fs={fs:g} Hz must be the control rate ({rate:g} Hz) divided by a whole number")
+    n = int(round(duration * rate))
+    if n < 1 or n > MAX_PERIODS:
+        raise InvalidParameterError(f"duration={duration:g} s gives {n} control periods; 1..{MAX_PERIODS:.0e} are allowed")
+    warnings = []
+    if isinstance(command, Sine) and closed_loop:
+        if command.frequency > plant.max_frequency and not allow_out_of_range:
+            raise InvalidParameterError(
+                f"frequency={command.frequency:g} Hz is above the table's range (0..{plant.max_frequency:g} Hz, Table 1); "
+                "allow it explicitly (allow_out_of_range=True, --allow-out-of-range)"
+            )
+        w = 2.0 * math.pi * command.frequency
+        if command.amplitude / w > plant.max_velocity:
+            warnings.append(
+                f"the command needs a velocity of {command.amplitude / w:.3g} m/s, above the valve's capacity "
+                f"({plant.max_velocity:g} m/s, Table 1)"
+            )
+        if command.amplitude / w**2 > plant.stroke / 2:
+            warnings.append(
+                f"the command needs a displacement of {1e3 * command.amplitude / w**2:.3g} mm, beyond the stroke "
+                f"(+-{1e3 * plant.stroke / 2:g} mm, Table 1)"
+            )
+        if command.amplitude > plant.max_acceleration:
+            warnings.append(
+                f"the command's {command.amplitude:g} m/s^2 exceeds the table's maximum acceleration "
+                f"({plant.max_acceleration:g} m/s^2, Table 1)"
+            )
+    values = _command_samples(command, n, rate)
+    noise = np.zeros(n)
+    if nonlinearities.noise_rms > 0:
+        noise = np.random.default_rng(_validate.seed_value(seed)).normal(0.0, nonlinearities.noise_rms, n)
+    from .._kernels import plant as kernel
+
+    out = np.empty((n, len(SIGNALS)))
+    flags = np.zeros(3)
+    kernel.run(values, plant.as_array(), nonlinearities.as_array(), controller.as_array(plant), noise, substeps,
+               bool(closed_loop), out, flags)
+    flag_names = {"stroke": bool(flags[0]), "command_clipped": bool(flags[1]), "spool_limit": bool(flags[2])}
+    if flag_names["stroke"]:
+        warnings.append(f"the table saturated: the piston reached the end of its stroke (+-{1e3 * plant.stroke / 2:g} mm)")
+    if flag_names["command_clipped"]:
+        warnings.append("the table saturated: the valve command was clipped at the D/A range (+-1)")
+    if flag_names["spool_limit"]:
+        warnings.append("the table saturated: the spool reached its stroke (full flow)")
+    keep = slice(None, None, int(round(step)))
+    signals = {name: out[keep, i].copy() for i, name in enumerate(SIGNALS)}
+    t = np.arange(n)[keep] / rate
+    saturated = any(flag_names.values()) or any("velocity" in w_ or "stroke" in w_ for w_ in warnings)
+    return SimulationResult(t=t, signals=signals, fs=fs, saturated=saturated, warnings=tuple(warnings),
+                            flags=flag_names)
