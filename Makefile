@@ -32,6 +32,7 @@ bench: install
 	$(PY) benchmarks/bench_sa.py
 	$(PY) benchmarks/bench_f0.py
 	$(PY) benchmarks/bench_tracking.py
+	$(PY) benchmarks/bench_plant.py
 
 clean:
 	rm -rf $(VENV) build .pytest_cache .hypothesis

@@ -85,6 +85,41 @@ def _build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--methods", default="sa,rls,nlms,kalman", metavar="LIST", help="comma-separated trackers")
     cmp_.set_defaults(handler=_cmd_compare)
 
+    sim = commands.add_parser(
+        "simulate",
+        help="simulate the shaking table driven by a sine acceleration command",
+        description="Simulate the table (valve, cylinder, three-variable controller, nonlinearities) and write "
+                    "its response to a CSV file with time, acceleration and every other signal.",
+    )
+    sim.add_argument("--f0", type=float, required=True, metavar="HZ", help="command frequency [Hz]")
+    sim.add_argument("--amplitude", type=float, required=True, metavar="A", help="command amplitude [m/s^2]")
+    sim.add_argument("--duration", type=float, default=3.0, metavar="S", help="length [s] (default 3)")
+    sim.add_argument("--fs", type=float, metavar="HZ", help="output sampling [Hz] (default: the 1 kHz control rate)")
+    sim.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise")
+    sim.add_argument("--plant", metavar="FILE", help="plant file from 'shaketable calibrate' (default: built-in model)")
+    sim.add_argument("--linear", action="store_true", help="switch every nonlinearity off")
+    sim.add_argument("--allow-out-of-range", action="store_true", help="permit a frequency above the table's 50 Hz")
+    sim.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="where to write the response")
+    sim.add_argument("--plot", metavar="FILE.png", help="write the response in time and frequency")
+    sim.add_argument("--json", action="store_true", help="print a JSON summary")
+    sim.set_defaults(handler=_cmd_simulate)
+
+    cal = commands.add_parser(
+        "calibrate",
+        help="fit the nonlinearities so the simulated spectrum matches a measured one",
+        description="Anneal the dead zone, friction, backlash and flow asymmetry until the simulated response's "
+                    "A1..AN match the target (default: the paper's Table 3).",
+    )
+    cal.add_argument("--target", metavar="A1,A2,...", help="target amplitudes [m/s^2] (default Table 3)")
+    cal.add_argument("--f0", type=float, default=5.0, metavar="HZ", help="command frequency (default 5)")
+    cal.add_argument("--amplitude", type=float, default=4.0, metavar="A", help="command amplitude (default 4)")
+    cal.add_argument("--evaluations", type=int, default=300, metavar="N", help="simulations to spend (default 300)")
+    cal.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    cal.add_argument("-o", "--output", default="build/calibrated-plant.json", metavar="FILE",
+                     help="plant file to write (default build/calibrated-plant.json)")
+    cal.add_argument("--json", action="store_true", help="print the fitted parameters and amplitudes as JSON")
+    cal.set_defaults(handler=_cmd_calibrate)
+
     gen = commands.add_parser(
         "generate",
         help="write a test signal (the paper's, or any harmonic set) to a file",
@@ -111,7 +146,9 @@ def _build_parser() -> argparse.ArgumentParser:
         description="Reproduce the paper's Table 2 (simulation), Table 3 (THD of the experiment) or "
                     "Figures 6-8 and 11-13 (tracking over time).",
     )
-    rep.add_argument("table", choices=("table2", "table3", "figures"), help="which table (or the figures)")
+    rep.add_argument("table", choices=("table2", "table3", "figures", "experiment"),
+                     help="which table, the figures, or the experiment of section 6 in simulation")
+    rep.add_argument("--plant", metavar="FILE", help="experiment: plant file (default: the shipped Table 3 calibration)")
     rep.add_argument("--out", default="build/figures", metavar="DIR", help="figures: output folder (default build/figures)")
     rep.add_argument("--method", default="sa", metavar="NAME", help="estimator for table2 (default sa)")
     rep.add_argument("--seed", type=int, default=0, metavar="S", help="seed for table2 (default 0)")
@@ -320,6 +357,92 @@ def _cmd_generate(args) -> int:
     return 0
 
 
+def _plant_file(path):
+    if path is None:
+        return None
+    from .plant.calibration import load
+
+    return load(path)
+
+
+def _cmd_simulate(args) -> int:
+    from .plant import Nonlinearities, Sine, simulate
+
+    _check_plot_path(args.plot)
+    nonlinearities = Nonlinearities.linear() if args.linear else _plant_file(args.plant)
+    if args.linear and args.plant:
+        raise _UsageError("shaketable simulate: --linear and --plant exclude each other")
+    result = simulate(Sine(args.amplitude, args.f0), args.duration, nonlinearities=nonlinearities, fs=args.fs,
+                      seed=args.seed, allow_out_of_range=args.allow_out_of_range)
+    result.to_csv(args.output)
+    summary = {"file": args.output, "n_samples": int(result.t.size), "fs": result.fs, "saturated": result.saturated,
+               "flags": result.flags, "warnings": list(result.warnings)}
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"wrote {args.output}: {result.t.size} samples at {result.fs:g} Hz, command {args.amplitude:g} sin(2 pi "
+              f"{args.f0:g} t) m/s^2{'; SATURATED' if result.saturated else ''}")
+    for warning in result.warnings:
+        print(f"shaketable: warning: {warning}", file=sys.stderr)
+    if args.plot:
+        result.plot(path=args.plot)
+    return 0
+
+
+def _progress_bar(done, total, best):
+    width = 30
+    filled = int(width * done / total)
+    print(f"\rcalibrating [{'#' * filled}{' ' * (width - filled)}] {done}/{total}  best {best:.3g}", end="",
+          file=sys.stderr, flush=True)
+    if done == total:
+        print(file=sys.stderr)
+
+
+def _cmd_calibrate(args) -> int:
+    from . import paper
+    from .errors import InvalidParameterError
+    from .plant.calibration import calibrate, save
+
+    target = paper.TABLE3_AMPLITUDES
+    if args.target is not None:
+        try:
+            target = [float(v) for v in args.target.split(",")]
+        except ValueError:
+            raise InvalidParameterError(f"--target {args.target!r} must be comma-separated amplitudes A1,A2,...") from None
+    progress = _progress_bar if sys.stderr.isatty() else None
+    result = calibrate(target, f0=args.f0, amplitude=args.amplitude, seed=args.seed, evaluations=args.evaluations,
+                       progress=progress)
+    save(result.nonlinearities, args.output, extra={"calibration": {k: v for k, v in result.to_dict().items()
+                                                                    if k != "nonlinearities"}})
+    if args.json:
+        out = result.to_dict()
+        out["file"] = args.output
+        _print_json(out)
+        return 0
+    print(f"{'order':>5}  {'target':>9}  {'simulated':>9}")
+    for n, (t, a) in enumerate(zip(result.target_amplitudes, result.amplitudes), start=1):
+        print(f"{n:>5}  {t:>9.4f}  {a:>9.4f}")
+    print(f"THD     {100 * result.target_thd:>7.2f} %  {100 * result.thd:>7.2f} %")
+    print(f"plant file written to {args.output} ({result.evaluations} simulations)")
+    return 0
+
+
+def _experiment_text(result) -> str:
+    lines = [
+        "Experiment of section 6 in simulation: 4 sin(2 pi 5 t) m/s^2, calibrated table model",
+        "",
+        f"{'order':>5}  {'paper A [m/s^2]':>15}  {'simulated A':>11}  {'phase [rad]':>11}",
+    ]
+    for n, (pa, a, p) in enumerate(zip(result["paper_amplitudes"], result["amplitudes"], result["phases"]), start=1):
+        lines.append(f"{n:>5}  {pa:>15.4f}  {a:>11.4f}  {p:>11.4f}")
+    lines += [
+        "",
+        f"THD (eq. 14)  paper {100 * result['paper_thd']:.2f} %   simulated {100 * result['thd']:.2f} %",
+        f"figures       {result['files']['fig9']}, {result['files']['fig10']}",
+    ]
+    return "\n".join(lines)
+
+
 def _table2_text(result) -> str:
     e = result.estimate
     head = (
@@ -368,6 +491,14 @@ def _table3_text(result) -> str:
 def _cmd_reproduce(args) -> int:
     from . import reproduce
 
+    if args.table == "experiment":
+        nonlinearities = _plant_file(args.plant)
+        result = reproduce.experiment(args.out, seed=args.seed, nonlinearities=nonlinearities)
+        if args.json:
+            _print_json(result)
+        else:
+            print(_experiment_text(result))
+        return 0
     if args.table == "figures":
         result = reproduce.figures(args.out, seed=args.seed)
         if args.json:

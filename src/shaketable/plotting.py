@@ -176,3 +176,36 @@ def simulation_figure(result, *, path=None, periods=None):
     if path is not None:
         _save(fig, path)
     return fig
+
+
+def single_axes_time(result, path, *, title, periods=5):
+    """Command and response over the last ``periods`` periods of a simulation (Figure 9)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.0, 4.5), constrained_layout=True)
+    ax = fig.subplots()
+    n = result.t.size
+    shown = slice(max(0, n - int(periods * result.fs / 5.0)), n)
+    ax.plot(result.t[shown], result.command[shown], color="0.6", lw=1.2, label="excitation (command)")
+    ax.plot(result.t[shown], result.acceleration[shown], color="C0", lw=1.0, label="acceleration response")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("acceleration [m/s^2]")
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize="small")
+    return _save(fig, path)
+
+
+def single_axes_spectrum(result, path, *, title):
+    """Amplitude spectrum of a simulated response (Figure 10)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.0, 4.5), constrained_layout=True)
+    ax = fig.subplots()
+    start = result.t.size // 3
+    freqs, amps = _spectrum(np.asarray(result.acceleration[start:]), result.fs)
+    ax.plot(freqs, amps, color="C0", lw=1.0)
+    ax.set_xlim(0, 40)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("peak amplitude [m/s^2]")
+    ax.set_title(title)
+    return _save(fig, path)

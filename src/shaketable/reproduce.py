@@ -160,3 +160,43 @@ def figures(out_dir, *, seed=0) -> dict:
                              "rls_response": rls.convergence_time},
         "seed": seed,
     }
+
+
+def experiment(out_dir, *, seed=0, nonlinearities=None, duration=3.0, settle=1.0) -> dict:
+    """The experiment of section 6 in simulation: 4 sin(2 pi 5 t) m/s^2 on the calibrated model.
+
+    Writes Figure 9 (response in time) and Figure 10 (in frequency) to ``out_dir`` and
+    returns the harmonics A1..A6 (estimated by SA over the record after ``settle`` s)
+    beside the paper's Table 3.
+    """
+    from pathlib import Path
+
+    from .plant import Sine, simulate
+    from .plant.calibration import table3_model
+    from .plotting import simulation_figure
+
+    nonlinearities = table3_model() if nonlinearities is None else nonlinearities
+    result = simulate(Sine(paper.TABLE3_EXCITATION_AMPLITUDE, paper.TABLE3_F0), duration,
+                      nonlinearities=nonlinearities, seed=seed)
+    start = int(settle * result.fs)
+    est = estimate(result.acceleration[start:], result.fs, f0=paper.TABLE3_F0, harmonics=6, seed=seed)
+    out = Path(out_dir)
+    fig9, fig10 = out / "fig9.png", out / "fig10.png"
+    _save_time_and_spectrum(result, fig9, fig10, simulation_figure)
+    return {
+        "amplitudes": est.amplitudes.tolist(),
+        "phases": est.phases.tolist(),
+        "thd": est.thd,
+        "paper_amplitudes": list(paper.TABLE3_AMPLITUDES),
+        "paper_thd": paper.TABLE3_THD,
+        "saturated": result.saturated,
+        "files": {"fig9": str(fig9), "fig10": str(fig10)},
+        "seed": seed,
+    }
+
+
+def _save_time_and_spectrum(result, fig9, fig10, figure):
+    from .plotting import single_axes_time, single_axes_spectrum
+
+    single_axes_time(result, fig9, title="Figure 9: command and acceleration response in time (simulated)")
+    single_axes_spectrum(result, fig10, title="Figure 10: acceleration response in frequency (simulated)")

@@ -115,7 +115,7 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
         command itself (normalised, -1..1).
     plant, controller, nonlinearities
         ``PlantParameters``, ``ControllerParameters`` and ``Nonlinearities``; defaults
-        are the documented table with its default nonlinearities.
+        are the documented table with the nonlinearities calibrated to Table 3.
     fs : float, optional
         Output sampling [Hz]; the control rate (default) or an integer fraction of it.
     seed : None, int or Generator
@@ -127,7 +127,10 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
     """
     plant = PlantParameters() if plant is None else plant
     controller = ControllerParameters() if controller is None else controller
-    nonlinearities = Nonlinearities() if nonlinearities is None else nonlinearities
+    if nonlinearities is None:
+        from .calibration import table3_model
+
+        nonlinearities = table3_model()  # the shipped calibration to the paper's Table 3
     for value, cls in ((plant, PlantParameters), (controller, ControllerParameters), (nonlinearities, Nonlinearities)):
         if not isinstance(value, cls):
             raise InvalidParameterError(f"{value!r} is not a {cls.__name__}")

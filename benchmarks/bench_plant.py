@@ -1,0 +1,93 @@
+"""Simulator speed: real time, and against scipy.integrate.solve_ivp (LSODA) on the same model.
+
+The full nonlinear model (calibrated Table 3 plant, closed loop at 1 kHz) is simulated
+for 3 s by our compiled RK4; the anchor integrates the same right-hand side (our
+compiled `derivatives`, so the comparison is of integrators, not of Python) with
+LSODA over every control period, the controller running between the calls, at the
+tolerance that reaches the same accuracy. Prints the real-time factor (target >= 100x)
+and the speed-up over LSODA (target >= 3x), with the accuracy of both against a
+reference run at a quarter of our step.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from shaketable.plant import ControllerParameters, PlantParameters, Sine, simulate
+from shaketable.plant.calibration import table3_model
+
+DURATION = 3.0
+
+
+def lsoda_run(command, plant, nl, controller, rtol):
+    """The same closed loop with LSODA between control instants (quantisation and noise off)."""
+    from shaketable._kernels import plant as kernel
+
+    p, nla, c = plant.as_array(), nl.as_array(), controller.as_array(plant)
+    T = c[0]
+    x = np.zeros(6)
+    dx = np.zeros(6)
+    a_r = v_r = d_r = w = u = 0.0
+    acc_out = np.empty(command.size)
+
+    def rhs(t, state, u):
+        out = np.zeros(6)
+        kernel.derivatives(state, u, p, nla, out)
+        return out
+
+    for k in range(command.size):
+        acc, _ = kernel.derivatives(x, u, p, nla, dx)
+        acc_out[k] = acc
+        a_r += c[7] * (command[k] - a_r)
+        v_r = c[8] * v_r + T * a_r
+        d_r = c[8] * d_r + T * v_r
+        v_f = w + c[9] * x[4]
+        raw = (c[1] * d_r + c[2] * v_r + c[3] * a_r) - (c[4] * x[4] + c[5] * v_f + c[6] * acc)
+        w += T * (acc - c[9] * v_f)
+        u = min(max(raw, -1.0), 1.0)
+        sol = solve_ivp(rhs, (0.0, T), x, method="LSODA", args=(u,), rtol=rtol, atol=rtol * 1e-3)
+        x = sol.y[:, -1].copy()
+        if nla[8] > 0:
+            x[0] = min(max(x[0], -1.0), 1.0)
+    return acc_out
+
+
+def main() -> int:
+    plant, nl = PlantParameters(), table3_model().with_(noise_rms=0.0)
+    controller = ControllerParameters(adc_bits=0, dac_bits=0)
+    cmd = Sine(4.0, 5.0)
+    simulate(cmd, 0.1, nonlinearities=nl, controller=controller)  # compile
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        ours = simulate(cmd, DURATION, nonlinearities=nl, controller=controller)
+        times.append(time.perf_counter() - t0)
+    t_ours = float(np.median(times))
+    reference = simulate(cmd, DURATION, nonlinearities=nl, controller=controller, substeps=80).acceleration_true
+    scale = np.abs(reference).max()
+    err_ours = np.abs(ours.acceleration_true - reference).max() / scale
+    command = cmd(np.arange(int(DURATION * controller.rate)) / controller.rate)
+    missed = []
+    print(f"benchmark: calibrated nonlinear model, closed loop at 1 kHz, {DURATION:g} s simulated")
+    print(f"ours (RK4, 20 steps per period):  {t_ours * 1e3:.1f} ms = {DURATION / t_ours:.0f}x real time  (target >= 100x), "
+          f"error {err_ours:.1e} of the peak")
+    if DURATION / t_ours < 100:
+        missed.append("real time")
+    for rtol in (1e-4, 1e-6):
+        t0 = time.perf_counter()
+        anchor = lsoda_run(command, plant, nl, controller, rtol)
+        t_anchor = time.perf_counter() - t0
+        err = np.abs(anchor - reference).max() / scale
+        print(f"solve_ivp LSODA rtol {rtol:.0e}:      {t_anchor * 1e3:.0f} ms, error {err:.1e} of the peak; "
+              f"ours is {t_anchor / t_ours:.0f}x faster  (target >= 3x)")
+        if rtol == 1e-6 and t_anchor / t_ours < 3:
+            missed.append("speed-up over LSODA")
+    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
