@@ -244,6 +244,47 @@ def test_reproduce_figures(capsys, tmp_path):
     assert d["convergence_time"]["sa_simulation"] < 0.4  # the paper's SA: about 0.4 s
 
 
+def test_simulate_then_estimate(capsys, tmp_path):
+    out = tmp_path / "response.csv"
+    code, text, err = run(capsys, "simulate", "--f0", "5", "--amplitude", "4", "--duration", "2", "--seed", "1",
+                          "-o", str(out), "--plot", str(tmp_path / "sim.png"))
+    assert code == 0 and "2000 samples" in text and err == ""
+    assert (tmp_path / "sim.png").stat().st_size > 10_000
+    code, text, _ = run(capsys, "estimate", str(out), "--f0", "5", "--start", "1", "--json", "--method", "ls")
+    d = json.loads(text)
+    assert code == 0 and 3.5 < d["harmonics"][0]["amplitude"] < 4.3 and 0.1 < d["thd"] < 0.4
+
+
+def test_simulate_linear_and_saturation(capsys, tmp_path):
+    code, text, _ = run(capsys, "simulate", "--f0", "5", "--amplitude", "4", "--duration", "1.5", "--linear",
+                        "-o", str(tmp_path / "lin.csv"), "--json")
+    assert code == 0 and json.loads(text)["saturated"] is False
+    code, text, err = run(capsys, "simulate", "--f0", "1", "--amplitude", "10", "--duration", "2",
+                          "-o", str(tmp_path / "sat.csv"), "--json")
+    d = json.loads(text)
+    assert code == 0 and d["saturated"] and d["flags"]["stroke"] and "stroke" in err
+
+
+def test_reproduce_experiment(capsys, tmp_path):
+    code, text, _ = run(capsys, "reproduce", "experiment", "--out", str(tmp_path), "--json")
+    d = json.loads(text)
+    assert code == 0 and len(d["amplitudes"]) == 6 and d["paper_thd"] == pytest.approx(0.2222)
+    assert abs(d["thd"] - 0.2222) < 0.01  # the shipped calibration
+    assert abs(d["amplitudes"][0] - 3.983) / 3.983 < 0.05
+    assert (tmp_path / "fig9.png").exists() and (tmp_path / "fig10.png").exists()
+
+
+def test_calibrate_writes_a_plant_file_that_simulate_reads(capsys, tmp_path):
+    plant = tmp_path / "plant.json"
+    code, text, _ = run(capsys, "calibrate", "--evaluations", "8", "--seed", "1", "-o", str(plant), "--json")
+    d = json.loads(text)
+    assert code == 0 and set(d) >= {"amplitudes", "thd", "target_amplitudes", "target_thd", "nonlinearities"}
+    assert d["target_amplitudes"] == list(paper.TABLE3_AMPLITUDES)
+    code, _, _ = run(capsys, "simulate", "--f0", "5", "--amplitude", "4", "--duration", "0.5", "--plant", str(plant),
+                     "-o", str(tmp_path / "r.csv"))
+    assert code == 0
+
+
 def _noise(d):
     p = d / "noise.npy"
     np.save(p, np.random.default_rng(0).normal(size=1000))
@@ -251,6 +292,17 @@ def _noise(d):
 
 
 BAD_CASES.update({
+    "simulate above range": (lambda d: ["simulate", "--f0", "80", "--amplitude", "1", "-o", str(d / "x.csv")],
+                             "above the table's range"),
+    "simulate negative amplitude": (lambda d: ["simulate", "--f0", "5", "--amplitude", "-1", "-o", str(d / "x.csv")],
+                                    "amplitude"),
+    "simulate missing plant": (lambda d: ["simulate", "--f0", "5", "--amplitude", "1", "--plant", str(d / "no.json"),
+                                          "-o", str(d / "x.csv")], "no such plant file"),
+    "simulate bad plant file": (lambda d: ["simulate", "--f0", "5", "--amplitude", "1", "--plant",
+                                           _bad(d, "p.json", '{"nonlinearities": {"dead_zone": -1}}'),
+                                           "-o", str(d / "x.csv")], "dead_zone"),
+    "calibrate bad target": (lambda d: ["calibrate", "--target", "1,x", "-o", str(d / "p.json")], "--target"),
+    "calibrate negative target": (lambda d: ["calibrate", "--target", "1,-2", "-o", str(d / "p.json")], "target"),
     "track bad forgetting": (lambda d: ["track", _ramp(d), "--f0", "1", "--forgetting", "2"], "forgetting"),
     "track unknown method": (lambda d: ["track", _ramp(d), "--f0", "1", "--method", "lms"], "not a tracker"),
     "track forgetting for nlms": (lambda d: ["track", _ramp(d), "--f0", "1", "--method", "nlms", "--forgetting",
