@@ -182,3 +182,29 @@ def test_response_csv_is_estimable(tmp_path):
 
     ch = read_signal(path)
     assert ch.name == "acceleration" and ch.fs == pytest.approx(1000.0)
+
+
+def test_shipped_calibration_meets_table3():
+    from shaketable import paper, thd_f
+    from shaketable.plant.calibration import response_amplitudes, table3_model
+
+    target = np.array(paper.TABLE3_AMPLITUDES)
+    amps = response_amplitudes(table3_model(), seed=0)
+    rel = (amps - target) / target
+    assert abs(rel[0]) <= 0.05
+    assert np.all(np.abs(rel[1:]) <= 0.20)
+    assert abs(thd_f(amps) - thd_f(target)) <= 0.01
+
+
+def test_calibration_anneals_towards_the_target():
+    from shaketable.plant.calibration import calibrate
+
+    start = Nonlinearities(dead_zone=0.05, coulomb_friction=10.0, stribeck_friction=10.0, backlash=0.0, asymmetry=0.0)
+    from shaketable.plant.calibration import response_amplitudes
+    from shaketable import paper
+
+    target = np.array(paper.TABLE3_AMPLITUDES)
+    before = np.abs(response_amplitudes(start) - target).max()
+    result = calibrate(evaluations=40, seed=2, start=start)
+    after = np.abs(np.array(result.amplitudes) - target).max()
+    assert after < before and result.evaluations == 40

@@ -28,10 +28,13 @@ class AnnealResult:
 
 
 def anneal(fun, x0, bounds, *, seed=None, evaluations=300, alpha=0.85, moves_per_temperature=None,
-           initial_acceptance=0.8, target_acceptance=0.3, step_gain=1.0, progress=None) -> AnnealResult:
+           initial_acceptance=0.8, target_acceptance=0.3, step_gain=1.0, initial_step=0.25,
+           progress=None) -> AnnealResult:
     """Minimise ``fun(x)`` within ``bounds`` [(lo, hi), ...] by simulated annealing.
 
-    ``progress(done, total, best)`` is called after every evaluation.
+    ``initial_step`` is the first step size as a fraction of each coordinate's range
+    (small values refine around ``x0``). ``progress(done, total, best)`` is called after
+    every evaluation.
     """
     lo, hi = (np.asarray(v, dtype=np.float64) for v in zip(*bounds))
     if lo.shape != hi.shape or np.any(~(hi > lo)):
@@ -44,7 +47,8 @@ def anneal(fun, x0, bounds, *, seed=None, evaluations=300, alpha=0.85, moves_per
     m = x.size
     per_t = 2 * m if moves_per_temperature is None else _validate.integer(moves_per_temperature, "moves_per_temperature", minimum=1)
     span = hi - lo
-    step = np.full(m, 0.25)  # in units of each coordinate's range
+    initial_step = _validate.positive_float(initial_step, "initial_step")
+    step = np.full(m, min(initial_step, 0.5))  # in units of each coordinate's range
     done = 0
     history = []
 
@@ -70,9 +74,10 @@ def anneal(fun, x0, bounds, *, seed=None, evaluations=300, alpha=0.85, moves_per
     # Initial temperature from trial moves around x0.
     uphill = []
     for j in range(min(m, evaluations - done - 1)):
-        g = evaluate(neighbour(x, j))
+        trial = neighbour(x, j)
+        g = evaluate(trial)
         if g < best_f:
-            best_x, best_f = neighbour(x, j) * 0 + best_x, best_f  # keep x0 as the start
+            best_x, best_f = trial, g
         if math.isfinite(g) and g > f:
             uphill.append(g - f)
     temperature = (np.mean(uphill) / -math.log(initial_acceptance)) if uphill else max(abs(f), 1e-12)

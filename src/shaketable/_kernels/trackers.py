@@ -180,7 +180,8 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
     After each sample: ``innovation_moves`` random steps along phi (the direction the
     sample moved the optimum), then ``moves`` coordinate steps in z, each accepted by
     Metropolis at T = theta J_min / (n_eff - m), a fraction of the noise variance.
-    ``state`` holds (J, n_eff); ``counters`` accumulates (moves, accepted).
+    ``state`` holds (J, n_eff, recent mean squared prediction error); ``counters``
+    accumulates (moves, accepted).
     """
     m = x.shape[0]
     h = np.empty(m)
@@ -200,6 +201,11 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
         excess = _dot(r, r)
         dof = state[1] - m
         noise = max(state[0] - excess, 0.0) / dof if dof > 1.0 else 0.0
+        # J carries the rounding of its own large early values; the recent mean squared
+        # prediction error bounds the noise variance too, and falls to zero on a
+        # noiseless signal, so the smaller of the two sets the temperature.
+        state[2] = 0.9 * state[2] + 0.1 * e * e  # recent mean squared prediction error
+        noise = min(noise, state[2])
         temperature = theta * noise
         length = math.sqrt(excess / m + temperature)
         accepted = 0

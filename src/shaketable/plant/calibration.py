@@ -87,8 +87,12 @@ class Calibration:
 
 
 def calibrate(target=paper.TABLE3_AMPLITUDES, *, f0=paper.TABLE3_F0, amplitude=paper.TABLE3_EXCITATION_AMPLITUDE,
-              seed=0, evaluations=300, start=None, progress=None) -> Calibration:
-    """Anneal the nonlinearities until the response's A1..AN match ``target``."""
+              seed=0, evaluations=300, start=None, initial_step=0.25, progress=None) -> Calibration:
+    """Anneal the nonlinearities until the response's A1..AN match ``target``.
+
+    ``start`` (Nonlinearities) is where the search begins; a small ``initial_step``
+    (fraction of each parameter's range) refines around it.
+    """
     from ..optimize import anneal
 
     target = np.asarray(target, dtype=np.float64)
@@ -113,7 +117,8 @@ def calibrate(target=paper.TABLE3_AMPLITUDES, *, f0=paper.TABLE3_F0, amplitude=p
         thd_error = (thd_f(amps) - target_thd) / TOLERANCE_THD
         return float(np.sum(scaled**4)) + thd_error**4
 
-    result = anneal(objective, x0, bounds, seed=seed, evaluations=evaluations, progress=progress)
+    result = anneal(objective, x0, bounds, seed=seed, evaluations=evaluations, initial_step=initial_step,
+                    progress=progress)
     fitted = _nonlinearities(result.x, base)
     amps = response_amplitudes(fitted, f0=f0, amplitude=amplitude, harmonics=target.size, seed=seed)
     return Calibration(fitted, tuple(float(a) for a in amps), tuple(float(t) for t in target), f0, amplitude,

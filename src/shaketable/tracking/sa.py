@@ -79,7 +79,7 @@ class SATracker(Tracker):
         else:
             self._G = np.eye(m) / self.prior
             self._b = np.zeros(m)
-        self._state = np.zeros(2)  # (J or c, n_eff)
+        self._state = np.zeros(3)  # (J or c, n_eff, recent mean squared prediction error)
         # Step factors on the length scale sqrt(|r|^2 / m + T), adapted per coordinate.
         self._steps = np.ones(m + 1)  # the last one is for the innovation moves
         self._rates = np.full(m + 1, self.target_acceptance)
