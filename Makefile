@@ -28,11 +28,10 @@ demo: install
 test: install
 	$(PY) -m pytest -q
 
+# Every benchmark runs; the target fails at the end if any missed its targets.
 bench: install
-	$(PY) benchmarks/bench_sa.py
-	$(PY) benchmarks/bench_f0.py
-	$(PY) benchmarks/bench_tracking.py
-	$(PY) benchmarks/bench_plant.py
+	@status=0; for b in bench_sa bench_f0 bench_tracking bench_plant; do \
+		echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py || status=1; done; exit $$status
 
 clean:
 	rm -rf $(VENV) build .pytest_cache .hypothesis
