@@ -66,13 +66,13 @@ def main() -> int:
         ours = simulate(cmd, DURATION, nonlinearities=nl, controller=controller)
         times.append(time.perf_counter() - t0)
     t_ours = float(np.median(times))
-    reference = simulate(cmd, DURATION, nonlinearities=nl, controller=controller, substeps=80).acceleration_true
+    reference = simulate(cmd, DURATION, nonlinearities=nl, controller=controller, substeps=160).acceleration_true
     scale = np.abs(reference).max()
     err_ours = np.abs(ours.acceleration_true - reference).max() / scale
     command = cmd(np.arange(int(DURATION * controller.rate)) / controller.rate)
     missed = []
     print(f"benchmark: calibrated nonlinear model, closed loop at 1 kHz, {DURATION:g} s simulated")
-    print(f"ours (RK4, 20 steps per period):  {t_ours * 1e3:.1f} ms = {DURATION / t_ours:.0f}x real time  (target >= 100x), "
+    print(f"ours (RK4, 12 steps per period):  {t_ours * 1e3:.1f} ms = {DURATION / t_ours:.0f}x real time  (target >= 100x), "
           f"error {err_ours:.1e} of the peak")
     if DURATION / t_ours < 100:
         missed.append("real time")

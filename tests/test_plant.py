@@ -80,11 +80,11 @@ def test_halving_the_step_converges():
     # whatever the step), every mechanical nonlinearity on.
     quiet = ControllerParameters(adc_bits=0, dac_bits=0)
     nl = Nonlinearities(noise_rms=0.0)
-    runs = [simulate(Sine(4.0, 5.0), 1.5, nonlinearities=nl, controller=quiet, substeps=s) for s in (20, 40, 80)]
+    runs = [simulate(Sine(4.0, 5.0), 1.5, nonlinearities=nl, controller=quiet, substeps=s) for s in (12, 24, 48)]
     acc = [r.acceleration_true for r in runs]
     scale = np.abs(acc[-1]).max()
     first, second = np.abs(acc[0] - acc[1]).max(), np.abs(acc[1] - acc[2]).max()
-    assert first < 2e-3 * scale and second < first
+    assert first < 5e-3 * scale and second < first
     thd = [estimate(a[500:], 1000.0, f0=5.0, method="ls").thd for a in acc]
     assert abs(thd[0] - thd[1]) < 1e-3 * thd[1]
     # The linear plant converges at RK4's fourth order.

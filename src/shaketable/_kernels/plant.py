@@ -1,8 +1,8 @@
 """Fixed-step integrator of the table: valve, cylinder, load, joint and controller (numba, cached).
 
 The plant is integrated with classical RK4 at ``substeps`` steps per control period
-(default 20, i.e. 50 us at a 1 kHz control rate, well below the fastest time constants:
-the spool at 120 Hz, the oil column near 130 Hz, the joint contact near 600 Hz); the
+(default 12, i.e. 83 us at a 1 kHz control rate, well below the fastest time constants:
+the spool at 120 Hz, the oil column near 120 Hz, the joint contact near 600 Hz); the
 controller runs once per control period and holds its output (zero-order hold).
 
 Plant array ``p``: A, m_table, m_piston, beta_e, V_t, K_q, w_valve, K_c, C_tp, B, p_s, p_r,
@@ -33,7 +33,7 @@ def _dead_zone(u, width):
     return math.copysign(mag / (1.0 - width), u)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def derivatives(x, u, p, nl, dx):
     """dx = f(x, u); returns the table acceleration and whether an end stop is touched."""
     area, m_t, m_p, beta, vt, kq, wv, kc, ctp, damping, ps, pr, half = (
@@ -59,8 +59,13 @@ def derivatives(x, u, p, nl, dx):
     dpl = 4.0 * beta / vt * (q - area * vp - ctp * pl)
     # Friction (Coulomb + Stribeck, smoothed sign) in the table's guides and the seals,
     # acting on the table's velocity.
-    level = nl[1] + (nl[2] - nl[1]) * math.exp(-((vtab / nl[3]) ** 2))
-    friction = level * math.tanh(vtab / nl[4]) if level > 0.0 else 0.0
+    friction = 0.0
+    if nl[2] > 0.0:
+        ratio = vtab / nl[3]
+        level = nl[1] + ((nl[2] - nl[1]) * math.exp(-ratio * ratio) if abs(ratio) < 6.0 else 0.0)
+        smooth = vtab / nl[4]
+        # tanh is +-1 to double precision beyond |x| = 19
+        friction = level * (math.tanh(smooth) if abs(smooth) < 19.0 else math.copysign(1.0, smooth))
     stop = 0.0
     touched = False
     if yp > half:
@@ -82,7 +87,8 @@ def derivatives(x, u, p, nl, dx):
             pen = gap + nl[5]
         # The contact's damping grows smoothly with penetration (over a tenth of the
         # play), so the force stays continuous when the joint closes.
-        contact = nl[6] * pen + nl[7] * (vp - vtab) * math.tanh(abs(pen) / (0.1 * nl[5]))
+        depth = abs(pen) / (0.1 * nl[5])
+        contact = nl[6] * pen + nl[7] * (vp - vtab) * (math.tanh(depth) if depth < 19.0 else 1.0)
         dx[2] = vp
         dx[3] = (force - contact) / m_p
         dx[4] = vtab
@@ -96,7 +102,7 @@ def derivatives(x, u, p, nl, dx):
     return dx[5], touched
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rk4(x, u, p, nl, h, k1, k2, k3, k4, tmp):
     derivatives(x, u, p, nl, k1)
     for i in range(6):

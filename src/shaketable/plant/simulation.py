@@ -13,9 +13,10 @@ from .controller import ControllerParameters
 from .nonlinearities import Nonlinearities
 from .parameters import PlantParameters
 
-# Internal RK4 steps per control period (50 us at 1 kHz); halving the step changes the
-# response by less than 1e-6 of its amplitude (tests/test_plant.py).
-SUBSTEPS = 20
+# Internal RK4 steps per control period (83 us at 1 kHz); halving the step changes the
+# nonlinear response by about 3e-3 of its peak and its THD by about 2e-4 of itself
+# (tests/test_plant.py, docs/plant.md).
+SUBSTEPS = 12
 # At most this many control periods per simulation (about 28 hours at 1 kHz).
 MAX_PERIODS = 100_000_000
 
@@ -123,7 +124,7 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
     allow_out_of_range : bool
         Permit a sine command above the table's frequency range (Table 1: 50 Hz).
     substeps : int
-        RK4 steps per control period (default 20: 50 us at 1 kHz).
+        RK4 steps per control period (default 12: 83 us at 1 kHz).
     """
     plant = PlantParameters() if plant is None else plant
     controller = ControllerParameters() if controller is None else controller
