@@ -285,6 +285,24 @@ def test_calibrate_writes_a_plant_file_that_simulate_reads(capsys, tmp_path):
     assert code == 0
 
 
+def test_cancel_json_and_table(capsys, tmp_path):
+    code, out, _ = run(capsys, "cancel", "--f0", "5", "--amplitude", "4", "--duration", "5", "--seed", "0", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["thd_before"] > 0.2 and d["thd_after"] < 0.01 and d["settling_time"] <= 3.0
+    assert len(d["harmonics_after"]) == 6 and abs(d["fundamental_phase_error"]) < 0.02
+    png = tmp_path / "c.png"
+    code, out, err = run(capsys, "cancel", "--f0", "20", "--amplitude", "4", "--duration", "4", "--plot", str(png))
+    assert code == 0 and "THD after" in out and "above the table's bandwidth" in err and png.stat().st_size > 10_000
+
+
+def test_reproduce_cancellation(capsys, tmp_path):
+    code, out, _ = run(capsys, "reproduce", "cancellation", "--out", str(tmp_path), "--json")
+    d = json.loads(out)
+    assert code == 0 and [r["f0"] for r in d["runs"]] == [2.0, 5.0, 10.0, 20.0, 40.0]
+    assert all(r["thd_after_driven"] <= 0.02 for r in d["runs"])
+    assert (tmp_path / "cancellation_5Hz.png").exists()
+
+
 def _noise(d):
     p = d / "noise.npy"
     np.save(p, np.random.default_rng(0).normal(size=1000))
@@ -292,6 +310,9 @@ def _noise(d):
 
 
 BAD_CASES.update({
+    "cancel bad gain": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--mu", "3"], "stable range"),
+    "cancel above range": (lambda d: ["cancel", "--f0", "70", "--amplitude", "1"], "above the table's range"),
+    "cancel too short": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--duration", "1"], "no time to adapt"),
     "simulate above range": (lambda d: ["simulate", "--f0", "80", "--amplitude", "1", "-o", str(d / "x.csv")],
                              "above the table's range"),
     "simulate negative amplitude": (lambda d: ["simulate", "--f0", "5", "--amplitude", "-1", "-o", str(d / "x.csv")],

@@ -120,6 +120,23 @@ def _build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--json", action="store_true", help="print the fitted parameters and amplitudes as JSON")
     cal.set_defaults(handler=_cmd_calibrate)
 
+    can = commands.add_parser(
+        "cancel",
+        help="cancel the table's harmonics in closed loop (simulated)",
+        description="Run the simulated table with the harmonic canceller: counter-harmonics are injected into "
+                    "the command until the response is a clean sine of the commanded amplitude and phase.",
+    )
+    can.add_argument("--f0", type=float, required=True, metavar="HZ", help="command frequency [Hz]")
+    can.add_argument("--amplitude", type=float, required=True, metavar="A", help="command amplitude [m/s^2]")
+    can.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
+    can.add_argument("--harmonics", type=int, default=6, metavar="N", help="harmonics to cancel (default 6)")
+    can.add_argument("--mu", type=float, default=0.7, help="adaptation gain per fundamental period, (0, 1] (default 0.7)")
+    can.add_argument("--plant", metavar="FILE", help="plant file (default: the Table 3 calibration)")
+    can.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise")
+    can.add_argument("--json", action="store_true", help="print a JSON summary")
+    can.add_argument("--plot", metavar="FILE.png", help="waveform, spectrum and harmonics before and after")
+    can.set_defaults(handler=_cmd_cancel)
+
     gen = commands.add_parser(
         "generate",
         help="write a test signal (the paper's, or any harmonic set) to a file",
@@ -146,7 +163,7 @@ def _build_parser() -> argparse.ArgumentParser:
         description="Reproduce the paper's Table 2 (simulation), Table 3 (THD of the experiment) or "
                     "Figures 6-8 and 11-13 (tracking over time).",
     )
-    rep.add_argument("table", choices=("table2", "table3", "figures", "experiment"),
+    rep.add_argument("table", choices=("table2", "table3", "figures", "experiment", "cancellation"),
                      help="which table, the figures, or the experiment of section 6 in simulation")
     rep.add_argument("--plant", metavar="FILE", help="experiment: plant file (default: the shipped Table 3 calibration)")
     rep.add_argument("--out", default="build/figures", metavar="DIR", help="figures: output folder (default build/figures)")
@@ -357,6 +374,50 @@ def _cmd_generate(args) -> int:
     return 0
 
 
+def _cmd_cancel(args) -> int:
+    from .cancellation import cancel
+    from .plant import Sine
+
+    _check_plot_path(args.plot)
+    result = cancel(Sine(args.amplitude, args.f0), args.duration, harmonics=args.harmonics, mu=args.mu,
+                    nonlinearities=_plant_file(args.plant), seed=args.seed)
+    d = result.to_dict()
+    if args.json:
+        _print_json(d)
+    else:
+        print(f"cancellation at {args.f0:g} Hz, {args.amplitude:g} m/s^2, {args.duration:g} s simulated")
+        print(f"THD before    {100 * result.thd_before:.2f} %")
+        print(f"THD after     {100 * result.thd_after:.2f} %   (driven harmonics only: {100 * result.thd_after_driven:.2f} %)")
+        st = result.settling_time
+        print(f"settling      {'not reached' if st is None else f'{st:.1f} s'} (THD <= {100 * result.target_thd:g} % "
+              "over 1 s windows, for good)")
+        print(f"fundamental   amplitude error {100 * result.fundamental_amplitude_error:+.3f} %, phase error "
+              f"{math.degrees(result.fundamental_phase_error):+.3f} deg")
+        print(f"{'order':>5}  {'before':>9}  {'after':>9}  driven")
+        for n, (b, a, on) in enumerate(zip(result.harmonics_before, result.harmonics_after, result.active), start=1):
+            print(f"{n:>5}  {b:>9.4f}  {a:>9.4f}  {'yes' if on else 'no'}")
+    for warning in result.warnings:
+        print(f"shaketable: warning: {warning}", file=sys.stderr)
+    if args.plot:
+        result.plot(path=args.plot)
+    return 0
+
+
+def _cancellation_table(result) -> str:
+    lines = [f"{'f0 [Hz]':>7}  {'A [m/s^2]':>9}  {'THD before':>10}  {'THD after':>9}  {'driven only':>11}  "
+             f"{'settling [s]':>12}  {'dA1':>8}  {'dphi1 [deg]':>11}"]
+    for row in result["runs"]:
+        st = row["settling_time"]
+        lines.append(
+            f"{row['f0']:>7g}  {row['amplitude']:>9g}  {100 * row['thd_before']:>9.2f}%  {100 * row['thd_after']:>8.2f}%  "
+            f"{100 * row['thd_after_driven']:>10.2f}%  {'-' if st is None else f'{st:.1f}':>12}  "
+            f"{100 * row['fundamental_amplitude_error']:>+7.3f}%  {math.degrees(row['fundamental_phase_error']):>+11.3f}"
+        )
+    lines.append("")
+    lines += [f"{name:6s} {path}" for name, path in result["files"].items()]
+    return "\n".join(lines)
+
+
 def _plant_file(path):
     if path is None:
         return None
@@ -491,6 +552,13 @@ def _table3_text(result) -> str:
 def _cmd_reproduce(args) -> int:
     from . import reproduce
 
+    if args.table == "cancellation":
+        result = reproduce.cancellation(args.out, seed=args.seed)
+        if args.json:
+            _print_json(result)
+        else:
+            print(_cancellation_table(result))
+        return 0
     if args.table == "experiment":
         nonlinearities = _plant_file(args.plant)
         result = reproduce.experiment(args.out, seed=args.seed, nonlinearities=nonlinearities)

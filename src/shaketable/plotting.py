@@ -209,3 +209,42 @@ def single_axes_spectrum(result, path, *, title):
     ax.set_ylabel("peak amplitude [m/s^2]")
     ax.set_title(title)
     return _save(fig, path)
+
+
+def cancellation_figure(result, *, path=None):
+    """Waveform and spectrum before and after cancellation, and the harmonic amplitudes over time."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 10.0), constrained_layout=True)
+    ax_w, ax_s, ax_h = fig.subplots(3, 1)
+    period = int(round(result.fs / result.f0))
+    start_before = int(round(result.adapt_from * result.fs)) - 2 * period
+    t = np.arange(2 * period) / result.fs
+    ax_w.plot(t, result.acceleration[start_before : start_before + 2 * period], color="C3", lw=1.0, label="before")
+    ax_w.plot(t, result.acceleration[-2 * period :], color="C0", lw=1.2, label="after")
+    ax_w.set_xlabel("time within two periods [s]")
+    ax_w.set_ylabel("acceleration [m/s^2]")
+    ax_w.set_title(f"{result.amplitude:g} m/s^2 at {result.f0:g} Hz: THD {100 * result.thd_before:.1f} % -> "
+                   f"{100 * result.thd_after:.2f} %")
+    ax_w.legend(loc="upper right", fontsize="small")
+    one = int(result.fs)
+    adapt = int(round(result.adapt_from * result.fs))
+    for segment, color, label in ((result.acceleration[max(0, adapt - one) : adapt], "C3", "before"),
+                                  (result.acceleration[-one:], "C0", "after")):
+        freqs, amps = _spectrum(np.asarray(segment), result.fs)
+        ax_s.semilogy(freqs, np.maximum(amps, 1e-6), color=color, lw=1.0, label=label)
+    ax_s.set_xlim(0, (len(result.active) + 1.5) * result.f0)
+    ax_s.set_xlabel("frequency [Hz]")
+    ax_s.set_ylabel("peak amplitude [m/s^2]")
+    ax_s.legend(loc="upper right", fontsize="small")
+    amps = result.response_amplitudes
+    shown = result.t >= 0.5 * result.adapt_from  # after the fade-in: the tracker's start-up is not shown
+    for n in range(amps.shape[1]):
+        ax_h.semilogy(result.t[shown], np.maximum(amps[shown, n], 1e-5), lw=1.0, label=f"A{n + 1}")
+    ax_h.axvline(result.adapt_from, color="0.5", lw=0.8)
+    ax_h.set_xlabel("time [s]")
+    ax_h.set_ylabel("harmonic amplitude (in-loop estimate)")
+    ax_h.legend(loc="upper right", fontsize="x-small", ncol=3)
+    if path is not None:
+        _save(fig, path)
+    return fig

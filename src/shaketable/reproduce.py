@@ -200,3 +200,27 @@ def _save_time_and_spectrum(result, fig9, fig10, figure):
 
     single_axes_time(result, fig9, title="Figure 9: command and acceleration response in time (simulated)")
     single_axes_spectrum(result, fig10, title="Figure 10: acceleration response in frequency (simulated)")
+
+
+# Fixed-sine cancellation tests: 4 m/s^2 wherever the stroke allows it; at 2 Hz the
+# stroke (+-12.5 mm) limits the table to about 1.9 m/s^2, so 1 m/s^2 is tested there.
+CANCELLATION_TESTS = ((2.0, 1.0), (5.0, 4.0), (10.0, 4.0), (20.0, 4.0), (40.0, 4.0))
+
+
+def cancellation(out_dir, *, seed=0, duration=10.0) -> dict:
+    """Harmonic cancellation at 2, 5, 10, 20 and 40 Hz on the calibrated plant; figures of the 5 Hz run."""
+    from pathlib import Path
+
+    from .cancellation import cancel
+    from .plant import Sine
+
+    runs, figure = [], None
+    for f0, amplitude in CANCELLATION_TESTS:
+        result = cancel(Sine(amplitude, f0), duration, seed=seed)
+        runs.append(result.to_dict())
+        if f0 == 5.0:
+            figure = result
+    out = Path(out_dir)
+    path = out / "cancellation_5Hz.png"
+    figure.plot(path=path)
+    return {"runs": runs, "files": {"figure": str(path)}, "seed": seed}

@@ -129,6 +129,38 @@ def _quantise(value, full_scale, bits):
     return min(max(v, -full_scale), full_scale)
 
 
+@njit(cache=True, inline="always")
+def _control(c, command, a_meas, d_meas, ctrl):
+    """One step of the three-variable controller; ``ctrl`` holds (a_r, v_r, d_r, w). Returns the raw command."""
+    T = c[0]
+    # Reference generator: first-order input filter, then two leaky integrators.
+    ctrl[0] += c[7] * (command - ctrl[0])
+    ctrl[1] = c[8] * ctrl[1] + T * ctrl[0]
+    ctrl[2] = c[8] * ctrl[2] + T * ctrl[1]
+    # Velocity from displacement (low frequencies) and acceleration (high frequencies),
+    # complementary first-order filters: v_f = (w_c s d + a) / (s + w_c).
+    v_f = ctrl[3] + c[9] * d_meas
+    raw = (c[1] * ctrl[2] + c[2] * ctrl[1] + c[3] * ctrl[0]) - (c[4] * d_meas + c[5] * v_f + c[6] * a_meas)
+    ctrl[3] += T * (a_meas - c[9] * v_f)
+    return raw
+
+
+@njit(cache=True, inline="always")
+def _record_row(out, k, command, ctrl, x, a_meas, acc, u, p):
+    out[k, 0] = command
+    out[k, 1] = ctrl[2]
+    out[k, 2] = ctrl[1]
+    out[k, 3] = ctrl[0]
+    out[k, 4] = x[4]
+    out[k, 5] = x[5]
+    out[k, 6] = a_meas
+    out[k, 7] = acc
+    out[k, 8] = x[0]
+    out[k, 9] = 0.5 * (p[10] + p[11] + x[1])
+    out[k, 10] = 0.5 * (p[10] + p[11] - x[1])
+    out[k, 11] = u
+
+
 @njit(cache=True)
 def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
     """Simulate ``command.size`` control periods.
@@ -140,8 +172,7 @@ def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
     (measured), acceleration (true), spool position, p_1, p_2, valve command.
     ``flags``: stroke end touched, valve command clipped, spool at its limit.
     """
-    T = c[0]
-    h = T / substeps
+    h = c[0] / substeps
     x = np.zeros(6)
     k1 = np.zeros(6)
     k2 = np.zeros(6)
@@ -149,10 +180,7 @@ def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
     k4 = np.zeros(6)
     tmp = np.zeros(6)
     dx = np.zeros(6)
-    a_r = 0.0
-    v_r = 0.0
-    d_r = 0.0
-    w = 0.0
+    ctrl = np.zeros(4)
     u = 0.0
     bits_ad = int(c[12])
     bits_da = int(c[13])
@@ -162,34 +190,122 @@ def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
             flags[0] = 1.0
         a_meas = _quantise(acc + noise[k], c[11], bits_ad)
         d_meas = _quantise(x[4], c[10], bits_ad)
-        if closed_loop:
-            # Reference generator: first-order input filter, then two leaky integrators.
-            a_r += c[7] * (command[k] - a_r)
-            v_r = c[8] * v_r + T * a_r
-            d_r = c[8] * d_r + T * v_r
-            # Velocity from displacement (low frequencies) and acceleration (high
-            # frequencies), complementary first-order filters: v_f = (w_c s d + a) / (s + w_c).
-            v_f = w + c[9] * d_meas
-            raw = (c[1] * d_r + c[2] * v_r + c[3] * a_r) - (c[4] * d_meas + c[5] * v_f + c[6] * a_meas)
-            w += T * (a_meas - c[9] * v_f)
-        else:
-            raw = command[k]
+        raw = _control(c, command[k], a_meas, d_meas, ctrl) if closed_loop else command[k]
         if abs(raw) > 1.0:
             flags[1] = 1.0
         u = _quantise(min(max(raw, -1.0), 1.0), 1.0, bits_da)
-        ps, pr = p[10], p[11]
-        out[k, 0] = command[k]
-        out[k, 1] = d_r
-        out[k, 2] = v_r
-        out[k, 3] = a_r
-        out[k, 4] = x[4]
-        out[k, 5] = x[5]
-        out[k, 6] = a_meas
-        out[k, 7] = acc
-        out[k, 8] = x[0]
-        out[k, 9] = 0.5 * (ps + pr + x[1])
-        out[k, 10] = 0.5 * (ps + pr - x[1])
-        out[k, 11] = u
+        _record_row(out, k, command[k], ctrl, x, a_meas, acc, u, p)
+        if nl[8] > 0.0 and abs(x[0]) >= 1.0:
+            flags[2] = 1.0
+        for _ in range(substeps):
+            _rk4(x, u, p, nl, h, k1, k2, k3, k4, tmp)
+
+
+@njit(cache=True)
+def run_cancel(n_periods, p, nl, c, noise, substeps, ratio, nh, nt, target, gain_re, gain_im, active, lam, mu,
+               adapt_from, ramp, out, drive_hist, response_hist, flags):
+    """The closed loop with the harmonic canceller in it, at the control rate.
+
+    The acceleration command is synthesised from drive phasors D_n (n = 1..N):
+    c(k) = sum_n Re D_n sin(n w k) + Im D_n cos(n w k). An RLS tracker (Potter form,
+    forgetting ``lam``) estimates the response phasors R_n of the measured acceleration;
+    from sample ``adapt_from`` on, every active harmonic adapts
+    D_n <- D_n + mu / N_p (T_n - R_n) / H_n, with T_1 the command's phasor, T_n = 0
+    otherwise, 1 / H_n given as (gain_re, gain_im) and N_p the samples per fundamental
+    period (so mu is the gain per period). The tracker follows ``nt`` >= N harmonics, so
+    the response's higher harmonics (backlash impacts) do not leak into the N that are
+    cancelled. Histories of D_n and R_n are written as
+    (n_periods, 2N) real arrays (sine and cosine parts, as eq. 9). The command is faded
+    in over ``ramp`` samples (raised cosine), as ``Sine`` does.
+    """
+    h = c[0] / substeps
+    x = np.zeros(6)
+    k1 = np.zeros(6)
+    k2 = np.zeros(6)
+    k3 = np.zeros(6)
+    k4 = np.zeros(6)
+    tmp = np.zeros(6)
+    dx = np.zeros(6)
+    ctrl = np.zeros(4)
+    u = 0.0
+    bits_ad = int(c[12])
+    bits_da = int(c[13])
+    m = 2 * nt + 1
+    w = np.zeros(m)  # tracker weights, offset last
+    S = np.eye(m) * 1e3
+    row = np.zeros(m)
+    phi = np.zeros(m)
+    sphi = np.zeros(m)
+    drive = np.zeros(2 * nh)
+    drive[0] = target[0]
+    drive[1] = target[1]
+    per_period = 1.0 / ratio
+    root_lam = math.sqrt(lam)
+    for k in range(n_periods):
+        acc, touched = derivatives(x, u, p, nl, dx)
+        if touched:
+            flags[0] = 1.0
+        a_meas = _quantise(acc + noise[k], c[11], bits_ad)
+        d_meas = _quantise(x[4], c[10], bits_ad)
+        # Regressor of eq. (9) at sample k, with the offset.
+        cycles = k * ratio
+        cycles -= math.floor(cycles)
+        theta = 2.0 * math.pi * cycles
+        s1 = math.sin(theta)
+        c1 = math.cos(theta)
+        sn = s1
+        cn = c1
+        command = 0.0
+        for n in range(nt):
+            row[2 * n] = sn
+            row[2 * n + 1] = cn
+            if n < nh:
+                command += drive[2 * n] * sn + drive[2 * n + 1] * cn
+            sn, cn = sn * c1 + cn * s1, cn * c1 - sn * s1
+        row[m - 1] = 1.0
+        if k < ramp:
+            command *= 0.5 - 0.5 * math.cos(math.pi * k / ramp)
+        # RLS on the measured acceleration (Potter square root).
+        e = a_meas
+        for j in range(m):
+            e -= row[j] * w[j]
+        for j in range(m):
+            v = 0.0
+            for q in range(m):
+                v += S[q, j] * row[q]
+            phi[j] = v
+        alpha = lam
+        for j in range(m):
+            alpha += phi[j] * phi[j]
+        for q in range(m):
+            v = 0.0
+            for j in range(m):
+                v += S[q, j] * phi[j]
+            sphi[q] = v
+        for q in range(m):
+            w[q] += sphi[q] * (e / alpha)
+        beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
+        for q in range(m):
+            bq = beta_p * sphi[q]
+            for j in range(m):
+                S[q, j] = (S[q, j] - bq * phi[j]) / root_lam
+        # Adaptation of the drive phasors.
+        if k >= adapt_from:
+            for n in range(nh):
+                if active[n] > 0.0:
+                    er = target[2 * n] - w[2 * n]
+                    ei = target[2 * n + 1] - w[2 * n + 1]
+                    g = mu / per_period
+                    drive[2 * n] += g * (er * gain_re[n] - ei * gain_im[n])
+                    drive[2 * n + 1] += g * (er * gain_im[n] + ei * gain_re[n])
+        for j in range(2 * nh):
+            drive_hist[k, j] = drive[j]
+            response_hist[k, j] = w[j]
+        raw = _control(c, command, a_meas, d_meas, ctrl)
+        if abs(raw) > 1.0:
+            flags[1] = 1.0
+        u = _quantise(min(max(raw, -1.0), 1.0), 1.0, bits_da)
+        _record_row(out, k, command, ctrl, x, a_meas, acc, u, p)
         if nl[8] > 0.0 and abs(x[0]) >= 1.0:
             flags[2] = 1.0
         for _ in range(substeps):
