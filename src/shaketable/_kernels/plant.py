@@ -18,6 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .trackers import _dot, _potter, _row
+
 # End stops beyond the stroke: a stiff spring, and the result is flagged.
 _STOP_STIFFNESS = 5e7
 _STOP_DAMPING = 5e3
@@ -161,6 +163,40 @@ def _record_row(out, k, command, ctrl, x, a_meas, acc, u, p):
     out[k, 11] = u
 
 
+@njit(cache=True, inline="always")
+def _harmonic_row(k, ratio, nt, row):
+    """Regressor of eq. (9) with the offset last (the trackers' row)."""
+    _row(k, ratio, nt, 1, row)
+
+
+@njit(cache=True, inline="always")
+def _sense(x, u, p, nl, c, noise, dx, flags):
+    """Sensors at a control instant: (true acceleration, measured acceleration, measured displacement)."""
+    acc, touched = derivatives(x, u, p, nl, dx)
+    if touched:
+        flags[0] = 1.0
+    bits = int(c[12])
+    return acc, _quantise(acc + noise, c[11], bits), _quantise(x[4], c[10], bits)
+
+
+@njit(cache=True, inline="always")
+def _actuate(raw, c, flags):
+    """The D/A: clip to +-1 (flagged) and quantise."""
+    if abs(raw) > 1.0:
+        flags[1] = 1.0
+    return _quantise(min(max(raw, -1.0), 1.0), 1.0, int(c[13]))
+
+
+@njit(cache=True, inline="always")
+def _advance(x, u, p, nl, c, substeps, work, flags):
+    """Integrate one control period with the command held (zero-order hold)."""
+    if nl[8] > 0.0 and abs(x[0]) >= 1.0:
+        flags[2] = 1.0
+    h = c[0] / substeps
+    for _ in range(substeps):
+        _rk4(x, u, p, nl, h, work[0], work[1], work[2], work[3], work[4])
+
+
 @njit(cache=True)
 def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
     """Simulate ``command.size`` control periods.
@@ -172,33 +208,17 @@ def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
     (measured), acceleration (true), spool position, p_1, p_2, valve command.
     ``flags``: stroke end touched, valve command clipped, spool at its limit.
     """
-    h = c[0] / substeps
     x = np.zeros(6)
-    k1 = np.zeros(6)
-    k2 = np.zeros(6)
-    k3 = np.zeros(6)
-    k4 = np.zeros(6)
-    tmp = np.zeros(6)
+    work = np.zeros((5, 6))
     dx = np.zeros(6)
     ctrl = np.zeros(4)
     u = 0.0
-    bits_ad = int(c[12])
-    bits_da = int(c[13])
     for k in range(command.shape[0]):
-        acc, touched = derivatives(x, u, p, nl, dx)
-        if touched:
-            flags[0] = 1.0
-        a_meas = _quantise(acc + noise[k], c[11], bits_ad)
-        d_meas = _quantise(x[4], c[10], bits_ad)
+        acc, a_meas, d_meas = _sense(x, u, p, nl, c, noise[k], dx, flags)
         raw = _control(c, command[k], a_meas, d_meas, ctrl) if closed_loop else command[k]
-        if abs(raw) > 1.0:
-            flags[1] = 1.0
-        u = _quantise(min(max(raw, -1.0), 1.0), 1.0, bits_da)
+        u = _actuate(raw, c, flags)
         _record_row(out, k, command[k], ctrl, x, a_meas, acc, u, p)
-        if nl[8] > 0.0 and abs(x[0]) >= 1.0:
-            flags[2] = 1.0
-        for _ in range(substeps):
-            _rk4(x, u, p, nl, h, k1, k2, k3, k4, tmp)
+        _advance(x, u, p, nl, c, substeps, work, flags)
 
 
 @njit(cache=True)
@@ -214,22 +234,15 @@ def run_cancel(n_periods, p, nl, c, noise, substeps, ratio, nh, nt, target, gain
     otherwise, 1 / H_n given as (gain_re, gain_im) and N_p the samples per fundamental
     period (so mu is the gain per period). The tracker follows ``nt`` >= N harmonics, so
     the response's higher harmonics (backlash impacts) do not leak into the N that are
-    cancelled. Histories of D_n and R_n are written as
-    (n_periods, 2N) real arrays (sine and cosine parts, as eq. 9). The command is faded
-    in over ``ramp`` samples (raised cosine), as ``Sine`` does.
+    cancelled. Histories of D_n and R_n are written as (n_periods, 2N) real arrays (sine
+    and cosine parts, as eq. 9). The command is faded in over ``ramp`` samples (raised
+    cosine), as ``Sine`` does.
     """
-    h = c[0] / substeps
     x = np.zeros(6)
-    k1 = np.zeros(6)
-    k2 = np.zeros(6)
-    k3 = np.zeros(6)
-    k4 = np.zeros(6)
-    tmp = np.zeros(6)
+    work = np.zeros((5, 6))
     dx = np.zeros(6)
     ctrl = np.zeros(4)
     u = 0.0
-    bits_ad = int(c[12])
-    bits_da = int(c[13])
     m = 2 * nt + 1
     w = np.zeros(m)  # tracker weights, offset last
     S = np.eye(m) * 1e3
@@ -239,74 +252,30 @@ def run_cancel(n_periods, p, nl, c, noise, substeps, ratio, nh, nt, target, gain
     drive = np.zeros(2 * nh)
     drive[0] = target[0]
     drive[1] = target[1]
-    per_period = 1.0 / ratio
-    root_lam = math.sqrt(lam)
+    gain = mu * ratio  # mu per period = mu / N_p per sample
     for k in range(n_periods):
-        acc, touched = derivatives(x, u, p, nl, dx)
-        if touched:
-            flags[0] = 1.0
-        a_meas = _quantise(acc + noise[k], c[11], bits_ad)
-        d_meas = _quantise(x[4], c[10], bits_ad)
-        # Regressor of eq. (9) at sample k, with the offset.
-        cycles = k * ratio
-        cycles -= math.floor(cycles)
-        theta = 2.0 * math.pi * cycles
-        s1 = math.sin(theta)
-        c1 = math.cos(theta)
-        sn = s1
-        cn = c1
+        acc, a_meas, d_meas = _sense(x, u, p, nl, c, noise[k], dx, flags)
+        _harmonic_row(k, ratio, nt, row)
         command = 0.0
-        for n in range(nt):
-            row[2 * n] = sn
-            row[2 * n + 1] = cn
-            if n < nh:
-                command += drive[2 * n] * sn + drive[2 * n + 1] * cn
-            sn, cn = sn * c1 + cn * s1, cn * c1 - sn * s1
-        row[m - 1] = 1.0
+        for j in range(2 * nh):
+            command += drive[j] * row[j]
         if k < ramp:
             command *= 0.5 - 0.5 * math.cos(math.pi * k / ramp)
-        # RLS on the measured acceleration (Potter square root).
-        e = a_meas
-        for j in range(m):
-            e -= row[j] * w[j]
-        for j in range(m):
-            v = 0.0
-            for q in range(m):
-                v += S[q, j] * row[q]
-            phi[j] = v
-        alpha = lam
-        for j in range(m):
-            alpha += phi[j] * phi[j]
-        for q in range(m):
-            v = 0.0
-            for j in range(m):
-                v += S[q, j] * phi[j]
-            sphi[q] = v
+        # RLS on the measured acceleration (Potter square root, shared with the trackers).
+        e = a_meas - _dot(row, w)
+        alpha, _ = _potter(S, row, lam, phi, sphi)
         for q in range(m):
             w[q] += sphi[q] * (e / alpha)
-        beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
-        for q in range(m):
-            bq = beta_p * sphi[q]
-            for j in range(m):
-                S[q, j] = (S[q, j] - bq * phi[j]) / root_lam
-        # Adaptation of the drive phasors.
         if k >= adapt_from:
             for n in range(nh):
                 if active[n] > 0.0:
                     er = target[2 * n] - w[2 * n]
                     ei = target[2 * n + 1] - w[2 * n + 1]
-                    g = mu / per_period
-                    drive[2 * n] += g * (er * gain_re[n] - ei * gain_im[n])
-                    drive[2 * n + 1] += g * (er * gain_im[n] + ei * gain_re[n])
+                    drive[2 * n] += gain * (er * gain_re[n] - ei * gain_im[n])
+                    drive[2 * n + 1] += gain * (er * gain_im[n] + ei * gain_re[n])
         for j in range(2 * nh):
             drive_hist[k, j] = drive[j]
             response_hist[k, j] = w[j]
-        raw = _control(c, command, a_meas, d_meas, ctrl)
-        if abs(raw) > 1.0:
-            flags[1] = 1.0
-        u = _quantise(min(max(raw, -1.0), 1.0), 1.0, bits_da)
+        u = _actuate(_control(c, command, a_meas, d_meas, ctrl), c, flags)
         _record_row(out, k, command, ctrl, x, a_meas, acc, u, p)
-        if nl[8] > 0.0 and abs(x[0]) >= 1.0:
-            flags[2] = 1.0
-        for _ in range(substeps):
-            _rk4(x, u, p, nl, h, k1, k2, k3, k4, tmp)
+        _advance(x, u, p, nl, c, substeps, work, flags)
