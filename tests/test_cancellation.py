@@ -72,3 +72,16 @@ def test_out_of_range_command_and_non_sine():
         cancel(Sine(1.0, 70.0), 4.0)
     with pytest.raises(InvalidParameterError, match="Sine"):
         cancel(lambda t: t, 4.0)
+
+
+def test_identified_model_is_an_option():
+    from shaketable.cancellation import identify
+    from shaketable.plant import closed_loop_response
+
+    h = identify(Sine(4.0, 5.0), nonlinearities=Nonlinearities.linear(), harmonics=3, seed=0)
+    # On the linear plant the sweep measures the linear closed loop.
+    np.testing.assert_allclose(h, closed_loop_response([5.0, 10.0, 15.0]), rtol=0.02)
+    r = cancel(Sine(4.0, 5.0), 10.0, seed=0, model="sweep")
+    assert r.thd_after <= 0.01
+    with pytest.raises(InvalidParameterError, match="model"):
+        cancel(Sine(4.0, 5.0), 4.0, model="guess")

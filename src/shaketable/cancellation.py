@@ -134,9 +134,45 @@ class CancellationResult:
         return plotting.cancellation_figure(self, path=path)
 
 
+def identify(command, *, plant=None, controller=None, nonlinearities=None, harmonics=6, probe=0.1, seed=None,
+             duration=2.0):
+    """The table's response H_n at n f0 (n = 1..N) from a short sweep before the test.
+
+    One run with the command alone, then one per harmonic with a small probe
+    ``probe`` sin(n w t) [m/s^2] added: H_n is the change of the response's n-th phasor
+    over the probe's, so the table's own distortion at n w cancels out and what is
+    measured is its gain around the operating point (the describing function), with
+    the nonlinearities in. H_1 is the response's fundamental over the command's.
+    """
+    from .estimation import estimate
+    from .plant import simulate
+
+    def phasors(extra):
+        r = simulate(lambda t: command(t) + extra(t), duration, plant=plant, controller=controller,
+                     nonlinearities=nonlinearities, seed=seed)
+        start = int(round((command.ramp + 0.5) * r.fs))
+        w = estimate(r.acceleration[start:], r.fs, f0=command.frequency, harmonics=harmonics, method="ls").weights
+        return w[0::2] + 1j * w[1::2], r.fs
+
+    base, fs = phasors(lambda t: 0.0 * t)
+    response = np.empty(harmonics, dtype=complex)
+    response[0] = base[0] / command.amplitude
+    w0 = 2.0 * math.pi * command.frequency
+    for n in range(2, harmonics + 1):
+        if n * command.frequency >= fs / 2:
+            response[n - 1] = np.nan
+            continue
+        def extra(t, n=n):
+            return probe * np.sin(n * w0 * np.asarray(t, dtype=np.float64))
+
+        probed, _ = phasors(extra)
+        response[n - 1] = (probed[n - 1] - base[n - 1]) / probe
+    return response
+
+
 def cancel(command, duration, *, plant=None, controller=None, nonlinearities=None, harmonics=6, mu=0.7,
-           forgetting=0.99, tracked=24, model_gain=1.0, model_phase=0.0, settle=0.5, target_thd=0.01, seed=None,
-           allow_out_of_range=False) -> CancellationResult:
+           forgetting=0.99, tracked=24, model="linear", model_gain=1.0, model_phase=0.0, settle=0.5,
+           target_thd=0.01, seed=None, allow_out_of_range=False) -> CancellationResult:
     """Run the simulated table with the harmonic canceller for ``duration`` seconds.
 
     Parameters
@@ -152,9 +188,13 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     tracked : int
         Harmonics the in-loop tracker follows (>= ``harmonics``; capped below Nyquist), so
         the response's higher harmonics do not leak into the cancelled ones.
+    model : {"linear", "sweep"}
+        The canceller's model H_n of the table: the linear closed loop of controller and
+        plant (default), or a short sweep before the test (:func:`identify`), which on
+        the calibrated plant is less reliable (docs/cancellation.md).
     model_gain, model_phase : float
         Deliberate error of the canceller's model of the table (gain factor, phase [rad]),
-        for robustness studies; 1 and 0 use the linear closed loop as it is.
+        for robustness studies; 1 and 0 use the model as it is.
     settle : float
         Seconds after the fade-in before adaptation starts.
     target_thd : float
@@ -213,8 +253,16 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
             warnings.append(
                 f"harmonic {k + 1} at {fn:g} Hz is above the table's bandwidth (0..{limit:g} Hz, Table 1): left alone"
             )
-    model = closed_loop_response(np.minimum(orders * f0, rate / 2 * 0.999), plant, controller)
-    model = model * model_gain * np.exp(1j * model_phase)
+    if model == "sweep":
+        response = identify(command, plant=plant, controller=controller, nonlinearities=nonlinearities,
+                            harmonics=harmonics, seed=seed)
+        linear = closed_loop_response(np.minimum(orders * f0, rate / 2 * 0.999), plant, controller)
+        response = np.where(np.isfinite(response) & (np.abs(response) > 0), response, linear)
+    elif model == "linear":
+        response = closed_loop_response(np.minimum(orders * f0, rate / 2 * 0.999), plant, controller)
+    else:
+        raise InvalidParameterError(f"model={model!r} is not known; use 'sweep' or 'linear'")
+    model = response * model_gain * np.exp(1j * model_phase)
     inverse = 1.0 / model
     target = np.zeros(2 * harmonics)
     target[0] = command.amplitude  # the fundamental's phasor: amplitude, phase 0
