@@ -85,3 +85,32 @@ def test_identified_model_is_an_option():
     assert r.thd_after <= 0.01
     with pytest.raises(InvalidParameterError, match="model"):
         cancel(Sine(4.0, 5.0), 4.0, model="guess")
+
+
+def test_runaway_is_said():
+    r = cancel(Sine(0.5, 50.0), 4.0, seed=0)
+    assert any("ran away" in w or "did not converge" in w for w in r.warnings)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"forgetting": 0.5}, r"\[0.9, 1\]"),
+    ({"settle": math.inf}, "settle"),
+    ({"settle": -1.0}, "settle"),
+    ({"target_thd": -0.1}, "target_thd"),
+    ({"plant": "x"}, "PlantParameters"),
+])
+def test_more_bad_options(kwargs, match):
+    with pytest.raises(InvalidParameterError, match=match):
+        cancel(Sine(4.0, 5.0), 4.0, **kwargs)
+
+
+def test_identify_rejects_a_zero_probe():
+    from shaketable.cancellation import identify
+
+    with pytest.raises(InvalidParameterError, match="probe"):
+        identify(Sine(4.0, 5.0), probe=0.0)
+
+
+def test_harmonics_beyond_nyquist_are_left_alone_not_overrun():
+    r = cancel(Sine(4.0, 45.0), 3.0, harmonics=12, seed=0)
+    assert not any(r.active[1:]) and any("Nyquist" in w for w in r.warnings)

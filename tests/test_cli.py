@@ -310,6 +310,15 @@ def _noise(d):
 
 
 BAD_CASES.update({
+    "plot under a file": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--plot", _bad(d, "f.txt", "x") + "/x.png"],
+                          "is a file"),
+    "calibrate output under a file": (lambda d: ["calibrate", "--evaluations", "2", "-o",
+                                                 _bad(d, "g.txt", "x") + "/p.json"], "is a file"),
+    "calibrate low f0": (lambda d: ["calibrate", "--f0", "0.01", "--evaluations", "2", "-o", str(d / "p.json")], "f0="),
+    "reproduce table2 with plant": (lambda d: ["reproduce", "table2", "--plant", "x.json"], "--plant applies"),
+    "simulate diverging plant": (lambda d: ["simulate", "--f0", "5", "--amplitude", "4", "--duration", "1", "--plant",
+                                            _bad(d, "s.json", '{"nonlinearities": {"contact_stiffness": 1e30}}'),
+                                            "-o", str(d / "x.csv")], "diverged"),
     "cancel bad gain": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--mu", "3"], "stable range"),
     "cancel above range": (lambda d: ["cancel", "--f0", "70", "--amplitude", "1"], "above the table's range"),
     "cancel too short": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--duration", "1"], "no time to adapt"),

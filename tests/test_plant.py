@@ -39,14 +39,14 @@ def test_table1_geometry_and_eq4_plausible():
 
 @pytest.mark.parametrize("f", [1.0, 3.0, 10.0, 25.0, 50.0])
 def test_open_loop_matches_eq4(f):
-    fs, rate = 1000.0, 20000.0
+    fs = 20000.0
     periods = max(6, int(2 * f))
     duration = periods / f + 0.2
     # The valve command is held at 20 kHz: a 1 kHz staircase would alias onto the
     # sampled spool position and bias the measured ratio at 50 Hz by about 1 %.
-    u = 0.02 * np.sin(2 * np.pi * f * np.arange(int(duration * rate)) / rate)
-    r = simulate(u, duration, nonlinearities=LINEAR, closed_loop=False, fs=fs, substeps=2,
-                 controller=ControllerParameters(rate=rate, adc_bits=0, dac_bits=0))
+    u = 0.02 * np.sin(2 * np.pi * f * np.arange(int(duration * fs)) / fs)
+    r = simulate(u, duration, nonlinearities=LINEAR, closed_loop=False, substeps=2,
+                 controller=ControllerParameters(rate=fs, adc_bits=0, dac_bits=0))
     start = int(0.2 * fs)  # past the oil column's transient
     y = _phasor(r.displacement[start:], fs, f)
     xv = _phasor(r.valve_position[start:], fs, f)
@@ -159,7 +159,20 @@ def test_bad_simulation_input():
     with pytest.raises(InvalidParameterError, match="samples"):
         simulate(np.zeros(10), 1.0)
     with pytest.raises(InvalidParameterError, match="fs="):
-        simulate(Sine(1.0, 5.0), 0.1, fs=300.0)
+        simulate(Sine(1.0, 5.0), 0.1, fs=500.0)
+    with pytest.raises(InvalidParameterError, match="Nyquist"):
+        simulate(Sine(1.0, 600.0), 0.1, allow_out_of_range=True)
+    with pytest.raises(InvalidParameterError, match="control periods"):
+        simulate(Sine(1.0, 5.0), 1e300)
+
+
+def test_divergence_instability_and_sensor_clipping_are_reported():
+    with pytest.raises(InvalidParameterError, match="diverged"):
+        simulate(Sine(4.0, 5.0), 2.0, nonlinearities=Nonlinearities(contact_stiffness=1e30))
+    unstable = simulate(Sine(1.0, 5.0), 0.5, controller=ControllerParameters(kvf=3.0))
+    assert any("unstable" in w for w in unstable.warnings)
+    loud = simulate(Sine(150.0, 50.0), 0.5)
+    assert loud.saturated and loud.flags["sensor_clipped"]
     with pytest.raises(InvalidParameterError, match="amplitude"):
         Sine(-1.0, 5.0)
 

@@ -210,3 +210,41 @@ def test_bad_tracker_options(method, options, match):
 def test_harmonics_above_nyquist():
     with pytest.raises(InvalidParameterError, match="Nyquist"):
         tracker("rls", fs=FS, f0=100.0, harmonics=6)
+
+
+def test_divergence_is_refused_and_the_state_restored():
+    _, a = paper_signal(duration=0.5, snr_db=40, seed=1)
+    tr = tracker("kalman", fs=FS, f0=F0, q=1e300)
+    before = _state(tr)
+    with pytest.raises(InvalidSignalError, match="diverged"):
+        tr.update(a)
+    for key, value in before.items():
+        np.testing.assert_array_equal(value, _state(tr)[key])
+    assert tr.n_samples == 0
+
+
+def test_nan_tve_is_not_convergence():
+    t = np.arange(3) * 0.1
+    w = np.array([[1.0, 0.0], [np.nan, 0.0], [np.nan, 0.0]])
+    assert convergence_time(t, w, np.array([1.0, 0.0])) is None
+
+
+def test_silent_record_has_no_convergence_time():
+    tr = track(np.zeros(300), FS, f0=F0, method="rls")
+    assert tr.convergence_time is None and tr.to_dict()["convergence_time"] is None
+
+
+@pytest.mark.parametrize("bad, match", [(1e200, "within"), (True, "cannot be tracked"), (None, "cannot be tracked"),
+                                        (np.array([1 + 2j]), "dtype")])
+def test_bad_samples(bad, match):
+    tr = tracker("rls", fs=FS, f0=F0)
+    with pytest.raises(InvalidSignalError, match=match):
+        tr.update(bad)
+    assert tr.estimate.n_samples == 0
+
+
+def test_tracker_limits():
+    with pytest.raises(InvalidParameterError, match="harmonics"):
+        tracker("rls", fs=1e9, f0=1.0, harmonics=100_000)
+    with pytest.raises(InvalidParameterError, match="prior"):
+        tracker("sa", fs=FS, f0=F0, prior=1e300)

@@ -34,6 +34,10 @@ from .harmonics import weights_to_amplitude_phase
 
 __all__ = ["cancel", "CancellationResult", "MU_MAX"]
 
+# Drives beyond this multiple of the command mean the canceller is not converging.
+RUNAWAY = 5.0
+# At most this many control periods (as the simulator).
+MAX_PERIODS = 10_000_000
 # Adaptation gains above this are refused: |1 - mu| < 1 needs mu < 2 for a perfect
 # model, and the estimator's lag of about a period halves the usable range.
 MU_MAX = 1.0
@@ -94,7 +98,7 @@ class CancellationResult:
     @property
     def thd_after_driven(self) -> float:
         a = self.harmonics_after
-        driven = np.array(self.active)
+        driven = np.array(self.active)[: a.size]
         driven[0] = True
         return thd_f(a[driven])
 
@@ -146,6 +150,11 @@ def identify(command, *, plant=None, controller=None, nonlinearities=None, harmo
     """
     from .estimation import estimate
     from .plant import simulate
+
+    probe = _validate.positive_float(probe, "probe", "m/s^2")
+    duration = _validate.positive_float(duration, "duration", "s")
+    if duration < command.ramp + 1.0:
+        raise InvalidParameterError(f"duration={duration:g} s must exceed the fade-in plus 1 s of measurement")
 
     def phasors(extra):
         r = simulate(lambda t: command(t) + extra(t), duration, plant=plant, controller=controller,
@@ -210,7 +219,14 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     plant = PlantParameters() if plant is None else plant
     controller = ControllerParameters() if controller is None else controller
     nonlinearities = table3_model() if nonlinearities is None else nonlinearities
+    for value, cls in ((plant, PlantParameters), (controller, ControllerParameters), (nonlinearities, Nonlinearities)):
+        if not isinstance(value, cls):
+            raise InvalidParameterError(f"{value!r} is not a {cls.__name__}")
     duration = _validate.positive_float(duration, "duration", "s")
+    if duration * controller.rate > MAX_PERIODS:
+        raise InvalidParameterError(
+            f"duration={duration:.3g} s is {duration * controller.rate:.3g} control periods; at most {MAX_PERIODS:.0e}"
+        )
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=50)
     mu = _validate.positive_float(mu, "mu")
     if mu > MU_MAX:
@@ -218,12 +234,22 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     from .tracking import forgetting_factor
 
     forgetting = forgetting_factor(forgetting)
+    if forgetting < 0.9:
+        raise InvalidParameterError(
+            f"forgetting={forgetting} is out of range for the in-loop tracker; it must be in [0.9, 1] "
+            "(shorter memories make the estimates too noisy to adapt on)"
+        )
     model_gain = _validate.positive_float(model_gain, "model_gain")
     model_phase = float(model_phase)
     if not math.isfinite(model_phase):
         raise InvalidParameterError(f"model_phase={model_phase} must be finite")
     settle = float(settle)
+    if not math.isfinite(settle) or settle < 0:
+        raise InvalidParameterError(f"settle={settle} s must be finite and >= 0")
+    target_thd = _validate.positive_float(target_thd, "target_thd")
     f0, rate = command.frequency, controller.rate
+    if f0 >= rate / 2:
+        raise InvalidParameterError(f"frequency={f0:g} Hz is at or above the controller's Nyquist ({rate / 2:g} Hz)")
     if f0 > plant.max_frequency and not allow_out_of_range:
         raise InvalidParameterError(
             f"frequency={f0:g} Hz is above the table's range (0..{plant.max_frequency:g} Hz, Table 1)"
@@ -257,7 +283,14 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
         response = identify(command, plant=plant, controller=controller, nonlinearities=nonlinearities,
                             harmonics=harmonics, seed=seed)
         linear = closed_loop_response(np.minimum(orders * f0, rate / 2 * 0.999), plant, controller)
-        response = np.where(np.isfinite(response) & (np.abs(response) > 0), response, linear)
+        # A measured gain far from the linear one (below a fifth of it) is not trusted.
+        trusted = np.isfinite(response) & (np.abs(response) > 0.2 * np.abs(linear))
+        if not trusted.all():
+            warnings.append(
+                "the sweep measured implausible gains at harmonic(s) "
+                f"{', '.join(str(k + 1) for k in np.flatnonzero(~trusted))}; the linear model is used there"
+            )
+        response = np.where(trusted, response, linear)
     elif model == "linear":
         response = closed_loop_response(np.minimum(orders * f0, rate / 2 * 0.999), plant, controller)
     else:
@@ -275,20 +308,38 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     out = np.empty((n, len(SIGNALS)))
     drive = np.empty((n, 2 * harmonics))
     response = np.empty((n, 2 * harmonics))
-    flags = np.zeros(3)
-    tracked = min(max(_validate.integer(tracked, "tracked", minimum=1), harmonics), int((rate / 2 - 1e-9) // f0))
+    flags = np.zeros(6)
+    # The tracker follows at least the controlled harmonics (the kernel reads them from it).
+    tracked = max(min(_validate.integer(tracked, "tracked", minimum=1), int((rate / 2 - 1e-9) // f0)), harmonics)
     kernel.run_cancel(n, plant.as_array(), nonlinearities.as_array(), controller.as_array(plant), noise, 12,
                       f0 / rate, harmonics, tracked, target, inverse.real.copy(), inverse.imag.copy(), active, forgetting, mu,
                       adapt_from, int(round(command.ramp * rate)), out, drive, response, flags)
+    if flags[4]:
+        raise InvalidParameterError(
+            f"the cancellation diverged at t={flags[5] / rate:.4g} s (the state is no longer finite): lower mu or "
+            "check the model of the table"
+        )
     if flags[0]:
         warnings.append(f"the table saturated: the piston reached the end of its stroke (+-{1e3 * plant.stroke / 2:g} mm)")
+    if flags[2]:
+        warnings.append("the table saturated: the spool reached its stroke (full flow)")
+    if flags[3]:
+        warnings.append("a sensor saturated: the acceleration or displacement exceeded its A/D range and was clipped")
+    if np.abs(drive).max() > RUNAWAY * command.amplitude:
+        warnings.append(
+            f"the canceller ran away: its drive reached {np.abs(drive).max():.3g} m/s^2 for a {command.amplitude:g} m/s^2 "
+            "command; the table cannot follow it here (dead zone, backlash or range); the result is not a cancellation"
+        )
     if flags[1]:
         warnings.append("the table saturated: the valve command was clipped at the D/A range (+-1)")
     acc = out[:, 6]
     one_second = int(rate)
+    measured = min(harmonics, int((rate / 2 - 1e-9) // f0))  # harmonics below Nyquist
     before = estimate(acc[adapt_from - min(one_second, adapt_from - int(command.ramp * rate)) : adapt_from], rate,
-                      f0=f0, harmonics=harmonics, method="ls")
-    after = estimate(acc[-one_second:], rate, f0=f0, harmonics=harmonics, method="ls")
+                      f0=f0, harmonics=measured, method="ls")
+    after = estimate(acc[-one_second:], rate, f0=f0, harmonics=measured, method="ls")
+    if thd_f(after.amplitudes) > thd_f(before.amplitudes):
+        warnings.append("the THD after is higher than before: the cancellation did not converge")
     t = np.arange(n) / rate
     result = CancellationResult(
         t=t, command=out[:, 0].copy(), acceleration=acc.copy(), drive=drive, response=response, f0=f0,
@@ -299,7 +350,7 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
         fundamental_phase_error=float(after.phases[0]),
         settling_time=None, thd_windows=np.empty((0, 2)), warnings=tuple(warnings),
     )
-    windows = _windowed_thd(acc, rate, f0, harmonics)
+    windows = _windowed_thd(acc, rate, f0, measured)
     above = np.flatnonzero(~(windows[:, 1] <= target_thd))
     if above.size == 0:
         settling = float(windows[0, 0])

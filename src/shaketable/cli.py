@@ -165,7 +165,8 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("table", choices=("table2", "table3", "figures", "experiment", "cancellation"),
                      help="which table, the figures, or the experiment of section 6 in simulation")
-    rep.add_argument("--plant", metavar="FILE", help="experiment: plant file (default: the shipped Table 3 calibration)")
+    rep.add_argument("--plant", metavar="FILE",
+                     help="experiment, cancellation: plant file (default: the shipped Table 3 calibration)")
     rep.add_argument("--out", default="build/figures", metavar="DIR", help="figures: output folder (default build/figures)")
     rep.add_argument("--method", default="sa", metavar="NAME", help="estimator for table2 (default sa)")
     rep.add_argument("--seed", type=int, default=0, metavar="S", help="seed for table2 (default 0)")
@@ -430,6 +431,7 @@ def _cmd_simulate(args) -> int:
     from .plant import Nonlinearities, Sine, simulate
 
     _check_plot_path(args.plot)
+    _check_output_parent(args.output)
     nonlinearities = Nonlinearities.linear() if args.linear else _plant_file(args.plant)
     if args.linear and args.plant:
         raise _UsageError("shaketable simulate: --linear and --plant exclude each other")
@@ -470,6 +472,7 @@ def _cmd_calibrate(args) -> int:
             target = [float(v) for v in args.target.split(",")]
         except ValueError:
             raise InvalidParameterError(f"--target {args.target!r} must be comma-separated amplitudes A1,A2,...") from None
+    _check_output_parent(args.output)
     progress = _progress_bar if sys.stderr.isatty() else None
     result = calibrate(target, f0=args.f0, amplitude=args.amplitude, seed=args.seed, evaluations=args.evaluations,
                        progress=progress)
@@ -552,8 +555,10 @@ def _table3_text(result) -> str:
 def _cmd_reproduce(args) -> int:
     from . import reproduce
 
+    if args.plant is not None and args.table not in ("experiment", "cancellation"):
+        raise _UsageError(f"shaketable reproduce: --plant applies to experiment and cancellation, not {args.table}")
     if args.table == "cancellation":
-        result = reproduce.cancellation(args.out, seed=args.seed)
+        result = reproduce.cancellation(args.out, seed=args.seed, nonlinearities=_plant_file(args.plant))
         if args.json:
             _print_json(result)
         else:
@@ -608,6 +613,9 @@ def main(argv=None) -> int:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"shaketable: error: {message}", file=sys.stderr)
         return EXIT_USAGE
+    except MemoryError:
+        print("shaketable: error: out of memory: use a shorter record or duration, or fewer harmonics", file=sys.stderr)
+        return EXIT_USAGE
     except OSError as exc:
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
         print(f"shaketable: error: {where}{exc.strerror or exc}", file=sys.stderr)
@@ -639,3 +647,19 @@ def _check_plot_path(path) -> None:
         raise InvalidParameterError(f"plot file {path}: format {path.suffix or '(none)'!r} is not one of {', '.join(formats)}")
     if path.is_dir():
         raise InvalidParameterError(f"plot file {path} is a directory")
+    _check_output_parent(path)
+
+
+def _check_output_parent(path) -> None:
+    """Fail before any work if no file can be created at ``path``."""
+    from pathlib import Path
+
+    from .errors import InvalidParameterError
+
+    for parent in Path(path).parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InvalidParameterError(f"output {path}: {parent} is a file, not a directory")
+            if not os.access(parent, os.W_OK):
+                raise InvalidParameterError(f"output {path}: {parent} is not writable")
+            return

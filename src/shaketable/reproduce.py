@@ -183,10 +183,12 @@ def experiment(out_dir, *, seed=0, nonlinearities=None, duration=3.0, settle=1.0
     out = Path(out_dir)
     fig9, fig10 = out / "fig9.png", out / "fig10.png"
     _save_time_and_spectrum(result, fig9, fig10, simulation_figure)
+    from .harmonics import _json_float
+
     return {
         "amplitudes": est.amplitudes.tolist(),
         "phases": est.phases.tolist(),
-        "thd": est.thd,
+        "thd": _json_float(est.thd),
         "paper_amplitudes": list(paper.TABLE3_AMPLITUDES),
         "paper_thd": paper.TABLE3_THD,
         "saturated": result.saturated,
@@ -207,7 +209,7 @@ def _save_time_and_spectrum(result, fig9, fig10, figure):
 CANCELLATION_TESTS = ((2.0, 1.0), (5.0, 4.0), (10.0, 4.0), (20.0, 4.0), (40.0, 4.0))
 
 
-def cancellation(out_dir, *, seed=0, duration=10.0) -> dict:
+def cancellation(out_dir, *, seed=0, duration=10.0, nonlinearities=None) -> dict:
     """Harmonic cancellation at 2, 5, 10, 20 and 40 Hz on the calibrated plant; figures of the 5 Hz run."""
     from pathlib import Path
 
@@ -216,7 +218,7 @@ def cancellation(out_dir, *, seed=0, duration=10.0) -> dict:
 
     runs, figure = [], None
     for f0, amplitude in CANCELLATION_TESTS:
-        result = cancel(Sine(amplitude, f0), duration, seed=seed)
+        result = cancel(Sine(amplitude, f0), duration, seed=seed, nonlinearities=nonlinearities)
         runs.append(result.to_dict())
         if f0 == 5.0:
             figure = result

@@ -171,10 +171,18 @@ def _harmonic_row(k, ratio, nt, row):
 
 @njit(cache=True, inline="always")
 def _sense(x, u, p, nl, c, noise, dx, flags):
-    """Sensors at a control instant: (true acceleration, measured acceleration, measured displacement)."""
+    """Sensors at a control instant: (true acceleration, measured acceleration, measured displacement).
+
+    ``flags[3]`` is set when a sensor reads beyond its A/D range (clipped), ``flags[4]``
+    when the state is no longer finite (the integration diverged).
+    """
     acc, touched = derivatives(x, u, p, nl, dx)
     if touched:
         flags[0] = 1.0
+    if abs(acc + noise) > c[11] or abs(x[4]) > c[10]:
+        flags[3] = 1.0
+    if not (math.isfinite(acc) and math.isfinite(x[1]) and math.isfinite(x[3])):
+        flags[4] = 1.0
     bits = int(c[12])
     return acc, _quantise(acc + noise, c[11], bits), _quantise(x[4], c[10], bits)
 
@@ -215,6 +223,9 @@ def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
     u = 0.0
     for k in range(command.shape[0]):
         acc, a_meas, d_meas = _sense(x, u, p, nl, c, noise[k], dx, flags)
+        if flags[4] > 0.0:
+            flags[5] = k
+            break
         raw = _control(c, command[k], a_meas, d_meas, ctrl) if closed_loop else command[k]
         u = _actuate(raw, c, flags)
         _record_row(out, k, command[k], ctrl, x, a_meas, acc, u, p)
@@ -255,6 +266,10 @@ def run_cancel(n_periods, p, nl, c, noise, substeps, ratio, nh, nt, target, gain
     gain = mu * ratio  # mu per period = mu / N_p per sample
     for k in range(n_periods):
         acc, a_meas, d_meas = _sense(x, u, p, nl, c, noise[k], dx, flags)
+        if flags[4] > 0.0 or not math.isfinite(w[0]):
+            flags[4] = 1.0
+            flags[5] = k
+            break
         _harmonic_row(k, ratio, nt, row)
         command = 0.0
         for j in range(2 * nh):

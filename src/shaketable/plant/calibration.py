@@ -32,6 +32,7 @@ FITTED = (
     ("stribeck_velocity", 0.002, 0.1),
 )
 TOLERANCE_A1, TOLERANCE_HARMONICS, TOLERANCE_THD = 0.05, 0.20, 0.01
+MIN_CALIBRATION_FREQUENCY = 2.0  # Hz: two periods in the one-second window
 SETTLE = 1.0  # s before the analysed window
 WINDOW = 1.0  # s analysed (five periods at 5 Hz)
 
@@ -95,20 +96,43 @@ def calibrate(target=paper.TABLE3_AMPLITUDES, *, f0=paper.TABLE3_F0, amplitude=p
     """
     from ..optimize import anneal
 
+    from .. import _validate
+
     target = np.asarray(target, dtype=np.float64)
     if target.ndim != 1 or target.size < 2 or not np.all(np.isfinite(target)) or np.any(target <= 0):
         raise InvalidParameterError(f"target {target.tolist()} must be two or more amplitudes A1..AN, all > 0")
+    if np.any(target < 1e-6 * target.max()):
+        raise InvalidParameterError(f"target {target.tolist()}: amplitudes below 1e-6 of the largest cannot be fitted")
+    f0 = _validate.positive_float(f0, "f0", "Hz")
+    amplitude = _validate.positive_float(amplitude, "amplitude", "m/s^2")
+    limits = PlantParameters()
+    if not MIN_CALIBRATION_FREQUENCY <= f0 <= limits.max_frequency:
+        raise InvalidParameterError(
+            f"f0={f0:g} Hz is out of range; calibration needs {MIN_CALIBRATION_FREQUENCY:g}..{limits.max_frequency:g} Hz "
+            "(at least two periods in its one-second window, inside the table's range)"
+        )
+    if amplitude > 10 * limits.max_acceleration:
+        raise InvalidParameterError(
+            f"amplitude={amplitude:g} m/s^2 is out of range; at most {10 * limits.max_acceleration:g} m/s^2"
+        )
+    evaluations = _validate.integer(evaluations, "evaluations", minimum=2, maximum=100_000)
     base = Nonlinearities() if start is None else start
     x0 = [base.dead_zone, base.coulomb_friction, base.stribeck_friction - base.coulomb_friction, base.backlash,
           base.asymmetry, base.stribeck_velocity]
     bounds = [(lo, hi) for _, lo, hi in FITTED]
-    x0 = [min(max(v, lo), hi) for v, (lo, hi) in zip(x0, bounds)]
+    for (name, lo, hi), value in zip(FITTED, x0):
+        if not lo <= value <= hi:
+            raise InvalidParameterError(f"start: {name}={value:g} is outside the fitted range {lo:g}..{hi:g}")
 
     from ..distortion import thd_f
 
     target_thd = thd_f(target)
 
     def objective(x):
+        with np.errstate(all="ignore"):
+            return _objective(x)
+
+    def _objective(x):
         amps = response_amplitudes(_nonlinearities(x, base), f0=f0, amplitude=amplitude, harmonics=target.size,
                                    seed=seed)
         # Errors in units of their tolerance (A1: 5 %, the harmonics: 20 %, THD: one

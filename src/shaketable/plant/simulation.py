@@ -17,8 +17,8 @@ from .parameters import PlantParameters
 # nonlinear response by about 3e-3 of its peak and its THD by about 2e-4 of itself
 # (tests/test_plant.py, docs/plant.md).
 SUBSTEPS = 12
-# At most this many control periods per simulation (about 28 hours at 1 kHz).
-MAX_PERIODS = 100_000_000
+# At most this many control periods per simulation (about 2.8 hours at 1 kHz, 1 GB of signals).
+MAX_PERIODS = 10_000_000
 
 SIGNALS = ("command", "displacement_reference", "velocity_reference", "acceleration_reference", "displacement",
            "velocity", "acceleration", "acceleration_true", "valve_position", "pressure_1", "pressure_2",
@@ -118,7 +118,7 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
         ``PlantParameters``, ``ControllerParameters`` and ``Nonlinearities``; defaults
         are the documented table with the nonlinearities calibrated to Table 3.
     fs : float, optional
-        Output sampling [Hz]; the control rate (default) or an integer fraction of it.
+        Output sampling [Hz]; must be the control rate (the default).
     seed : None, int or Generator
         Seed of the measurement noise.
     allow_out_of_range : bool
@@ -139,13 +139,22 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
     substeps = _validate.integer(substeps, "substeps", minimum=1, maximum=10_000)
     rate = controller.rate
     fs = rate if fs is None else _validate.positive_float(fs, "fs", "Hz")
-    step = rate / fs
-    if abs(step - round(step)) > 1e-9 or round(step) < 1:
-        raise InvalidParameterError(f"fs={fs:g} Hz must be the control rate ({rate:g} Hz) divided by a whole number")
-    n = int(round(duration * rate))
-    if n < 1 or n > MAX_PERIODS:
-        raise InvalidParameterError(f"duration={duration:g} s gives {n} control periods; 1..{MAX_PERIODS:.0e} are allowed")
+    if not math.isclose(fs, rate, rel_tol=1e-12):
+        raise InvalidParameterError(
+            f"fs={fs:g} Hz must equal the control rate ({rate:g} Hz): the signals are sampled by the controller "
+            "(set ControllerParameters(rate=...) for another rate; decimating would alias)"
+        )
+    periods = duration * rate
+    if periods < 1 or periods > MAX_PERIODS:
+        raise InvalidParameterError(
+            f"duration={duration:.3g} s gives {periods:.3g} control periods; 1..{MAX_PERIODS:.0e} are allowed"
+        )
+    n = int(round(periods))
     warnings = []
+    if isinstance(command, Sine) and command.frequency >= rate / 2:
+        raise InvalidParameterError(
+            f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency ({rate / 2:g} Hz)"
+        )
     if isinstance(command, Sine) and closed_loop:
         if command.frequency > plant.max_frequency and not allow_out_of_range:
             raise InvalidParameterError(
@@ -174,20 +183,38 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
         noise = np.random.default_rng(_validate.seed_value(seed)).normal(0.0, nonlinearities.noise_rms, n)
     from .._kernels import plant as kernel
 
+    if closed_loop:
+        from .controller import closed_loop_poles
+
+        radius = float(np.abs(closed_loop_poles(plant, controller)).max())
+        if radius >= 1.0:
+            warnings.append(
+                f"the linear closed loop is unstable (largest pole radius {radius:.3g} >= 1): check the controller gains"
+            )
     out = np.empty((n, len(SIGNALS)))
-    flags = np.zeros(3)
+    flags = np.zeros(6)
     kernel.run(values, plant.as_array(), nonlinearities.as_array(), controller.as_array(plant), noise, substeps,
                bool(closed_loop), out, flags)
-    flag_names = {"stroke": bool(flags[0]), "command_clipped": bool(flags[1]), "spool_limit": bool(flags[2])}
+    if flags[4]:
+        raise InvalidParameterError(
+            f"the simulation diverged at t={flags[5] / rate:.4g} s (the state is no longer finite): the parameters "
+            "make the model or its integration unstable (stiff contact, unstable gains, or a step too coarse)"
+        )
+    flag_names = {"stroke": bool(flags[0]), "command_clipped": bool(flags[1]), "spool_limit": bool(flags[2]),
+                  "sensor_clipped": bool(flags[3])}
     if flag_names["stroke"]:
         warnings.append(f"the table saturated: the piston reached the end of its stroke (+-{1e3 * plant.stroke / 2:g} mm)")
     if flag_names["command_clipped"]:
         warnings.append("the table saturated: the valve command was clipped at the D/A range (+-1)")
     if flag_names["spool_limit"]:
         warnings.append("the table saturated: the spool reached its stroke (full flow)")
-    keep = slice(None, None, int(round(step)))
-    signals = {name: out[keep, i].copy() for i, name in enumerate(SIGNALS)}
-    t = np.arange(n)[keep] / rate
+    if flag_names["sensor_clipped"]:
+        warnings.append(
+            f"a sensor saturated: the acceleration or displacement exceeded its A/D range "
+            f"(+-{controller.acceleration_range:g} m/s^2, +-{1e3 * controller.displacement_range:g} mm) and was clipped"
+        )
+    signals = {name: out[:, i].copy() for i, name in enumerate(SIGNALS)}
+    t = np.arange(n) / rate
     saturated = any(flag_names.values()) or any("velocity" in w_ or "stroke" in w_ for w_ in warnings)
     return SimulationResult(t=t, signals=signals, fs=fs, saturated=saturated, warnings=tuple(warnings),
                             flags=flag_names)

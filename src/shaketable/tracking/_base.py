@@ -10,6 +10,8 @@ from .. import _validate
 from ..errors import InvalidParameterError, InvalidSignalError
 from ..harmonics import HarmonicEstimate
 
+# Trackers keep (2N+1)^2 state and cost as much per sample.
+MAX_TRACKED_HARMONICS = 200
 _NO_HISTORY = np.empty((0, 1))
 _NO_ERRORS = np.empty(0)
 
@@ -37,7 +39,8 @@ class Tracker:
     def __init__(self, *, fs, f0, harmonics=6, offset=True):
         self.fs = _validate.positive_float(fs, "fs", "Hz")
         self.f0 = _validate.positive_float(f0, "f0", "Hz")
-        self.harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
+        # The per-sample cost and state grow as (2N)^2: 200 harmonics is 1.3 MB and ~40 us.
+        self.harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_TRACKED_HARMONICS)
         if not isinstance(offset, (bool, np.bool_)):
             raise InvalidParameterError(f"offset={offset!r} must be True or False")
         self.offset = bool(offset)
@@ -78,8 +81,7 @@ class Tracker:
         """
         block = self._block(samples)
         if block.size:
-            self._run(block, _NO_HISTORY, _NO_ERRORS)
-            self._k += block.size
+            self._guarded_run(block, _NO_HISTORY, _NO_ERRORS)
         return self.estimate
 
     def run(self, samples) -> tuple[np.ndarray, np.ndarray]:
@@ -88,9 +90,21 @@ class Tracker:
         history = np.empty((block.size, self.unknowns))
         errors = np.empty(block.size)
         if block.size:
-            self._run(block, history, errors)
-            self._k += block.size
+            self._guarded_run(block, history, errors)
         return history, errors
+
+    def _guarded_run(self, block, history, errors):
+        """Run the kernel; if the estimate stops being finite, restore the state and say so."""
+        saved = {k: v.copy() for k, v in vars(self).items() if isinstance(v, np.ndarray)}
+        self._run(block, history, errors)
+        if not (np.isfinite(self._x).all() and np.isfinite(self._stats).all()):
+            for k, v in saved.items():
+                getattr(self, k)[...] = v
+            raise InvalidSignalError(
+                f"the {self.name} tracker diverged on this block (its estimate is no longer finite; state restored): "
+                "the options make it unstable for this signal (forgetting too small, prior or process noise too large)"
+            )
+        self._k += block.size
 
     @property
     def estimate(self) -> HarmonicEstimate:
@@ -107,18 +121,21 @@ class Tracker:
     # --- helpers ---------------------------------------------------------------------
     @staticmethod
     def _block(samples) -> np.ndarray:
-        block = np.atleast_1d(np.asarray(samples, dtype=np.float64) if not isinstance(samples, str) else samples)
-        if block.dtype.kind not in "fiu":
-            raise InvalidSignalError(f"samples of dtype {block.dtype} cannot be tracked; they must be real numbers")
+        if samples is None or isinstance(samples, (bool, np.bool_, str)):
+            raise InvalidSignalError(f"samples={samples!r} cannot be tracked; give a number or a 1-D block of numbers")
+        raw = np.atleast_1d(np.asarray(samples))
+        if raw.dtype.kind not in "fiu":
+            raise InvalidSignalError(f"samples of dtype {raw.dtype} cannot be tracked; they must be real numbers")
+        block = raw
         if block.ndim != 1:
             raise InvalidSignalError(f"samples have shape {block.shape}; give one sample or a 1-D block")
         block = np.ascontiguousarray(block, dtype=np.float64)
-        bad = ~np.isfinite(block)
+        bad = ~np.isfinite(block) | (np.abs(block) > _validate.MAX_ABS_SAMPLE)
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
             raise InvalidSignalError(
-                f"block rejected: sample {k} of the block is {block[k]}; all samples must be finite "
-                "(the tracker's state is unchanged)"
+                f"block rejected: sample {k} of the block is {block[k]}; all samples must be finite and within "
+                f"+-{_validate.MAX_ABS_SAMPLE:g} (the tracker's state is unchanged)"
             )
         return block
 

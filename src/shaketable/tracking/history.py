@@ -39,7 +39,7 @@ def convergence_time(t, weights, reference, *, after=0.0, limit=TVE_LIMIT):
     t = np.asarray(t, dtype=np.float64)
     tve = total_vector_error(weights, reference)
     start = int(np.searchsorted(t, after, side="left"))
-    outside = np.flatnonzero(tve[start:] > limit)
+    outside = np.flatnonzero(~(tve[start:] <= limit))  # NaN (a diverged estimate) is outside too
     if outside.size == 0:
         return float(t[start]) if start < t.size else None
     last = start + int(outside[-1]) + 1
@@ -96,11 +96,15 @@ class Track:
 
     @property
     def convergence_time(self):
-        """First time [s] from which the TVE stays within 1 % (None if it never does)."""
+        """First time [s] from which the TVE stays within 1 % (None if it never does, or the reference is zero)."""
+        if not np.any(self.reference):
+            return None
         return convergence_time(self.t, self.weights, self.reference)
 
     def convergence_after(self, after: float):
         """Seconds from ``after`` (e.g. a step in the signal) until the TVE stays within 1 %; None if never."""
+        if not np.any(self.reference):
+            return None
         tc = convergence_time(self.t, self.weights, self.reference, after=after)
         return None if tc is None else tc - after
 

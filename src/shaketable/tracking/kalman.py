@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validate
+from ..errors import InvalidParameterError
 from ._base import Tracker
 
 
@@ -29,6 +30,8 @@ class KalmanTracker(Tracker):
         self.r = _validate.positive_float(r, "r")
         self.q = _validate.positive_float(q, "q") if q != 0 else 0.0
         self.prior = _validate.positive_float(prior, "prior")
+        if self.prior > 1e20:
+            raise InvalidParameterError(f"prior={prior:g} is out of range; it must be in (0, 1e20]")
         self._P = np.eye(self.unknowns) * (self.prior * self.r)
 
     @property

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from .. import _validate
+from ..errors import InvalidParameterError
 from ._base import Tracker, forgetting_factor
 
 
@@ -27,6 +28,8 @@ class RLSTracker(Tracker):
         super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
         self.forgetting = forgetting_factor(forgetting)
         self.prior = _validate.positive_float(prior, "prior")
+        if self.prior > 1e20:
+            raise InvalidParameterError(f"prior={prior:g} is out of range; it must be in (0, 1e20]")
         self._S = np.eye(self.unknowns) * math.sqrt(self.prior)  # P = S S'
 
     @property

@@ -1,10 +1,14 @@
 """``sa``: the paper's simulated annealing, online.
 
 After every sample the objective J_k(x) = sum_i forgetting^(k-i) (a_i - h_i'x)^2,
-plus the same prior as ``rls``, is brought up to date recursively as the quadratic
-form c - 2 b'x + x'Gx, and annealed for a fixed budget of neighbour evaluations,
-warm-started from the previous estimate. Exponential forgetting (not a sliding
-window) keeps the update O(m^2) per sample with no sample buffer.
+plus the same prior as ``rls``, is brought up to date recursively and annealed for a
+fixed budget of neighbour evaluations, warm-started from the previous estimate.
+Exponential forgetting (not a sliding window) keeps the update O(m^2) per sample with
+no sample buffer. The default whitened proposals keep J through a square root of G^-1
+and exact recursions for the whitened gradient and the energy (never forming G); the
+coordinate proposals keep the quadratic form c - 2 b'x + x'Gx itself. The annealer is
+validated up to about a dozen harmonics; with many more (40) on a short record it does
+not converge where rls does.
 """
 
 from __future__ import annotations
@@ -58,6 +62,8 @@ class SATracker(Tracker):
 
         self.forgetting = forgetting_factor(forgetting)
         self.prior = _validate.positive_float(prior, "prior")
+        if self.prior > 1e20:
+            raise InvalidParameterError(f"prior={prior:g} is out of range; it must be in (0, 1e20]")
         self.moves = 2 * self.unknowns if moves is None else _validate.integer(moves, "moves", minimum=0)
         if proposal not in ("whitened", "coordinate"):
             raise InvalidParameterError(f"proposal={proposal!r} is not known; use 'whitened' or 'coordinate'")
