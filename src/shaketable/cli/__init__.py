@@ -1,0 +1,210 @@
+"""Command line: ``shaketable estimate | track | compare | simulate | calibrate | cancel | generate | reproduce``.
+
+A thin layer over the public API: parse, call, print. ``main(argv) -> int``;
+errors are one line on stderr and exit status 2. Heavy modules (numba, the
+estimators, matplotlib) are imported only inside the commands, so ``--help``
+is fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+
+from ._common import EXIT_USAGE, _UsageError
+from .analysis import _cmd_estimate, _cmd_generate, _cmd_reproduce, _f0_value
+from .online import _add_track_arguments, _cmd_compare, _cmd_track
+from .simulator import _cmd_calibrate, _cmd_cancel, _cmd_simulate
+
+__all__ = ["main", "main_entry"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, raised instead of exiting."""
+
+    def error(self, message):
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    parser = _Parser(
+        prog="shaketable",
+        description="Harmonic distortion of hydraulic servo shaking tables.",
+    )
+    parser.add_argument("--version", action="version", version=f"shaketable {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    commands.required = True
+
+    est = commands.add_parser(
+        "estimate",
+        help="amplitude and phase of every harmonic in a recording",
+        description="Estimate the harmonics of f0 in one channel of a CSV or .npy file.",
+    )
+    est.add_argument("input", metavar="INPUT", help="CSV file (header row; 'time'/'t' column) or .npy file")
+    est.add_argument("--f0", type=_f0_value, required=True, metavar="HZ|auto",
+                     help="fundamental frequency [Hz], or 'auto' to search the whole band")
+    est.add_argument("--refine", action="store_true", help="take --f0 as nominal and search within +-10 %% of it")
+    est.add_argument("--band", type=float, nargs=2, metavar=("LO", "HI"), help="with --f0 auto: band to search [Hz]")
+    est.add_argument("--detrend", action="store_true", help="estimate a linear trend alongside the harmonics")
+    est.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
+    est.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
+    est.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
+    est.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    est.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
+    est.add_argument("--column", metavar="NAME|INDEX", help="signal column (default: first non-time column)")
+    est.add_argument("--seed", type=int, metavar="S", help="seed of a stochastic method (default: fresh entropy)")
+    est.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
+    est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
+    est.set_defaults(handler=_cmd_estimate)
+
+    trk = commands.add_parser(
+        "track",
+        help="follow the harmonics sample by sample (online trackers)",
+        description="Run an online tracker over a recording; convergence is measured against the batch "
+                    "least-squares estimate of the whole record (TVE within 1 %%).",
+    )
+    _add_track_arguments(trk)
+    trk.add_argument("--method", default="sa", metavar="NAME", help="tracker: sa (default), rls, nlms or kalman")
+    trk.add_argument("--forgetting", type=float, metavar="F", help="forgetting factor in (0, 1] (sa, rls)")
+    trk.set_defaults(handler=_cmd_track)
+
+    cmp_ = commands.add_parser(
+        "compare",
+        help="trackers side by side: convergence time and cost per sample",
+        description="Run several trackers over one recording, as the paper's Figures 11-12.",
+    )
+    _add_track_arguments(cmp_)
+    cmp_.add_argument("--methods", default="sa,rls,nlms,kalman", metavar="LIST", help="comma-separated trackers")
+    cmp_.set_defaults(handler=_cmd_compare)
+
+    sim = commands.add_parser(
+        "simulate",
+        help="simulate the shaking table driven by a sine acceleration command",
+        description="Simulate the table (valve, cylinder, three-variable controller, nonlinearities) and write "
+                    "its response to a CSV file with time, acceleration and every other signal.",
+    )
+    sim.add_argument("--f0", type=float, required=True, metavar="HZ", help="command frequency [Hz]")
+    sim.add_argument("--amplitude", type=float, required=True, metavar="A", help="command amplitude [m/s^2]")
+    sim.add_argument("--duration", type=float, default=3.0, metavar="S", help="length [s] (default 3)")
+    sim.add_argument("--fs", type=float, metavar="HZ", help="output sampling [Hz] (default: the 1 kHz control rate)")
+    sim.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise")
+    sim.add_argument("--plant", metavar="FILE", help="plant file from 'shaketable calibrate' (default: built-in model)")
+    sim.add_argument("--linear", action="store_true", help="switch every nonlinearity off")
+    sim.add_argument("--allow-out-of-range", action="store_true", help="permit a frequency above the table's 50 Hz")
+    sim.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="where to write the response")
+    sim.add_argument("--plot", metavar="FILE.png", help="write the response in time and frequency")
+    sim.add_argument("--json", action="store_true", help="print a JSON summary")
+    sim.set_defaults(handler=_cmd_simulate)
+
+    cal = commands.add_parser(
+        "calibrate",
+        help="fit the nonlinearities so the simulated spectrum matches a measured one",
+        description="Anneal the dead zone, friction, backlash and flow asymmetry until the simulated response's "
+                    "A1..AN match the target (default: the paper's Table 3).",
+    )
+    cal.add_argument("--target", metavar="A1,A2,...", help="target amplitudes [m/s^2] (default Table 3)")
+    cal.add_argument("--f0", type=float, default=5.0, metavar="HZ", help="command frequency (default 5)")
+    cal.add_argument("--amplitude", type=float, default=4.0, metavar="A", help="command amplitude (default 4)")
+    cal.add_argument("--evaluations", type=int, default=300, metavar="N", help="simulations to spend (default 300)")
+    cal.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    cal.add_argument("-o", "--output", default="build/calibrated-plant.json", metavar="FILE",
+                     help="plant file to write (default build/calibrated-plant.json)")
+    cal.add_argument("--json", action="store_true", help="print the fitted parameters and amplitudes as JSON")
+    cal.set_defaults(handler=_cmd_calibrate)
+
+    can = commands.add_parser(
+        "cancel",
+        help="cancel the table's harmonics in closed loop (simulated)",
+        description="Run the simulated table with the harmonic canceller: counter-harmonics are injected into "
+                    "the command until the response is a clean sine of the commanded amplitude and phase.",
+    )
+    can.add_argument("--f0", type=float, required=True, metavar="HZ", help="command frequency [Hz]")
+    can.add_argument("--amplitude", type=float, required=True, metavar="A", help="command amplitude [m/s^2]")
+    can.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
+    can.add_argument("--harmonics", type=int, default=6, metavar="N", help="harmonics to cancel (default 6)")
+    can.add_argument("--mu", type=float, default=0.7, help="adaptation gain per fundamental period, (0, 1] (default 0.7)")
+    can.add_argument("--plant", metavar="FILE", help="plant file (default: the Table 3 calibration)")
+    can.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise")
+    can.add_argument("--json", action="store_true", help="print a JSON summary")
+    can.add_argument("--plot", metavar="FILE.png", help="waveform, spectrum and harmonics before and after")
+    can.set_defaults(handler=_cmd_cancel)
+
+    gen = commands.add_parser(
+        "generate",
+        help="write a test signal (the paper's, or any harmonic set) to a file",
+        description="Write offset + trend t + sum A_n sin(2 pi n f0 t + phi_n) + noise to a CSV (time,accel) or .npy file.",
+    )
+    gen.add_argument("output", metavar="OUTPUT", help="file to write: .csv (with a time column) or .npy")
+    gen.add_argument("--amplitudes", type=float, nargs="+", metavar="A",
+                     help="peak amplitudes A_1..A_N (default: the paper's section-5 signal)")
+    gen.add_argument("--phases", type=float, nargs="+", metavar="PHI", help="phases [rad] (default 0)")
+    gen.add_argument("--f0", type=float, default=5.0, metavar="HZ", help="fundamental [Hz] (default 5)")
+    gen.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="sampling frequency [Hz] (default 1000)")
+    gen.add_argument("--duration", type=float, default=1.0, metavar="S", help="length [s] (default 1)")
+    gen.add_argument("--offset", type=float, default=0.0, help="constant offset (default 0)")
+    gen.add_argument("--trend", type=float, default=0.0, help="linear trend per second (default 0)")
+    noise = gen.add_mutually_exclusive_group()
+    noise.add_argument("--snr", type=float, metavar="DB", help="signal-to-noise ratio of white Gaussian noise [dB]")
+    noise.add_argument("--noise-rms", type=float, default=0.0, metavar="RMS", help="RMS of white Gaussian noise")
+    gen.add_argument("--seed", type=int, metavar="S", help="seed of the noise")
+    gen.set_defaults(handler=_cmd_generate)
+
+    rep = commands.add_parser(
+        "reproduce",
+        help="reproduce a table of the paper",
+        description="Reproduce the paper's Table 2 (simulation), Table 3 (THD of the experiment) or "
+                    "Figures 6-8 and 11-13 (tracking over time).",
+    )
+    rep.add_argument("table", choices=("table2", "table3", "figures", "experiment", "cancellation"),
+                     help="which table, the figures, or the experiment of section 6 in simulation")
+    rep.add_argument("--plant", metavar="FILE",
+                     help="experiment, cancellation: plant file (default: the shipped Table 3 calibration)")
+    rep.add_argument("--out", default="build/figures", metavar="DIR", help="figures: output folder (default build/figures)")
+    rep.add_argument("--method", default="sa", metavar="NAME", help="estimator for table2 (default sa)")
+    rep.add_argument("--seed", type=int, default=0, metavar="S", help="seed for table2 (default 0)")
+    rep.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    rep.set_defaults(handler=_cmd_reproduce)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the CLI with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    from ..errors import ShaketableError
+
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return args.handler(args)
+    except SystemExit as exc:  # --help and --version
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
+    except _UsageError as exc:
+        print(f"{exc} (see 'shaketable --help')", file=sys.stderr)
+        return EXIT_USAGE
+    except (ShaketableError, ValueError, OverflowError, csv.Error) as exc:
+        # User errors; a TypeError from a bug still shows its traceback.
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"shaketable: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print("shaketable: error: out of memory: use a shorter record or duration, or fewer harmonics", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"shaketable: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+def main_entry() -> None:
+    """Console-script entry point."""
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 0
+    sys.exit(code)

@@ -1,0 +1,236 @@
+"""Commands on records: ``estimate``, ``generate`` and ``reproduce``."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from ._common import _UsageError, _check_plot_path, _percent, _plant_file, _print_json
+
+
+def _f0_value(text: str):
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid f0 {text!r}: give a frequency in Hz or 'auto'") from None
+
+
+def _f0_line(est) -> str:
+    if est.f0_source == "given":
+        return f"{est.f0:.10g} Hz (given)"
+    how = f"refined from nominal {est.f0_nominal:g} Hz" if est.f0_source == "refined" else "found"
+    return f"{est.f0:.9g} Hz ({how}, std {est.f0_std:.2g} Hz)"
+
+
+def _estimate_table(est, source: str) -> str:
+    lines = [
+        f"record        {source}: {est.n_samples} samples at {est.fs:g} Hz ({est.duration:g} s)",
+        f"method        {est.method}" + (f" (seed {est.seed})" if est.seed is not None else ""),
+        f"f0            {_f0_line(est)}",
+        f"offset        {est.offset:.6g}" + (f"   trend {est.trend:.6g} /s" if est.trend else ""),
+        "",
+        f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude':>12}  {'phase [rad]':>11}",
+    ]
+    for n, f, a, p in zip(est.orders, est.frequencies, est.amplitudes, est.phases):
+        lines.append(f"{n:>5}  {f:>14.6g}  {a:>12.6g}  {p:>11.6f}")
+    lines += [
+        "",
+        f"THD_F (eq. 14)  {_percent(est.thd)}",
+        f"THD_R           {_percent(est.thd_r)}",
+        f"distortion      {_percent(est.distortion)}  (incl. noise)",
+        f"residual RMS    {est.residual_rms:.6g}",
+    ]
+    return "\n".join(lines)
+
+
+def _cmd_estimate(args) -> int:
+    from ..estimation import estimate
+    from ..io import read_signal
+    from ..records import segment
+
+    if args.refine and args.f0 == "auto":
+        raise _UsageError("shaketable estimate: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
+    if args.band is not None and args.f0 != "auto":
+        raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
+    _check_plot_path(args.plot)
+    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
+    est = estimate(
+        values, channel.fs, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
+        offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band,
+    )
+    if args.json:
+        _print_json(est.to_dict())
+    else:
+        where = ""
+        if args.start is not None or args.end is not None:
+            end = channel.duration if args.end is None else min(args.end, channel.duration)
+            where = f", {args.start or 0:g} s to {end:g} s"
+        print(_estimate_table(est, f"{channel.source}, column '{channel.name}'{where}"))
+    for warning in est.warnings:
+        print(f"shaketable: warning: {warning}", file=sys.stderr)
+    if args.plot:
+        from ..plotting import save_estimate_figure
+
+        save_estimate_figure(est, values, args.plot)
+    return 0
+
+
+def _cmd_generate(args) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from .. import paper
+    from ..errors import InvalidParameterError
+    from ..signals import harmonic_signal
+
+    amplitudes = paper.TABLE2_AMPLITUDES if args.amplitudes is None else args.amplitudes
+    if args.phases is None:
+        phases = paper.TABLE2_PHASES if args.amplitudes is None else [0.0] * len(amplitudes)
+    else:
+        phases = args.phases
+    if len(phases) != len(amplitudes):
+        raise InvalidParameterError(f"{len(amplitudes)} amplitudes but {len(phases)} phases; give one phase per amplitude")
+    out = Path(args.output)
+    if out.suffix.lower() not in (".csv", ".npy"):
+        raise InvalidParameterError(f"output {out}: give a .csv or .npy file name")
+    t, a = harmonic_signal(
+        amplitudes, phases, f0=args.f0, fs=args.fs, duration=args.duration, offset=args.offset, trend=args.trend,
+        noise_rms=args.noise_rms, snr_db=args.snr, seed=args.seed,
+    )
+    if not np.isfinite(a).all():
+        raise InvalidParameterError("the generated signal overflows (offset, trend or amplitudes too large)")
+    if out.is_dir():
+        raise InvalidParameterError(f"output {out} is a directory")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix.lower() == ".npy":
+        np.save(out, a)
+    else:
+        # 17 significant digits: the file holds the generated doubles exactly.
+        np.savetxt(out, np.column_stack([t, a]), delimiter=",", header="time,accel", comments="", fmt="%.17g")
+    noise = f", SNR {args.snr:g} dB" if args.snr is not None else (f", noise RMS {args.noise_rms:g}" if args.noise_rms else "")
+    print(f"wrote {out}: {t.size} samples at {args.fs:g} Hz, f0 {args.f0:g} Hz, {len(amplitudes)} harmonics{noise}")
+    return 0
+
+
+def _table2_text(result) -> str:
+    e = result.estimate
+    head = (
+        f"Table 2: section-5 signal, {e.n_samples} samples at {e.fs:g} Hz, "
+        f"method {e.method}" + (f" (seed {e.seed})" if e.seed is not None else "")
+    )
+    lines = [
+        head,
+        "",
+        f"{'order':>5}  {'given A':>8}  {'given phi':>9}  {'paper A':>9}  {'paper phi':>9}  "
+        f"{'ours A':>14}  {'ours phi':>14}  {'|dA|':>8}  {'|dphi|':>8}",
+    ]
+    rows = zip(e.orders, result.given_amplitudes, result.given_phases, result.paper_amplitudes,
+               result.paper_phases, e.amplitudes, e.phases, result.amplitude_errors, result.phase_errors)
+    for n, ga, gp, pa, pp, a, p, da, dp in rows:
+        lines.append(
+            f"{n:>5}  {ga:>8g}  {gp:>9g}  {pa:>9.6f}  {pp:>9.6f}  {a:>14.10f}  {p:>14.10f}  {da:>8.1e}  {dp:>8.1e}"
+        )
+    lines += [
+        "",
+        f"max amplitude error  ours {result.amplitude_errors.max():.2e}   paper {result.paper_amplitude_errors.max():.2e}",
+        f"max phase error      ours {result.phase_errors.max():.2e}   paper {result.paper_phase_errors.max():.2e} rad",
+    ]
+    return "\n".join(lines)
+
+
+def _table3_text(result) -> str:
+    from .. import paper
+
+    lines = [
+        f"Table 3: THD of the response to {paper.TABLE3_EXCITATION_AMPLITUDE:g} sin(2 pi {result.f0:g} t) m/s^2 "
+        "(paper's A1..A6)",
+        "",
+        f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude [m/s^2]':>17}",
+    ]
+    for n, a in enumerate(result.amplitudes, start=1):
+        lines.append(f"{n:>5}  {n * result.f0:>14.1f}  {a:>17.4f}")
+    lines += [
+        "",
+        f"THD_F (eq. 14)  {100 * result.thd:.3f} %   (paper prints {_percent(result.paper_thd)}: it truncates)",
+        f"THD_R           {_percent(result.thd_r)}",
+    ]
+    return "\n".join(lines)
+
+
+def _experiment_text(result) -> str:
+    lines = [
+        "Experiment of section 6 in simulation: 4 sin(2 pi 5 t) m/s^2, calibrated table model",
+        "",
+        f"{'order':>5}  {'paper A [m/s^2]':>15}  {'simulated A':>11}  {'phase [rad]':>11}",
+    ]
+    for n, (pa, a, p) in enumerate(zip(result["paper_amplitudes"], result["amplitudes"], result["phases"]), start=1):
+        lines.append(f"{n:>5}  {pa:>15.4f}  {a:>11.4f}  {p:>11.4f}")
+    lines += [
+        "",
+        f"THD (eq. 14)  paper {100 * result['paper_thd']:.2f} %   simulated {100 * result['thd']:.2f} %",
+        f"figures       {result['files']['fig9']}, {result['files']['fig10']}",
+    ]
+    return "\n".join(lines)
+
+
+def _cancellation_table(result) -> str:
+    lines = [f"{'f0 [Hz]':>7}  {'A [m/s^2]':>9}  {'THD before':>10}  {'THD after':>9}  {'driven only':>11}  "
+             f"{'settling [s]':>12}  {'dA1':>8}  {'dphi1 [deg]':>11}"]
+    for row in result["runs"]:
+        st = row["settling_time"]
+        lines.append(
+            f"{row['f0']:>7g}  {row['amplitude']:>9g}  {100 * row['thd_before']:>9.2f}%  {100 * row['thd_after']:>8.2f}%  "
+            f"{100 * row['thd_after_driven']:>10.2f}%  {'-' if st is None else f'{st:.1f}':>12}  "
+            f"{100 * row['fundamental_amplitude_error']:>+7.3f}%  {math.degrees(row['fundamental_phase_error']):>+11.3f}"
+        )
+    lines.append("")
+    lines += [f"{name:6s} {path}" for name, path in result["files"].items()]
+    return "\n".join(lines)
+
+
+def _cmd_reproduce(args) -> int:
+    from .. import reproduce
+
+    if args.plant is not None and args.table not in ("experiment", "cancellation"):
+        raise _UsageError(f"shaketable reproduce: --plant applies to experiment and cancellation, not {args.table}")
+    if args.table == "cancellation":
+        result = reproduce.cancellation(args.out, seed=args.seed, nonlinearities=_plant_file(args.plant))
+        if args.json:
+            _print_json(result)
+        else:
+            print(_cancellation_table(result))
+        return 0
+    if args.table == "experiment":
+        nonlinearities = _plant_file(args.plant)
+        result = reproduce.experiment(args.out, seed=args.seed, nonlinearities=nonlinearities)
+        if args.json:
+            _print_json(result)
+        else:
+            print(_experiment_text(result))
+        return 0
+    if args.table == "figures":
+        result = reproduce.figures(args.out, seed=args.seed)
+        if args.json:
+            _print_json(result)
+        else:
+            for name, path in result["files"].items():
+                print(f"{name:6s} {path}")
+            for name, tc in result["convergence_time"].items():
+                print(f"convergence {name:14s} {'never' if tc is None else f'{tc:.3f} s'} (TVE <= 1 %)")
+        return 0
+    if args.table == "table2":
+        result = reproduce.table2(method=args.method, seed=args.seed)
+        text = _table2_text
+    else:
+        result = reproduce.table3()
+        text = _table3_text
+    if args.json:
+        _print_json(result.to_dict())
+    else:
+        print(text(result))
+    return 0

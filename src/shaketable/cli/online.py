@@ -1,0 +1,90 @@
+"""Commands of the online trackers: ``track`` and ``compare``."""
+
+from __future__ import annotations
+
+from ._common import _UsageError, _check_plot_path, _percent, _print_json
+from .analysis import _estimate_table
+
+
+def _add_track_arguments(p) -> None:
+    p.add_argument("input", metavar="INPUT", help="CSV file (header row; 'time'/'t' column) or .npy file")
+    p.add_argument("--f0", type=float, required=True, metavar="HZ", help="fundamental frequency [Hz]")
+    p.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
+    p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    p.add_argument("--column", metavar="NAME|INDEX", help="signal column (default: first non-time column)")
+    p.add_argument("--seed", type=int, metavar="S", help="seed of the sa tracker")
+    p.add_argument("--no-offset", dest="offset", action="store_false", help="do not track an offset (DC) term")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--plot", metavar="FILE.png", help="write amplitudes, phases, TVE and error against time")
+
+
+def _tracker_options(method: str, args) -> dict:
+    options = {"offset": args.offset}
+    if method == "sa" and args.seed is not None:
+        options["seed"] = args.seed
+    if getattr(args, "forgetting", None) is not None:
+        if method not in ("sa", "rls"):
+            raise _UsageError(f"shaketable track: --forgetting applies to sa and rls, not {method}")
+        options["forgetting"] = args.forgetting
+    return options
+
+
+def _cmd_track(args) -> int:
+    from ..io import read_signal
+    from ..tracking import track
+
+    _check_plot_path(args.plot)
+    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    tr = track(channel.values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
+               **_tracker_options(args.method, args))
+    if args.json:
+        _print_json(tr.to_dict())
+        if args.plot:
+            tr.plot(path=args.plot)
+        return 0
+    tc = tr.convergence_time
+    print(f"record        {channel.source}, column '{channel.name}': {channel.n_samples} samples at {channel.fs:g} Hz")
+    print(f"tracker       {tr.method}   {tr.per_sample_us:.3f} us per sample")
+    print(f"convergence   {'never (TVE stays above 1 %)' if tc is None else f'{tc:.4f} s'}   (TVE <= 1 % against batch LS)")
+    if tc is not None:
+        print(f"worst amplitude error at convergence  {tr.amplitude_error_at_convergence:.4g}")
+    print()
+    print(_estimate_table(tr.final, f"{channel.source} (final estimate)"))
+    if args.plot:
+        tr.plot(path=args.plot)
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from ..io import read_signal
+    from ..tracking import TRACKERS, track
+
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    unknown = [m for m in methods if m not in TRACKERS]
+    if not methods or unknown:
+        raise _UsageError(f"shaketable compare: unknown tracker(s) {', '.join(unknown) or '(none given)'}; "
+                          f"choose from {', '.join(sorted(TRACKERS))}")
+    _check_plot_path(args.plot)
+    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    tracks = [track(channel.values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
+                    **_tracker_options(m, args)) for m in methods]
+    if args.json:
+        _print_json({"tracks": [tr.to_dict() for tr in tracks]})
+    else:
+        _compare_table(tracks, channel)
+    if args.plot:
+        from ..plotting import track_figure
+
+        track_figure(tracks, path=args.plot)
+    return 0
+
+
+def _compare_table(tracks, channel) -> None:
+    print(f"record  {channel.source}, column '{channel.name}': {channel.n_samples} samples at {channel.fs:g} Hz")
+    print()
+    print(f"{'method':>8}  {'convergence [s]':>15}  {'amp. error':>10}  {'us/sample':>9}  {'final THD':>9}")
+    for tr in tracks:
+        tc = tr.convergence_time
+        err = tr.amplitude_error_at_convergence
+        print(f"{tr.method:>8}  {'never' if tc is None else f'{tc:.4f}':>15}  {'-' if err is None else f'{err:.3g}':>10}  "
+              f"{tr.per_sample_us:>9.3f}  {_percent(tr.final.thd):>9}")

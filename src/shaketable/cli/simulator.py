@@ -1,0 +1,101 @@
+"""Commands of the simulated table: ``simulate``, ``calibrate`` and ``cancel``."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from ._common import _UsageError, _check_output_parent, _check_plot_path, _plant_file, _print_json
+
+
+def _cmd_simulate(args) -> int:
+    from ..plant import Nonlinearities, Sine, simulate
+
+    _check_plot_path(args.plot)
+    _check_output_parent(args.output)
+    nonlinearities = Nonlinearities.linear() if args.linear else _plant_file(args.plant)
+    if args.linear and args.plant:
+        raise _UsageError("shaketable simulate: --linear and --plant exclude each other")
+    result = simulate(Sine(args.amplitude, args.f0), args.duration, nonlinearities=nonlinearities, fs=args.fs,
+                      seed=args.seed, allow_out_of_range=args.allow_out_of_range)
+    result.to_csv(args.output)
+    summary = {"file": args.output, "n_samples": int(result.t.size), "fs": result.fs, "saturated": result.saturated,
+               "flags": result.flags, "warnings": list(result.warnings)}
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"wrote {args.output}: {result.t.size} samples at {result.fs:g} Hz, command {args.amplitude:g} sin(2 pi "
+              f"{args.f0:g} t) m/s^2{'; SATURATED' if result.saturated else ''}")
+    for warning in result.warnings:
+        print(f"shaketable: warning: {warning}", file=sys.stderr)
+    if args.plot:
+        result.plot(path=args.plot)
+    return 0
+
+
+def _progress_bar(done, total, best):
+    width = 30
+    filled = int(width * done / total)
+    print(f"\rcalibrating [{'#' * filled}{' ' * (width - filled)}] {done}/{total}  best {best:.3g}", end="",
+          file=sys.stderr, flush=True)
+    if done == total:
+        print(file=sys.stderr)
+
+
+def _cmd_calibrate(args) -> int:
+    from .. import paper
+    from ..errors import InvalidParameterError
+    from ..plant.calibration import calibrate, save
+
+    target = paper.TABLE3_AMPLITUDES
+    if args.target is not None:
+        try:
+            target = [float(v) for v in args.target.split(",")]
+        except ValueError:
+            raise InvalidParameterError(f"--target {args.target!r} must be comma-separated amplitudes A1,A2,...") from None
+    _check_output_parent(args.output)
+    progress = _progress_bar if sys.stderr.isatty() else None
+    result = calibrate(target, f0=args.f0, amplitude=args.amplitude, seed=args.seed, evaluations=args.evaluations,
+                       progress=progress)
+    save(result.nonlinearities, args.output, extra={"calibration": {k: v for k, v in result.to_dict().items()
+                                                                    if k != "nonlinearities"}})
+    if args.json:
+        out = result.to_dict()
+        out["file"] = args.output
+        _print_json(out)
+        return 0
+    print(f"{'order':>5}  {'target':>9}  {'simulated':>9}")
+    for n, (t, a) in enumerate(zip(result.target_amplitudes, result.amplitudes), start=1):
+        print(f"{n:>5}  {t:>9.4f}  {a:>9.4f}")
+    print(f"THD     {100 * result.target_thd:>7.2f} %  {100 * result.thd:>7.2f} %")
+    print(f"plant file written to {args.output} ({result.evaluations} simulations)")
+    return 0
+
+
+def _cmd_cancel(args) -> int:
+    from ..cancellation import cancel
+    from ..plant import Sine
+
+    _check_plot_path(args.plot)
+    result = cancel(Sine(args.amplitude, args.f0), args.duration, harmonics=args.harmonics, mu=args.mu,
+                    nonlinearities=_plant_file(args.plant), seed=args.seed)
+    d = result.to_dict()
+    if args.json:
+        _print_json(d)
+    else:
+        print(f"cancellation at {args.f0:g} Hz, {args.amplitude:g} m/s^2, {args.duration:g} s simulated")
+        print(f"THD before    {100 * result.thd_before:.2f} %")
+        print(f"THD after     {100 * result.thd_after:.2f} %   (driven harmonics only: {100 * result.thd_after_driven:.2f} %)")
+        st = result.settling_time
+        print(f"settling      {'not reached' if st is None else f'{st:.1f} s'} (THD <= {100 * result.target_thd:g} % "
+              "over 1 s windows, for good)")
+        print(f"fundamental   amplitude error {100 * result.fundamental_amplitude_error:+.3f} %, phase error "
+              f"{math.degrees(result.fundamental_phase_error):+.3f} deg")
+        print(f"{'order':>5}  {'before':>9}  {'after':>9}  driven")
+        for n, (b, a, on) in enumerate(zip(result.harmonics_before, result.harmonics_after, result.active), start=1):
+            print(f"{n:>5}  {b:>9.4f}  {a:>9.4f}  {'yes' if on else 'no'}")
+    for warning in result.warnings:
+        print(f"shaketable: warning: {warning}", file=sys.stderr)
+    if args.plot:
+        result.plot(path=args.plot)
+    return 0
