@@ -105,6 +105,13 @@ def test_help_and_version(capsys):
     assert code == 0 and out.startswith("shaketable ")
 
 
+def test_top_level_api_is_there_without_loading_numba():
+    code = ("import sys, shaketable; assert callable(shaketable.tracker) and callable(shaketable.track); "
+            "assert callable(shaketable.simulate) and callable(shaketable.cancel); print('numba' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "False"
+
+
 def test_help_loads_no_compiler():
     code = "import sys; from shaketable.cli import main; main(['--help']); print('numba' in sys.modules)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -22,6 +22,7 @@ from .errors import (
     MissingFileError,
     ShaketableError,
 )
+from .cancellation import CancellationResult, cancel
 from .estimation import estimate
 from .estimators import available_methods, get_estimator, register
 from .harmonics import (
@@ -33,10 +34,21 @@ from .harmonics import (
     wrap_phase,
 )
 
+from .plant import SimulationResult, Sine, simulate
+from .tracking import Track, track, tracker
+
 __version__ = "0.1.0"
 
 __all__ = [
     "estimate",
+    "tracker",
+    "track",
+    "Track",
+    "simulate",
+    "Sine",
+    "SimulationResult",
+    "cancel",
+    "CancellationResult",
     "HarmonicEstimate",
     "regressor",
     "synthesize",
