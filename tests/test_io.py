@@ -120,7 +120,7 @@ def test_missing_file(tmp_path):
 
 def test_unknown_extension(tmp_path):
     with pytest.raises(InputFileError, match="unknown file type"):
-        read_signal(write(tmp_path, "a.wav", "x"))
+        read_signal(write(tmp_path, "a.xyz", "x"))
 
 
 def test_npy_1d_and_2d(tmp_path):

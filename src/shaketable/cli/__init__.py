@@ -14,7 +14,7 @@ import os
 import sys
 
 from ._common import EXIT_USAGE, _UsageError
-from .analysis import _cmd_estimate, _cmd_generate, _cmd_reproduce, _f0_value
+from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_reproduce, _f0_value
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
 from .simulator import _cmd_calibrate, _cmd_cancel, _cmd_simulate
 
@@ -55,7 +55,9 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
     est.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
     est.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
-    est.add_argument("--column", metavar="NAME|INDEX", help="signal column (default: first non-time column)")
+    est.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
+                     help="signal column or channel (default: the first non-time one)")
+    est.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     est.add_argument("--seed", type=int, metavar="S", help="seed of a stochastic method (default: fresh entropy)")
     est.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
     est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -133,6 +135,15 @@ def _build_parser() -> argparse.ArgumentParser:
     can.add_argument("--json", action="store_true", help="print a JSON summary")
     can.add_argument("--plot", metavar="FILE.png", help="waveform, spectrum and harmonics before and after")
     can.set_defaults(handler=_cmd_cancel)
+
+    chs = commands.add_parser(
+        "channels",
+        help="list the channels of a file with their fs, length and unit",
+        description="List every numeric channel of a CSV, .npy, .npz, .mat, HDF5, TDMS or WAV file.",
+    )
+    chs.add_argument("input", metavar="FILE")
+    chs.add_argument("--json", action="store_true", help="print JSON")
+    chs.set_defaults(handler=_cmd_channels)
 
     gen = commands.add_parser(
         "generate",

@@ -56,7 +56,7 @@ def _cmd_estimate(args) -> int:
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
     values = segment(channel.values, channel.fs, start=args.start, end=args.end)
     est = estimate(
         values, channel.fs, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
@@ -233,4 +233,18 @@ def _cmd_reproduce(args) -> int:
         _print_json(result.to_dict())
     else:
         print(text(result))
+    return 0
+
+
+def _cmd_channels(args) -> int:
+    from ..io import list_channels
+
+    channels = list_channels(args.input)
+    if args.json:
+        _print_json({"file": args.input, "channels": channels})
+        return 0
+    print(f"{'channel':<30}  {'fs [Hz]':>10}  {'samples':>9}  unit")
+    for ch in channels:
+        fs = "-" if ch["fs"] is None else f"{ch['fs']:.6g}"
+        print(f"{ch['name']:<30}  {fs:>10}  {ch['samples']:>9}  {ch['unit']}")
     return 0

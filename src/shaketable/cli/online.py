@@ -11,7 +11,9 @@ def _add_track_arguments(p) -> None:
     p.add_argument("--f0", type=float, required=True, metavar="HZ", help="fundamental frequency [Hz]")
     p.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
     p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
-    p.add_argument("--column", metavar="NAME|INDEX", help="signal column (default: first non-time column)")
+    p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
+                   help="signal column or channel (default: the first non-time one)")
+    p.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     p.add_argument("--seed", type=int, metavar="S", help="seed of the sa tracker")
     p.add_argument("--no-offset", dest="offset", action="store_false", help="do not track an offset (DC) term")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -34,7 +36,7 @@ def _cmd_track(args) -> int:
     from ..tracking import track
 
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
     tr = track(channel.values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
                **_tracker_options(args.method, args))
     if args.json:
@@ -65,7 +67,7 @@ def _cmd_compare(args) -> int:
         raise _UsageError(f"shaketable compare: unknown tracker(s) {', '.join(unknown) or '(none given)'}; "
                           f"choose from {', '.join(sorted(TRACKERS))}")
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
     tracks = [track(channel.values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
                     **_tracker_options(m, args)) for m in methods]
     if args.json:

@@ -6,12 +6,16 @@ from pathlib import Path
 
 from ..errors import InputFileError, MissingFileError
 from ._channel import Channel
+from .containers import read_hdf5, read_mat, read_npz, read_tdms
 from .csvfile import read_csv
 from .npyfile import read_npy
+from .wav import read_wav
 
-__all__ = ["Channel", "read_signal", "read_csv", "read_npy", "READERS"]
+__all__ = ["Channel", "read_signal", "read_csv", "read_npy", "read_npz", "read_mat", "read_hdf5", "read_tdms",
+           "read_wav", "READERS", "list_channels"]
 
-READERS = {".csv": read_csv, ".txt": read_csv, ".npy": read_npy}
+READERS = {".csv": read_csv, ".txt": read_csv, ".npy": read_npy, ".npz": read_npz, ".mat": read_mat,
+           ".h5": read_hdf5, ".hdf5": read_hdf5, ".tdms": read_tdms, ".wav": read_wav}
 
 
 def check_exists(path: Path) -> None:
@@ -21,17 +25,74 @@ def check_exists(path: Path) -> None:
         raise InputFileError(f"{path}: is a directory, not a file")
 
 
-def read_signal(path, *, column=None, fs=None) -> Channel:
+def list_channels(path) -> list[dict]:
+    """Every channel a file holds: name, fs (None when the file gives none), samples and unit."""
+    from . import containers, csvfile
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in READERS:
+        check_exists(path)
+        raise InputFileError(
+            f"{path}: unknown file type {path.suffix or '(none)'!r}; readable: {', '.join(sorted(READERS))}"
+        )
+    check_exists(path)
+    out = []
+    if suffix in (".csv", ".txt"):
+        names = csvfile.header(path)
+        for name in names:
+            if name.lower() in csvfile.TIME_NAMES:
+                continue
+            try:
+                ch = read_csv(path, column=name, fs=1.0 if not csvfile.has_time(names) else None)
+            except InputFileError:
+                continue
+            out.append({"name": ch.name, "fs": ch.fs if csvfile.has_time(names) else None, "samples": ch.n_samples,
+                        "unit": ""})
+    elif suffix == ".npy":
+        ch = read_npy(path, fs=1.0)
+        out.append({"name": ch.name, "fs": None, "samples": ch.n_samples, "unit": ""})
+    elif suffix == ".npz":
+        out = [{"name": k, "fs": None, "samples": int(v.size), "unit": ""} for k, v in containers.npz_channels(path).items()]
+    elif suffix == ".mat":
+        channels, fs = containers.mat_channels(path)
+        out = [{"name": k, "fs": fs, "samples": int(v.size), "unit": ""} for k, v in channels.items()]
+    elif suffix in (".h5", ".hdf5"):
+        channels, fs = containers.hdf5_channels(path)
+        out = [{"name": k, "fs": float(a[1]) if a[1] is not None else fs, "samples": int(a[0].size), "unit": str(a[2])}
+               for k, a in channels.items()]
+    elif suffix == ".tdms":
+        out = [{"name": k, "fs": a[1], "samples": int(a[0].size), "unit": str(a[2])}
+               for k, a in containers.tdms_channels(path).items()]
+    elif suffix == ".wav":
+        from scipy.io import wavfile
+
+        try:
+            rate, data = wavfile.read(path)
+        except (ValueError, OSError, EOFError) as exc:
+            raise InputFileError(f"{path}: not a readable WAV file ({exc})") from None
+        width = 1 if data.ndim == 1 else data.shape[1]
+        out = [{"name": f"{path.stem}[{i}]", "fs": float(rate), "samples": int(data.shape[0]), "unit": "full scale"}
+               for i in range(width)]
+    if not out:
+        raise InputFileError(f"{path}: no numeric channel in the file")
+    return out
+
+
+def read_signal(path, *, column=None, fs=None, scale=None) -> Channel:
     """Read one channel from a file, choosing the reader by the file's extension.
 
     Parameters
     ----------
     path : str or Path
-        ``.csv`` (header row; a ``time``/``t`` column gives the sampling) or ``.npy``.
+        ``.csv`` (header row; a ``time``/``t`` column gives the sampling), ``.npy``, ``.npz``,
+        ``.mat`` (v4-v7.3), ``.h5``/``.hdf5``, ``.tdms`` or ``.wav`` (with ``scale``).
     column : str or int, optional
         Column name or 0-based index; default the first non-time column.
     fs : float, optional
-        Sampling frequency [Hz]; required when the file has no time column.
+        Sampling frequency [Hz]; required when the file gives none.
+    scale : float, optional
+        WAV only: digital full scale in physical units.
     """
     path = Path(path)
     reader = READERS.get(path.suffix.lower())
@@ -40,4 +101,7 @@ def read_signal(path, *, column=None, fs=None) -> Channel:
         raise InputFileError(
             f"{path}: unknown file type {path.suffix or '(none)'!r}; readable: {', '.join(sorted(READERS))}"
         )
+    check_exists(path)
+    if reader is read_wav:
+        return read_wav(path, column=column, fs=fs, scale=scale)
     return reader(path, column=column, fs=fs)

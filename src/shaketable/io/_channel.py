@@ -9,7 +9,7 @@ import numpy as np
 
 @dataclass(frozen=True, eq=False)
 class Channel:
-    """One uniformly sampled signal read from a file.
+    """One uniformly sampled signal read from a file (fields after the sdypy SEP-005 convention).
 
     Attributes
     ----------
@@ -24,6 +24,10 @@ class Channel:
         Phases are always referred to the first sample, whatever ``t0`` is.
     source : str
         Where the channel came from (file path).
+    unit_str : str
+        Unit as the file gives it ("" when it gives none).
+    quantity : str
+        What was measured, when the file says ("" otherwise).
     """
 
     values: np.ndarray
@@ -31,11 +35,18 @@ class Channel:
     name: str = ""
     t0: float = 0.0
     source: str = ""
+    unit_str: str = ""
+    quantity: str = ""
 
     def __post_init__(self):
         v = np.array(self.values, dtype=np.float64)
         v.setflags(write=False)
         object.__setattr__(self, "values", v)
+
+    @property
+    def data(self) -> np.ndarray:
+        """The samples (SEP-005 name for ``values``)."""
+        return self.values
 
     @property
     def n_samples(self) -> int:

@@ -85,6 +85,20 @@ def fs_from_times(times: np.ndarray, source: str) -> float:
     return 1.0 / dt
 
 
+def header(path) -> list[str]:
+    """The column names of a CSV file."""
+    path = Path(path)
+    text = _read_text(path)
+    lines = text.splitlines()
+    if not lines or not text.strip():
+        raise InputFileError(f"{path}: file is empty")
+    return [n.strip() for n in next(csv.reader(lines[:1], delimiter=_sniff_delimiter(lines[0])))]
+
+
+def has_time(names) -> bool:
+    return any(n.lower() in TIME_NAMES for n in names)
+
+
 def read_csv(path, *, column=None, fs=None) -> Channel:
     """Read one signal column of a CSV file; see the module docstring."""
     path = Path(path)

@@ -1,0 +1,171 @@
+"""Readers for container formats: NumPy ``.npz``, MATLAB ``.mat``, HDF5 and NI TDMS.
+
+Each names its channels; ``column`` picks one by name or 0-based index (default the
+first numeric one). None unpickles anything.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .. import _validate
+from ..errors import InputFileError
+from ._channel import Channel
+
+
+def _pick(channels: dict, column, path: Path) -> str:
+    """The name of the chosen channel among ``channels`` (name -> array)."""
+    names = list(channels)
+    if not names:
+        raise InputFileError(f"{path}: no numeric channel in the file")
+    if column is None:
+        return names[0]
+    if str(column) in channels:
+        return str(column)
+    try:
+        index = int(column)
+    except (TypeError, ValueError):
+        raise InputFileError(f"{path}: no channel named {column!r}; the channels are {', '.join(map(repr, names))}") from None
+    if not 0 <= index < len(names):
+        raise InputFileError(f"{path}: channel index {index} is out of range; the file has channels 0..{len(names) - 1}")
+    return names[index]
+
+
+def _numeric_1d(value) -> np.ndarray | None:
+    array = np.asarray(value)
+    if array.dtype.kind not in "fiu" or array.size < 2:
+        return None
+    array = np.squeeze(array)
+    return array.astype(np.float64) if array.ndim == 1 else None
+
+
+def _channel(array, fs, name, path: Path, unit="") -> Channel:
+    if fs is None:
+        raise InputFileError(f"{path}: channel '{name}' carries no sampling; give the sampling frequency (fs)")
+    fs = _validate.positive_float(fs, "fs", "Hz")
+    if not np.isfinite(array).all():
+        k = int(np.flatnonzero(~np.isfinite(array))[0])
+        raise InputFileError(f"{path}: channel '{name}' holds {array[k]} at sample {k}; all samples must be finite")
+    return Channel(values=array, fs=fs, name=name, source=str(path), unit_str=str(unit))
+
+
+def npz_channels(path: Path) -> dict:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            return {k: a for k in archive.files if (a := _numeric_1d(archive[k])) is not None}
+    except (ValueError, OSError, EOFError) as exc:
+        raise InputFileError(f"{path}: not a readable .npz archive ({exc})") from None
+
+
+def read_npz(path, *, column=None, fs=None) -> Channel:
+    """A 1-D numeric array of a ``.npz`` archive (``fs`` required; a scalar ``fs`` entry is used if present)."""
+    path = Path(path)
+    channels = npz_channels(path)
+    if fs is None:
+        with np.load(path, allow_pickle=False) as archive:
+            if "fs" in archive.files and np.asarray(archive["fs"]).size == 1:
+                fs = float(archive["fs"])
+    channels.pop("fs", None)
+    name = _pick(channels, column, path)
+    return _channel(channels[name], fs, name, path)
+
+
+def mat_channels(path: Path) -> tuple[dict, float | None]:
+    """Numeric vectors of a MATLAB file (v4-v7 by scipy.io, v7.3 by h5py) and a scalar ``fs`` if stored."""
+    import scipy.io
+
+    import h5py
+
+    try:
+        data = scipy.io.loadmat(path)
+    except NotImplementedError:  # v7.3 files are HDF5
+        return _mat73(path)
+    except (ValueError, OSError, TypeError) as exc:
+        if h5py.is_hdf5(path):
+            return _mat73(path)
+        raise InputFileError(f"{path}: not a readable MATLAB file ({exc})") from None
+    fs = None
+    if "fs" in data and np.asarray(data["fs"]).size == 1:
+        fs = float(np.asarray(data["fs"]).ravel()[0])
+    channels = {k: a for k, v in data.items() if not k.startswith("__") and k != "fs"
+                and (a := _numeric_1d(v)) is not None}
+    return channels, fs
+
+
+def _mat73(path: Path) -> tuple[dict, float | None]:
+    channels, fs = hdf5_channels(path)
+    if fs is None and "fs" in channels:
+        fs = float(channels["fs"][0][0]) if channels["fs"][0].size == 1 else None
+    channels.pop("fs", None)
+    return {k: v[0] for k, v in channels.items()}, fs
+
+
+def read_mat(path, *, column=None, fs=None) -> Channel:
+    """A numeric vector of a ``.mat`` file; ``fs`` from the call or a scalar ``fs`` variable."""
+    path = Path(path)
+    channels, stored = mat_channels(path)
+    name = _pick(channels, column, path)
+    return _channel(channels[name], fs if fs is not None else stored, name, path)
+
+
+def hdf5_channels(path: Path) -> tuple[dict, float | None]:
+    """1-D numeric datasets of an HDF5 file, with a file-level ``fs`` attribute if any."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            channels = {}
+
+            def visit(name, obj):
+                if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu":
+                    array = _numeric_1d(obj[()])
+                    if array is not None:
+                        channels[name] = (array, obj.attrs.get("fs"), obj.attrs.get("unit", ""))
+
+            f.visititems(visit)
+            fs = f.attrs.get("fs")
+    except OSError as exc:
+        raise InputFileError(f"{path}: not a readable HDF5 file ({exc})") from None
+    return channels, (float(fs) if fs is not None else None)
+
+
+def read_hdf5(path, *, column=None, fs=None) -> Channel:
+    """A 1-D dataset of an HDF5 file; ``fs`` and ``unit`` from its attributes (or the file's ``fs``)."""
+    path = Path(path)
+    channels, file_fs = hdf5_channels(path)
+    name = _pick(channels, column, path)
+    array, ds_fs, unit = channels[name]
+    if isinstance(unit, bytes):
+        unit = unit.decode("utf-8", "replace")
+    return _channel(array, fs if fs is not None else (ds_fs if ds_fs is not None else file_fs), name, path, unit)
+
+
+def tdms_channels(path: Path) -> dict:
+    """Channels of a TDMS file as 'group/channel' -> (data, fs from wf_increment, unit_string)."""
+    from nptdms import TdmsFile
+
+    try:
+        tdms = TdmsFile.read(path)
+    except Exception as exc:  # npTDMS raises several types on corrupt files
+        raise InputFileError(f"{path}: not a readable TDMS file ({type(exc).__name__}: {exc})") from None
+    channels = {}
+    for group in tdms.groups():
+        for ch in group.channels():
+            array = _numeric_1d(ch[:])
+            if array is None:
+                continue
+            increment = ch.properties.get("wf_increment")
+            fs = 1.0 / float(increment) if increment else None
+            channels[f"{group.name}/{ch.name}"] = (array, fs, ch.properties.get("unit_string", ""))
+    return channels
+
+
+def read_tdms(path, *, column=None, fs=None) -> Channel:
+    """A channel of a TDMS file (``group/channel`` or index); fs from ``wf_increment``, unit from ``unit_string``."""
+    path = Path(path)
+    channels = tdms_channels(path)
+    name = _pick(channels, column, path)
+    array, file_fs, unit = channels[name]
+    return _channel(array, fs if fs is not None else file_fs, name, path, unit)
