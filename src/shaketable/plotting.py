@@ -121,6 +121,18 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
     if given is not None:
         for n, value in enumerate(given):
             ax.axhline(value, color=f"C{n}", lw=0.7, ls=(0, (2, 3)), alpha=0.8)
+    if quantity == "amplitudes":
+        # The first samples of a tracker with a weak prior can be wild: scale to the settled half.
+        settled = max(float(np.nanmax(tr.amplitudes[tr.t.size // 2 :])) for tr in tracks)
+        if np.isfinite(settled) and settled > 0:
+            ax.set_ylim(0, 1.6 * settled)
+    elif quantity == "phases":
+        ax.set_ylim(-np.pi * 1.05, np.pi * 1.05)
+    elif quantity in ("error", "harmonics"):
+        tail = [tr.error if quantity == "error" else tr.harmonic(1) for tr in tracks]
+        level = max(float(np.nanmax(np.abs(x[x.size // 2 :]))) for x in tail)
+        if np.isfinite(level) and level > 0:
+            ax.set_ylim(-2.0 * level, 2.0 * level)
     ax.set_xlabel("time [s]")
     ax.legend(loc="upper right", fontsize="x-small", ncol=2)
     return ax
@@ -248,3 +260,56 @@ def cancellation_figure(result, *, path=None):
     if path is not None:
         _save(fig, path)
     return fig
+
+
+def report_figures(estimate, signal, tracks) -> dict:
+    """The report's figures: record and reconstruction, spectrum, SA against RLS, harmonics, residual."""
+    from matplotlib.figure import Figure
+
+    signal = np.asarray(signal, dtype=float)
+    t = np.arange(signal.size) / estimate.fs
+    figs = {}
+
+    fig = Figure(figsize=(8.0, 3.6), constrained_layout=True)
+    ax = fig.subplots()
+    shown = min(signal.size, int(np.ceil(5 * estimate.fs / estimate.f0)))
+    ax.plot(t[:shown], signal[:shown], color="0.7", lw=2.5, label="record")
+    ax.plot(t[:shown], estimate.reconstruct(t[:shown]), color="C0", lw=1.1, label="reconstruction (eq. 10)")
+    ax.set_xlabel("time from first sample [s]")
+    ax.set_ylabel("acceleration [m/s^2]")
+    ax.set_title("signal and reconstruction (first five periods)")
+    ax.legend(loc="upper right", fontsize="small")
+    figs["signal"] = fig
+
+    fig = Figure(figsize=(8.0, 3.6), constrained_layout=True)
+    ax = fig.subplots()
+    freqs, amps = _spectrum(signal, estimate.fs)
+    ax.semilogy(freqs, np.maximum(amps, 1e-9), color="0.5", lw=1.0, label="spectrum (Hann)")
+    ax.semilogy(estimate.frequencies, np.maximum(estimate.amplitudes, 1e-9), "o", color="C3", label="harmonics A_n")
+    ax.set_xlim(0, (estimate.harmonics + 1.5) * estimate.f0)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("peak amplitude [m/s^2]")
+    ax.set_title("spectrum with the harmonics marked (paper Fig. 10)")
+    ax.legend(loc="upper right", fontsize="small")
+    figs["spectrum"] = fig
+
+    for name, quantity, title in (("amplitudes", "amplitudes", "SA (solid) against RLS (dashed): amplitudes (Fig. 11)"),
+                                  ("phases", "phases", "SA (solid) against RLS (dashed): phases (Fig. 12)")):
+        fig = Figure(figsize=(8.0, 3.6), constrained_layout=True)
+        track_panel(fig.subplots(), tracks, quantity)
+        fig.axes[0].set_title(title)
+        figs[name] = fig
+
+    fig = Figure(figsize=(8.0, 3.6), constrained_layout=True)
+    track_panel(fig.subplots(), tracks[:1], "harmonics")
+    fig.axes[0].set_title("each harmonic extracted over time, SA (Fig. 13)")
+    figs["harmonics"] = fig
+
+    fig = Figure(figsize=(8.0, 3.0), constrained_layout=True)
+    ax = fig.subplots()
+    ax.plot(t, signal - estimate.reconstruct(), color="C2", lw=0.8)
+    ax.set_xlabel("time from first sample [s]")
+    ax.set_ylabel("residual [m/s^2]")
+    ax.set_title(f"residual a(k) - a_hat(k), RMS {estimate.residual_rms:.3g}")
+    figs["residual"] = fig
+    return figs

@@ -14,7 +14,7 @@ import os
 import sys
 
 from ._common import EXIT_USAGE, _UsageError
-from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_reproduce, _f0_value
+from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, _cmd_reproduce, _f0_value
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
 from .simulator import _cmd_calibrate, _cmd_cancel, _cmd_simulate
 
@@ -135,6 +135,25 @@ def _build_parser() -> argparse.ArgumentParser:
     can.add_argument("--json", action="store_true", help="print a JSON summary")
     can.add_argument("--plot", metavar="FILE.png", help="waveform, spectrum and harmonics before and after")
     can.set_defaults(handler=_cmd_cancel)
+
+    rpt = commands.add_parser(
+        "report",
+        help="write a self-contained HTML test report",
+        description="Estimate, track and plot one channel, and write everything into one HTML file.",
+    )
+    rpt.add_argument("input", metavar="INPUT", help="any readable file (see 'shaketable channels')")
+    rpt.add_argument("--f0", type=_f0_value, required=True, metavar="HZ|auto", help="fundamental [Hz] or 'auto'")
+    rpt.add_argument("--refine", action="store_true", help="take --f0 as nominal and search within +-10 %%")
+    rpt.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    rpt.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX", help="channel")
+    rpt.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency when the file gives none")
+    rpt.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
+    rpt.add_argument("--start", type=float, metavar="S", help="segment start [s]")
+    rpt.add_argument("--end", type=float, metavar="S", help="segment end [s]")
+    rpt.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    rpt.add_argument("-o", "--output", default="report.html", metavar="FILE.html", help="report file (default report.html)")
+    rpt.add_argument("--figures", metavar="DIR", help="also write every figure as PNG into DIR")
+    rpt.set_defaults(handler=_cmd_report)
 
     chs = commands.add_parser(
         "channels",

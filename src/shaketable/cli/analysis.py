@@ -248,3 +248,18 @@ def _cmd_channels(args) -> int:
         fs = "-" if ch["fs"] is None else f"{ch['fs']:.6g}"
         print(f"{ch['name']:<30}  {fs:>10}  {ch['samples']:>9}  {ch['unit']}")
     return 0
+
+
+def _cmd_report(args) -> int:
+    from ..io import read_signal
+    from ..report import write_report
+    from ._common import _check_output_parent
+
+    if args.refine and args.f0 == "auto":
+        raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
+    _check_output_parent(args.output)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
+    path = write_report(channel, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics, seed=args.seed,
+                        start=args.start, end=args.end, figures_dir=args.figures)
+    print(f"report written to {path}")
+    return 0

@@ -1,0 +1,66 @@
+"""The HTML report: contents, and rendering in headless Chromium."""
+
+import json
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from shaketable import paper
+from shaketable.cli import main
+from shaketable.signals import harmonic_signal
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture
+def record(tmp_path):
+    t, a = harmonic_signal(paper.TABLE3_AMPLITUDES, [0.1, 0.9, -2.1, 0.4, 2.6, -1.3], f0=5.0, fs=1000.0, duration=2.0,
+                           offset=0.05, noise_rms=0.02, seed=1)
+    p = tmp_path / "rec.csv"
+    np.savetxt(p, np.column_stack([t, a]), delimiter=",", header="time,accel", comments="", fmt="%.17g")
+    return p
+
+
+def test_report_contents(capsys, record, tmp_path):
+    out = tmp_path / "r" / "report.html"
+    assert main(["report", str(record), "--f0", "5", "-o", str(out), "--figures", str(tmp_path / "figs")]) == 0
+    text = out.read_text()
+    assert "http://" not in text and "https://" not in text  # self-contained
+    assert text.count("data:image/png;base64,") == 6
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == sorted(
+        f"{n}.png" for n in ("signal", "spectrum", "amplitudes", "phases", "harmonics", "residual"))
+    capsys.readouterr()
+    main(["estimate", str(record), "--f0", "5", "--json", "--seed", "0"])
+    thd = json.loads(capsys.readouterr().out)["thd"]
+    shown = float(re.search(r'id="thd" data-value="([^"]+)"', text).group(1))
+    assert shown == pytest.approx(thd, rel=1e-12)
+    assert f"{100 * thd:.2f} %" in text
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (.ci/run installs it)")
+def test_report_renders_in_headless_chromium(capsys, record, tmp_path):
+    out = tmp_path / "report.html"
+    assert main(["report", str(record), "--f0", "5", "-o", str(out)]) == 0
+    flags = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
+             "--virtual-time-budget=5000"]
+    dom = subprocess.run(flags + ["--dump-dom", out.as_uri()], capture_output=True, text=True, timeout=120)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert 'data-loaded="yes"' in dom.stdout
+    sizes = re.findall(r'data-rendered="(\d+)x(\d+)"', dom.stdout)
+    assert len(sizes) == 6 and all(int(w) > 100 and int(h) > 100 for w, h in sizes)
+    console = [line for line in dom.stderr.splitlines() if "CONSOLE" in line and ("rror" in line or "Uncaught" in line)]
+    assert console == []
+    shot = tmp_path / "report.png"
+    subprocess.run(flags + ["--window-size=1200,2400", f"--screenshot={shot}", out.as_uri()], capture_output=True,
+                   timeout=120, check=True)
+    assert shot.stat().st_size > 20_000
+    shutil.copy(shot, tmp_path.parent / "report-screenshot.png")  # kept beside the test's folder for a look
+    thd_page = float(re.search(r'id="thd" data-value="([^"]+)"', dom.stdout).group(1))
+    capsys.readouterr()
+    main(["estimate", str(record), "--f0", "5", "--json", "--seed", "0"])
+    assert thd_page == pytest.approx(json.loads(capsys.readouterr().out)["thd"], rel=1e-12)
