@@ -191,3 +191,32 @@ def test_csv_huge_field(tmp_path):
     p = write(tmp_path, "a.csv", "time,accel\n0," + "1" * 200_000 + "\n0.001,1\n")
     with pytest.raises(InputFileError, match="not a readable CSV"):
         read_signal(p)
+
+
+def test_table_without_header_needs_fs_and_names_columns_by_index(tmp_path):
+    p = write(tmp_path, "a.txt", "1.0 2.0\n3.0 4.0\n5.0 6.0\n")
+    ch = read_signal(p, fs=10.0)
+    assert ch.name == "0" and ch.values.tolist() == [1.0, 3.0, 5.0]
+    assert read_signal(p, fs=10.0, column=1).values.tolist() == [2.0, 4.0, 6.0]
+
+
+def test_decimal_comma_semicolon_and_comments(tmp_path):
+    p = write(tmp_path, "a.csv", "# DAQ export\n# channel: accel\nZeit;Beschleunigung\n0,000;1,5\n0,001;2,5\n0,002;3,5\n")
+    ch = read_signal(p, time_column="Zeit")
+    assert ch.fs == pytest.approx(1000.0) and ch.values.tolist() == [1.5, 2.5, 3.5]
+
+
+def test_tsv_and_whitespace(tmp_path):
+    tsv = write(tmp_path, "a.tsv", "time\taccel\n0\t1\n0.5\t2\n1.0\t3\n")
+    assert read_signal(tsv).fs == pytest.approx(2.0)
+    ws = write(tmp_path, "b.dat", "time   accel\n0   1\n0.5   2\n1.0   3\n")
+    assert read_signal(ws).values.tolist() == [1.0, 2.0, 3.0]
+
+
+def test_time_column_by_index_and_not_for_binary_files(tmp_path):
+    p = write(tmp_path, "a.csv", "x,when\n1,0\n2,0.1\n3,0.2\n")
+    assert read_signal(p, time_column=1).fs == pytest.approx(10.0)
+    q = tmp_path / "a.npy"
+    np.save(q, np.arange(5.0))
+    with pytest.raises(InputFileError, match="time column applies"):
+        read_signal(q, fs=1.0, time_column=0)

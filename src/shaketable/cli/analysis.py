@@ -56,7 +56,8 @@ def _cmd_estimate(args) -> int:
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale,
+                          time_column=args.time_column)
     values = segment(channel.values, channel.fs, start=args.start, end=args.end)
     est = estimate(
         values, channel.fs, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
@@ -258,7 +259,7 @@ def _cmd_report(args) -> int:
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     _check_output_parent(args.output)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column)
     path = write_report(channel, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics, seed=args.seed,
                         start=args.start, end=args.end, figures_dir=args.figures)
     print(f"report written to {path}")

@@ -13,6 +13,7 @@ def _add_track_arguments(p) -> None:
     p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
     p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
                    help="signal column or channel (default: the first non-time one)")
+    p.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
     p.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     p.add_argument("--seed", type=int, metavar="S", help="seed of the sa tracker")
     p.add_argument("--no-offset", dest="offset", action="store_false", help="do not track an offset (DC) term")
@@ -36,7 +37,7 @@ def _cmd_track(args) -> int:
     from ..tracking import track
 
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column)
     tr = track(channel.values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
                **_tracker_options(args.method, args))
     if args.json:
@@ -67,7 +68,7 @@ def _cmd_compare(args) -> int:
         raise _UsageError(f"shaketable compare: unknown tracker(s) {', '.join(unknown) or '(none given)'}; "
                           f"choose from {', '.join(sorted(TRACKERS))}")
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column)
     tracks = [track(channel.values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
                     **_tracker_options(m, args)) for m in methods]
     if args.json:

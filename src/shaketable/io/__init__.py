@@ -14,7 +14,7 @@ from .wav import read_wav
 __all__ = ["Channel", "read_signal", "read_csv", "read_npy", "read_npz", "read_mat", "read_hdf5", "read_tdms",
            "read_wav", "READERS", "list_channels"]
 
-READERS = {".csv": read_csv, ".txt": read_csv, ".npy": read_npy, ".npz": read_npz, ".mat": read_mat,
+READERS = {".csv": read_csv, ".txt": read_csv, ".tsv": read_csv, ".dat": read_csv, ".npy": read_npy, ".npz": read_npz, ".mat": read_mat,
            ".h5": read_hdf5, ".hdf5": read_hdf5, ".tdms": read_tdms, ".wav": read_wav}
 
 
@@ -38,7 +38,7 @@ def list_channels(path) -> list[dict]:
         )
     check_exists(path)
     out = []
-    if suffix in (".csv", ".txt"):
+    if suffix in (".csv", ".txt", ".tsv", ".dat"):
         names = csvfile.header(path)
         for name in names:
             if name.lower() in csvfile.TIME_NAMES:
@@ -79,7 +79,7 @@ def list_channels(path) -> list[dict]:
     return out
 
 
-def read_signal(path, *, column=None, fs=None, scale=None) -> Channel:
+def read_signal(path, *, column=None, fs=None, scale=None, time_column=None) -> Channel:
     """Read one channel from a file, choosing the reader by the file's extension.
 
     Parameters
@@ -93,6 +93,8 @@ def read_signal(path, *, column=None, fs=None, scale=None) -> Channel:
         Sampling frequency [Hz]; required when the file gives none.
     scale : float, optional
         WAV only: digital full scale in physical units.
+    time_column : str or int, optional
+        Tables only: the column that holds the time (default: one named ``time`` or ``t``).
     """
     path = Path(path)
     reader = READERS.get(path.suffix.lower())
@@ -102,6 +104,10 @@ def read_signal(path, *, column=None, fs=None, scale=None) -> Channel:
             f"{path}: unknown file type {path.suffix or '(none)'!r}; readable: {', '.join(sorted(READERS))}"
         )
     check_exists(path)
+    if time_column is not None and reader is not read_csv:
+        raise InputFileError(f"{path}: a time column applies to CSV and text tables only")
     if reader is read_wav:
         return read_wav(path, column=column, fs=fs, scale=scale)
+    if reader is read_csv:
+        return read_csv(path, column=column, fs=fs, time_column=time_column)
     return reader(path, column=column, fs=fs)
