@@ -108,3 +108,17 @@ def test_cli_channels_and_estimate_on_tdms(tmp_path, capsys):
     est = json.loads(capsys.readouterr().out)
     assert est["thd"] == pytest.approx(0.1, abs=1e-9)
     assert main(["channels", str(tmp_path / "x.npz")]) == 2
+
+
+def test_unit_g_is_converted(tmp_path, capsys):
+    p = tmp_path / "a.npz"
+    np.savez(p, accel=DATA / 9.80665, fs=FS)
+    ch = read_signal(p, unit="g")
+    np.testing.assert_allclose(ch.values, DATA, rtol=1e-12)
+    assert ch.unit_str == "m/s^2"
+    with pytest.raises(InputFileError, match="unit"):
+        read_signal(p, unit="mm")
+    assert main(["estimate", str(p), "--f0", "5", "--unit", "g", "--method", "ls", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["harmonics"][0]["amplitude"] == pytest.approx(3.0, rel=1e-9)
+    assert main(["track", str(p), "--f0", "5", "--unit", "g", "--method", "rls", "--start", "0.5", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_samples"] == 1500

@@ -58,6 +58,7 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
                      help="signal column or channel (default: the first non-time one)")
     est.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
+    est.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
     est.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     est.add_argument("--seed", type=int, metavar="S", help="seed of a stochastic method (default: fresh entropy)")
     est.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
@@ -148,6 +149,7 @@ def _build_parser() -> argparse.ArgumentParser:
     rpt.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
     rpt.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX", help="channel")
     rpt.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
+    rpt.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
     rpt.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency when the file gives none")
     rpt.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     rpt.add_argument("--start", type=float, metavar="S", help="segment start [s]")

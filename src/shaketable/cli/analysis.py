@@ -57,7 +57,7 @@ def _cmd_estimate(args) -> int:
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     _check_plot_path(args.plot)
     channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale,
-                          time_column=args.time_column)
+                          time_column=args.time_column, unit=args.unit)
     values = segment(channel.values, channel.fs, start=args.start, end=args.end)
     est = estimate(
         values, channel.fs, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
@@ -259,7 +259,8 @@ def _cmd_report(args) -> int:
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     _check_output_parent(args.output)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column)
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column,
+                          unit=args.unit)
     path = write_report(channel, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics, seed=args.seed,
                         start=args.start, end=args.end, figures_dir=args.figures)
     print(f"report written to {path}")

@@ -14,6 +14,9 @@ def _add_track_arguments(p) -> None:
     p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
                    help="signal column or channel (default: the first non-time one)")
     p.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
+    p.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
+    p.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
+    p.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
     p.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     p.add_argument("--seed", type=int, metavar="S", help="seed of the sa tracker")
     p.add_argument("--no-offset", dest="offset", action="store_false", help="do not track an offset (DC) term")
@@ -37,8 +40,11 @@ def _cmd_track(args) -> int:
     from ..tracking import track
 
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column)
-    tr = track(channel.values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column, unit=args.unit)
+    from ..records import segment
+
+    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
+    tr = track(values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
                **_tracker_options(args.method, args))
     if args.json:
         _print_json(tr.to_dict())
@@ -68,8 +74,11 @@ def _cmd_compare(args) -> int:
         raise _UsageError(f"shaketable compare: unknown tracker(s) {', '.join(unknown) or '(none given)'}; "
                           f"choose from {', '.join(sorted(TRACKERS))}")
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column)
-    tracks = [track(channel.values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column, unit=args.unit)
+    from ..records import segment
+
+    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
+    tracks = [track(values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
                     **_tracker_options(m, args)) for m in methods]
     if args.json:
         _print_json({"tracks": [tr.to_dict() for tr in tracks]})

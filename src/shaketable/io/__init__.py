@@ -79,7 +79,11 @@ def list_channels(path) -> list[dict]:
     return out
 
 
-def read_signal(path, *, column=None, fs=None, scale=None, time_column=None) -> Channel:
+STANDARD_GRAVITY = 9.80665  # m/s^2 per g
+UNITS = ("g", "m/s^2")
+
+
+def read_signal(path, *, column=None, fs=None, scale=None, time_column=None, unit=None) -> Channel:
     """Read one channel from a file, choosing the reader by the file's extension.
 
     Parameters
@@ -95,6 +99,8 @@ def read_signal(path, *, column=None, fs=None, scale=None, time_column=None) -> 
         WAV only: digital full scale in physical units.
     time_column : str or int, optional
         Tables only: the column that holds the time (default: one named ``time`` or ``t``).
+    unit : {"g", "m/s^2"}, optional
+        The unit the samples are in; ``"g"`` converts them to m/s^2 (9.80665 m/s^2 per g).
     """
     path = Path(path)
     reader = READERS.get(path.suffix.lower())
@@ -104,6 +110,21 @@ def read_signal(path, *, column=None, fs=None, scale=None, time_column=None) -> 
             f"{path}: unknown file type {path.suffix or '(none)'!r}; readable: {', '.join(sorted(READERS))}"
         )
     check_exists(path)
+    if unit is not None and unit not in UNITS:
+        raise InputFileError(f"unit={unit!r} is not known; use one of {', '.join(UNITS)}")
+    channel = _read(reader, path, column, fs, scale, time_column)
+    if unit == "g":
+        from dataclasses import replace
+
+        return replace(channel, values=channel.values * STANDARD_GRAVITY, unit_str="m/s^2")
+    if unit == "m/s^2":
+        from dataclasses import replace
+
+        return replace(channel, unit_str="m/s^2")
+    return channel
+
+
+def _read(reader, path, column, fs, scale, time_column) -> Channel:
     if time_column is not None and reader is not read_csv:
         raise InputFileError(f"{path}: a time column applies to CSV and text tables only")
     if reader is read_wav:
