@@ -13,7 +13,7 @@ import csv
 import os
 import sys
 
-from ._common import EXIT_USAGE, _UsageError
+from ._common import EXIT_USAGE, _UsageError, add_input_arguments
 from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, _cmd_reproduce, _f0_value
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
 from .simulator import _cmd_calibrate, _cmd_cancel, _cmd_simulate
@@ -44,22 +44,14 @@ def _build_parser() -> argparse.ArgumentParser:
         help="amplitude and phase of every harmonic in a recording",
         description="Estimate the harmonics of f0 in one channel of a CSV or .npy file.",
     )
-    est.add_argument("input", metavar="INPUT", help="CSV file (header row; 'time'/'t' column) or .npy file")
+    add_input_arguments(est)
     est.add_argument("--f0", type=_f0_value, required=True, metavar="HZ|auto",
                      help="fundamental frequency [Hz], or 'auto' to search the whole band")
     est.add_argument("--refine", action="store_true", help="take --f0 as nominal and search within +-10 %% of it")
     est.add_argument("--band", type=float, nargs=2, metavar=("LO", "HI"), help="with --f0 auto: band to search [Hz]")
     est.add_argument("--detrend", action="store_true", help="estimate a linear trend alongside the harmonics")
-    est.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
-    est.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
-    est.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
     est.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
     est.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
-    est.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
-                     help="signal column or channel (default: the first non-time one)")
-    est.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
-    est.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
-    est.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     est.add_argument("--seed", type=int, metavar="S", help="seed of a stochastic method (default: fresh entropy)")
     est.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
     est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -143,17 +135,10 @@ def _build_parser() -> argparse.ArgumentParser:
         help="write a self-contained HTML test report",
         description="Estimate, track and plot one channel, and write everything into one HTML file.",
     )
-    rpt.add_argument("input", metavar="INPUT", help="any readable file (see 'shaketable channels')")
+    add_input_arguments(rpt)
     rpt.add_argument("--f0", type=_f0_value, required=True, metavar="HZ|auto", help="fundamental [Hz] or 'auto'")
     rpt.add_argument("--refine", action="store_true", help="take --f0 as nominal and search within +-10 %%")
     rpt.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
-    rpt.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX", help="channel")
-    rpt.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
-    rpt.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
-    rpt.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency when the file gives none")
-    rpt.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
-    rpt.add_argument("--start", type=float, metavar="S", help="segment start [s]")
-    rpt.add_argument("--end", type=float, metavar="S", help="segment end [s]")
     rpt.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
     rpt.add_argument("-o", "--output", default="report.html", metavar="FILE.html", help="report file (default report.html)")
     rpt.add_argument("--figures", metavar="DIR", help="also write every figure as PNG into DIR")

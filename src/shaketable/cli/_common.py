@@ -9,6 +9,30 @@ import os
 EXIT_USAGE = 2
 
 
+def add_input_arguments(p) -> None:
+    """INPUT and the options every command that reads a file takes: channel, sampling, unit, segment."""
+    p.add_argument("input", metavar="INPUT", help="a recording: CSV/TSV/text, .npy, .npz, .mat, HDF5, TDMS or WAV "
+                                                   "(see 'shaketable channels')")
+    p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
+                   help="signal column or channel (default: the first non-time one)")
+    p.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
+    p.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] when the file gives none")
+    p.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
+    p.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
+    p.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
+    p.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
+
+
+def read_input(args):
+    """The channel named by ``add_input_arguments``' options, and its chosen segment."""
+    from ..io import read_signal
+    from ..records import segment
+
+    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column,
+                          unit=args.unit)
+    return channel, segment(channel.values, channel.fs, start=args.start, end=args.end)
+
+
 class _UsageError(Exception):
     pass
 

@@ -6,7 +6,7 @@ import argparse
 import math
 import sys
 
-from ._common import _UsageError, _check_plot_path, _percent, _plant_file, _print_json
+from ._common import _UsageError, _check_plot_path, _percent, _plant_file, _print_json, read_input
 
 
 def _f0_value(text: str):
@@ -48,17 +48,13 @@ def _estimate_table(est, source: str) -> str:
 
 def _cmd_estimate(args) -> int:
     from ..estimation import estimate
-    from ..io import read_signal
-    from ..records import segment
 
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable estimate: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale,
-                          time_column=args.time_column, unit=args.unit)
-    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
+    channel, values = read_input(args)
     est = estimate(
         values, channel.fs, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
         offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band,
@@ -252,15 +248,13 @@ def _cmd_channels(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from ..io import read_signal
     from ..report import write_report
     from ._common import _check_output_parent
 
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     _check_output_parent(args.output)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column,
-                          unit=args.unit)
+    channel, _ = read_input(args)  # the report cuts the segment itself, and says so
     path = write_report(channel, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics, seed=args.seed,
                         start=args.start, end=args.end, figures_dir=args.figures)
     print(f"report written to {path}")

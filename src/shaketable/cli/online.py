@@ -2,22 +2,14 @@
 
 from __future__ import annotations
 
-from ._common import _UsageError, _check_plot_path, _percent, _print_json
+from ._common import _UsageError, _check_plot_path, _percent, _print_json, add_input_arguments, read_input
 from .analysis import _estimate_table
 
 
 def _add_track_arguments(p) -> None:
-    p.add_argument("input", metavar="INPUT", help="CSV file (header row; 'time'/'t' column) or .npy file")
+    add_input_arguments(p)
     p.add_argument("--f0", type=float, required=True, metavar="HZ", help="fundamental frequency [Hz]")
-    p.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] (when the file has no time column)")
     p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
-    p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
-                   help="signal column or channel (default: the first non-time one)")
-    p.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
-    p.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
-    p.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
-    p.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
-    p.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     p.add_argument("--seed", type=int, metavar="S", help="seed of the sa tracker")
     p.add_argument("--no-offset", dest="offset", action="store_false", help="do not track an offset (DC) term")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -36,14 +28,10 @@ def _tracker_options(method: str, args) -> dict:
 
 
 def _cmd_track(args) -> int:
-    from ..io import read_signal
     from ..tracking import track
 
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column, unit=args.unit)
-    from ..records import segment
-
-    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
+    channel, values = read_input(args)
     tr = track(values, channel.fs, f0=args.f0, method=args.method, harmonics=args.harmonics,
                **_tracker_options(args.method, args))
     if args.json:
@@ -65,7 +53,6 @@ def _cmd_track(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from ..io import read_signal
     from ..tracking import TRACKERS, track
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -74,10 +61,7 @@ def _cmd_compare(args) -> int:
         raise _UsageError(f"shaketable compare: unknown tracker(s) {', '.join(unknown) or '(none given)'}; "
                           f"choose from {', '.join(sorted(TRACKERS))}")
     _check_plot_path(args.plot)
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column, unit=args.unit)
-    from ..records import segment
-
-    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
+    channel, values = read_input(args)
     tracks = [track(values, channel.fs, f0=args.f0, method=m, harmonics=args.harmonics,
                     **_tracker_options(m, args)) for m in methods]
     if args.json:
