@@ -122,3 +122,87 @@ def test_unit_g_is_converted(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["harmonics"][0]["amplitude"] == pytest.approx(3.0, rel=1e-9)
     assert main(["track", str(p), "--f0", "5", "--unit", "g", "--method", "rls", "--start", "0.5", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["n_samples"] == 1500
+
+
+def test_uff58_round_trip(tmp_path):
+    import pyuff
+
+    p = tmp_path / "a.uff"
+    axes = {f"{axis}_{field}": value for axis in ("orddenom", "z_axis")
+            for field, value in (("spec_data_type", 0), ("len_unit_exp", 0), ("force_unit_exp", 0),
+                                 ("temp_unit_exp", 0), ("axis_units_lab", "NONE"))}
+    dataset = pyuff.prepare_58(
+        binary=0, id1="table accel", id2="NONE", id3="NONE", id4="NONE", id5="NONE", func_type=1, ver_num=0,
+        load_case_id=0, rsp_ent_name="NONE", rsp_node=1, rsp_dir=3, ref_ent_name="NONE", ref_node=0, ref_dir=0,
+        ord_data_type=4, num_pts=DATA.size, abscissa_spacing=1, abscissa_min=0.0, abscissa_inc=1 / FS,
+        z_axis_value=0.0, abscissa_spec_data_type=17, abscissa_len_unit_exp=0, abscissa_force_unit_exp=0,
+        abscissa_temp_unit_exp=0, abscissa_axis_units_lab="s", ordinate_spec_data_type=12, ordinate_len_unit_exp=1,
+        ordinate_force_unit_exp=0, ordinate_temp_unit_exp=0, ordinate_axis_units_lab="m/s^2", data=DATA,
+        x=np.arange(DATA.size) / FS, **axes)
+    pyuff.UFF(str(p)).write_sets(dataset, mode="overwrite")
+    ch = read_signal(p)
+    assert ch.name == "table accel" and ch.fs == pytest.approx(FS) and ch.unit_str == "m/s^2"
+    np.testing.assert_allclose(ch.values, DATA, rtol=1e-6, atol=1e-9)
+
+
+LVM_HEADER = """LabVIEW Measurement\t
+Writer_Version\t2
+Reader_Version\t2
+Separator\tTab
+Decimal_Separator\t.
+Multi_Headings\tNo
+X_Columns\t{xcols}
+Time_Pref\tRelative
+Operator\tlab
+Date\t2026/12/12
+Time\t10:00:00.0
+***End_of_Header***\t
+\t
+Channels\t2\t\t
+Samples\t{n1}\t{n2}\t
+Date\t2026/12/12\t2026/12/12\t
+Time\t10:00:00.0\t10:00:00.0\t
+X_Dimension\tTime\tTime\t
+X0\t0.0\t0.0\t
+Delta_X\t{d1}\t{d2}\t
+***End_of_Header***\t\t\t
+X_Value\taccel\tforce\tComment
+"""
+
+
+def _lvm(tmp_path, name, xcols, a, b, d1, d2, empty_first=False):
+    rows = []
+    for k in range(max(a.size, b.size)):
+        x = "" if empty_first else f"{k * d1:.6f}"
+        ca = f"{a[k]:.9f}" if k < a.size else ""
+        cb = f"{b[k]:.9f}" if k < b.size else ""
+        rows.append(f"{x}\t{ca}\t{cb}")
+    text = LVM_HEADER.format(xcols=xcols, n1=a.size, n2=b.size, d1=d1, d2=d2) + "\n".join(rows) + "\n"
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_lvm_simple_and_awkward_layouts(tmp_path):
+    a, b = DATA[:500], 2 * DATA[:500]
+    simple = _lvm(tmp_path, "a.lvm", "One", a, b, 0.001, 0.001)
+    ch = read_signal(simple)
+    assert ch.name == "accel" and ch.fs == pytest.approx(1000.0)
+    np.testing.assert_allclose(ch.values, a, atol=1e-8)
+    # Channels of different lengths and sampling, and an empty first column: lvm-read's weak spot.
+    odd = _lvm(tmp_path, "b.lvm", "No", a, DATA[:250], 0.001, 0.002, empty_first=True)
+    assert read_signal(odd, column="force").fs == pytest.approx(500.0)
+    assert read_signal(odd, column="force").n_samples == 250
+    assert read_signal(odd).n_samples == 500
+    assert not list(tmp_path.glob("*.pkl")) and not list(tmp_path.glob("*.pickle"))  # no cache written
+
+
+def test_lvm_and_uff_bad_files(tmp_path):
+    bad = tmp_path / "bad.lvm"
+    bad.write_text("LabVIEW Measurement\t\nWriter_Version\t2\n***End_of_Header***\n")
+    with pytest.raises(InputFileError, match="truncated|no numeric|X_Value"):
+        read_signal(bad)
+    junk = tmp_path / "bad.uff"
+    junk.write_text("    -1\n  58\nnot really\n")
+    with pytest.raises(InputFileError, match="not a readable UFF|no numeric"):
+        read_signal(junk)

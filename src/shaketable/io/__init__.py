@@ -8,14 +8,16 @@ from ..errors import InputFileError, MissingFileError
 from ._channel import Channel
 from .containers import read_hdf5, read_mat, read_npz, read_tdms
 from .csvfile import read_csv
+from .labfiles import read_lvm, read_uff
 from .npyfile import read_npy
 from .wav import read_wav
 
 __all__ = ["Channel", "read_signal", "read_csv", "read_npy", "read_npz", "read_mat", "read_hdf5", "read_tdms",
-           "read_wav", "READERS", "list_channels"]
+           "read_wav", "read_uff", "read_lvm", "READERS", "list_channels"]
 
 READERS = {".csv": read_csv, ".txt": read_csv, ".tsv": read_csv, ".dat": read_csv, ".npy": read_npy, ".npz": read_npz, ".mat": read_mat,
-           ".h5": read_hdf5, ".hdf5": read_hdf5, ".tdms": read_tdms, ".wav": read_wav}
+           ".h5": read_hdf5, ".hdf5": read_hdf5, ".tdms": read_tdms, ".wav": read_wav, ".uff": read_uff,
+           ".unv": read_uff, ".lvm": read_lvm}
 
 
 def check_exists(path: Path) -> None:
@@ -64,6 +66,16 @@ def list_channels(path) -> list[dict]:
     elif suffix == ".tdms":
         out = [{"name": k, "fs": a[1], "samples": int(a[0].size), "unit": str(a[2])}
                for k, a in containers.tdms_channels(path).items()]
+    elif suffix in (".uff", ".unv"):
+        from . import labfiles
+
+        out = [{"name": k, "fs": a[1], "samples": int(a[0].size), "unit": a[2]}
+               for k, a in labfiles.uff_channels(path).items()]
+    elif suffix == ".lvm":
+        from . import labfiles
+
+        out = [{"name": k, "fs": a[1], "samples": int(a[0].size), "unit": ""}
+               for k, a in labfiles.lvm_channels(path).items()]
     elif suffix == ".wav":
         from scipy.io import wavfile
 
