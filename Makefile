@@ -30,7 +30,7 @@ test: install
 
 # Every benchmark runs; the target fails at the end if any missed its targets.
 bench: install
-	@status=0; for b in bench_sa bench_f0 bench_tracking bench_plant; do \
+	@status=0; for b in bench_sa bench_f0 bench_tracking bench_plant bench_io; do \
 		echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py || status=1; done; exit $$status
 
 clean:

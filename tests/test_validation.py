@@ -98,5 +98,37 @@ def test_numbers_too_large_for_a_float():
 def test_memory_budget():
     with pytest.raises(InvalidParameterError, match="harmonics"):
         estimate(GOOD, 1000.0, f0=1e-9, harmonics=10**9)
-    with pytest.raises(InvalidParameterError, match="regressor elements exceeds"):
+    with pytest.raises(InvalidParameterError, match="operations exceeds the limit"):
         estimate(np.zeros(2_000_000), 1e6, f0=0.1, harmonics=100)
+
+
+def test_long_records_are_estimated_in_chunks():
+    from shaketable.estimators import _base
+
+    t = np.arange(3_000_000) / 1000.0
+    a = 4.0 * np.sin(2 * np.pi * 5.0 * t + 0.3) + 0.4 * np.sin(2 * np.pi * 15.0 * t) + 0.05
+    assert _base.Problem(signal=a, fs=1000.0, f0=5.0, harmonics=6).large
+    for method in ("ls", "sa", "fft"):
+        est = estimate(a, 1000.0, f0=5.0, method=method, seed=0)
+        np.testing.assert_allclose(est.amplitudes[[0, 2]], [4.0, 0.4], atol=1e-7)
+        assert est.offset == pytest.approx(0.05, abs=1e-7)
+        assert est.residual_rms < 1e-5 * est.total_rms  # from the normal equations: cancellation-limited
+        assert est.total_rms == pytest.approx(np.sqrt(np.mean((a - 0.05) ** 2)), rel=1e-9)
+
+
+@pytest.mark.parametrize("offset, detrend", [(True, False), (True, True), (False, False), (False, True)])
+@pytest.mark.parametrize("method", ["ls", "sa"])
+def test_chunked_path_equals_the_direct_one(monkeypatch, offset, detrend, method):
+    from shaketable.estimators import _base
+
+    t = np.arange(4000) / 1000.0
+    rng = np.random.default_rng(3)
+    a = 3 * np.sin(2 * np.pi * 5.3 * t + 1) + 0.3 * np.cos(2 * np.pi * 10.6 * t) + 0.7 + 0.2 * t + rng.normal(0, 0.1, t.size)
+    direct = estimate(a, 1000.0, f0=5.3, method=method, seed=0, offset=offset, detrend=detrend)
+    monkeypatch.setattr(_base, "LARGE_REGRESSOR", 0)
+    chunked = estimate(a, 1000.0, f0=5.3, method=method, seed=0, offset=offset, detrend=detrend)
+    np.testing.assert_allclose(chunked.weights, direct.weights, rtol=0, atol=1e-8)
+    assert chunked.offset == pytest.approx(direct.offset, abs=1e-8)
+    assert chunked.trend == pytest.approx(direct.trend, abs=1e-8)
+    assert chunked.residual_rms == pytest.approx(direct.residual_rms, rel=1e-6)
+    assert chunked.total_rms == pytest.approx(direct.total_rms, rel=1e-6)

@@ -16,9 +16,11 @@ from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 
 # Samples larger than this would overflow when squared in eq. (11); no instrument records them.
 MAX_ABS_SAMPLE = 1e150
-# A regressor larger than this many elements (8 bytes each, 800 MB) is refused rather
-# than exhausting the machine's memory.
+# A regressor larger than this many elements (8 bytes each, 800 MB) is refused where it
+# must be built whole (the frequency search); a model costing more than MAX_WORK
+# multiply-adds (samples x unknowns^2, some seconds) is refused everywhere.
 MAX_REGRESSOR_ELEMENTS = 100_000_000
+MAX_WORK = 10_000_000_000
 
 
 def positive_float(value, name: str, unit: str = "") -> float:
@@ -73,6 +75,15 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
             "(their squares must not overflow)"
         )
     return array
+
+
+def work(n_samples: int, unknowns: int) -> None:
+    """Refuse a model whose normal equations would take minutes to build."""
+    if n_samples * unknowns**2 > MAX_WORK:
+        raise InvalidParameterError(
+            f"{n_samples} samples x {unknowns} unknowns^2 = {n_samples * unknowns**2:.3g} operations exceeds the "
+            f"limit of {MAX_WORK:.0e}; use fewer harmonics or a shorter segment (--start/--end)"
+        )
 
 
 def regressor_size(n_samples: int, unknowns: int) -> None:

@@ -42,7 +42,7 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> 
             f"({fs / 2.0:g} Hz); use at most {max(math.ceil(fs / (2.0 * f0)) - 1, 0)} harmonics or a higher fs"
         )
     _validate.signal_length(a.size, 2 * harmonics + int(offset) + int(detrend))
-    _validate.regressor_size(a.size, 2 * harmonics + int(offset) + int(detrend))
+    _validate.work(a.size, 2 * harmonics + int(offset) + int(detrend))
     return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
 
 
@@ -130,11 +130,15 @@ def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True
 
 
 def _to_estimate(problem: Problem, method: str, fit, seed) -> HarmonicEstimate:
-    h = problem.design
     m = 2 * problem.harmonics
-    baseline = fit.offset + (fit.trend * trend_column(problem.n_samples, problem.fs) if problem.detrend else 0.0)
-    ac = problem.signal - baseline
-    residual = ac - h[:, :m] @ fit.weights
+    if problem.large:
+        residual_rms, total_rms = _rms_from_normal_equations(problem, fit)
+    else:
+        baseline = fit.offset + (fit.trend * trend_column(problem.n_samples, problem.fs) if problem.detrend else 0.0)
+        ac = problem.signal - baseline
+        residual = ac - problem.design[:, :m] @ fit.weights
+        residual_rms = float(np.sqrt(residual @ residual / problem.n_samples))
+        total_rms = float(np.sqrt(ac @ ac / problem.n_samples))
     return HarmonicEstimate(
         weights=fit.weights,
         f0=problem.f0,
@@ -142,10 +146,33 @@ def _to_estimate(problem: Problem, method: str, fit, seed) -> HarmonicEstimate:
         n_samples=problem.n_samples,
         offset=fit.offset,
         trend=fit.trend,
-        residual_rms=float(np.sqrt(residual @ residual / problem.n_samples)),
-        total_rms=float(np.sqrt(ac @ ac / problem.n_samples)),
+        residual_rms=residual_rms,
+        total_rms=total_rms,
         method=method,
         seed=seed,
         warnings=fit.warnings,
         f0_nominal=problem.f0,
     )
+
+
+def _rms_from_normal_equations(problem: Problem, fit) -> tuple[float, float]:
+    """Residual and total RMS of a long record from G, b, c (no pass over the samples).
+
+    Sum (a - Hx)^2 = c - 2 b'x + x'Gx; for a record this long the cancellation limits
+    the residual RMS to about 1e-5 of the signal's RMS: below the noise of any recording,
+    but not the exact zero of a synthetic noiseless one.
+    """
+    G, b, c = problem.normal_equations
+    m = 2 * problem.harmonics
+    x = np.zeros(problem.unknowns)
+    x[:m] = fit.weights
+    if problem.offset:
+        x[m] = fit.offset
+    if problem.detrend:
+        x[-1] = fit.trend
+    n = problem.n_samples
+    rss = c - 2.0 * float(b @ x) + float(x @ G @ x)
+    base = np.zeros(problem.unknowns)
+    base[m:] = x[m:]
+    ac = c - 2.0 * float(b @ base) + float(base @ G @ base)  # the record less offset and trend
+    return float(np.sqrt(max(rss, 0.0) / n)), float(np.sqrt(max(ac, 0.0) / n))

@@ -13,6 +13,11 @@ from ..harmonics import regressor, trend_column
 
 __all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "available_methods"]
 
+# Records whose regressor has more elements than this are handled in chunks of about
+# CHUNK_ELEMENTS regressor elements (20 MB), so memory does not grow with the record.
+LARGE_REGRESSOR = 20_000_000
+CHUNK_ELEMENTS = 2_500_000
+
 
 @dataclass(frozen=True, eq=False)
 class Problem:
@@ -55,6 +60,58 @@ class Problem:
         if self.detrend:
             h = np.column_stack([h, trend_column(self.n_samples, self.fs)])
         return h
+
+    @property
+    def large(self) -> bool:
+        """Whether the regressor is too large to build whole (then it is used in chunks)."""
+        return self.n_samples * self.unknowns > LARGE_REGRESSOR
+
+    def chunks(self, size: int | None = None):
+        """(start, stop, regressor rows) over the record, about CHUNK_ELEMENTS at a time."""
+        size = size or max(1000, CHUNK_ELEMENTS // self.unknowns)
+        for start in range(0, self.n_samples, size):
+            stop = min(start + size, self.n_samples)
+            t = np.arange(start, stop) / self.fs
+            h = regressor(t, self.f0, self.harmonics, offset=self.offset)
+            if self.detrend:
+                h = np.column_stack([h, t - (self.n_samples - 1) / (2.0 * self.fs)])
+            yield start, stop, h
+
+    @cached_property
+    def normal_equations(self):
+        """G = H'H, b = H'a and c = a'a of the record over ``design``'s columns, in one O(n N) pass.
+
+        The compiled kernel of the frequency search: closed-form Gram sums (Dirichlet
+        kernels) and one pass for b, so neither time nor memory grows with n beyond the
+        record itself. Its trend column is the centred ramp u in [-1, 1]; here it is
+        rescaled to ``design``'s t - t_mid.
+        """
+        from .._kernels import projection
+
+        theta = 2.0 * np.pi * self.f0 / self.fs
+        G, b, c = projection.normal_equations(self.signal, theta, self.harmonics, int(self.offset), int(self.detrend))
+        if self.detrend:
+            scale = (self.n_samples - 1) / (2.0 * self.fs)  # u = (t - t_mid) / scale
+            G[-1, :] *= scale
+            G[:, -1] *= scale
+            b[-1] *= scale
+        return G, b, float(c)
+
+    def centred(self, mean: float):
+        """(G, b, c) of the record minus ``mean`` (exact algebra on ``normal_equations``)."""
+        G, b, c = self.normal_equations
+        if not self.offset or mean == 0.0:
+            return G, b, c
+        m = 2 * self.harmonics
+        column_sums = G[:, m]  # sum over samples of each regressor column (the offset column is ones)
+        return G, b - mean * column_sums, c - 2.0 * mean * b[m] + self.n_samples * mean * mean
+
+    def model(self, solution: np.ndarray) -> np.ndarray:
+        """H x over the record, without building H whole."""
+        out = np.empty(self.n_samples)
+        for start, stop, h in self.chunks():
+            out[start:stop] = h @ solution
+        return out
 
     def split(self, solution: np.ndarray) -> tuple[np.ndarray, float, float]:
         """Split a solution over ``design``'s columns into (weights, offset, trend)."""

@@ -65,9 +65,13 @@ class FourierBins:
         if problem.offset:
             offset = float(window @ signal / gain)  # windowed mean: little leakage from the harmonics
             signal = signal - offset
-        h = problem.design[:, : 2 * problem.harmonics]
         # Windowed spectrum at n f0: sum w a sin / (gain/2) -> x_n1, sum w a cos / (gain/2) -> x_n2.
-        weights = 2.0 * (h.T @ (window * signal)) / gain
+        m = 2 * problem.harmonics
+        weighted = window * signal
+        projection = np.zeros(m)
+        for start, stop, h in problem.chunks():
+            projection += h[:, :m].T @ weighted[start:stop]
+        weights = 2.0 * projection / gain
         warning = (
             f"the record holds {problem.cycles:.6g} periods of f0, not a whole number: FFT leakage "
             "limits accuracy (Hann window, spectrum evaluated at the harmonic frequencies); "

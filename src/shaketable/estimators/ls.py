@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,9 +22,11 @@ class LeastSquares:
     stochastic: bool = False
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
-        h = problem.design
         # Centre first when an offset is estimated: a large offset then costs no precision.
         mean = float(problem.signal.mean()) if problem.offset else 0.0
+        if problem.large:
+            return self._normal_equations(problem, mean)
+        h = problem.design
         solution, _, rank, singular = np.linalg.lstsq(h, problem.signal - mean, rcond=None)
         warnings = ()
         condition = singular[0] / singular[-1] if singular[-1] > 0 else np.inf
@@ -32,5 +35,22 @@ class LeastSquares:
                 f"the regressor is ill-conditioned (condition number {condition:.2g}, rank {rank} of {h.shape[1]}): "
                 f"the record ({problem.cycles:.3g} periods) is too short to separate the harmonics reliably",
             )
+        weights, offset, trend = problem.split(solution)
+        return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)
+
+    @staticmethod
+    def _normal_equations(problem: Problem, mean: float) -> Fit:
+        """A record too long for the whole regressor: the normal equations, built in chunks.
+
+        Squaring the condition number costs nothing here: a record this long holds many
+        periods and its regressor is nearly orthogonal (condition number near sqrt(2)).
+        """
+        gram, b, _ = problem.centred(mean)
+        eigen = np.linalg.eigvalsh(gram)
+        condition = math.sqrt(eigen[-1] / eigen[0]) if eigen[0] > 0 else math.inf
+        warnings = ()
+        if condition > CONDITION_LIMIT:
+            warnings = (f"the regressor is ill-conditioned (condition number {condition:.2g})",)
+        solution = np.linalg.solve(gram, b)
         weights, offset, trend = problem.split(solution)
         return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)

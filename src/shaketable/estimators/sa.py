@@ -106,18 +106,23 @@ class SimulatedAnnealing:
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
         seed = _validate.seed_value(seed)
-        h = problem.design
         # Centre (when an offset is estimated) and scale the record first, so the
         # quadratic form neither cancels on a large offset nor over/underflows; the
         # weights scale back exactly and the offset takes the mean back.
         mean = float(problem.signal.mean()) if problem.offset else 0.0
-        a = problem.signal - mean
-        scale = float(np.max(np.abs(a)))
+        scale = float(np.max(np.abs(problem.signal - mean))) if not problem.large else \
+            float(max(abs(problem.signal.max() - mean), abs(problem.signal.min() - mean)))
         if scale == 0.0:
             return Fit(weights=np.zeros(2 * problem.harmonics), offset=mean, trend=0.0)
-        a = a / scale
         # eq. (11) as a quadratic form, built once: f(x) = a'a - 2 b'x + x'Gx.
-        x, info, _ = self.anneal(h.T @ h, h.T @ a, float(a @ a), seed)
+        if problem.large:  # in one compiled pass, without the regressor
+            gram, b, c = problem.centred(mean)
+            b, c = b / scale, c / scale**2
+        else:
+            a = (problem.signal - mean) / scale
+            h = problem.design
+            gram, b, c = h.T @ h, h.T @ a, float(a @ a)
+        x, info, _ = self.anneal(gram, b, c, seed)
         x = x * scale
         warnings = ()
         if not info.converged:
