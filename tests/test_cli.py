@@ -316,7 +316,37 @@ def _noise(d):
     return str(p)
 
 
+def _garbage(d, name):
+    p = d / name
+    p.write_bytes(b"\x00\x01garbage" * 10)
+    return str(p)
+
+
+def _npz(d):
+    p = d / "x.npz"
+    np.savez(p, accel=np.zeros(100))
+    return str(p)
+
+
+def _wav(d):
+    from scipy.io import wavfile
+
+    p = d / "x.wav"
+    wavfile.write(p, 1000, np.zeros(100, dtype=np.int16))
+    return str(p)
+
+
 BAD_CASES.update({
+    "corrupt tdms": (lambda d: ["estimate", _garbage(d, "x.tdms"), "--f0", "5"], "not a readable TDMS"),
+    "corrupt hdf5": (lambda d: ["estimate", _garbage(d, "x.h5"), "--f0", "5"], "not a readable HDF5"),
+    "corrupt mat": (lambda d: ["estimate", _garbage(d, "x.mat"), "--f0", "5"], "not a readable"),
+    "corrupt lvm": (lambda d: ["estimate", _garbage(d, "x.lvm"), "--f0", "5"], "not a LabVIEW measurement file"),
+    "wav without scale": (lambda d: ["estimate", _wav(d), "--f0", "5"], "full scale"),
+    "npz missing channel": (lambda d: ["estimate", _npz(d), "--f0", "5", "--fs", "100", "--channel", "force"],
+                            "the channels are 'accel'"),
+    "unknown extension": (lambda d: ["estimate", _garbage(d, "x.xyz"), "--f0", "5"], "readable: .csv"),
+    "report bad input": (lambda d: ["report", _garbage(d, "y.tdms"), "--f0", "5", "-o", str(d / "r.html")],
+                         "not a readable TDMS"),
     "plot under a file": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--plot", _bad(d, "f.txt", "x") + "/x.png"],
                           "is a file"),
     "calibrate output under a file": (lambda d: ["calibrate", "--evaluations", "2", "-o",
@@ -400,3 +430,9 @@ def test_generate_keeps_full_precision(capsys, tmp_path):
     d = json.loads(out)
     assert d["harmonics"][1]["phase"] == pytest.approx(1.0, abs=1e-5)
     assert d["harmonics"][0]["amplitude"] == pytest.approx(1e-3, rel=1e-6)
+
+
+def test_report_writes_nothing_on_bad_input(capsys, tmp_path):
+    out = tmp_path / "r.html"
+    assert main(["report", _garbage(tmp_path, "z.tdms"), "--f0", "5", "-o", str(out)]) == 2
+    assert not out.exists()

@@ -26,19 +26,32 @@ def _percent(value: float) -> str:
     return "n/a" if not math.isfinite(value) else f"{100 * value:.2f} %"
 
 
-def build_report(channel, *, f0, refine=False, harmonics=6, seed=0, start=None, end=None, figures_dir=None) -> str:
-    """The HTML report of one channel: metadata, figures, the harmonic table and THD."""
+def build_report(channel, *, f0, refine=False, harmonics=6, seed=0, start=None, end=None, figures_dir=None,
+                 progress=None) -> str:
+    """The HTML report of one channel: metadata, figures, the harmonic table and THD.
+
+    ``progress`` is a :class:`shaketable.progress.Progress` of 5 steps (or None).
+    """
     from .estimation import estimate
     from .plotting import report_figures
     from .records import segment
     from .tracking import track
 
+    def step(label):
+        if progress is not None:
+            progress.step(label)
+
     values = segment(channel.values, channel.fs, start=start, end=end)
     est = estimate(values, channel.fs, f0=f0, refine=refine, harmonics=harmonics, seed=seed)
-    tracks = [track(values, channel.fs, f0=est.f0, method=m, harmonics=harmonics, reference=est.weights,
-                    **({"seed": seed} if m == "sa" else {})) for m in ("sa", "rls")]
+    step("estimate")
+    tracks = []
+    for m in ("sa", "rls"):
+        tracks.append(track(values, channel.fs, f0=est.f0, method=m, harmonics=harmonics, reference=est.weights,
+                            **({"seed": seed} if m == "sa" else {})))
+        step(f"track {m}")
     figs = report_figures(est, values, tracks)
     images = {name: _png(fig) for name, fig in figs.items()}
+    step("figures")
     if figures_dir is not None:
         out = Path(figures_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -102,4 +115,6 @@ def write_report(channel, path, **options) -> Path:
     text = build_report(channel, **options)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text, encoding="utf-8")
+    if options.get("progress") is not None:
+        options["progress"].step("written")
     return path

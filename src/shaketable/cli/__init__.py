@@ -111,6 +111,7 @@ def _build_parser() -> argparse.ArgumentParser:
     cal.add_argument("-o", "--output", default="build/calibrated-plant.json", metavar="FILE",
                      help="plant file to write (default build/calibrated-plant.json)")
     cal.add_argument("--json", action="store_true", help="print the fitted parameters and amplitudes as JSON")
+    cal.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     cal.set_defaults(handler=_cmd_calibrate)
 
     can = commands.add_parser(
@@ -142,6 +143,7 @@ def _build_parser() -> argparse.ArgumentParser:
     rpt.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
     rpt.add_argument("-o", "--output", default="report.html", metavar="FILE.html", help="report file (default report.html)")
     rpt.add_argument("--figures", metavar="DIR", help="also write every figure as PNG into DIR")
+    rpt.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     rpt.set_defaults(handler=_cmd_report)
 
     chs = commands.add_parser(

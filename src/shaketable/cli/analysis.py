@@ -254,8 +254,11 @@ def _cmd_report(args) -> int:
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     _check_output_parent(args.output)
+    from ..progress import Progress
+
     channel, _ = read_input(args)  # the report cuts the segment itself, and says so
     path = write_report(channel, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics, seed=args.seed,
-                        start=args.start, end=args.end, figures_dir=args.figures)
+                        start=args.start, end=args.end, figures_dir=args.figures,
+                        progress=Progress(5, quiet=args.quiet))
     print(f"report written to {path}")
     return 0

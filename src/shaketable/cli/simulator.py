@@ -33,15 +33,6 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _progress_bar(done, total, best):
-    width = 30
-    filled = int(width * done / total)
-    print(f"\rcalibrating [{'#' * filled}{' ' * (width - filled)}] {done}/{total}  best {best:.3g}", end="",
-          file=sys.stderr, flush=True)
-    if done == total:
-        print(file=sys.stderr)
-
-
 def _cmd_calibrate(args) -> int:
     from .. import paper
     from ..errors import InvalidParameterError
@@ -54,7 +45,9 @@ def _cmd_calibrate(args) -> int:
         except ValueError:
             raise InvalidParameterError(f"--target {args.target!r} must be comma-separated amplitudes A1,A2,...") from None
     _check_output_parent(args.output)
-    progress = _progress_bar if sys.stderr.isatty() else None
+    from ..progress import Progress
+
+    progress = Progress(args.evaluations, quiet=args.quiet).callback
     result = calibrate(target, f0=args.f0, amplitude=args.amplitude, seed=args.seed, evaluations=args.evaluations,
                        progress=progress)
     save(result.nonlinearities, args.output, extra={"calibration": {k: v for k, v in result.to_dict().items()
