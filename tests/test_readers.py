@@ -206,3 +206,36 @@ def test_lvm_and_uff_bad_files(tmp_path):
     junk.write_text("    -1\n  58\nnot really\n")
     with pytest.raises(InputFileError, match="not a readable UFF|no numeric"):
         read_signal(junk)
+
+
+def test_review_cases(tmp_path):
+    import h5py
+    from scipy.io import wavfile
+
+    bad_zip = tmp_path / "g.npz"
+    bad_zip.write_bytes(b"PK\x03\x04garbage")
+    with pytest.raises(InputFileError, match="not a readable .npz"):
+        read_signal(bad_zip, fs=1.0)
+    odd = tmp_path / "odd.h5"
+    with h5py.File(odd, "w") as f:
+        f.create_dataset("good", data=DATA).attrs["unit"] = np.bytes_(b"g")
+        f.create_dataset("badfs", data=DATA).attrs["fs"] = "abc"
+    with pytest.raises(InputFileError, match="badfs.*fs='abc'"):
+        read_signal(odd, column="good", fs=FS)
+    v73 = tmp_path / "v73.mat"
+    with h5py.File(v73, "w") as f:
+        f.create_dataset("fs", data=np.array([[FS]]))
+        f.create_dataset("acc", data=DATA[None, :])
+    assert read_signal(v73).fs == FS
+    st = tmp_path / "st.wav"
+    wavfile.write(st, 1000, np.zeros((100, 2), dtype=np.int16))
+    names = [c["name"] for c in list_channels(st)]
+    assert read_signal(st, scale=1.0, column=names[1]).name == "st[1]"
+    npz = tmp_path / "o.npz"
+    np.savez(npz, a=DATA, b=DATA)
+    with pytest.raises(InputFileError, match="whole number"):
+        read_signal(npz, column=1.5, fs=FS)
+    short = tmp_path / "short.csv"
+    short.write_text("time,acc\n0,1\n")
+    with pytest.raises(InputFileError, match="at least 2 samples"):
+        list_channels(short)

@@ -64,3 +64,15 @@ def test_report_renders_in_headless_chromium(capsys, record, tmp_path):
     capsys.readouterr()
     main(["estimate", str(record), "--f0", "5", "--json", "--seed", "0"])
     assert thd_page == pytest.approx(json.loads(capsys.readouterr().out)["thd"], rel=1e-12)
+
+
+def test_report_with_f0_found_and_refined(capsys, record, tmp_path):
+    for extra, word in ((["--f0", "auto"], "found"), (["--f0", "5", "--refine"], "refined from 5 Hz")):
+        out = tmp_path / f"{word[:5]}.html"
+        assert main(["report", str(record), *extra, "-o", str(out), "--quiet"]) == 0
+        assert word in out.read_text()
+
+
+def test_report_figures_path_is_checked_first(capsys, record, tmp_path):
+    assert main(["report", str(record), "--f0", "5", "-o", str(tmp_path / "r.html"), "--figures", str(record)]) == 2
+    assert "is a file" in capsys.readouterr().err

@@ -57,7 +57,12 @@ def build_report(channel, *, f0, refine=False, harmonics=6, seed=0, start=None, 
         out.mkdir(parents=True, exist_ok=True)
         for name, data in images.items():
             (out / f"{name}.png").write_bytes(data)
-    f0_note = {"given": "given", "refined": f"refined from {est.f0_nominal:g} Hz", "found": "found"}[est.f0_source]
+    if est.f0_source == "refined":
+        f0_note = f"refined from {est.f0_nominal:g} Hz, std {est.f0_std:.2g} Hz"
+    elif est.f0_source == "found":
+        f0_note = f"found, std {est.f0_std:.2g} Hz"
+    else:
+        f0_note = "given"
     meta = [
         ("file", channel.source), ("channel", channel.name), ("unit", channel.unit_str or "(not given)"),
         ("sampling", f"{channel.fs:g} Hz"), ("samples analysed", f"{values.size} ({values.size / channel.fs:g} s)"),

@@ -254,6 +254,12 @@ def _cmd_report(args) -> int:
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     _check_output_parent(args.output)
+    if args.figures is not None:
+        from pathlib import Path
+
+        if Path(args.figures).exists() and not Path(args.figures).is_dir():
+            raise _UsageError(f"shaketable report: --figures {args.figures} is a file, not a directory")
+        _check_output_parent(Path(args.figures) / "x.png")
     from ..progress import Progress
 
     channel, _ = read_input(args)  # the report cuts the segment itself, and says so

@@ -6,6 +6,8 @@ first numeric one). None unpickles anything.
 
 from __future__ import annotations
 
+import math
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,8 @@ def _pick(channels: dict, column, path: Path) -> str:
         return names[0]
     if str(column) in channels:
         return str(column)
+    if isinstance(column, float) and not column.is_integer():
+        raise InputFileError(f"{path}: channel index {column!r} is not a whole number")
     try:
         index = int(column)
     except (TypeError, ValueError):
@@ -41,10 +45,25 @@ def _numeric_1d(value) -> np.ndarray | None:
     return array.astype(np.float64) if array.ndim == 1 else None
 
 
+def stored_fs(value, path: Path, where: str):
+    """A sampling frequency stored in a file, as a float (None if absent)."""
+    if value is None:
+        return None
+    try:
+        fs = float(np.asarray(value).ravel()[0]) if np.size(value) == 1 else math.nan
+    except (TypeError, ValueError):
+        fs = math.nan
+    if not (math.isfinite(fs) and fs > 0):
+        raise InputFileError(f"{path}: {where} fs={value!r} is not a sampling frequency (a number > 0)")
+    return fs
+
+
 def _channel(array, fs, name, path: Path, unit="") -> Channel:
     if fs is None:
         raise InputFileError(f"{path}: channel '{name}' carries no sampling; give the sampling frequency (fs)")
-    fs = _validate.positive_float(fs, "fs", "Hz")
+    fs = _validate.positive_float(fs, "fs", "Hz") if not isinstance(fs, str) else stored_fs(fs, path, f"channel '{name}'")
+    if isinstance(unit, bytes):
+        unit = unit.decode("utf-8", "replace")
     if not np.isfinite(array).all():
         k = int(np.flatnonzero(~np.isfinite(array))[0])
         raise InputFileError(f"{path}: channel '{name}' holds {array[k]} at sample {k}; all samples must be finite")
@@ -55,7 +74,7 @@ def npz_channels(path: Path) -> dict:
     try:
         with np.load(path, allow_pickle=False) as archive:
             return {k: a for k in archive.files if (a := _numeric_1d(archive[k])) is not None}
-    except (ValueError, OSError, EOFError) as exc:
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
         raise InputFileError(f"{path}: not a readable .npz archive ({exc})") from None
 
 
@@ -65,8 +84,8 @@ def read_npz(path, *, column=None, fs=None) -> Channel:
     channels = npz_channels(path)
     if fs is None:
         with np.load(path, allow_pickle=False) as archive:
-            if "fs" in archive.files and np.asarray(archive["fs"]).size == 1:
-                fs = float(archive["fs"])
+            if "fs" in archive.files:
+                fs = stored_fs(archive["fs"], path, "entry")
     channels.pop("fs", None)
     name = _pick(channels, column, path)
     return _channel(channels[name], fs, name, path)
@@ -86,9 +105,7 @@ def mat_channels(path: Path) -> tuple[dict, float | None]:
         if h5py.is_hdf5(path):
             return _mat73(path)
         raise InputFileError(f"{path}: not a readable MATLAB file ({exc})") from None
-    fs = None
-    if "fs" in data and np.asarray(data["fs"]).size == 1:
-        fs = float(np.asarray(data["fs"]).ravel()[0])
+    fs = stored_fs(data["fs"], path, "variable") if "fs" in data else None
     channels = {k: a for k, v in data.items() if not k.startswith("__") and k != "fs"
                 and (a := _numeric_1d(v)) is not None}
     return channels, fs
@@ -96,9 +113,6 @@ def mat_channels(path: Path) -> tuple[dict, float | None]:
 
 def _mat73(path: Path) -> tuple[dict, float | None]:
     channels, fs = hdf5_channels(path)
-    if fs is None and "fs" in channels:
-        fs = float(channels["fs"][0][0]) if channels["fs"][0].size == 1 else None
-    channels.pop("fs", None)
     return {k: v[0] for k, v in channels.items()}, fs
 
 
@@ -118,17 +132,28 @@ def hdf5_channels(path: Path) -> tuple[dict, float | None]:
         with h5py.File(path, "r") as f:
             channels = {}
 
+            scalars = {}
+
             def visit(name, obj):
                 if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu":
-                    array = _numeric_1d(obj[()])
+                    value = obj[()]
+                    if np.size(value) == 1:
+                        scalars[name] = value
+                        return
+                    array = _numeric_1d(value)
                     if array is not None:
-                        channels[name] = (array, obj.attrs.get("fs"), obj.attrs.get("unit", ""))
+                        unit = obj.attrs.get("unit", "")
+                        unit = unit.decode("utf-8", "replace") if isinstance(unit, bytes) else str(unit)
+                        channels[name] = (array, stored_fs(obj.attrs.get("fs"), path, f"dataset '{name}' attribute"),
+                                          unit)
 
             f.visititems(visit)
-            fs = f.attrs.get("fs")
+            fs = stored_fs(f.attrs.get("fs"), path, "file attribute")
+            if fs is None and "fs" in scalars:  # MATLAB v7.3 stores fs as a 1x1 dataset
+                fs = stored_fs(scalars["fs"], path, "dataset")
     except OSError as exc:
         raise InputFileError(f"{path}: not a readable HDF5 file ({exc})") from None
-    return channels, (float(fs) if fs is not None else None)
+    return channels, fs
 
 
 def read_hdf5(path, *, column=None, fs=None) -> Channel:

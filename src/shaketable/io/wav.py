@@ -30,6 +30,8 @@ def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
     if data.ndim == 1:
         data = data[:, None]
     index = 0 if column is None else column
+    if isinstance(index, str) and index.startswith(f"{path.stem}[") and index.endswith("]"):
+        index = index[len(path.stem) + 1 : -1]  # the name `shaketable channels` lists
     try:
         index = int(index)
     except (TypeError, ValueError):
@@ -44,6 +46,6 @@ def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
         values = x.astype(np.float64) / 2 ** (8 * x.dtype.itemsize - 1)
     else:
         values = x.astype(np.float64)
-    if fs is not None and not np.isclose(float(fs), rate):
+    if fs is not None and not np.isclose(_validate.positive_float(fs, "fs", "Hz"), rate):
         raise InputFileError(f"{path}: fs {fs:g} Hz disagrees with the file's {rate} Hz")
     return Channel(values=values * scale, fs=float(rate), name=f"{path.stem}[{index}]", source=str(path))
