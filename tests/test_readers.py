@@ -239,3 +239,18 @@ def test_review_cases(tmp_path):
     short.write_text("time,acc\n0,1\n")
     with pytest.raises(InputFileError, match="at least 2 samples"):
         list_channels(short)
+
+
+def test_matrices_give_one_channel_per_column(tmp_path):
+    import h5py
+    import scipy.io
+
+    block = np.column_stack([DATA, 2 * DATA])
+    p = tmp_path / "m.h5"
+    with h5py.File(p, "w") as f:
+        f.create_dataset("two", data=block).attrs["fs"] = FS
+    assert [c["name"] for c in list_channels(p)] == ["two[0]", "two[1]"]
+    np.testing.assert_array_equal(read_signal(p, column="two[1]").values, 2 * DATA)
+    q = tmp_path / "m.mat"
+    scipy.io.savemat(q, {"acc": block.T, "fs": FS})  # rows as channels, as MATLAB users often store them
+    np.testing.assert_array_equal(read_signal(q, column="acc[1]").values, 2 * DATA)

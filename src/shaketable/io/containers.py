@@ -45,6 +45,24 @@ def _numeric_1d(value) -> np.ndarray | None:
     return array.astype(np.float64) if array.ndim == 1 else None
 
 
+def _columns(name: str, value) -> list[tuple[str, np.ndarray]]:
+    """The channels one stored array holds: itself if 1-D, its columns ``name[j]`` if a 2-D matrix
+    (the longer axis being time), nothing otherwise."""
+    one = _numeric_1d(value)
+    if one is not None:
+        return [(name, one)]
+    array = np.squeeze(np.asarray(value))
+    if array.dtype.kind not in "fiu" or array.ndim != 2 or min(array.shape) > MAX_MATRIX_CHANNELS:
+        return []
+    if array.shape[0] < array.shape[1]:
+        array = array.T
+    return [(f"{name}[{j}]", array[:, j].astype(np.float64)) for j in range(array.shape[1])]
+
+
+# A 2-D array with more columns than this is not taken for channels side by side.
+MAX_MATRIX_CHANNELS = 64
+
+
 def stored_fs(value, path: Path, where: str):
     """A sampling frequency stored in a file, as a float (None if absent)."""
     if value is None:
@@ -73,7 +91,7 @@ def _channel(array, fs, name, path: Path, unit="") -> Channel:
 def npz_channels(path: Path) -> dict:
     try:
         with np.load(path, allow_pickle=False) as archive:
-            return {k: a for k in archive.files if (a := _numeric_1d(archive[k])) is not None}
+            return {n: a for k in archive.files for n, a in _columns(k, archive[k])}
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
         raise InputFileError(f"{path}: not a readable .npz archive ({exc})") from None
 
@@ -106,8 +124,7 @@ def mat_channels(path: Path) -> tuple[dict, float | None]:
             return _mat73(path)
         raise InputFileError(f"{path}: not a readable MATLAB file ({exc})") from None
     fs = stored_fs(data["fs"], path, "variable") if "fs" in data else None
-    channels = {k: a for k, v in data.items() if not k.startswith("__") and k != "fs"
-                and (a := _numeric_1d(v)) is not None}
+    channels = {n: a for k, v in data.items() if not k.startswith("__") and k != "fs" for n, a in _columns(k, v)}
     return channels, fs
 
 
@@ -140,12 +157,11 @@ def hdf5_channels(path: Path) -> tuple[dict, float | None]:
                     if np.size(value) == 1:
                         scalars[name] = value
                         return
-                    array = _numeric_1d(value)
-                    if array is not None:
-                        unit = obj.attrs.get("unit", "")
-                        unit = unit.decode("utf-8", "replace") if isinstance(unit, bytes) else str(unit)
-                        channels[name] = (array, stored_fs(obj.attrs.get("fs"), path, f"dataset '{name}' attribute"),
-                                          unit)
+                    unit = obj.attrs.get("unit", "")
+                    unit = unit.decode("utf-8", "replace") if isinstance(unit, bytes) else str(unit)
+                    fs = stored_fs(obj.attrs.get("fs"), path, f"dataset '{name}' attribute")
+                    for channel, array in _columns(name, value):
+                        channels[channel] = (array, fs, unit)
 
             f.visititems(visit)
             fs = stored_fs(f.attrs.get("fs"), path, "file attribute")
