@@ -107,12 +107,6 @@ class CancellationResult:
         """(n, N) estimated response amplitudes over time."""
         return weights_to_amplitude_phase(self.response)[0]
 
-    @property
-    def running_thd(self) -> np.ndarray:
-        a = self.response_amplitudes
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.sqrt(np.sum(a[:, 1:] ** 2, axis=1)) / a[:, 0]
-
     def to_dict(self) -> dict:
         def f(v):
             return None if v is None or not math.isfinite(v) else float(v)

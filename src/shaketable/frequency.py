@@ -223,11 +223,11 @@ def projected_residual(signal, fs, f0, *, harmonics=6, offset=True, detrend=Fals
     return float(projection.projected_residual(a, float(fs), float(f0), int(harmonics), int(bool(offset)), int(bool(detrend))))
 
 
-def _design(t, f0, harmonics, offset, detrend, n, fs):
+def _design(a, fs, f0, harmonics, offset, detrend):
+    """The regressor of the linear terms at ``f0`` (the estimators' own)."""
     from .estimators import Problem
 
-    return Problem(signal=np.empty(0), fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend,
-                   n=n).design
+    return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend).design
 
 
 def _f0_jacobian(h, x, t, harmonics):
@@ -246,7 +246,7 @@ def gauss_newton_f0(a, fs, f0, *, harmonics, offset, detrend, max_iter=30):
     """
     n = a.size
     t = np.arange(n) / fs
-    h = _design(t, f0, harmonics, offset, detrend, n, fs)
+    h = _design(a, fs, f0, harmonics, offset, detrend)
     x = np.linalg.lstsq(h, a, rcond=None)[0]
     for _ in range(max_iter):
         full = np.column_stack([h, _f0_jacobian(h, x, t, harmonics)])
@@ -257,7 +257,7 @@ def gauss_newton_f0(a, fs, f0, *, harmonics, offset, detrend, max_iter=30):
         sol = np.linalg.solve(normal, scaled.T @ a) / scale
         x, step = sol[:-1], float(sol[-1])
         f0 += step
-        h = _design(t, f0, harmonics, offset, detrend, n, fs)
+        h = _design(a, fs, f0, harmonics, offset, detrend)
         if abs(step) <= 1e-14 * f0:
             break
     residual = a - h @ x

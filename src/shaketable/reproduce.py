@@ -173,7 +173,7 @@ def experiment(out_dir, *, seed=0, nonlinearities=None, duration=3.0, settle=1.0
 
     from .plant import Sine, simulate
     from .plant.calibration import table3_model
-    from .plotting import simulation_figure
+    from .plotting import single_axes_spectrum, single_axes_time
 
     nonlinearities = table3_model() if nonlinearities is None else nonlinearities
     result = simulate(Sine(paper.TABLE3_EXCITATION_AMPLITUDE, paper.TABLE3_F0), duration,
@@ -182,7 +182,8 @@ def experiment(out_dir, *, seed=0, nonlinearities=None, duration=3.0, settle=1.0
     est = estimate(result.acceleration[start:], result.fs, f0=paper.TABLE3_F0, harmonics=6, seed=seed)
     out = Path(out_dir)
     fig9, fig10 = out / "fig9.png", out / "fig10.png"
-    _save_time_and_spectrum(result, fig9, fig10, simulation_figure)
+    single_axes_time(result, fig9, title="Figure 9: command and acceleration response in time (simulated)")
+    single_axes_spectrum(result, fig10, title="Figure 10: acceleration response in frequency (simulated)")
     from .harmonics import _json_float
 
     return {
@@ -195,13 +196,6 @@ def experiment(out_dir, *, seed=0, nonlinearities=None, duration=3.0, settle=1.0
         "files": {"fig9": str(fig9), "fig10": str(fig10)},
         "seed": seed,
     }
-
-
-def _save_time_and_spectrum(result, fig9, fig10, figure):
-    from .plotting import single_axes_time, single_axes_spectrum
-
-    single_axes_time(result, fig9, title="Figure 9: command and acceleration response in time (simulated)")
-    single_axes_spectrum(result, fig10, title="Figure 10: acceleration response in frequency (simulated)")
 
 
 # Fixed-sine cancellation tests: 4 m/s^2 wherever the stroke allows it; at 2 Hz the

@@ -32,11 +32,10 @@ class Problem:
     harmonics: int
     offset: bool = True
     detrend: bool = False
-    n: int | None = None  # the record length when only the design is wanted (no signal)
 
     @property
     def n_samples(self) -> int:
-        return self.signal.size if self.n is None else self.n
+        return self.signal.size
 
     @property
     def unknowns(self) -> int:
@@ -105,13 +104,6 @@ class Problem:
         m = 2 * self.harmonics
         column_sums = G[:, m]  # sum over samples of each regressor column (the offset column is ones)
         return G, b - mean * column_sums, c - 2.0 * mean * b[m] + self.n_samples * mean * mean
-
-    def model(self, solution: np.ndarray) -> np.ndarray:
-        """H x over the record, without building H whole."""
-        out = np.empty(self.n_samples)
-        for start, stop, h in self.chunks():
-            out[start:stop] = h @ solution
-        return out
 
     def split(self, solution: np.ndarray) -> tuple[np.ndarray, float, float]:
         """Split a solution over ``design``'s columns into (weights, offset, trend)."""

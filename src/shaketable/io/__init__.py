@@ -27,10 +27,19 @@ def check_exists(path: Path) -> None:
         raise InputFileError(f"{path}: is a directory, not a file")
 
 
+def _channel_tables() -> dict:
+    from . import containers, labfiles
+
+    return {".npz": containers.npz_channels, ".mat": containers.mat_channels, ".h5": containers.hdf5_channels,
+            ".hdf5": containers.hdf5_channels, ".tdms": containers.tdms_channels, ".uff": labfiles.uff_channels,
+            ".unv": labfiles.uff_channels, ".lvm": labfiles.lvm_channels}
+
+
 def list_channels(path) -> list[dict]:
     """Every channel a file holds: name, fs (None when the file gives none), samples and unit."""
-    from . import containers, csvfile
+    from . import csvfile
 
+    tables = _channel_tables()
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in READERS:
@@ -58,28 +67,9 @@ def list_channels(path) -> list[dict]:
     elif suffix == ".npy":
         ch = read_npy(path, fs=1.0)
         out.append({"name": ch.name, "fs": None, "samples": ch.n_samples, "unit": ""})
-    elif suffix == ".npz":
-        out = [{"name": k, "fs": None, "samples": int(v.size), "unit": ""} for k, v in containers.npz_channels(path).items()]
-    elif suffix == ".mat":
-        channels, fs = containers.mat_channels(path)
-        out = [{"name": k, "fs": fs, "samples": int(v.size), "unit": ""} for k, v in channels.items()]
-    elif suffix in (".h5", ".hdf5"):
-        channels, fs = containers.hdf5_channels(path)
-        out = [{"name": k, "fs": float(a[1]) if a[1] is not None else fs, "samples": int(a[0].size), "unit": str(a[2])}
-               for k, a in channels.items()]
-    elif suffix == ".tdms":
-        out = [{"name": k, "fs": a[1], "samples": int(a[0].size), "unit": str(a[2])}
-               for k, a in containers.tdms_channels(path).items()]
-    elif suffix in (".uff", ".unv"):
-        from . import labfiles
-
-        out = [{"name": k, "fs": a[1], "samples": int(a[0].size), "unit": a[2]}
-               for k, a in labfiles.uff_channels(path).items()]
-    elif suffix == ".lvm":
-        from . import labfiles
-
-        out = [{"name": k, "fs": a[1], "samples": int(a[0].size), "unit": ""}
-               for k, a in labfiles.lvm_channels(path).items()]
+    elif suffix in tables:
+        table = tables[suffix](path)
+        out = [{"name": k, "fs": fs, "samples": int(a.size), "unit": unit} for k, (a, fs, unit) in table.items()]
     elif suffix == ".wav":
         from scipy.io import wavfile
 

@@ -1,7 +1,9 @@
 """Readers for container formats: NumPy ``.npz``, MATLAB ``.mat``, HDF5 and NI TDMS.
 
-Each names its channels; ``column`` picks one by name or 0-based index (default the
-first numeric one). None unpickles anything.
+Each format has one ``*_channels(path)`` function giving every channel as
+name -> (samples, fs or None, unit); :func:`from_channels` picks one (by name or
+0-based index, default the first) and makes the :class:`Channel`, and
+``list_channels`` lists the same table. None unpickles anything.
 """
 
 from __future__ import annotations
@@ -76,6 +78,13 @@ def stored_fs(value, path: Path, where: str):
     return fs
 
 
+def from_channels(channels: dict, column, fs, path: Path) -> Channel:
+    """The chosen channel of a name -> (samples, fs, unit) table; a given ``fs`` overrides the file's."""
+    name = _pick(channels, column, path)
+    array, file_fs, unit = channels[name]
+    return _channel(array, fs if fs is not None else file_fs, name, path, unit)
+
+
 def _channel(array, fs, name, path: Path, unit="") -> Channel:
     if fs is None:
         raise InputFileError(f"{path}: channel '{name}' carries no sampling; give the sampling frequency (fs)")
@@ -89,67 +98,52 @@ def _channel(array, fs, name, path: Path, unit="") -> Channel:
 
 
 def npz_channels(path: Path) -> dict:
+    """Arrays of a ``.npz`` archive; a scalar ``fs`` entry gives the sampling."""
     try:
         with np.load(path, allow_pickle=False) as archive:
-            return {n: a for k in archive.files for n, a in _columns(k, archive[k])}
+            fs = stored_fs(archive["fs"], path, "entry") if "fs" in archive.files else None
+            return {n: (a, fs, "") for k in archive.files if k != "fs" for n, a in _columns(k, archive[k])}
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
         raise InputFileError(f"{path}: not a readable .npz archive ({exc})") from None
 
 
 def read_npz(path, *, column=None, fs=None) -> Channel:
-    """A 1-D numeric array of a ``.npz`` archive (``fs`` required; a scalar ``fs`` entry is used if present)."""
+    """A 1-D numeric array of a ``.npz`` archive (``fs`` given, or a scalar ``fs`` entry)."""
     path = Path(path)
-    channels = npz_channels(path)
-    if fs is None:
-        with np.load(path, allow_pickle=False) as archive:
-            if "fs" in archive.files:
-                fs = stored_fs(archive["fs"], path, "entry")
-    channels.pop("fs", None)
-    name = _pick(channels, column, path)
-    return _channel(channels[name], fs, name, path)
+    return from_channels(npz_channels(path), column, fs, path)
 
 
-def mat_channels(path: Path) -> tuple[dict, float | None]:
-    """Numeric vectors of a MATLAB file (v4-v7 by scipy.io, v7.3 by h5py) and a scalar ``fs`` if stored."""
-    import scipy.io
-
+def mat_channels(path: Path) -> dict:
+    """Numeric vectors of a MATLAB file (v4-v7 by scipy.io, v7.3 by h5py); a scalar ``fs`` gives the sampling."""
     import h5py
+    import scipy.io
 
     try:
         data = scipy.io.loadmat(path)
     except NotImplementedError:  # v7.3 files are HDF5
-        return _mat73(path)
+        return hdf5_channels(path)
     except (ValueError, OSError, TypeError) as exc:
         if h5py.is_hdf5(path):
-            return _mat73(path)
+            return hdf5_channels(path)
         raise InputFileError(f"{path}: not a readable MATLAB file ({exc})") from None
     fs = stored_fs(data["fs"], path, "variable") if "fs" in data else None
-    channels = {n: a for k, v in data.items() if not k.startswith("__") and k != "fs" for n, a in _columns(k, v)}
-    return channels, fs
-
-
-def _mat73(path: Path) -> tuple[dict, float | None]:
-    channels, fs = hdf5_channels(path)
-    return {k: v[0] for k, v in channels.items()}, fs
+    return {n: (a, fs, "") for k, v in data.items() if not k.startswith("__") and k != "fs" for n, a in _columns(k, v)}
 
 
 def read_mat(path, *, column=None, fs=None) -> Channel:
     """A numeric vector of a ``.mat`` file; ``fs`` from the call or a scalar ``fs`` variable."""
     path = Path(path)
-    channels, stored = mat_channels(path)
-    name = _pick(channels, column, path)
-    return _channel(channels[name], fs if fs is not None else stored, name, path)
+    return from_channels(mat_channels(path), column, fs, path)
 
 
-def hdf5_channels(path: Path) -> tuple[dict, float | None]:
-    """1-D numeric datasets of an HDF5 file, with a file-level ``fs`` attribute if any."""
+def hdf5_channels(path: Path) -> dict:
+    """Numeric datasets of an HDF5 file; fs from the dataset's ``fs`` attribute, else the file's
+    (or a 1x1 ``fs`` dataset, as MATLAB v7.3 stores it); unit from a ``unit`` attribute."""
     import h5py
 
     try:
         with h5py.File(path, "r") as f:
-            channels = {}
-
-            scalars = {}
+            found, scalars = [], {}
 
             def visit(name, obj):
                 if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu":
@@ -160,27 +154,21 @@ def hdf5_channels(path: Path) -> tuple[dict, float | None]:
                     unit = obj.attrs.get("unit", "")
                     unit = unit.decode("utf-8", "replace") if isinstance(unit, bytes) else str(unit)
                     fs = stored_fs(obj.attrs.get("fs"), path, f"dataset '{name}' attribute")
-                    for channel, array in _columns(name, value):
-                        channels[channel] = (array, fs, unit)
+                    found.extend((channel, array, fs, unit) for channel, array in _columns(name, value))
 
             f.visititems(visit)
-            fs = stored_fs(f.attrs.get("fs"), path, "file attribute")
-            if fs is None and "fs" in scalars:  # MATLAB v7.3 stores fs as a 1x1 dataset
-                fs = stored_fs(scalars["fs"], path, "dataset")
+            file_fs = stored_fs(f.attrs.get("fs"), path, "file attribute")
+            if file_fs is None and "fs" in scalars:
+                file_fs = stored_fs(scalars["fs"], path, "dataset")
     except OSError as exc:
         raise InputFileError(f"{path}: not a readable HDF5 file ({exc})") from None
-    return channels, fs
+    return {name: (array, fs if fs is not None else file_fs, unit) for name, array, fs, unit in found}
 
 
 def read_hdf5(path, *, column=None, fs=None) -> Channel:
     """A 1-D dataset of an HDF5 file; ``fs`` and ``unit`` from its attributes (or the file's ``fs``)."""
     path = Path(path)
-    channels, file_fs = hdf5_channels(path)
-    name = _pick(channels, column, path)
-    array, ds_fs, unit = channels[name]
-    if isinstance(unit, bytes):
-        unit = unit.decode("utf-8", "replace")
-    return _channel(array, fs if fs is not None else (ds_fs if ds_fs is not None else file_fs), name, path, unit)
+    return from_channels(hdf5_channels(path), column, fs, path)
 
 
 def tdms_channels(path: Path) -> dict:
@@ -206,7 +194,4 @@ def tdms_channels(path: Path) -> dict:
 def read_tdms(path, *, column=None, fs=None) -> Channel:
     """A channel of a TDMS file (``group/channel`` or index); fs from ``wf_increment``, unit from ``unit_string``."""
     path = Path(path)
-    channels = tdms_channels(path)
-    name = _pick(channels, column, path)
-    array, file_fs, unit = channels[name]
-    return _channel(array, fs if fs is not None else file_fs, name, path, unit)
+    return from_channels(tdms_channels(path), column, fs, path)

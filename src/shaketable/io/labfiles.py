@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InputFileError
 from ._channel import Channel
-from .containers import _channel, _pick
+from .containers import from_channels
 
 
 def uff_channels(path: Path) -> dict:
@@ -45,14 +45,11 @@ def uff_channels(path: Path) -> dict:
 def read_uff(path, *, column=None, fs=None) -> Channel:
     """A dataset-58 channel of a UFF file; fs from ``abscissa_inc``, unit from the ordinate label."""
     path = Path(path)
-    channels = uff_channels(path)
-    name = _pick(channels, column, path)
-    array, file_fs, unit = channels[name]
-    return _channel(array, fs if fs is not None else file_fs, name, path, unit)
+    return from_channels(uff_channels(path), column, fs, path)
 
 
 def _parse_lvm(path: Path) -> dict:
-    """name -> (data, fs) of a LabVIEW measurement file (first segment)."""
+    """name -> (data, fs, unit) of a LabVIEW measurement file (first segment)."""
     try:
         lines = path.read_text(encoding="utf-8-sig", errors="strict").splitlines()
     except (UnicodeDecodeError, OSError) as exc:
@@ -94,12 +91,13 @@ def _parse_lvm(path: Path) -> dict:
         except (ValueError, ZeroDivisionError):
             fs = None
         if len(values) >= 2:
-            channels[name] = (np.array(values), fs)
+            channels[name] = (np.array(values), fs, "")
     return channels
 
 
 def lvm_channels(path: Path) -> dict:
-    """Channels of an ``.lvm`` file: lvm-read first (no pickle cache), the parser above where it fails."""
+    """Channels of an ``.lvm`` file as name -> (data, fs, unit): lvm-read first (no pickle cache), the
+    parser above where it fails."""
     try:
         import lvm_read
 
@@ -112,7 +110,7 @@ def lvm_channels(path: Path) -> dict:
         if block.ndim != 2 or len(set(counts)) > 1 or not names or np.isnan(block).any():
             raise ValueError("layout lvm-read does not handle")
         offset = block.shape[1] - len(names)
-        return {name: (block[:, offset + i], 1.0 / deltas[i] if i < len(deltas) and deltas[i] else None)
+        return {name: (block[:, offset + i], 1.0 / deltas[i] if i < len(deltas) and deltas[i] else None, "")
                 for i, name in enumerate(names)}
     except InputFileError:
         raise
@@ -123,7 +121,4 @@ def lvm_channels(path: Path) -> dict:
 def read_lvm(path, *, column=None, fs=None) -> Channel:
     """A channel of a LabVIEW ``.lvm`` file; fs from its Delta_X."""
     path = Path(path)
-    channels = lvm_channels(path)
-    name = _pick(channels, column, path)
-    array, file_fs = channels[name]
-    return _channel(array, fs if fs is not None else file_fs, name, path)
+    return from_channels(lvm_channels(path), column, fs, path)
