@@ -189,7 +189,7 @@ def test_csv_underscored_numbers_are_not_numbers(tmp_path):
 
 def test_csv_huge_field(tmp_path):
     p = write(tmp_path, "a.csv", "time,accel\n0," + "1" * 200_000 + "\n0.001,1\n")
-    with pytest.raises(InputFileError, match="not a readable CSV"):
+    with pytest.raises(InputFileError, match="line 2.*must be finite"):
         read_signal(p)
 
 

@@ -313,3 +313,39 @@ def report_figures(estimate, signal, tracks) -> dict:
     ax.set_title(f"residual a(k) - a_hat(k), RMS {estimate.residual_rms:.3g}")
     figs["residual"] = fig
     return figs
+
+
+def thd_map_figure(table):
+    """Heat map of THD_F [%] over command frequency x amplitude; saturated points marked, failed ones blank."""
+    from matplotlib.colors import LogNorm
+    from matplotlib.figure import Figure
+
+    f0s = np.array(sorted(set(table["f0"])), dtype=float)
+    amps = np.array(sorted(set(table["amplitude"])), dtype=float)
+    thd = np.full((amps.size, f0s.size), np.nan)
+    saturated = np.zeros_like(thd, dtype=bool)
+    col = {f: j for j, f in enumerate(f0s)}
+    row = {a: i for i, a in enumerate(amps)}
+    for f, a, value, status, sat in zip(table["f0"], table["amplitude"], table["thd"], table["status"],
+                                        table["saturated"]):
+        if status == "ok":
+            thd[row[a], col[f]] = 100.0 * value
+            saturated[row[a], col[f]] = bool(sat)
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.add_subplot()
+    finite = thd[np.isfinite(thd) & (thd > 0)]
+    norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size and finite.min() < finite.max() else None
+    mesh = ax.pcolormesh(f0s, amps, np.ma.masked_invalid(thd), shading="nearest", cmap="viridis", norm=norm)
+    fig.colorbar(mesh, ax=ax, label="THD_F (eq. 14) [%]")
+    if saturated.any():
+        i, j = np.nonzero(saturated)
+        ax.plot(f0s[j], amps[i], "x", color="white", ms=4, mew=0.8, label="saturated (stroke, valve or sensor)")
+        ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("command frequency f0 [Hz]")
+    ax.set_ylabel("command amplitude [m/s^2]")
+    ax.set_title("Simulated acceleration distortion over the operating envelope")
+    return fig
+
+
+def save_thd_map(table, path) -> Path:
+    return _save(thd_map_figure(table), path)

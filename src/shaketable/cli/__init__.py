@@ -1,4 +1,4 @@
-"""Command line: ``shaketable estimate | track | compare | simulate | calibrate | cancel | generate | reproduce``.
+"""Command line: ``shaketable estimate | batch | track | compare | simulate | map | calibrate | cancel | generate | reproduce``.
 
 A thin layer over the public API: parse, call, print. ``main(argv) -> int``;
 errors are one line on stderr and exit status 2. Heavy modules (numba, the
@@ -15,6 +15,7 @@ import sys
 
 from ._common import EXIT_USAGE, _UsageError, add_input_arguments
 from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, _cmd_reproduce, _f0_value
+from .campaign import _cmd_batch, _cmd_map, add_execution_arguments
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
 from .simulator import _cmd_calibrate, _cmd_cancel, _cmd_simulate
 
@@ -58,6 +59,32 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
     est.set_defaults(handler=_cmd_estimate)
 
+    bat = commands.add_parser(
+        "batch",
+        help="estimate every channel of many recordings into one table",
+        description="Estimate the harmonics of every channel of every file named (files, folders searched "
+                    "recursively, glob patterns) and write one row per channel to a Parquet or CSV table. Runs on "
+                    "local processes, or on a Dask cluster with --scheduler; a rerun skips what is done.",
+    )
+    bat.add_argument("inputs", nargs="+", metavar="INPUT", help="files, folders or glob patterns ('data/**/*.tdms')")
+    bat.add_argument("--f0", type=_f0_value, default="auto", metavar="HZ|auto",
+                     help="fundamental [Hz], or 'auto' to find it in each channel (default auto)")
+    bat.add_argument("--refine", action="store_true", help="take --f0 as nominal and search within +-10 %%")
+    bat.add_argument("--band", type=float, nargs=2, metavar=("LO", "HI"), help="with --f0 auto: band to search [Hz]")
+    bat.add_argument("--detrend", action="store_true", help="estimate a linear trend alongside the harmonics")
+    bat.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    bat.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
+    bat.add_argument("--seed", type=int, default=0, metavar="S", help="seed of a stochastic method (default 0)")
+    bat.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
+    bat.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
+                     help="analyse only this channel of each file (default: every channel)")
+    bat.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
+    bat.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] for files that give none")
+    bat.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
+    bat.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
+    add_execution_arguments(bat)
+    bat.set_defaults(handler=_cmd_batch)
+
     trk = commands.add_parser(
         "track",
         help="follow the harmonics sample by sample (online trackers)",
@@ -96,6 +123,22 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--plot", metavar="FILE.png", help="write the response in time and frequency")
     sim.add_argument("--json", action="store_true", help="print a JSON summary")
     sim.set_defaults(handler=_cmd_simulate)
+
+    mp = commands.add_parser(
+        "map",
+        help="the simulated table's THD over a grid of frequency x amplitude",
+        description="Simulate the table at every (f0, amplitude) of the grid and write THD_F, THD_R and each "
+                    "harmonic to a Parquet or CSV table, with a heat map. GRID is START:STOP:COUNT, A,B,C or one value.",
+    )
+    mp.add_argument("--f0", required=True, metavar="GRID", help="command frequencies [Hz], e.g. 1:50:50")
+    mp.add_argument("--amplitude", required=True, metavar="GRID", help="command amplitudes [m/s^2], e.g. 0.5:10:20")
+    mp.add_argument("--plant", metavar="FILE", help="plant file from 'shaketable calibrate' (default: Table 3 model)")
+    mp.add_argument("--linear", action="store_true", help="switch every nonlinearity off")
+    mp.add_argument("--harmonics", type=int, default=6, metavar="N", help="harmonics per point (default 6)")
+    mp.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the measurement noise (default 0)")
+    mp.add_argument("--plot", metavar="FILE.png", help="write the heat map")
+    add_execution_arguments(mp)
+    mp.set_defaults(handler=_cmd_map)
 
     cal = commands.add_parser(
         "calibrate",

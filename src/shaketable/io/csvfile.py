@@ -70,7 +70,7 @@ def _table(path: Path):
     sep, decimal = _dialect(content)
     try:
         frame = pd.read_csv(io.StringIO("\n".join(ln for _, ln in content)), sep=sep, header=None, dtype=str,
-                            keep_default_na=False, skipinitialspace=True, engine="python")
+                            keep_default_na=False, skipinitialspace=True, engine="c")
     except (pd.errors.ParserError, ValueError, csv_error()) as exc:
         raise InputFileError(f"{path}: not a readable CSV file ({str(exc).splitlines()[0]})") from None
     first = [str(v).strip() for v in frame.iloc[0]]
@@ -123,6 +123,18 @@ def _numeric(frame, index: int, name: str, lines, decimal: str, path: Path) -> n
     cells = frame.iloc[:, index].astype(str).str.strip() if index < frame.shape[1] else None
     if cells is None:
         raise InputFileError(f"{path}: column '{name}' has no values")
+    text = cells.to_numpy(dtype=str)
+    if decimal == ",":
+        text = np.char.replace(text, ",", ".")
+    if "_" not in "".join(text.tolist()):  # float() accepts 1_0; a data file does not mean it
+        try:
+            out = text.astype(np.float64)  # the same correctly rounded parse as float()
+        except ValueError:
+            pass
+        else:
+            if np.isfinite(out).all():
+                return out
+    # Something is wrong: find the first bad cell, to name its line.
     out = np.empty(len(cells))
     for r, cell in enumerate(cells):
         text = cell.replace(",", ".") if decimal == "," else cell

@@ -1,0 +1,361 @@
+"""Many independent jobs, one table: recordings (:func:`batch`) and the simulator's THD map (:func:`thd_map`).
+
+Both run on a local process pool by default, or on an existing Dask cluster
+(``scheduler="tcp://HOST:PORT"``), with the same results either way. Results are
+journalled job by job and the output file is replaced atomically, so a killed run
+loses nothing and a rerun of the same call completes what is missing (see
+:mod:`shaketable.batch._store`).
+"""
+
+from __future__ import annotations
+
+import glob
+import numbers
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import _validate
+from ..errors import InputFileError, InvalidParameterError, InvalidTypeError, MissingFileError
+from . import _jobs
+from ._execute import SchedulerError, default_workers
+
+__all__ = ["batch", "thd_map", "BatchResult", "discover", "grid", "SchedulerError", "default_workers"]
+
+MAX_HARMONICS = 200  # two columns each
+CHECKPOINT_SECONDS = 5.0
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """The table written, and what this run did."""
+
+    table: "pandas.DataFrame"  # noqa: F821
+    path: Path
+    computed: int  # jobs run now
+    reused: int  # jobs found done by an earlier run
+    seconds: float
+
+    @property
+    def errors(self) -> int:
+        return int((self.table["status"] != "ok").sum())
+
+    @property
+    def rows(self) -> int:
+        return len(self.table)
+
+    def to_dict(self) -> dict:
+        return {"output": str(self.path), "rows": self.rows, "ok": self.rows - self.errors, "errors": self.errors,
+                "computed": self.computed, "reused": self.reused, "seconds": self.seconds}
+
+
+# -- inputs ------------------------------------------------------------------------------------
+
+
+def _readable_suffixes() -> set:
+    from ..io import READERS
+
+    return set(READERS)
+
+
+def discover(inputs, *, exclude=()) -> list[Path]:
+    """Files named by ``inputs`` (files, folders searched recursively, glob patterns), in order, once each.
+
+    Folders give only files of a readable type (hidden files skipped, symbolic links to
+    folders not followed, so a link loop cannot trap the walk); a file named directly is
+    taken whatever its type, and is reported as an error row if it cannot be read.
+    """
+    if isinstance(inputs, (str, os.PathLike)):
+        inputs = [inputs]
+    inputs = list(inputs)
+    if not inputs:
+        raise InvalidParameterError("no INPUT given: name files, folders or glob patterns")
+    suffixes = _readable_suffixes()
+    skip = {os.path.abspath(p) for p in exclude}
+    seen, out = set(), []
+
+    def add(path: str) -> None:
+        full = os.path.abspath(path)
+        if full not in seen and full not in skip:
+            seen.add(full)
+            out.append(Path(full))
+
+    for item in inputs:
+        if not isinstance(item, (str, os.PathLike)):
+            raise InvalidTypeError(f"INPUT {item!r} is not a path")
+        text = os.fspath(item)
+        if os.path.isdir(text):
+            found = _walk(text, suffixes)
+            if not found:
+                raise InputFileError(f"INPUT {text!r}: the folder holds no readable recording "
+                                     f"({', '.join(sorted(suffixes))})")
+            for path in found:
+                add(path)
+        elif os.path.lexists(text):
+            add(text)
+        elif glob.has_magic(text):
+            matches = sorted(glob.glob(text, recursive=True))
+            files = []
+            for m in matches:
+                files.extend(_walk(m, suffixes) if os.path.isdir(m) else [m])
+            if not files:
+                raise InputFileError(f"INPUT {text!r} matches no file")
+            for path in files:
+                add(path)
+        else:
+            raise MissingFileError(f"INPUT {text!r}: no such file or folder")
+    return out
+
+
+def _walk(folder: str, suffixes: set) -> list[str]:
+    found = []
+    for root, dirs, files in os.walk(folder, followlinks=False):
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        for name in sorted(files):
+            if not name.startswith(".") and os.path.splitext(name)[1].lower() in suffixes:
+                found.append(os.path.join(root, name))
+    return found
+
+
+def _file_job(path: Path) -> dict:
+    try:
+        st = os.stat(path)
+        size, mtime = int(st.st_size), int(st.st_mtime_ns)
+    except OSError:
+        size, mtime = -1, -1  # the worker stats again and reports why
+    return {"path": str(path), "size": size, "mtime_ns": mtime}
+
+
+# -- settings ----------------------------------------------------------------------------------
+
+
+def _check_harmonics(harmonics) -> int:
+    return _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
+
+
+def _check_workers(workers) -> int:
+    if workers is None:
+        return default_workers()
+    return _validate.integer(workers, "workers", minimum=1, maximum=1024)
+
+
+def _check_seed(seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise InvalidParameterError(f"seed={seed!r} must be an integer >= 0 (batch results must be repeatable)")
+    return int(seed)
+
+
+def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, time_column, seed, offset, detrend,
+                 band) -> dict:
+    from ..estimators import get_estimator
+    from ..io import UNITS
+
+    if isinstance(f0, str) and f0.strip().lower() == "auto":
+        f0 = "auto"
+        if refine:
+            raise InvalidParameterError("refine needs a nominal f0 in Hz, not f0='auto'")
+    else:
+        f0 = _validate.positive_float(f0, "f0", "Hz")
+    if band is not None:
+        if f0 != "auto":
+            raise InvalidParameterError("band is for f0='auto'; with refine the band is f0 +-10 %")
+        band = [_validate.positive_float(b, "band", "Hz") for b in band]
+    get_estimator(method)  # raises naming the known methods
+    if fs is not None:
+        fs = _validate.positive_float(fs, "fs", "Hz")
+    if scale is not None:
+        scale = _validate.positive_float(scale, "scale")
+    if unit is not None and unit not in UNITS:
+        raise InvalidParameterError(f"unit={unit!r} is not known; use one of {', '.join(UNITS)}")
+    if channel is not None and not isinstance(channel, (str, int)):
+        raise InvalidTypeError(f"channel={channel!r} must be a name or an index")
+    params = {"f0": f0, "refine": bool(refine), "harmonics": _check_harmonics(harmonics), "method": str(method),
+              "channel": channel, "fs": fs, "unit": unit, "scale": scale, "time_column": time_column,
+              "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band}
+    params["config"] = _jobs.config_hash(params)
+    return params
+
+
+# -- running -------------------------------------------------------------------------------------
+
+
+def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, security, progress, checkpoint):
+    """Run the jobs not yet in ``store``; returns (computed, reused)."""
+    from ._execute import chunk_size, connect, run_dask, run_pool, run_serial
+
+    keys = [k for k, _ in keyed_jobs]
+    todo = [(k, j) for k, j in keyed_jobs if not store.done(k)]
+    reused = len(keyed_jobs) - len(todo)
+    client = connect(scheduler, timeout=timeout, security=security) if scheduler is not None else None
+    jobs = [j for _, j in todo]
+    state = {"last": time.monotonic(), "done": 0}
+    if progress is not None:
+        progress.start(len(keyed_jobs), already=reused)
+    with store.open_journal() as journal:
+
+        def done(chunk, results):
+            for job, rows in zip(chunk, results):
+                store.add(rows, journal)
+            state["done"] += len(chunk)
+            if progress is not None:
+                progress.advance(len(chunk))
+            if time.monotonic() - state["last"] > checkpoint:
+                store.write(keys)
+                state["last"] = time.monotonic()
+
+        try:
+            if not jobs:
+                pass
+            elif client is not None:
+                n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+                run_dask(kind, jobs, params, done, client, chunk_size(len(jobs), n_workers))
+            elif workers == 1:
+                run_serial(kind, jobs, params, done, chunk_size(len(jobs), 1))
+            else:
+                run_pool(kind, jobs, params, done, workers, chunk_size(len(jobs), workers))
+        finally:
+            if client is not None:
+                client.close()
+    return len(jobs), reused
+
+
+def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
+          scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, workers=None,
+          scheduler=None, timeout=10.0, security=None, progress=None,
+          checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
+    """Estimate the harmonics of every channel of every recording named by ``inputs``.
+
+    Parameters
+    ----------
+    inputs : path, glob pattern, or a list of them
+        Files, folders (searched recursively for readable types) and glob patterns.
+    output : path
+        ``.parquet`` or ``.csv``; one row per channel: ``file, channel, f0, fs, n_samples, thd,
+        thd_r, status, A1..AN, phi1..phiN`` and ``unit, offset, residual_rms, f0_source,
+        warnings, size, mtime_ns, config``. ``status`` is ``ok`` or the one-line error.
+    f0, refine, harmonics, method, seed, offset, detrend, band
+        As :func:`shaketable.estimate`; ``f0`` defaults to ``"auto"`` and ``seed`` to 0 so that
+        a rerun or another backend gives the same bits.
+    channel, fs, unit, scale, time_column
+        As :func:`shaketable.io.read_signal`; ``channel`` None analyses every channel.
+    workers : int, optional
+        Local processes (default: the cores this process may use); 1 runs in this process.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` of a running Dask scheduler; its workers
+        must see the files at the same paths. ``security`` is a ``distributed.Security``.
+    timeout : float
+        Seconds to wait for the scheduler before giving up (:class:`SchedulerError`).
+    progress : object with ``start(total, already)`` and ``advance(n)``, optional
+    """
+    from ._store import ResultStore
+
+    t0 = time.perf_counter()
+    params = _file_params(f0=f0, refine=refine, harmonics=harmonics, method=method, channel=channel, fs=fs,
+                          unit=unit, scale=scale, time_column=time_column, seed=seed, offset=offset,
+                          detrend=detrend, band=band)
+    workers = _check_workers(workers)
+    timeout = _validate.positive_float(timeout, "timeout", "s")
+    store = ResultStore(output, _jobs.FILE_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.FILE_EXTRA,
+                        _jobs.FILE_KEY, kind="batch")
+    if scheduler is not None:
+        from ._execute import check_address
+
+        check_address(scheduler)
+    paths = discover(inputs, exclude=[store.path, store.journal])
+    jobs = [_file_job(p) for p in paths]
+    keyed = [((j["path"], j["size"], j["mtime_ns"], params["config"]), j) for j in jobs]
+    store.load()
+    computed, reused = _run("file", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
+                            security=security, progress=progress, checkpoint=checkpoint)
+    table = store.finish([k for k, _ in keyed])
+    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0)
+
+
+# -- the THD map -----------------------------------------------------------------------------------
+
+MAX_GRID = 100_000
+
+
+def grid(spec, name: str, unit: str) -> list[float]:
+    """``"START:STOP:COUNT"`` (COUNT values, both ends included), ``"A,B,C"``, a number or a sequence."""
+    import numpy as np
+
+    if isinstance(spec, str):
+        text = spec.strip()
+        try:
+            if ":" in text:
+                parts = text.split(":")
+                if len(parts) != 3:
+                    raise ValueError
+                start, stop, count = float(parts[0]), float(parts[1]), parts[2]
+                if not count.strip().isdigit():
+                    raise ValueError
+                count = int(count)
+                if count < 1 or count > MAX_GRID:
+                    raise InvalidParameterError(f"{name} {spec!r}: COUNT must be 1..{MAX_GRID}")
+                values = np.linspace(start, stop, count).tolist() if count > 1 else [start]
+            else:
+                values = [float(v) for v in text.split(",")]
+        except ValueError:
+            raise InvalidParameterError(
+                f"{name} {spec!r} is not a grid; give START:STOP:COUNT (e.g. 1:50:50), a list A,B,C or one value"
+            ) from None
+    elif isinstance(spec, numbers.Real):
+        values = [spec]
+    else:
+        values = list(spec)
+    values = [_validate.positive_float(v, name, unit) for v in values]
+    if not values:
+        raise InvalidParameterError(f"{name}: the grid is empty")
+    return values
+
+
+def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, settle=1.0, window=1.0,
+            periods=3, workers=None, scheduler=None, timeout=10.0, security=None, progress=None,
+            checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
+    """The simulated table's THD and harmonics over a grid of command frequency x amplitude.
+
+    Each point simulates ``settle`` seconds (the 0.5 s fade-in and the controller settling)
+    and then at least ``periods`` periods and ``window`` seconds of whole periods, and
+    estimates A1..AN by least squares over that window. Rows: ``f0, amplitude, thd, thd_r,
+    status, A1..AN, phi1..phiN, saturated, flags, warnings, config``; a point the table cannot
+    run (above its 50 Hz range, a diverging model) is an error row, a point that saturates it
+    is a row with ``saturated`` True and the flags that say how.
+    """
+    from dataclasses import asdict
+
+    from ..plant import Nonlinearities
+    from ._store import ResultStore
+
+    t0 = time.perf_counter()
+    f0s, amps = grid(f0, "f0", "Hz"), grid(amplitude, "amplitude", "m/s^2")
+    if len(f0s) * len(amps) > MAX_GRID:
+        raise InvalidParameterError(f"the grid has {len(f0s) * len(amps)} points; at most {MAX_GRID} are allowed")
+    if nonlinearities is None:
+        from ..plant.calibration import table3_model
+
+        nonlinearities = table3_model()
+    if not isinstance(nonlinearities, Nonlinearities):
+        raise InvalidTypeError(f"nonlinearities={nonlinearities!r} is not a Nonlinearities")
+    params = {"nonlinearities": asdict(nonlinearities), "harmonics": _check_harmonics(harmonics),
+              "seed": _check_seed(seed), "settle": _validate.positive_float(settle, "settle", "s"),
+              "window": _validate.positive_float(window, "window", "s"),
+              "periods": _validate.integer(periods, "periods", minimum=1, maximum=10_000)}
+    params["config"] = _jobs.config_hash(params)
+    workers = _check_workers(workers)
+    timeout = _validate.positive_float(timeout, "timeout", "s")
+    store = ResultStore(output, _jobs.MAP_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.MAP_EXTRA,
+                        _jobs.MAP_KEY, kind="map")
+    if scheduler is not None:
+        from ._execute import check_address
+
+        check_address(scheduler)
+    # Frequency-major order: a row of the heat map is one frequency's amplitudes.
+    keyed = [((f, a, params["config"]), {"f0": f, "amplitude": a}) for f in f0s for a in amps]
+    store.load()
+    computed, reused = _run("map", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
+                            security=security, progress=progress, checkpoint=checkpoint)
+    table = store.finish([k for k, _ in keyed])
+    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0)
+

@@ -1,0 +1,176 @@
+"""What a worker runs: a chunk of jobs in, a list of rows per job out.
+
+A job is plain data (a file's path, size and modification time, or a grid point) and the
+settings are a dictionary of numbers and strings: nothing of the user's is pickled, and a
+Dask worker on another machine needs only shaketable and the same file system. Every job
+gives at least one row; a job that fails gives one row whose ``status`` is the error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+
+NAN = float("nan")
+
+
+def config_hash(params: dict) -> str:
+    """A short stable hash of the settings: rows computed with other settings are not reused."""
+    text = json.dumps(params, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def harmonic_columns(n: int) -> list[str]:
+    return [f"A{k}" for k in range(1, n + 1)] + [f"phi{k}" for k in range(1, n + 1)]
+
+
+FILE_COLUMNS = ["file", "channel", "f0", "fs", "n_samples", "thd", "thd_r", "status"]
+FILE_EXTRA = ["unit", "offset", "residual_rms", "f0_source", "warnings", "size", "mtime_ns", "config"]
+FILE_KEY = ["file", "size", "mtime_ns", "config"]
+
+MAP_COLUMNS = ["f0", "amplitude", "thd", "thd_r", "status"]
+MAP_EXTRA = ["saturated", "flags", "warnings", "config"]
+MAP_KEY = ["f0", "amplitude", "config"]
+
+
+def one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return (text[0] if text else type(exc).__name__)[:500]
+
+
+def _harmonics(row: dict, n: int, amplitudes=None, phases=None) -> dict:
+    for k in range(n):
+        row[f"A{k + 1}"] = NAN if amplitudes is None else float(amplitudes[k])
+        row[f"phi{k + 1}"] = NAN if phases is None else float(phases[k])
+    return row
+
+
+# -- recordings --------------------------------------------------------------------------------
+
+
+def file_error_row(job: dict, params: dict, message: str, channel: str = "") -> dict:
+    row = {"file": job["path"], "channel": channel, "f0": NAN, "fs": NAN, "n_samples": None, "thd": NAN,
+           "thd_r": NAN, "status": message, "unit": "", "offset": NAN, "residual_rms": NAN, "f0_source": "",
+           "warnings": "", "size": job["size"], "mtime_ns": job["mtime_ns"], "config": params["config"]}
+    return _harmonics(row, params["harmonics"])
+
+
+def _channels(path: str, selected):
+    from ..io import list_channels
+
+    names = [c["name"] for c in list_channels(path)]
+    if selected is None:
+        return names
+    if isinstance(selected, int) or (isinstance(selected, str) and selected.lstrip("-").isdigit()):
+        return [int(selected)]
+    return [selected]
+
+
+def analyse_file(job: dict, params: dict) -> list[dict]:
+    """Rows for every (or the chosen) channel of one recording."""
+    from ..errors import ShaketableError
+
+    path = job["path"]
+    try:
+        st = os.stat(path)
+        if (st.st_size, st.st_mtime_ns) != (job["size"], job["mtime_ns"]):
+            return [file_error_row(job, params, f"{path}: the file changed after the batch listed it; run again")]
+        channels = _channels(path, params["channel"])
+    except (ShaketableError, ValueError, OSError, MemoryError) as exc:
+        return [file_error_row(job, params, one_line(exc))]
+    rows = [_analyse_channel(job, params, c) for c in channels]
+    try:
+        st = os.stat(path)
+        changed = (st.st_size, st.st_mtime_ns) != (job["size"], job["mtime_ns"])
+    except OSError:
+        changed = True
+    if changed:
+        return [file_error_row(job, params, f"{path}: the file changed while it was read; run again")]
+    return rows
+
+
+def _analyse_channel(job: dict, params: dict, column) -> dict:
+    from ..errors import ShaketableError
+    from ..estimation import estimate
+    from ..io import read_signal
+
+    name = str(column)
+    try:
+        ch = read_signal(job["path"], column=column, fs=params["fs"], unit=params["unit"], scale=params["scale"],
+                         time_column=params["time_column"])
+        name = ch.name
+        est = estimate(ch.values, ch.fs, f0=params["f0"], harmonics=params["harmonics"], method=params["method"],
+                       seed=params["seed"], offset=params["offset"], refine=params["refine"],
+                       detrend=params["detrend"], band=params["band"])
+    except (ShaketableError, ValueError, OverflowError, MemoryError) as exc:
+        return file_error_row(job, params, one_line(exc), channel=name)
+    row = {"file": job["path"], "channel": name, "f0": float(est.f0), "fs": float(est.fs),
+           "n_samples": int(est.n_samples), "thd": float(est.thd), "thd_r": float(est.thd_r), "status": "ok",
+           "unit": ch.unit_str or "", "offset": float(est.offset), "residual_rms": float(est.residual_rms),
+           "f0_source": est.f0_source, "warnings": "; ".join(est.warnings), "size": job["size"],
+           "mtime_ns": job["mtime_ns"], "config": params["config"]}
+    return _harmonics(row, params["harmonics"], est.amplitudes, est.phases)
+
+
+# -- the simulator over a grid -------------------------------------------------------------------
+
+
+def map_error_row(job: dict, params: dict, message: str) -> dict:
+    row = {"f0": job["f0"], "amplitude": job["amplitude"], "thd": NAN, "thd_r": NAN, "status": message,
+           "saturated": None, "flags": "", "warnings": "", "config": params["config"]}
+    return _harmonics(row, params["harmonics"])
+
+
+def map_point(job: dict, params: dict) -> list[dict]:
+    """The simulated table's steady-state harmonics at one (f0, amplitude)."""
+    from ..errors import ShaketableError
+    from ..estimation import estimate
+    from ..plant import Nonlinearities, Sine, simulate
+
+    f0, amplitude = job["f0"], job["amplitude"]
+    try:
+        nonlinearities = Nonlinearities(**params["nonlinearities"])
+        periods = max(params["periods"], math.ceil(params["window"] * f0))
+        settle = params["settle"]
+        duration = settle + periods / f0
+        result = simulate(Sine(amplitude, f0), duration, nonlinearities=nonlinearities, seed=params["seed"])
+        start = int(round(settle * result.fs))
+        n = int(round(periods * result.fs / f0))
+        window = result.acceleration[start:start + n]
+        est = estimate(window, result.fs, f0=f0, harmonics=params["harmonics"], method="ls")
+    except (ShaketableError, ValueError, OverflowError, MemoryError) as exc:
+        return [map_error_row(job, params, one_line(exc))]
+    flags = ",".join(k for k, v in result.flags.items() if v)
+    row = {"f0": f0, "amplitude": amplitude, "thd": float(est.thd), "thd_r": float(est.thd_r), "status": "ok",
+           "saturated": bool(result.saturated), "flags": flags, "warnings": "; ".join(result.warnings),
+           "config": params["config"]}
+    return [_harmonics(row, params["harmonics"], est.amplitudes, est.phases)]
+
+
+KINDS = {"file": (analyse_file, file_error_row), "map": (map_point, map_error_row)}
+
+
+def run_chunk(kind: str, jobs: list[dict], params: dict) -> list[list[dict]]:
+    """Run ``jobs`` one after another; an unexpected exception becomes that job's error row."""
+    work, error_row = KINDS[kind]
+    out = []
+    for job in jobs:
+        try:
+            out.append(work(job, params))
+        except Exception as exc:  # a bug must not stop the batch; the row names it
+            out.append([error_row(job, params, f"internal error ({type(exc).__name__}): {one_line(exc)}")])
+    return out
+
+
+def worker_init() -> None:
+    """Pool workers die with their parent (Linux), so a killed batch leaves no orphans."""
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
