@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test bench fuzz clean
 
 install: $(STAMP)
 
@@ -30,8 +30,14 @@ test: install
 
 # Every benchmark runs; the target fails at the end if any missed its targets.
 bench: install
-	@status=0; for b in bench_sa bench_f0 bench_tracking bench_plant bench_io; do \
+	@status=0; for b in bench_sa bench_f0 bench_tracking bench_plant bench_io bench_batch; do \
 		echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py || status=1; done; exit $$status
 
 clean:
 	rm -rf $(VENV) build .pytest_cache .hypothesis
+
+# Fuzz every reader with atheris (not part of `make test`): FUZZ_RUNS executions per harness.
+FUZZ_RUNS ?= 100000
+fuzz: install
+	$(PY) -m pip install --disable-pip-version-check -q 'atheris>=2.3'
+	$(PY) fuzz/run.py --runs $(FUZZ_RUNS)

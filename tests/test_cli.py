@@ -378,7 +378,7 @@ BAD_CASES.update({
     "track nan": (lambda d: ["track", _bad(d, "n.csv", "t,a\n0,1\n0.1,nan\n0.2,3\n"), "--f0", "1"], "finite"),
     "harmonics too many": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--harmonics", "9" * 400], "harmonics"),
     "huge csv cell": (lambda d: ["estimate", _bad(d, "h.csv", "time,accel\n0," + "1" * 200_000 + "\n0.001,1\n"),
-                                 "--f0", "1"], "not a readable CSV"),
+                                 "--f0", "1"], "must be finite"),
     "duplicate header": (lambda d: ["estimate", _bad(d, "dup.csv", "t,a,a\n0,1,1\n1,2,2\n"), "--f0", "1"],
                          "more than once"),
     "generate into a directory": (lambda d: ["generate", _directory(d, "isdir.csv"), "--duration", "0.1"], "directory"),

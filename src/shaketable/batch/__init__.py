@@ -36,6 +36,7 @@ class BatchResult:
     computed: int  # jobs run now
     reused: int  # jobs found done by an earlier run
     seconds: float
+    warnings: tuple = ()
 
     @property
     def errors(self) -> int:
@@ -47,7 +48,8 @@ class BatchResult:
 
     def to_dict(self) -> dict:
         return {"output": str(self.path), "rows": self.rows, "ok": self.rows - self.errors, "errors": self.errors,
-                "computed": self.computed, "reused": self.reused, "seconds": self.seconds}
+                "computed": self.computed, "reused": self.reused, "seconds": self.seconds,
+                "warnings": list(self.warnings)}
 
 
 # -- inputs ------------------------------------------------------------------------------------
@@ -181,7 +183,7 @@ def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, tim
 
 
 def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, security, progress, checkpoint):
-    """Run the jobs not yet in ``store``; returns (computed, reused)."""
+    """Run the jobs not yet in ``store``; returns (computed, reused, warnings)."""
     from ._execute import chunk_size, connect, run_dask, run_pool, run_serial
 
     keys = [k for k, _ in keyed_jobs]
@@ -190,6 +192,7 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
     client = connect(scheduler, timeout=timeout, security=security) if scheduler is not None else None
     jobs = [j for _, j in todo]
     state = {"last": time.monotonic(), "done": 0}
+    warnings = []
     if progress is not None:
         progress.start(len(keyed_jobs), already=reused)
     with store.open_journal() as journal:
@@ -213,11 +216,11 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
             elif workers == 1:
                 run_serial(kind, jobs, params, done, chunk_size(len(jobs), 1))
             else:
-                run_pool(kind, jobs, params, done, workers, chunk_size(len(jobs), workers))
+                warnings += run_pool(kind, jobs, params, done, workers, chunk_size(len(jobs), workers))
         finally:
             if client is not None:
                 client.close()
-    return len(jobs), reused
+    return len(jobs), reused, tuple(warnings)
 
 
 def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
@@ -266,10 +269,10 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
     jobs = [_file_job(p) for p in paths]
     keyed = [((j["path"], j["size"], j["mtime_ns"], params["config"]), j) for j in jobs]
     store.load()
-    computed, reused = _run("file", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
+    computed, reused, warnings = _run("file", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
                             security=security, progress=progress, checkpoint=checkpoint)
     table = store.finish([k for k, _ in keyed])
-    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0)
+    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0, warnings)
 
 
 # -- the THD map -----------------------------------------------------------------------------------
@@ -354,8 +357,8 @@ def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, 
     # Frequency-major order: a row of the heat map is one frequency's amplitudes.
     keyed = [((f, a, params["config"]), {"f0": f, "amplitude": a}) for f in f0s for a in amps]
     store.load()
-    computed, reused = _run("map", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
+    computed, reused, warnings = _run("map", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
                             security=security, progress=progress, checkpoint=checkpoint)
     table = store.finish([k for k, _ in keyed])
-    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0)
+    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0, warnings)
 

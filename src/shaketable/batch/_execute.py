@@ -48,12 +48,13 @@ def run_serial(kind, jobs, params, done, size) -> None:
         done(chunk, run_chunk(kind, chunk, params))
 
 
-def run_pool(kind, jobs, params, done, workers: int, size: int) -> None:
+def run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
+    """Run on ``workers`` local processes; returns warnings (a fall-back to this process)."""
     # One thread per worker: numpy's BLAS and numba would otherwise each take every core.
     saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
     os.environ.update({k: "1" for k in _THREAD_VARIABLES})
     try:
-        _run_pool(kind, jobs, params, done, workers, size)
+        return _run_pool(kind, jobs, params, done, workers, size)
     finally:
         for k, v in saved.items():
             if v is None:
@@ -65,49 +66,102 @@ def run_pool(kind, jobs, params, done, workers: int, size: int) -> None:
 _THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 
-def _run_pool(kind, jobs, params, done, workers: int, size: int) -> None:
+def _run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
+    """The pool loop. When a worker dies the pool breaks and every chunk in flight is suspect:
+    suspects are split into single jobs and rerun one at a time on a fresh pool, so the job that
+    kills its worker is found exactly; killing a lone worker makes it an error row."""
     import multiprocessing
 
     from ._jobs import KINDS
 
     error_row = KINDS[kind][1]
-    pending = [(c, 0) for c in chunks(jobs, size)]  # (chunk, crashes so far)
+    pending = [(c, False) for c in chunks(jobs, size)]  # (chunk, suspect)
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["shaketable.batch._jobs", "shaketable.estimation", "shaketable.io"])
+    context.set_forkserver_preload(["shaketable.batch._jobs", "shaketable.io", "shaketable.batch._preload"])
+    fruitless = 0  # pools in a row that broke before finishing anything
+    ever_progressed = False
     while pending:
-        broken = False
-        with ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init) as pool:
+        suspects = [p for p in pending if p[1]]
+        isolated = bool(suspects)
+        queue = list(reversed(suspects if isolated else pending))
+        pending = [p for p in pending if not p[1]] if isolated else []
+        limit = 1 if isolated else 4 * workers
+        broken, progressed = False, False
+
+        def failed(chunk, suspect):
+            if isolated and ever_progressed:  # it ran alone, and killed a worker that could run others
+                done(chunk, [[error_row(chunk[0], params, CRASH)]])
+            elif isolated:  # no worker has finished anything yet: the pool itself may not start
+                pending.append((chunk, True))
+            else:
+                pending.extend(([job], True) for job in chunk)
+
+        with _main_without_script(), ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init,
+                                                         initargs=(os.getpid(),)) as pool:
             running = {}
-            queue = list(reversed(pending))
-            pending = []
             while queue or running:
-                while queue and len(running) < 4 * workers and not broken:
-                    chunk, crashes = queue.pop()
+                while queue and len(running) < limit and not broken:
+                    chunk, suspect = queue.pop()
                     try:
-                        running[pool.submit(run_chunk, kind, chunk, params)] = (chunk, crashes)
-                    except BrokenProcessPool:
-                        queue.append((chunk, crashes))
+                        running[pool.submit(run_chunk, kind, chunk, params)] = (chunk, suspect)
+                    except (BrokenProcessPool, OSError):
+                        queue.append((chunk, suspect))
                         broken = True
                 if not running:
                     break
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in finished:
-                    chunk, crashes = running.pop(future)
+                    chunk, suspect = running.pop(future)
                     try:
-                        done(chunk, future.result())
+                        results = future.result()
                     except BrokenProcessPool:
                         broken = True
-                        if len(chunk) > 1:
-                            pending.extend(([job], crashes) for job in chunk)
-                        elif crashes >= 2:
-                            done(chunk, [[error_row(chunk[0], params, CRASH)]])
-                        else:
-                            pending.append((chunk, crashes + 1))
+                        failed(chunk, suspect)
+                        continue
+                    done(chunk, results)
+                    progressed = True
                 if broken:
-                    pending.extend(reversed(queue))
-                    queue = []
+                    break
+            # Chunks never handed out wait for the next pool as they were; those in flight when
+            # the pool broke either finished or failed with it.
+            pending.extend(reversed(queue))
+            for future, (chunk, suspect) in running.items():
+                try:
+                    done(chunk, future.result())
+                except BrokenProcessPool:
+                    failed(chunk, suspect)
+        ever_progressed = ever_progressed or progressed
         if not broken:
-            break
+            continue
+        fruitless = 0 if progressed else fruitless + 1
+        if fruitless >= 3:
+            # The workers cannot even start (no fork server here, no memory, ...): finish in this process.
+            rest = [job for chunk, _ in pending for job in chunk]
+            run_serial(kind, rest, params, done, size)
+            return [f"the {workers} worker processes could not start; the remaining {len(rest)} jobs ran in "
+                    "this process"]
+    return []
+
+
+class _main_without_script:
+    """Hide ``__main__.__file__`` when it names no file (``python -`` reading stdin), which
+    the fork server would otherwise try to run in every worker."""
+
+    def __enter__(self):
+        import sys
+
+        self.main = sys.modules.get("__main__")
+        self.file = getattr(self.main, "__file__", None)
+        if self.file is not None and not os.path.isfile(self.file):
+            del self.main.__file__
+        else:
+            self.file = None
+        return self
+
+    def __exit__(self, *exc):
+        if self.file is not None:
+            self.main.__file__ = self.file
+        return False
 
 
 _ADDRESS = re.compile(r"^(tcp|tls)://\[?[A-Za-z0-9_.:-]+\]?:\d{1,5}$")

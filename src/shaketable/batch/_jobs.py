@@ -154,23 +154,39 @@ KINDS = {"file": (analyse_file, file_error_row), "map": (map_point, map_error_ro
 
 def run_chunk(kind: str, jobs: list[dict], params: dict) -> list[list[dict]]:
     """Run ``jobs`` one after another; an unexpected exception becomes that job's error row."""
+    from threadpoolctl import threadpool_limits
+
     work, error_row = KINDS[kind]
     out = []
-    for job in jobs:
-        try:
-            out.append(work(job, params))
-        except Exception as exc:  # a bug must not stop the batch; the row names it
-            out.append([error_row(job, params, f"internal error ({type(exc).__name__}): {one_line(exc)}")])
+    # One worker is one thread (in this process, a pool worker or a Dask worker): numpy's BLAS
+    # would otherwise start a thread per core in every worker and oversubscribe the machine.
+    with threadpool_limits(limits=1):
+        for job in jobs:
+            try:
+                out.append(work(job, params))
+            except Exception as exc:  # a bug must not stop the batch; the row names it
+                out.append([error_row(job, params, f"internal error ({type(exc).__name__}): {one_line(exc)}")])
     return out
 
 
-def worker_init() -> None:
-    """Pool workers die with their parent (Linux), so a killed batch leaves no orphans."""
-    try:
-        import ctypes
-        import signal
+def worker_init(batch_pid: int | None = None) -> None:
+    """Pool workers end with the batch process that made them (Linux), so a killed batch leaves no orphans.
 
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+    The workers are children of the fork server, not of the batch, so a parent-death signal
+    would not fire; a daemon thread waits on a pid file descriptor of the batch instead.
+    """
+    if batch_pid is None or not hasattr(os, "pidfd_open"):
+        return
+    import select
+    import threading
+
+    try:
+        fd = os.pidfd_open(batch_pid)
+    except OSError:  # already gone
+        os._exit(1)
+
+    def watch():
+        select.select([fd], [], [])
+        os._exit(1)
+
+    threading.Thread(target=watch, name="shaketable-batch-watchdog", daemon=True).start()

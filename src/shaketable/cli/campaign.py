@@ -55,15 +55,25 @@ def _execution(args, unit: str) -> dict:
 
 def _summary(result, what: str) -> str:
     d = result.to_dict()
-    lines = [f"wrote {d['output']}: {d['rows']} rows ({d['ok']} ok, {d['errors']} errors) from {what}",
+    errors = f"{d['errors']} error" + ("" if d["errors"] == 1 else "s")
+    lines = [f"wrote {d['output']}: {d['rows']} rows ({d['ok']} ok, {errors}) from {what}",
              f"computed {d['computed']}, reused {d['reused']} from an earlier run, {d['seconds']:.3g} s"]
     bad = result.table[result.table["status"] != "ok"]
     for _, row in bad.head(10).iterrows():
-        where = row["file"] if "file" in row else f"f0 {row['f0']:g} Hz, amplitude {row['amplitude']:g}"
-        lines.append(f"  error  {where}{' [' + row['channel'] + ']' if row.get('channel') else ''}: {row['status']}")
+        if "file" in row:
+            where = row["file"] + (f" [{row['channel']}]" if row["channel"] else "")
+            status = row["status"].removeprefix(row["file"] + ": ")
+        else:
+            where, status = f"f0 {row['f0']:g} Hz, amplitude {row['amplitude']:g} m/s^2", row["status"]
+        lines.append(f"  error  {where}: {status}")
     if len(bad) > 10:
         lines.append(f"  ... and {len(bad) - 10} more error rows (status column)")
     return "\n".join(lines)
+
+
+def _warn(result) -> None:
+    for warning in result.warnings:
+        print(f"shaketable: warning: {warning}", file=sys.stderr)
 
 
 def _cmd_batch(args) -> int:
@@ -84,6 +94,7 @@ def _cmd_batch(args) -> int:
         _print_json(out)
     else:
         print(_summary(result, f"{files} files"))
+    _warn(result)
     return 0
 
 
@@ -110,6 +121,7 @@ def _cmd_map(args) -> int:
             worst = ok.loc[ok["thd"].idxmax()]
             print(f"THD_F {_percent(ok['thd'].min())} .. {_percent(ok['thd'].max())} (worst at {worst['f0']:g} Hz, "
                   f"{worst['amplitude']:g} m/s^2); {int(ok['saturated'].astype(bool).sum())} points saturate the table")
+    _warn(result)
     if args.plot:
         from ..plotting import save_thd_map
 

@@ -22,6 +22,8 @@ READERS = {".csv": read_csv, ".txt": read_csv, ".tsv": read_csv, ".dat": read_cs
 
 def check_exists(path: Path) -> None:
     if not path.exists():
+        if path.is_symlink():
+            raise MissingFileError(f"{path}: a broken or looping symbolic link")
         raise MissingFileError(f"{path}: no such file")
     if path.is_dir():
         raise InputFileError(f"{path}: is a directory, not a file")
@@ -118,7 +120,11 @@ def read_signal(path, *, column=None, fs=None, scale=None, time_column=None, uni
     check_exists(path)
     if unit is not None and unit not in UNITS:
         raise InputFileError(f"unit={unit!r} is not known; use one of {', '.join(UNITS)}")
+    before = _stamp(path)
     channel = _read(reader, path, column, fs, scale, time_column)
+    if _stamp(path) != before:
+        raise InputFileError(f"{path}: the file changed while it was read (still being written?); read it again "
+                             "when it is complete")
     if unit == "g":
         from dataclasses import replace
 
@@ -128,6 +134,17 @@ def read_signal(path, *, column=None, fs=None, scale=None, time_column=None, uni
 
         return replace(channel, unit_str="m/s^2")
     return channel
+
+
+def _stamp(path: Path):
+    """What tells that a file changed: size and modification time (ns)."""
+    import os
+
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_size, st.st_mtime_ns
 
 
 def _read(reader, path, column, fs, scale, time_column) -> Channel:
