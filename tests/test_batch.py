@@ -565,3 +565,31 @@ def test_a_job_that_kills_its_worker_becomes_one_error_row(recordings, tmp_path,
     assert t.loc[poison, "status"] == _execute.CRASH
     assert (t.drop(index=poison)["status"] == "ok").all()
     assert len(pools) >= 2 and not r.warnings
+
+
+@pytest.mark.skipif(__import__("shutil").which("openssl") is None, reason="needs the openssl command for a certificate")
+def test_a_tls_scheduler_with_certificates_from_the_command_line(capsys, recordings, tmp_path):
+    from distributed import LocalCluster
+    from distributed.security import Security
+
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key), "-out", str(cert),
+                    "-days", "1", "-subj", "/CN=localhost", "-addext", "subjectAltName=DNS:localhost,IP:127.0.0.1"],
+                   check=True, capture_output=True)
+    files = {"tls_ca_file": str(cert), "tls_scheduler_cert": str(cert), "tls_scheduler_key": str(key),
+             "tls_worker_cert": str(cert), "tls_worker_key": str(key), "tls_client_cert": str(cert),
+             "tls_client_key": str(key)}
+    with LocalCluster(n_workers=1, threads_per_worker=1, protocol="tls", host="127.0.0.1", dashboard_address=None,
+                      security=Security(require_encryption=True, **files)) as c:
+        assert c.scheduler_address.startswith("tls://")
+        code, out, err = run_cli(capsys, "batch", recordings, "-o", tmp_path / "o.parquet", "--method", "ls",
+                                 "--scheduler", c.scheduler_address, "--tls-ca-file", cert, "--tls-cert", cert,
+                                 "--tls-key", key, "--json")
+        assert code == 0, err
+        assert json.loads(out)["rows"] == 10
+        plain = c.scheduler_address.replace("tls://", "tcp://")
+        code, out, err = run_cli(capsys, "batch", recordings, "-o", tmp_path / "p.parquet", "--scheduler", plain,
+                                 "--timeout", "2")
+        assert code == 2 and err.count("\n") == 1 and "did not answer" in err
+    local = batch(recordings, tmp_path / "local.parquet", workers=1, method="ls").table
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "o.parquet"), local)
