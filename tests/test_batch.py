@@ -86,11 +86,11 @@ def test_multichannel_files_mixed_units_and_a_corrupt_file(tmp_path):
     write_csv(folder / "good.csv", 5.0, seed=1)
     r = batch(folder, tmp_path / "out.csv", workers=1, f0=5.0, method="ls")
     t = r.table.set_index(["file", "channel"])
-    assert len(r.table) == 5 and r.errors == 1
+    assert len(r.table) == 5 and r.errors == 2
     broken = t.loc[(str(folder / "broken.npz"), "")]
     assert "broken.npz" in broken["status"] and "\n" not in broken["status"] and np.isnan(broken["thd"])
     flat = t.loc[(str(folder / "table.tdms"), "g/flat")]
-    assert flat["status"] == "ok" and flat["A1"] == 0.0 and np.isnan(flat["thd"])  # THD of nothing is undefined
+    assert "constant" in flat["status"] and np.isnan(flat["thd"])
     assert t.loc[(str(folder / "table.tdms"), "g/x"), "unit"] == "m/s^2"
     assert t.loc[(str(folder / "table.tdms"), "g/y"), "unit"] == "g"  # units are reported per row, not mixed
     assert t.loc[(str(folder / "good.csv"), "accel"), "status"] == "ok"

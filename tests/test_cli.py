@@ -166,7 +166,7 @@ def _directory(d, name):
 
 
 def _ramp(d):
-    return _bad(d, "a.csv", "t,a\n" + "".join(f"{k / 100},{k % 7}\n" for k in range(99)))
+    return _bad(d, "a.csv", "t,a\n" + "".join(f"{k / 100},{k % 7 + k / 1000}\n" for k in range(99)))
 
 
 def _pickled(d):
@@ -389,7 +389,7 @@ BAD_CASES.update({
     "auto on pure noise": (lambda d: ["estimate", _noise(d), "--fs", "1000", "--f0", "auto"],
                            "no fundamental found in the searched band"),
     "auto on a constant": (lambda d: ["estimate", _bad(d, "c.csv", "a\n" + "3\n" * 500), "--fs", "1000", "--f0", "auto"],
-                           "no fundamental found"),
+                           "constant"),
     "refine without f0": (lambda d: ["estimate", _ramp(d), "--f0", "auto", "--refine"], "--refine needs --f0 HZ"),
     "start beyond record": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--start", "5"], "beyond the record"),
     "end before start": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--start", "0.5", "--end", "0.2"], "empty"),

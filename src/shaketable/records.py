@@ -1,13 +1,57 @@
-"""Cutting a segment out of a record."""
+"""Records as they come from a file: cutting a segment, and refusing what cannot be analysed."""
 
 from __future__ import annotations
 
 import math
 
-from . import _validate
-from .errors import InvalidParameterError
+import numpy as np
 
-__all__ = ["segment"]
+from . import _validate
+from .errors import InvalidParameterError, InvalidSignalError
+
+__all__ = ["segment", "check_record", "clipping"]
+
+# A record counts as clipped when this fraction of its samples sits exactly at its maximum or
+# its minimum. A sine sampled by a 16-bit converter spends about 0.25 % of its samples within
+# one step of each peak, a 12-bit one about 1 %; an accelerometer or A/D converter at its
+# range flattens every peak, typically 5 % to 40 % of the samples.
+CLIP_FRACTION = 0.02
+MIN_CLIP_SAMPLES = 5
+
+
+def clipping(signal):
+    """``(samples, fraction, value)`` of the flattened extreme when ``signal`` looks clipped, else None."""
+    a = _validate.signal_array(signal)
+    if a.size < 2 * MIN_CLIP_SAMPLES:
+        return None
+    lo, hi = float(a.min()), float(a.max())
+    if lo == hi:
+        return None
+    worst = max(((int(np.count_nonzero(a == v)), v) for v in (hi, lo)), key=lambda c: c[0])
+    count, value = worst
+    if count >= MIN_CLIP_SAMPLES and count >= CLIP_FRACTION * a.size:
+        return count, count / a.size, value
+    return None
+
+
+def check_record(signal, *, allow_clipped: bool = False) -> None:
+    """Refuse a record with nothing to analyse (constant) or, unless allowed, a clipped one.
+
+    A clipped record's harmonics are mostly those of the clipping (sensor or converter at its
+    range), not the table's; ``allow_clipped=True`` analyses it anyway.
+    """
+    a = _validate.signal_array(signal)
+    if a.size and float(a.min()) == float(a.max()):
+        raise InvalidSignalError(f"the record is constant (every sample is {a[0]:g}): it holds no harmonics to estimate")
+    if not allow_clipped:
+        clipped = clipping(a)
+        if clipped is not None:
+            count, fraction, value = clipped
+            raise InvalidSignalError(
+                f"the record looks clipped: {count} samples ({100 * fraction:.1f} %) sit exactly at {value:g} "
+                f"(more than {100 * CLIP_FRACTION:g} %: a sensor or converter at its range adds harmonics of its own); "
+                "allow it explicitly (allow_clipped=True, --allow-clipped) to analyse it anyway"
+            )
 
 
 def segment(signal, fs, *, start=None, end=None):

@@ -149,7 +149,7 @@ def _check_seed(seed) -> int:
 
 
 def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, time_column, seed, offset, detrend,
-                 band) -> dict:
+                 band, allow_clipped) -> dict:
     from ..estimators import get_estimator
     from ..io import UNITS
 
@@ -174,7 +174,8 @@ def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, tim
         raise InvalidTypeError(f"channel={channel!r} must be a name or an index")
     params = {"f0": f0, "refine": bool(refine), "harmonics": _check_harmonics(harmonics), "method": str(method),
               "channel": channel, "fs": fs, "unit": unit, "scale": scale, "time_column": time_column,
-              "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band}
+              "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band,
+              "allow_clipped": bool(allow_clipped)}
     params["config"] = _jobs.config_hash(params)
     return params
 
@@ -224,7 +225,7 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
 
 
 def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
-          scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, workers=None,
+          scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, allow_clipped=False, workers=None,
           scheduler=None, timeout=10.0, security=None, progress=None,
           checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
     """Estimate the harmonics of every channel of every recording named by ``inputs``.
@@ -242,6 +243,9 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
         a rerun or another backend gives the same bits.
     channel, fs, unit, scale, time_column
         As :func:`shaketable.io.read_signal`; ``channel`` None analyses every channel.
+    allow_clipped : bool
+        Analyse channels that look clipped (:func:`shaketable.records.check_record`); constant
+        and clipped channels are error rows otherwise.
     workers : int, optional
         Local processes (default: the cores this process may use); 1 runs in this process.
     scheduler : str, optional
@@ -256,7 +260,7 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
     t0 = time.perf_counter()
     params = _file_params(f0=f0, refine=refine, harmonics=harmonics, method=method, channel=channel, fs=fs,
                           unit=unit, scale=scale, time_column=time_column, seed=seed, offset=offset,
-                          detrend=detrend, band=band)
+                          detrend=detrend, band=band, allow_clipped=allow_clipped)
     workers = _check_workers(workers)
     timeout = _validate.positive_float(timeout, "timeout", "s")
     store = ResultStore(output, _jobs.FILE_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.FILE_EXTRA,

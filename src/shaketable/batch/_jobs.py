@@ -95,16 +95,18 @@ def _analyse_channel(job: dict, params: dict, column) -> dict:
     from ..errors import ShaketableError
     from ..estimation import estimate
     from ..io import read_signal
+    from ..records import check_record
 
     name = str(column)
     try:
         ch = read_signal(job["path"], column=column, fs=params["fs"], unit=params["unit"], scale=params["scale"],
                          time_column=params["time_column"])
         name = ch.name
+        check_record(ch.values, allow_clipped=params["allow_clipped"])
         est = estimate(ch.values, ch.fs, f0=params["f0"], harmonics=params["harmonics"], method=params["method"],
                        seed=params["seed"], offset=params["offset"], refine=params["refine"],
                        detrend=params["detrend"], band=params["band"])
-    except (ShaketableError, ValueError, OverflowError, MemoryError) as exc:
+    except (ShaketableError, ValueError, OverflowError, MemoryError, OSError) as exc:
         return file_error_row(job, params, one_line(exc), channel=name)
     row = {"file": job["path"], "channel": name, "f0": float(est.f0), "fs": float(est.fs),
            "n_samples": int(est.n_samples), "thd": float(est.thd), "thd_r": float(est.thd_r), "status": "ok",

@@ -82,6 +82,8 @@ def _build_parser() -> argparse.ArgumentParser:
     bat.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] for files that give none")
     bat.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
     bat.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
+    bat.add_argument("--allow-clipped", action="store_true",
+                     help="analyse channels that look clipped (otherwise error rows, as constant channels are)")
     add_execution_arguments(bat)
     bat.set_defaults(handler=_cmd_batch)
 

@@ -21,16 +21,20 @@ def add_input_arguments(p) -> None:
     p.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
     p.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
     p.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
+    p.add_argument("--allow-clipped", action="store_true",
+                   help="analyse a record that looks clipped (more than 2 %% of its samples at its max or min)")
 
 
 def read_input(args):
     """The channel named by ``add_input_arguments``' options, and its chosen segment."""
     from ..io import read_signal
-    from ..records import segment
+    from ..records import check_record, segment
 
     channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column,
                           unit=args.unit)
-    return channel, segment(channel.values, channel.fs, start=args.start, end=args.end)
+    values = segment(channel.values, channel.fs, start=args.start, end=args.end)
+    check_record(values, allow_clipped=args.allow_clipped)
+    return channel, values
 
 
 class _UsageError(Exception):

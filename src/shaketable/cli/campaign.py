@@ -86,7 +86,7 @@ def _cmd_batch(args) -> int:
     result = batch(args.inputs, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics,
                    method=args.method, channel=args.column, fs=args.fs, unit=args.unit, scale=args.scale,
                    time_column=args.time_column, seed=args.seed, offset=args.offset, detrend=args.detrend,
-                   band=args.band, **_execution(args, "files"))
+                   band=args.band, allow_clipped=args.allow_clipped, **_execution(args, "files"))
     files = result.table["file"].nunique()
     if args.json:
         out = result.to_dict()
