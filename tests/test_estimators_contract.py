@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+
+from shaketable.errors import InvalidSignalError
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -140,11 +142,11 @@ def test_an_estimator_instance_can_be_passed(paper_record):
     np.testing.assert_allclose(est.amplitudes, shaketable.paper.TABLE2_AMPLITUDES, atol=1e-9)
 
 
-def test_ls_warns_when_rank_deficient():
+def test_a_record_far_shorter_than_a_period_is_refused():
     # 13 unknowns from 20 samples of a fundamental so slow that the columns coincide.
     a = np.ones(20)
-    est = estimate(a, 100.0, f0=0.001, harmonics=6, method="ls")
-    assert any("ill-conditioned" in w for w in est.warnings)
+    with pytest.raises(InvalidSignalError, match="only 0.0002 periods"):
+        estimate(a, 100.0, f0=0.001, harmonics=6, method="ls")
 
 
 def test_short_ill_conditioned_records_are_flagged():

@@ -216,6 +216,9 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     for value, cls in ((plant, PlantParameters), (controller, ControllerParameters), (nonlinearities, Nonlinearities)):
         if not isinstance(value, cls):
             raise InvalidParameterError(f"{value!r} is not a {cls.__name__}")
+    from .plant.simulation import check_amplitude
+
+    check_amplitude(command, plant)
     duration = _validate.positive_float(duration, "duration", "s")
     if duration * controller.rate > MAX_PERIODS:
         raise InvalidParameterError(

@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 
 from . import _validate
-from .errors import InvalidParameterError, InvalidTypeError
+from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 from .estimators import Problem, get_estimator
 from .harmonics import HarmonicEstimate, trend_column
 
@@ -18,6 +18,8 @@ __all__ = ["estimate", "make_problem"]
 MAX_HARMONICS = 10_000
 # Records shorter than this many periods of f0 get a warning.
 SHORT_RECORD_PERIODS = 1.0
+# Below this the columns of the regressor are nearly collinear: nothing can be separated.
+MIN_RECORD_PERIODS = 0.2
 # The frequency search draws its own random stream from the same seed.
 _F0_STREAM = 0x9E3779B97F4A7C15
 
@@ -81,6 +83,14 @@ def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True
     HarmonicEstimate
         Phases use the sine convention of eq. (5) with the time origin at the first sample.
     """
+    from ._blas import single_thread
+
+    with single_thread():
+        return _estimate(signal, fs, f0=f0, harmonics=harmonics, method=method, seed=seed, offset=offset,
+                         refine=refine, detrend=detrend, band=band)
+
+
+def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detrend, band) -> HarmonicEstimate:
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
@@ -107,6 +117,11 @@ def estimate(signal, fs, *, f0, harmonics=6, method="sa", seed=None, offset=True
                         seed=(seed_used + _F0_STREAM) % (1 << 64))
         f0 = found.f0
     problem = make_problem(a, fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
+    if problem.cycles < MIN_RECORD_PERIODS:
+        raise InvalidSignalError(
+            f"the record holds only {problem.cycles:.3g} periods of f0={f0:g} Hz ({a.size} samples at fs={fs:g} Hz); "
+            f"at least {MIN_RECORD_PERIODS:g} of a period is needed (check fs and f0)"
+        )
     fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
     est = _to_estimate(problem, estimator.name, fit, seed_used)
     notes = []

@@ -142,6 +142,16 @@ def _check_workers(workers) -> int:
     return _validate.integer(workers, "workers", minimum=1, maximum=1024)
 
 
+MAX_TIMEOUT = 3600.0
+
+
+def _check_timeout(timeout) -> float:
+    timeout = _validate.positive_float(timeout, "timeout", "s")
+    if timeout > MAX_TIMEOUT:
+        raise InvalidParameterError(f"timeout={timeout:g} s is out of range; 0 < timeout <= {MAX_TIMEOUT:g} s")
+    return timeout
+
+
 def _check_seed(seed) -> int:
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise InvalidParameterError(f"seed={seed!r} must be an integer >= 0 (batch results must be repeatable)")
@@ -262,7 +272,7 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
                           unit=unit, scale=scale, time_column=time_column, seed=seed, offset=offset,
                           detrend=detrend, band=band, allow_clipped=allow_clipped)
     workers = _check_workers(workers)
-    timeout = _validate.positive_float(timeout, "timeout", "s")
+    timeout = _check_timeout(timeout)
     store = ResultStore(output, _jobs.FILE_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.FILE_EXTRA,
                         _jobs.FILE_KEY, kind="batch")
     if scheduler is not None:
@@ -318,6 +328,21 @@ def grid(spec, name: str, unit: str) -> list[float]:
     return values
 
 
+def _check_envelope(f0s, amps) -> None:
+    """Values no table could run are bad input; points merely outside this table's range are error rows."""
+    from ..plant import ControllerParameters, PlantParameters
+    from ..plant.simulation import MAX_OVERDRIVE
+
+    nyquist = ControllerParameters().rate / 2
+    limit = MAX_OVERDRIVE * PlantParameters().max_acceleration
+    if max(f0s) >= nyquist:
+        raise InvalidParameterError(f"f0={max(f0s):g} Hz is out of range; the simulated controller samples at "
+                                    f"{2 * nyquist:g} Hz, so f0 must stay below {nyquist:g} Hz")
+    if max(amps) > limit:
+        raise InvalidParameterError(f"amplitude={max(amps):g} m/s^2 is out of range; at most {limit:g} m/s^2 "
+                                    f"({MAX_OVERDRIVE:g} times the table's maximum acceleration)")
+
+
 def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, settle=1.0, window=1.0,
             periods=3, workers=None, scheduler=None, timeout=10.0, security=None, progress=None,
             checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
@@ -337,6 +362,7 @@ def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, 
 
     t0 = time.perf_counter()
     f0s, amps = grid(f0, "f0", "Hz"), grid(amplitude, "amplitude", "m/s^2")
+    _check_envelope(f0s, amps)
     if len(f0s) * len(amps) > MAX_GRID:
         raise InvalidParameterError(f"the grid has {len(f0s) * len(amps)} points; at most {MAX_GRID} are allowed")
     if nonlinearities is None:
@@ -351,7 +377,7 @@ def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, 
               "periods": _validate.integer(periods, "periods", minimum=1, maximum=10_000)}
     params["config"] = _jobs.config_hash(params)
     workers = _check_workers(workers)
-    timeout = _validate.positive_float(timeout, "timeout", "s")
+    timeout = _check_timeout(timeout)
     store = ResultStore(output, _jobs.MAP_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.MAP_EXTRA,
                         _jobs.MAP_KEY, kind="map")
     if scheduler is not None:

@@ -226,13 +226,15 @@ def _build_parser() -> argparse.ArgumentParser:
         description="Reproduce the paper's Table 2 (simulation), Table 3 (THD of the experiment) or "
                     "Figures 6-8 and 11-13 (tracking over time).",
     )
-    rep.add_argument("table", choices=("table2", "table3", "figures", "experiment", "cancellation"),
+    rep.add_argument("table", choices=("table2", "table3", "figures", "experiment", "cancellation", "crb"),
                      help="which table, the figures, or the experiment of section 6 in simulation")
     rep.add_argument("--plant", metavar="FILE",
                      help="experiment, cancellation: plant file (default: the shipped Table 3 calibration)")
     rep.add_argument("--out", default="build/figures", metavar="DIR", help="figures: output folder (default build/figures)")
     rep.add_argument("--method", default="sa", metavar="NAME", help="estimator for table2 (default sa)")
     rep.add_argument("--seed", type=int, default=0, metavar="S", help="seed for table2 (default 0)")
+    rep.add_argument("--trials", type=int, metavar="N", help="crb: noisy records per SNR (default 1000)")
+    rep.add_argument("--quiet", action="store_true", help="crb: no progress bar")
     rep.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     rep.set_defaults(handler=_cmd_reproduce)
     return parser

@@ -190,11 +190,55 @@ def _cancellation_table(result) -> str:
     return "\n".join(lines)
 
 
+def _crb_text(study) -> str:
+    from ..accuracy import TARGET
+
+    lines = [f"Accuracy against the Cramer-Rao bound: the paper's section-5 signal (1 s at 1 kHz), {study.trials} "
+             f"noisy records per SNR (seed {study.seed})",
+             "ratio = standard deviation of the error / CRB standard deviation, worst over the six harmonics",
+             "",
+             f"{'f0':<22} {'SNR':>6}  {'method':<12} {'amplitude':>9} {'phase':>7}  target"]
+    for case, by_snr in study.ratios.items():
+        label = f"known ({study.f0[case]:g} Hz)" if case == "known" else f"found ({study.f0[case]:g} Hz)"
+        for snr in study.snrs:
+            for m in by_snr[snr]:
+                amp, ph = study.worst(case, snr, m)
+                target = f"<= {TARGET:g} {'ok' if max(amp, ph) <= TARGET else 'MISSED'}" if m in ("sa", "ls") else ""
+                lines.append(f"{label:<22} {snr:>4g} dB  {m:<12} {amp:>9.3f} {ph:>7.3f}  {target}")
+    lines.append("")
+    lines.append("all sa and ls ratios within the target" if study.holds() else "some sa or ls ratio MISSES the target")
+    return "\n".join(lines)
+
+
+def _reproduce_crb(args) -> int:
+    from ..accuracy import crb_study
+    from ..progress import JobProgress
+
+    trials = 1000 if args.trials is None else args.trials
+    bar = JobProgress(unit="estimates", quiet=args.quiet)
+
+    def progress(done, total):
+        if bar.total != total:
+            bar.start(total)
+        bar.advance(done - bar.done)
+
+    study = crb_study(trials=trials, seed=args.seed, progress=progress)
+    if args.json:
+        _print_json(study.to_dict())
+    else:
+        print(_crb_text(study))
+    return 0
+
+
 def _cmd_reproduce(args) -> int:
     from .. import reproduce
 
     if args.plant is not None and args.table not in ("experiment", "cancellation"):
         raise _UsageError(f"shaketable reproduce: --plant applies to experiment and cancellation, not {args.table}")
+    if (args.trials is not None or args.quiet) and args.table != "crb":
+        raise _UsageError(f"shaketable reproduce: --trials and --quiet apply to crb, not {args.table}")
+    if args.table == "crb":
+        return _reproduce_crb(args)
     if args.table == "cancellation":
         result = reproduce.cancellation(args.out, seed=args.seed, nonlinearities=_plant_file(args.plant))
         if args.json:

@@ -50,6 +50,7 @@ def list_channels(path) -> list[dict]:
             f"{path}: unknown file type {path.suffix or '(none)'!r}; readable: {', '.join(sorted(READERS))}"
         )
     check_exists(path)
+    before = _stamp(path)
     out = []
     if suffix in (".csv", ".txt", ".tsv", ".dat"):
         names = csvfile.header(path)
@@ -73,17 +74,16 @@ def list_channels(path) -> list[dict]:
         table = tables[suffix](path)
         out = [{"name": k, "fs": fs, "samples": int(a.size), "unit": unit} for k, (a, fs, unit) in table.items()]
     elif suffix == ".wav":
-        from scipy.io import wavfile
+        from . import wav
 
-        try:
-            rate, data = wavfile.read(path)
-        except (ValueError, OSError, EOFError) as exc:
-            raise InputFileError(f"{path}: not a readable WAV file ({exc})") from None
-        width = 1 if data.ndim == 1 else data.shape[1]
-        out = [{"name": f"{path.stem}[{i}]", "fs": float(rate), "samples": int(data.shape[0]), "unit": "full scale"}
-               for i in range(width)]
+        rate, data = wav.load(path)
+        out = [{"name": f"{path.stem}[{i}]", "fs": rate, "samples": int(data.shape[0]), "unit": "full scale"}
+               for i in range(data.shape[1])]
     if not out:
         raise InputFileError(f"{path}: no numeric channel in the file")
+    if _stamp(path) != before:
+        raise InputFileError(f"{path}: the file changed while it was read (still being written?); list it again "
+                             "when it is complete")
     return out
 
 

@@ -15,7 +15,8 @@ import numpy as np
 
 from ..errors import InputFileError
 from ._channel import Channel
-from .containers import from_channels
+from ._messages import quote, reason
+from .containers import _numeric_1d, fs_from_increment, from_channels
 
 
 def uff_channels(path: Path) -> dict:
@@ -24,21 +25,20 @@ def uff_channels(path: Path) -> dict:
 
     try:
         sets = pyuff.UFF(str(path)).read_sets()
-    except Exception as exc:  # pyuff raises several types on malformed files
-        raise InputFileError(f"{path}: not a readable UFF file ({type(exc).__name__}: {exc})") from None
+    except Exception as exc:  # pyuff raises several types on malformed files (a narrow catch: one parse call)
+        raise InputFileError(f"{path}: not a readable UFF file ({type(exc).__name__}: {reason(exc)})") from None
     if isinstance(sets, dict):
         sets = [sets]
     channels = {}
     for i, s in enumerate(sets):
         if s.get("type") != 58:
             continue
-        data = np.asarray(s.get("data"))
-        if data.dtype.kind not in "fiu" or data.size < 2:
+        data = _numeric_1d(s.get("data"))
+        if data is None:
             continue
         name = str(s.get("id1") or f"dataset {i}").strip() or f"dataset {i}"
-        inc = s.get("abscissa_inc")
-        fs = 1.0 / float(inc) if inc else None
-        channels[name] = (data.astype(np.float64), fs, str(s.get("ordinate_axis_units_lab", "") or "").strip())
+        fs = fs_from_increment(s.get("abscissa_inc"), path, f"dataset {quote(name)} abscissa_inc")
+        channels[name] = (data, fs, str(s.get("ordinate_axis_units_lab", "") or "").strip())
     return channels
 
 
@@ -59,7 +59,8 @@ def _parse_lvm(path: Path) -> dict:
     decimal = "."
     for line in lines:
         if line.startswith("Decimal_Separator"):
-            decimal = line.split("\t")[1].strip() or "."
+            fields = line.split("\t")
+            decimal = (fields[1].strip() if len(fields) > 1 else "") or "."
             break
     ends = [i for i, ln in enumerate(lines) if ln.startswith("***End_of_Header***")]
     if len(ends) < 2:
@@ -84,12 +85,13 @@ def _parse_lvm(path: Path) -> dict:
             try:
                 values.append(float(cell.replace(decimal, ".") if decimal != "." else cell))
             except ValueError:
-                raise InputFileError(f"{path}: channel '{name}' is not numeric ({cell!r})") from None
+                raise InputFileError(f"{path}: channel {quote(name)} is not numeric ({cell!r})") from None
         delta = deltas[col - 1].strip() if col - 1 < len(deltas) else ""
         try:
-            fs = 1.0 / float(delta.replace(decimal, ".")) if delta else None
-        except (ValueError, ZeroDivisionError):
-            fs = None
+            increment = float(delta.replace(decimal, ".")) if delta else None
+        except ValueError:
+            increment = None  # an unreadable Delta_X: the caller gives fs
+        fs = fs_from_increment(increment, path, f"channel {quote(name)} Delta_X")
         if len(values) >= 2:
             channels[name] = (np.array(values), fs, "")
     return channels
@@ -110,12 +112,15 @@ def lvm_channels(path: Path) -> dict:
         if block.ndim != 2 or len(set(counts)) > 1 or not names or np.isnan(block).any():
             raise ValueError("layout lvm-read does not handle")
         offset = block.shape[1] - len(names)
-        return {name: (block[:, offset + i], 1.0 / deltas[i] if i < len(deltas) and deltas[i] else None, "")
-                for i, name in enumerate(names)}
+        # lvm-read gives an empty Delta_X field as NaN: no sampling given, as in the parser below
+        table = {name: (block[:, offset + i], deltas[i] if i < len(deltas) and not np.isnan(deltas[i]) else None, "")
+                 for i, name in enumerate(names)}
     except InputFileError:
         raise
     except Exception:  # lvm-read fails on some valid files: read them anyway
         return _parse_lvm(path)
+    return {name: (data, fs_from_increment(delta, path, f"channel {quote(name)} Delta_X"), unit)
+            for name, (data, delta, unit) in table.items()}
 
 
 def read_lvm(path, *, column=None, fs=None) -> Channel:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import tokenize
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +11,36 @@ import numpy as np
 from .. import _validate
 from ..errors import InputFileError
 from ._channel import Channel
+from ._messages import reason
+
+# numpy's header parser raises tokenize.TokenError (not ValueError) on some unterminated
+# Python-2 style headers.
+NPY_ERRORS = (ValueError, OSError, EOFError, tokenize.TokenError)
+
+
+def check_declared_size(fp, available: int, where: str) -> None:
+    """Refuse an array whose header declares more data than ``available`` bytes (the file's size).
+
+    ``fp`` is at the start of the ``.npy`` data; numpy would otherwise allocate the declared
+    size (terabytes for a corrupt shape) before finding the data missing. Headers numpy cannot
+    parse are left for ``numpy.load`` to report.
+    """
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(fp)
+        if version == (1, 0):
+            shape, _, dtype = fmt.read_array_header_1_0(fp)
+        elif version in ((2, 0), (3, 0)):  # 3.0 differs from 2.0 only in the header's text encoding
+            shape, _, dtype = fmt.read_array_header_2_0(fp)
+        else:
+            return
+    except NPY_ERRORS:
+        return
+    nbytes = math.prod(shape) * dtype.itemsize
+    data = available - fp.tell()
+    if any(n < 0 for n in shape) or nbytes > data:
+        raise InputFileError(f"{where}: the header declares an array of shape {shape} and type {dtype} "
+                             f"({nbytes} bytes) but {max(data, 0)} bytes follow it")
 
 
 def read_npy(path, *, column=None, fs=None) -> Channel:
@@ -17,12 +49,19 @@ def read_npy(path, *, column=None, fs=None) -> Channel:
 
     path = Path(path)
     check_exists(path)
-    if path.stat().st_size == 0:
+    size = path.stat().st_size
+    if size == 0:
         raise InputFileError(f"{path}: file is empty")
     try:
+        with open(path, "rb") as f:
+            check_declared_size(f, size, str(path))
         array = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
-        raise InputFileError(f"{path}: not a readable .npy array ({exc})") from None
+    except InputFileError:
+        raise
+    except NPY_ERRORS as exc:
+        raise InputFileError(f"{path}: not a readable .npy array ({reason(exc)})") from None
+    if not isinstance(array, np.ndarray):
+        raise InputFileError(f"{path}: not a .npy array (a {type(array).__name__})")
     if array.dtype == bool or not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
         raise InputFileError(f"{path}: array has dtype {array.dtype}; it must hold real numbers")
     name = path.stem

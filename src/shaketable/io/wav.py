@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +11,43 @@ import numpy as np
 from .. import _validate
 from ..errors import InputFileError
 from ._channel import Channel
+from ._messages import reason
+
+# What scipy.io.wavfile raises on a malformed file besides ValueError: struct.error on a
+# truncated chunk, ZeroDivisionError for 0 channels or a 0-byte sample container, TypeError
+# for a float container that is not 4 or 8 bytes, UnboundLocalError (a NameError) when the
+# file ends before any data chunk.
+_WAV_ERRORS = (ValueError, EOFError, struct.error, ZeroDivisionError, TypeError, UnboundLocalError)
+
+
+def load(path: Path) -> tuple[float, np.ndarray]:
+    """(sample rate, samples as a 2-D array, one column per channel) of a WAV file, checked."""
+    from scipy.io import wavfile
+
+    from . import check_exists
+
+    check_exists(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputFileError(f"{path}: cannot be read ({exc.strerror})") from None
+    try:
+        # From memory: a data chunk declaring more bytes than the file holds gives the bytes
+        # there are, instead of a buffer of the declared size (up to 2**64 in RF64 files).
+        rate, data = wavfile.read(io.BytesIO(raw))
+    except UnboundLocalError:  # scipy's name for a file that ends without a fmt and a data chunk
+        raise InputFileError(f"{path}: not a readable WAV file (it ends before a fmt and a data chunk)") from None
+    except _WAV_ERRORS as exc:
+        raise InputFileError(f"{path}: not a readable WAV file ({reason(exc)})") from None
+    if not rate > 0:
+        raise InputFileError(f"{path}: not a readable WAV file (sample rate {rate} Hz)")
+    if data.dtype.kind not in "iuf":
+        raise InputFileError(f"{path}: WAV samples of type {data.dtype} are not numbers")
+    if data.ndim == 1:
+        data = data[:, None]
+    if data.shape[0] == 0 or data.shape[1] == 0:
+        raise InputFileError(f"{path}: the WAV file holds no samples")
+    return float(rate), data
 
 
 def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
@@ -17,18 +56,11 @@ def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
     A WAV file holds no physical unit: ``scale=8`` with accelerations means digital full
     scale is 8 m/s^2. Float WAV files are taken as already in [-1, 1].
     """
-    from scipy.io import wavfile
-
     path = Path(path)
     if scale is None:
         raise InputFileError(f"{path}: a WAV file carries no physical unit; give its full scale (scale, --scale)")
     scale = _validate.positive_float(scale, "scale")
-    try:
-        rate, data = wavfile.read(path)
-    except (ValueError, OSError, EOFError) as exc:
-        raise InputFileError(f"{path}: not a readable WAV file ({exc})") from None
-    if data.ndim == 1:
-        data = data[:, None]
+    rate, data = load(path)
     index = 0 if column is None else column
     if isinstance(index, str) and index.startswith(f"{path.stem}[") and index.endswith("]"):
         index = index[len(path.stem) + 1 : -1]  # the name `shaketable channels` lists
@@ -47,5 +79,11 @@ def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
     else:
         values = x.astype(np.float64)
     if fs is not None and not np.isclose(_validate.positive_float(fs, "fs", "Hz"), rate):
-        raise InputFileError(f"{path}: fs {fs:g} Hz disagrees with the file's {rate} Hz")
-    return Channel(values=values * scale, fs=float(rate), name=f"{path.stem}[{index}]", source=str(path))
+        raise InputFileError(f"{path}: fs {fs:g} Hz disagrees with the file's {rate:g} Hz")
+    with np.errstate(over="ignore"):
+        values = values * scale
+    if not np.isfinite(values).all():
+        k = int(np.flatnonzero(~np.isfinite(values))[0])
+        raise InputFileError(f"{path}: channel {index} holds {x[k]} at sample {k} (times the full scale "
+                             f"{scale:g}); all samples must be finite")
+    return Channel(values=values, fs=rate, name=f"{path.stem}[{index}]", source=str(path))

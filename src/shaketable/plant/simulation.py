@@ -104,6 +104,20 @@ def _command_samples(command, n: int, rate: float) -> np.ndarray:
     return values
 
 
+# A command beyond this multiple of the table's maximum acceleration (Table 1) is a typo, not a test:
+# the simulation would only show the valve saturated.
+MAX_OVERDRIVE = 10.0
+
+
+def check_amplitude(command, plant) -> None:
+    limit = MAX_OVERDRIVE * plant.max_acceleration
+    if command.amplitude > limit:
+        raise InvalidParameterError(
+            f"amplitude={command.amplitude:g} m/s^2 is out of range; at most {limit:g} m/s^2 "
+            f"({MAX_OVERDRIVE:g} times the table's maximum acceleration, Table 1)"
+        )
+
+
 def simulate(command, duration, *, plant=None, controller=None, nonlinearities=None, fs=None, seed=None,
              closed_loop=True, allow_out_of_range=False, substeps=SUBSTEPS) -> SimulationResult:
     """Simulate the table for ``duration`` seconds.
@@ -156,6 +170,7 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
             f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency ({rate / 2:g} Hz)"
         )
     if isinstance(command, Sine) and closed_loop:
+        check_amplitude(command, plant)
         if command.frequency > plant.max_frequency and not allow_out_of_range:
             raise InvalidParameterError(
                 f"frequency={command.frequency:g} Hz is above the table's range (0..{plant.max_frequency:g} Hz, Table 1); "

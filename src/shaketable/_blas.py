@@ -1,0 +1,26 @@
+"""Dense linear algebra on one thread.
+
+shaketable's least-squares problems are small (a few thousand rows, a few dozen columns).
+A multithreaded BLAS gains nothing on them and, when the cores are busy (a batch pool, a
+test run, another program), its spinning threads make a 0.3 ms ``lstsq`` take 25 ms. The
+limit applies only inside shaketable's calls and is restored on the way out.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+_controller = None
+
+
+def single_thread():
+    """A context in which numpy's BLAS/LAPACK run on one thread (no-op if that cannot be set)."""
+    global _controller
+    try:
+        if _controller is None:
+            from threadpoolctl import ThreadpoolController
+
+            _controller = ThreadpoolController()
+        return _controller.limit(limits=1, user_api="blas")
+    except Exception:  # noqa: BLE001 - an unknown BLAS build: run as it is
+        return contextlib.nullcontext()

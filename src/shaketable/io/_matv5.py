@@ -1,0 +1,178 @@
+"""A pre-check of MATLAB v5/v7 files, run before ``scipy.io.loadmat`` is let at their data.
+
+scipy's Cython reader (``VarReader5.read_numeric`` and ``read_char``) looks the data type
+of a data element up in a C array without checking it: a type it has no dtype for (0, 8,
+10, 11, 14, 15, 19 and up) crashes the interpreter (a NULL or out-of-bounds pointer).
+:func:`variables_to_read` walks the top-level variables the way scipy 1.10-1.17 reads them
+and gives the names of those to load: the numeric and char variables (the only ones a
+signal or ``fs`` can come from), after checking the types of their data elements. Cells,
+structs, objects, sparse and opaque variables are left unread (``loadmat`` skips a
+variable not asked for after reading its header, which scipy checks itself).
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+from ..errors import InputFileError
+from ._messages import quote
+
+MI_INT8, MI_INT32, MI_UINT32, MI_MATRIX, MI_COMPRESSED, MI_UTF8 = 1, 5, 6, 14, 15, 16
+MX_CHAR, MX_OPAQUE = 4, 17
+NUMERIC_CLASSES = frozenset(range(6, 16))  # mxDOUBLE_CLASS .. mxUINT64_CLASS
+# The data types scipy's reader has a dtype for (scipy.io.matlab._mio5_params.mdtypes_template).
+KNOWN_TYPES = frozenset({1, 2, 3, 4, 5, 6, 7, 9, 12, 13, 16, 17, 18})
+BLOCK = 131072  # scipy's ZlibInputStream block: decompress the same pieces it does
+MAX_DIMS_BYTES = 128  # VarHeader5.dims_ptr: 32 int32
+
+
+class _Stop(Exception):
+    """scipy cannot go past this point either (it raises a Python exception there)."""
+
+
+class _FileBytes:
+    def __init__(self, data: bytes, start: int = 0):
+        self.data, self.start = data, start
+
+    def get(self, pos: int, n: int) -> bytes:
+        return self.data[self.start + pos : self.start + pos + n]
+
+
+class _Inflated:
+    """The decompressed bytes of an miCOMPRESSED element, decompressed as far as they are asked for."""
+
+    def __init__(self, compressed: bytes):
+        self.compressed, self.fed, self.out = compressed, 0, bytearray()
+        self.z = zlib.decompressobj()
+        self.done = False
+
+    def get(self, pos: int, n: int) -> bytes:
+        while len(self.out) < pos + n and not self.done:
+            block = self.compressed[self.fed : self.fed + BLOCK]
+            self.fed += len(block)
+            try:
+                self.out += self.z.decompress(block) if block else self.z.flush()
+            except zlib.error:
+                self.done = True
+            if not block:
+                self.done = True
+        return bytes(self.out[pos : pos + n])
+
+
+class _Reader:
+    """Reads elements as scipy's VarReader5 does (tags, small data elements, 8-byte padding)."""
+
+    def __init__(self, source, pos: int, big_endian: bool):
+        self.source, self.pos = source, pos
+        self.order = ">" if big_endian else "<"
+
+    def take(self, n: int) -> bytes:
+        data = self.source.get(self.pos, n)
+        if len(data) < n:
+            raise _Stop
+        self.pos += n
+        return data
+
+    def full_tag(self) -> tuple[int, int]:
+        return struct.unpack(self.order + "II", self.take(8))
+
+    def element(self, payload: bool = False, max_count: int | None = None):
+        """(type, byte count, the bytes if ``payload``) of the next data element, skipping its data."""
+        raw = self.take(8)
+        mdtype, count = struct.unpack(self.order + "II", raw)
+        if mdtype >> 16:  # small data element: type and size in the first 4 bytes, data in the last 4
+            count, mdtype = mdtype >> 16, mdtype & 0xFFFF
+            if count > 4:
+                raise _Stop
+            return mdtype, count, raw[4 : 4 + count]
+        if max_count is not None and count > max_count:
+            raise _Stop
+        data = None
+        if payload:
+            data = self.take(count)
+            self.pos += -count % 8
+        else:
+            self.pos += count + (-count % 8)
+        return mdtype, count, data
+
+    def int32s(self) -> list[int]:
+        # scipy reads the dimensions into a 128-byte buffer, refusing a longer element.
+        mdtype, count, data = self.element(payload=True, max_count=MAX_DIMS_BYTES)
+        if mdtype not in (MI_INT32, MI_UINT32):
+            raise _Stop
+        values = list(struct.unpack(f"{self.order}{count // 4}i", data[: count // 4 * 4]))
+        if mdtype == MI_UINT32 and any(v < 0 for v in values):
+            raise _Stop
+        return values
+
+    def int8_string(self) -> bytes:
+        mdtype, count, data = self.element(payload=True)
+        if mdtype == MI_UTF8 and any(b > 127 for b in data):
+            raise _Stop
+        if mdtype not in (MI_INT8, MI_UTF8):
+            raise _Stop
+        return data
+
+    def header(self):
+        """(class, is complex, name) of a matrix, the reader left at its first data element."""
+        self.take(8)  # the array-flags tag, which scipy does not look at
+        flags, _ = struct.unpack(self.order + "II", self.take(8))
+        mclass, is_complex = flags & 0xFF, bool(flags >> 11 & 1)
+        if mclass != MX_OPAQUE:
+            if len(self.int32s()) > 32:
+                raise _Stop
+        return mclass, is_complex, self.int8_string()
+
+
+def variables_to_read(raw: bytes, path) -> list[str]:
+    """Names of the numeric and char variables of a v5 MAT file whose data scipy can read safely.
+
+    Raises InputFileError for a numeric or char variable whose data element has a type no
+    MAT-file numeric type (the file is corrupt, and scipy would crash on it).
+    """
+    big_endian = raw[126:128] != b"IM"
+    names: list[str] = []
+    seen: set[str] = set()
+    pos = 128
+    while pos < len(raw):
+        try:
+            mdtype, count = _Reader(_FileBytes(raw), pos, big_endian).full_tag()
+            if count == 0:
+                break
+            if mdtype == MI_COMPRESSED:
+                reader = _Reader(_Inflated(raw[pos + 8 : pos + 8 + count]), 0, big_endian)
+                mdtype, _ = reader.full_tag()
+            else:
+                reader = _Reader(_FileBytes(raw), pos + 8, big_endian)
+            if mdtype != MI_MATRIX:
+                break
+            mclass, is_complex, name = reader.header()
+        except _Stop:
+            break  # scipy raises on this variable's header: nothing after it is read
+        key = name.decode("latin1") or "__function_workspace__"
+        if mclass == MX_OPAQUE:  # older scipy versions name every opaque variable 'None'
+            seen.add("None")
+        if key not in seen:  # loadmat(variable_names=...) reads the first variable of a name only
+            seen.add(key)
+            if mclass in NUMERIC_CLASSES or mclass == MX_CHAR:
+                if _data_types_known(reader, mclass, is_complex, key, path):
+                    names.append(key)
+        pos += 8 + count
+    return names
+
+
+def _data_types_known(reader: _Reader, mclass: int, is_complex: bool, name: str, path) -> bool:
+    """Check the data element(s) of a numeric (real, and imaginary part) or char matrix."""
+    for _ in range(2 if is_complex and mclass != MX_CHAR else 1):
+        try:
+            mdtype, count, _ = reader.element()
+        except _Stop:
+            return True  # scipy finds the data missing and raises
+        if mclass == MX_CHAR and count == 0:
+            return False  # a blank char matrix (its declared size could be anything): not a signal
+        if mdtype not in KNOWN_TYPES:
+            what = f"variable {quote(name)}" if name != "__function_workspace__" else "an unnamed variable"
+            raise InputFileError(f"{path}: {what} has a data element of type {mdtype}, "
+                                 "which is no MAT-file data type (corrupt file)")
+    return True
