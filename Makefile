@@ -28,10 +28,10 @@ demo: install
 test: install
 	$(PY) -m pytest -q
 
-# Every benchmark runs; the target fails at the end if any missed its targets.
+# Every benchmark runs, each in its own process; one table at the end (docs/benchmarks.md),
+# benchmarks/results.json and results.png; the target fails if any missed its targets.
 bench: install
-	@status=0; for b in bench_sa bench_f0 bench_tracking bench_plant bench_io bench_batch; do \
-		echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py || status=1; done; exit $$status
+	$(PY) benchmarks/run_all.py
 
 clean:
 	rm -rf $(VENV) build .pytest_cache .hypothesis

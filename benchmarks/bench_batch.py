@@ -48,8 +48,6 @@ def machine_scaling() -> float:
 
 
 def main() -> int:
-    import pandas as pd
-
     from shaketable.batch import batch
 
     report = Reporter("batch")
@@ -91,10 +89,10 @@ def main() -> int:
         same = r.table.equals(tables[2])
         print(f"Dask LocalCluster (2 workers): {t_dask:.2f} s = {N_FILES / t_dask:.1f} files/s; table identical to the "
               f"local one row for row: {same}; 1-worker and 2-worker tables identical: {same_local}")
-        report.add("batch on Dask LocalCluster: same table as local", ours=float(same and same_local), anchor=1.0,
-                   anchor_name="local pool table", unit="identical", ratio=N_FILES / t_dask / (N_FILES / times[2]),
-                   target="identical", holds=same and same_local)
-        del pd
+        report.add("batch on Dask LocalCluster: same table as local, row for row", ours=N_FILES / t_dask,
+                   anchor=N_FILES / times[2], anchor_name="local pool, 2 workers", unit="files/s",
+                   target="identical table", holds=same and same_local,
+                   note=f"identical to the local table: {same}; 1- and 2-worker tables identical: {same_local}")
     return report.finish()
 
 

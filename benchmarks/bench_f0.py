@@ -6,6 +6,7 @@ On the paper's six-harmonic signal (1 s at 1 kHz, f0 = 5.07 Hz, nominal 5 Hz):
   the standard deviation of the f0 error over its Cramer-Rao bound (target <= 1.2) and the
   largest error in bound standard deviations (target <= 5: no wrong peak picked);
 * time of `estimate(f0="auto")` over a known-f0 `estimate(method="ls")` (target <= 20x);
+* the relative f0 error of `f0="auto"` on the noiseless signal (target <= 1e-9);
 * beside it, `scipy.optimize.dual_annealing` over f0 (seeded, +-10 % of nominal) with the
   same inner least squares (`shaketable.frequency.projected_residual`): its error and time.
 
@@ -22,6 +23,7 @@ import numpy as np
 from scipy.optimize import dual_annealing
 
 import shaketable
+from _report import Reporter
 from _timing import median_time
 from shaketable import paper
 from shaketable.frequency import projected_residual
@@ -48,7 +50,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     t, clean = paper_signal(f0=F0)
-    missed = []
+    report = Reporter("f0")
     print(f"benchmark: paper signal, {t.size} samples at {FS:g} Hz, f0 = {F0} Hz, nominal {NOMINAL} Hz")
     for snr in (40.0, 20.0):
         sigma = noise_rms_for_snr(paper.TABLE2_AMPLITUDES, snr)
@@ -59,11 +61,14 @@ def main(argv=None) -> int:
                 _, a = paper_signal(f0=F0, snr_db=snr, seed=10_000 + k)
                 errors.append(shaketable.estimate(a, FS, method="ls", seed=k, **kw).f0 - F0)
             errors = np.array(errors)
-            print(f"{snr:.0f} dB {mode:6s} f0 error std / CRB std:    {errors.std() / bound:.3f}   (target <= 1.2; "
+            std, worst = errors.std(), np.abs(errors).max()
+            print(f"{snr:.0f} dB {mode:6s} f0 error std / CRB std:    {std / bound:.3f}   (target <= 1.2; "
                   f"CRB std {bound:.3g} Hz, {args.records} records)")
-            print(f"{snr:.0f} dB {mode:6s} worst |f0 error| / CRB std: {np.abs(errors).max() / bound:.2f}   (target <= 5)")
-            if errors.std() / bound > 1.2 or np.abs(errors).max() / bound > 5:
-                missed.append(f"{snr:.0f} dB {mode}")
+            print(f"{snr:.0f} dB {mode:6s} worst |f0 error| / CRB std: {worst / bound:.2f}   (target <= 5)")
+            for figure, ours, limit in (("f0 error std / CRB std", std, 1.2), ("worst |f0 error| / CRB std", worst, 5)):
+                report.add(f"{figure}, {snr:.0f} dB, {mode}", ours=ours, anchor=bound, anchor_name="Cramer-Rao bound std",
+                           unit="Hz", ratio=ours / bound, target=f"<= {limit:g}", holds=ours / bound <= limit,
+                           note=f"{args.records} records")
 
     _, a = paper_signal(f0=F0, snr_db=40.0, seed=1)
     shaketable.estimate(a, FS, f0="auto", seed=0)  # compile / load caches
@@ -92,12 +97,17 @@ def main(argv=None) -> int:
     print(f"dual_annealing over f0, median time: {t_da * 1e3:.1f} ms   (same inner least squares)")
     print(f"dual_annealing relative f0 error:    {statistics.median(da_errs):.1e}")
     print(f"auto speed-up over dual_annealing:   {t_da / t_auto:.0f}x")
-    if t_auto / t_ls > 20:
-        missed.append("auto time")
-    if abs(est.f0 - F0) / F0 > 1e-9:
-        missed.append("noiseless f0")
-    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
-    return 1 if missed else 0
+    report.add("f0='auto' estimate time / known-f0 ls time", ours=t_auto * 1e3, anchor=t_ls * 1e3,
+               anchor_name="shaketable ls, known f0", unit="ms", ratio=t_auto / t_ls, target="<= 20x",
+               holds=t_auto / t_ls <= 20, note=f"refine=True: {t_refine * 1e3:.3f} ms ({t_refine / t_ls:.1f}x)")
+    f0_err = abs(est.f0 - F0) / F0
+    report.add("f0='auto' noiseless relative f0 error", ours=f0_err, anchor=statistics.median(da_errs),
+               anchor_name="scipy dual_annealing over f0", target="<= 1e-9", holds=f0_err <= 1e-9,
+               note="anchor: same inner least squares, median of 3 seeds")
+    report.add("f0='auto' speed-up over dual_annealing", ours=t_auto * 1e3, anchor=t_da * 1e3,
+               anchor_name="scipy dual_annealing over f0", unit="ms", ratio=t_da / t_auto,
+               note="informative, no target")
+    return report.finish()
 
 
 if __name__ == "__main__":

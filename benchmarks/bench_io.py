@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from _report import Reporter
+
 N, FS, F0 = 10_000_000, 10_000.0, 5.0
 
 CHILD = r"""
@@ -35,7 +37,7 @@ print(json.dumps({"read": t1 - t0, "estimate": t2 - t1, "peak_mb": resource.getr
 def main() -> int:
     t = np.arange(N) / FS
     a = 4.0 * np.sin(2 * np.pi * F0 * t) + 0.4 * np.sin(2 * np.pi * 3 * F0 * t + 0.5) + np.random.default_rng(0).normal(0, 0.02, N)
-    missed = []
+    report = Reporter("io")
     with tempfile.TemporaryDirectory() as tmp:
         import h5py
         from nptdms import ChannelObject, TdmsWriter
@@ -55,10 +57,12 @@ def main() -> int:
             total = r["read"] + r["estimate"]
             print(f"{path.suffix:6s} read {r['read']:.2f} s + estimate {r['estimate']:.2f} s = {total:.2f} s "
                   f"(target < 2 s), peak {r['peak_mb']:.0f} MB (target < 500 MB), A1 = {r['a1']:.6f}")
-            if total >= 2.0 or r["peak_mb"] >= 500:
-                missed.append(path.suffix)
-    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
-    return 1 if missed else 0
+            kind = {".h5": "HDF5", ".tdms": "TDMS"}[path.suffix]
+            report.add(f"{kind} 1e7 samples: read + estimate time", ours=total, unit="s", target="< 2 s",
+                       holds=total < 2.0, note=f"read {r['read']:.2f} s + estimate {r['estimate']:.2f} s")
+            report.add(f"{kind} 1e7 samples: peak memory", ours=r["peak_mb"], unit="MB", target="< 500 MB",
+                       holds=r["peak_mb"] < 500, note=f"fresh child process, A1 = {r['a1']:.6f}")
+    return report.finish()
 
 
 if __name__ == "__main__":

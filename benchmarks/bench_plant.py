@@ -16,6 +16,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from _report import Reporter
 from shaketable.plant import ControllerParameters, PlantParameters, Sine, simulate
 from shaketable.plant.calibration import table3_model
 
@@ -70,12 +71,13 @@ def main() -> int:
     scale = np.abs(reference).max()
     err_ours = np.abs(ours.acceleration_true - reference).max() / scale
     command = cmd(np.arange(int(DURATION * controller.rate)) / controller.rate)
-    missed = []
+    report = Reporter("plant")
     print(f"benchmark: calibrated nonlinear model, closed loop at 1 kHz, {DURATION:g} s simulated")
     print(f"ours (RK4, 12 steps per period):  {t_ours * 1e3:.1f} ms = {DURATION / t_ours:.0f}x real time  (target >= 100x), "
           f"error {err_ours:.1e} of the peak")
-    if DURATION / t_ours < 100:
-        missed.append("real time")
+    report.add("simulator real-time factor", ours=t_ours * 1e3, anchor=DURATION * 1e3,
+               anchor_name=f"real time ({DURATION:g} s simulated)", unit="ms", ratio=DURATION / t_ours,
+               target=">= 100x", holds=DURATION / t_ours >= 100, note=f"RK4, error {err_ours:.1e} of the peak")
     for rtol in (1e-4, 1e-6):
         t0 = time.perf_counter()
         anchor = lsoda_run(command, plant, nl, controller, rtol)
@@ -83,10 +85,12 @@ def main() -> int:
         err = np.abs(anchor - reference).max() / scale
         print(f"solve_ivp LSODA rtol {rtol:.0e}:      {t_anchor * 1e3:.0f} ms, error {err:.1e} of the peak; "
               f"ours is {t_anchor / t_ours:.0f}x faster  (target >= 3x)")
-        if rtol == 1e-6 and t_anchor / t_ours < 3:
-            missed.append("speed-up over LSODA")
-    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
-    return 1 if missed else 0
+        checked = rtol == 1e-6  # the checked one: at least as accurate as ours; rtol 1e-4 is shown beside it
+        report.add(f"simulator speed-up over LSODA rtol {rtol:.0e}", ours=t_ours * 1e3, anchor=t_anchor * 1e3,
+                   anchor_name=f"scipy solve_ivp/LSODA rtol {rtol:.0e}", unit="ms", ratio=t_anchor / t_ours,
+                   target=">= 3x" if checked else "", holds=t_anchor / t_ours >= 3 if checked else None,
+                   note=f"error: ours {err_ours:.1e}, LSODA {err:.1e} of the peak")
+    return report.finish()
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.optimize import dual_annealing
 
 import shaketable
+from _report import Reporter
 from _timing import median_time
 from shaketable import paper
 from shaketable.signals import paper_signal
@@ -72,10 +73,17 @@ def main(argv=None) -> int:
     print(f"dual_annealing max |x - ls|:         {statistics.median(da_errs):.2e}   (median of {args.da_repeat} seeds)")
     print(f"dual_annealing median time:          {t_da * 1e3:.1f} ms")
     print(f"sa speed-up over dual_annealing:     {t_da / t_sa:.0f}x   (target >= 1000x)")
-    missed = [name for name, ok in (("sa error", sa_err <= 1e-9), ("sa / lstsq time", t_sa / t_lstsq <= 5.0),
-                                    ("speed-up over dual_annealing", t_da / t_sa >= 1000.0)) if not ok]
-    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
-    return 1 if missed else 0
+    report = Reporter("sa")
+    report.add("SA weights: max |SA - LS|", ours=sa_err, anchor_name="numpy lstsq weights (the reference)",
+               target="<= 1e-9", holds=sa_err <= 1e-9, note=f"worst over seeds 0..99: {worst:.2e}")
+    report.add("SA estimate() time / lstsq time", ours=t_sa * 1e3, anchor=t_lstsq * 1e3,
+               anchor_name="numpy lstsq, prebuilt regressor", unit="ms", ratio=t_sa / t_lstsq, target="<= 5x",
+               holds=t_sa / t_lstsq <= 5.0, note="SA end to end against lstsq alone")
+    report.add("SA speed-up over dual_annealing", ours=t_sa * 1e3, anchor=t_da * 1e3,
+               anchor_name="scipy dual_annealing", unit="ms", ratio=t_da / t_sa, target=">= 1000x",
+               holds=t_da / t_sa >= 1000.0,
+               note=f"dual_annealing max |x - ls| {statistics.median(da_errs):.2e} (median of {args.da_repeat} seeds)")
+    return report.finish()
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import numpy as np
 import padasip
 
 import shaketable
+from _report import Reporter
 from shaketable import paper
 from shaketable.harmonics import amplitude_phase_to_weights, synthesize
 from shaketable.signals import noise_rms_for_snr, paper_signal
@@ -74,11 +75,15 @@ def soak(method, n=10_000_000, chunk=500_000, **options):
     return bool(np.isfinite(w).all()), float(total_vector_error(w, TRUTH)[0]), elapsed / n * 1e6, tr
 
 
+def seconds(value) -> str:
+    return "never" if value is None else f"{value:.3f} s"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip the 1e7-sample soak")
     args = parser.parse_args(argv)
-    missed = []
+    report = Reporter("tracking")
 
     t, clean = paper_signal(duration=2.0)
     h = shaketable.regressor(t, F0, 6)
@@ -89,8 +94,10 @@ def main(argv=None) -> int:
     print(f"sa tracker per sample:               {sa_us:.2f} us = {sa_us / (pad_time * 1e6):.3f}x padasip  (target <= 0.2x)")
     print(f"rls tracker per sample:              {rls_us:.2f} us = {rls_us / (pad_time * 1e6):.3f}x padasip  (target <= 0.2x)")
     print(f"share of a 1 kHz control period:     sa {sa_us / 1000:.2%}, rls {rls_us / 1000:.2%}")
-    if sa_us > 0.2 * pad_time * 1e6 or rls_us > 0.2 * pad_time * 1e6:
-        missed.append("cost per sample")
+    for name, us in (("sa", sa_us), ("rls", rls_us)):
+        report.add(f"{name} tracker cost per sample / padasip", ours=us, anchor=pad_time * 1e6,
+                   anchor_name="padasip FilterRLS", unit="us", ratio=us / (pad_time * 1e6), target="<= 0.2x",
+                   holds=us <= 0.2 * pad_time * 1e6, note=f"{us / 1000:.2%} of a 1 kHz control period")
 
     for label, snr, target in (("noiseless", None, 0.05), ("40 dB", 40.0, 0.15)):
         seeds = range(5) if snr else range(1)
@@ -106,13 +113,20 @@ def main(argv=None) -> int:
             results["padasip rls"].append(convergence_time(t, padasip_track(a, h)[0], TRUTH))
             results["padasip rls, best prior"].append(convergence_time(t, padasip_track(a, h, prior=1e6)[0], TRUTH))
             results["growing-window ls"].append(convergence_time(t, growing_ls(a[:400], h[:400]), TRUTH))
+        worst = {name: None if None in values else max(values) for name, values in results.items()}
         for name, values in results.items():
-            worst = None if any(v is None for v in values) else max(values)
             goal = f"(target <= {target} s)" if name in ("sa", "rls") else ""
-            shown = "never" if worst is None else f"{worst:.3f} s"
-            print(f"convergence {label:9s} {name:24s} {shown:>9}  worst of {len(values)} {goal}")
-            if name in ("sa", "rls") and (worst is None or worst > target):
-                missed.append(f"{name} convergence {label}")
+            print(f"convergence {label:9s} {name:24s} {seconds(worst[name]):>9}  worst of {len(values)} {goal}")
+        anchor = worst["padasip rls, best prior"]
+        others = "; ".join(f"{name} {seconds(worst[name])}" for name in
+                           ("padasip rls", "sa (coordinate moves)", "growing-window ls"))
+        for name in ("sa", "rls"):
+            ours = worst[name]
+            report.add(f"{name} tracker convergence (TVE < 1 %), {label}", ours=ours, anchor=anchor,
+                       anchor_name="padasip FilterRLS, prior 1e6", unit="s",
+                       ratio=None if ours is None or not anchor else ours / anchor, target=f"<= {target} s",
+                       holds=ours is not None and ours <= target,
+                       note=f"worst of {len(seeds)}; {others}")
 
     amps = np.array(paper.TABLE2_AMPLITUDES)
     stepped = amps.copy()
@@ -124,9 +138,9 @@ def main(argv=None) -> int:
         extra = {"seed": 0} if method == "sa" else {}
         delay = track(a, FS, f0=F0, method=method, offset=False, reference=ref, forgetting=0.98, **extra).convergence_after(1.0)
         print(f"step +50 % in A5 at 1 s, {method:3s}:       re-converged after "
-              f"{'never' if delay is None else f'{delay:.3f} s'}  (forgetting 0.98; target <= 0.2 s)")
-        if delay is None or delay > 0.2:
-            missed.append(f"{method} step")
+              f"{seconds(delay)}  (forgetting 0.98; target <= 0.2 s)")
+        report.add(f"{method} tracker re-convergence after a +50 % step in A5", ours=delay, unit="s",
+                   target="<= 0.2 s", holds=delay is not None and delay <= 0.2, note="forgetting 0.98")
 
     if not args.quick:
         for method, extra in (("rls", {}), ("sa", {"seed": 0})):
@@ -136,11 +150,11 @@ def main(argv=None) -> int:
                 eig = np.linalg.eigvalsh(tr.covariance)
                 note = f", covariance eigenvalues {eig.min():.2e}..{eig.max():.2e}"
             print(f"soak 1e7 samples, {method:3s}, forgetting 0.999: finite {finite}, final TVE {tve:.2e}{note}, {us:.2f} us/sample")
-            if not finite or tve > 0.01:
-                missed.append(f"{method} soak")
+            report.add(f"{method} tracker soak 1e7 samples: final TVE", ours=tve, target="<= 0.01",
+                       holds=finite and tve <= 0.01,
+                       note=f"forgetting 0.999, weights finite {finite}, {us:.2f} us/sample{note}")
 
-    print("targets: all met" if not missed else f"targets MISSED: {', '.join(missed)}")
-    return 1 if missed else 0
+    return report.finish()
 
 
 if __name__ == "__main__":
