@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test bench fuzz clean
+.PHONY: install demo test bench fuzz soak clean
 
 install: $(STAMP)
 
@@ -41,3 +41,7 @@ FUZZ_RUNS ?= 100000
 fuzz: install
 	$(PY) -m pip install --disable-pip-version-check -q 'atheris>=2.3'
 	$(PY) fuzz/run.py --runs $(FUZZ_RUNS)
+
+# Long runs (minutes): trackers over 1e7 samples, the canceller over 600 s, batch over 10,000 files.
+soak: install
+	$(PY) benchmarks/soak.py
