@@ -27,7 +27,7 @@ def test_non_finite_sample(bad):
 def test_fewer_samples_than_unknowns():
     with pytest.raises(InvalidSignalError, match="12 samples but the model has 13 unknowns"):
         estimate(GOOD[:12], 1000.0, f0=5.0)
-    estimate(GOOD[:12], 1000.0, f0=5.0, offset=False, method="ls")  # 12 unknowns: enough
+    estimate(GOOD[:12], 1000.0, f0=25.0, offset=False, method="ls")  # 12 unknowns: enough (0.3 periods)
 
 
 @pytest.mark.parametrize("f0", [0.0, -5.0, math.nan, math.inf])

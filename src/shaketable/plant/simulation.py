@@ -106,7 +106,7 @@ def _command_samples(command, n: int, rate: float) -> np.ndarray:
 
 # A command beyond this multiple of the table's maximum acceleration (Table 1) is a typo, not a test:
 # the simulation would only show the valve saturated.
-MAX_OVERDRIVE = 10.0
+MAX_OVERDRIVE = 20.0
 
 
 def check_amplitude(command, plant) -> None:
