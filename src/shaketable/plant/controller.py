@@ -15,6 +15,7 @@ exactly these difference equations with the ZOH-discretised linear plant.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -139,10 +140,15 @@ def closed_loop_response(frequencies, plant: PlantParameters | None = None,
 
 def closed_loop_poles(plant: PlantParameters | None = None, controller: ControllerParameters | None = None):
     """Poles (in z) of the linear closed loop; all inside the unit circle means stable."""
-    from scipy.signal import cont2discrete
-
     plant = PlantParameters() if plant is None else plant
     controller = ControllerParameters() if controller is None else controller
+    return _poles(plant, controller).copy()
+
+
+@functools.lru_cache(maxsize=64)  # simulate() asks for every run; the matrix exponential costs ~7 ms
+def _poles(plant: PlantParameters, controller: ControllerParameters) -> np.ndarray:
+    from scipy.signal import cont2discrete
+
     T = controller.period
     A, B, C = linear_plant(plant)
     Ad, Bd, _, _, _ = cont2discrete((A, B, C, np.zeros((2, 1))), T, method="zoh")
