@@ -53,20 +53,7 @@ def list_channels(path) -> list[dict]:
     before = _stamp(path)
     out = []
     if suffix in (".csv", ".txt", ".tsv", ".dat"):
-        names = csvfile.header(path)
-        reason = None
-        for name in names:
-            if name.lower() in csvfile.TIME_NAMES:
-                continue
-            try:
-                ch = read_csv(path, column=name, fs=1.0 if not csvfile.has_time(names) else None)
-            except InputFileError as exc:
-                reason = exc
-                continue
-            out.append({"name": ch.name, "fs": ch.fs if csvfile.has_time(names) else None, "samples": ch.n_samples,
-                        "unit": ""})
-        if not out and reason is not None:
-            raise reason
+        out = csvfile.list_columns(path)  # one parse for every column
     elif suffix == ".npy":
         ch = read_npy(path, fs=1.0)
         out.append({"name": ch.name, "fs": None, "samples": ch.n_samples, "unit": ""})

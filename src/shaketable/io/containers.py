@@ -8,6 +8,7 @@ name -> (samples, fs or None, unit); :func:`from_channels` picks one (by name or
 
 from __future__ import annotations
 
+import errno
 import io
 import lzma
 import math
@@ -155,8 +156,14 @@ def npz_channels(path: Path) -> dict:
             size = path.stat().st_size
             for info in archive.zip.infolist():  # before numpy allocates what a header declares
                 key = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
-                with archive.zip.open(info) as member:
-                    check_declared_size(member, _member_bytes(info, size), f"{path}: entry {quote(key)}")
+                try:
+                    with archive.zip.open(info) as member:
+                        check_declared_size(member, _member_bytes(info, size), f"{path}: entry {quote(key)}")
+                except OSError as exc:
+                    if exc.errno != errno.EINVAL:
+                        raise
+                    raise InputFileError(f"{path}: not a readable .npz archive (entry {quote(key)} is at an "
+                                         "invalid offset)") from None
             fs = stored_fs(archive["fs"], path, "entry") if "fs" in archive.files else None
             return {n: (a, fs, "") for k in archive.files if k != "fs" for n, a in _columns(k, archive[k])}
     except InputFileError:
@@ -183,7 +190,7 @@ def _mat_errors() -> tuple:
 
 def _is_hdf5(raw: bytes) -> bool:
     """HDF5's superblock signature at offset 0, 512, 1024, 2048, ... (where HDF5 looks for it)."""
-    from ._h5heap import SIGNATURE
+    from ._hdf5guard import SIGNATURE
 
     offset = 0
     while offset + 8 <= len(raw):
@@ -266,12 +273,11 @@ class _Heaps:
 
     def require(self, where: str):
         if not self.checked:
-            from ._h5heap import collections_ok
+            from ._hdf5guard import heap_problem
 
-            ok, at = collections_ok(self.path)
-            if not ok:
-                raise InputFileError(f"{self.path}: corrupt HDF5 global heap at byte {at} (an object of size 0), "
-                                     f"where {where} is stored")
+            problem = heap_problem(self.path)
+            if problem:
+                raise InputFileError(f"{self.path}: corrupt HDF5 file: {problem} (reading {where})")
             self.checked = True
 
 
@@ -302,6 +308,11 @@ def hdf5_channels(path: Path) -> dict:
     (or a 1x1 ``fs`` dataset, as MATLAB v7.3 stores it); unit from a ``unit`` attribute."""
     import h5py
 
+    from ._hdf5guard import superblock_problem
+
+    problem = superblock_problem(path)
+    if problem:
+        raise InputFileError(f"{path}: not a readable HDF5 file ({problem})")
     try:
         f = h5py.File(path, "r")
     except _H5_ERRORS as exc:

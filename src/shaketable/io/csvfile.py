@@ -19,6 +19,7 @@ import numpy as np
 from .. import _validate
 from ..errors import InputFileError
 from ._channel import Channel
+from ._messages import quote
 
 TIME_NAMES = ("time", "t")
 # Sample times may deviate from the fitted uniform grid by this fraction of the
@@ -122,7 +123,7 @@ def _index(names, column, path: Path, what: str) -> int:
 def _numeric(frame, index: int, name: str, lines, decimal: str, path: Path) -> np.ndarray:
     cells = frame.iloc[:, index].astype(str).str.strip() if index < frame.shape[1] else None
     if cells is None:
-        raise InputFileError(f"{path}: column '{name}' has no values")
+        raise InputFileError(f"{path}: column {quote(name)} has no values")
     text = cells.to_numpy(dtype=str)
     if decimal == ",":
         text = np.char.replace(text, ",", ".")
@@ -143,9 +144,9 @@ def _numeric(frame, index: int, name: str, lines, decimal: str, path: Path) -> n
                 raise ValueError(text)
             out[r] = float(text)
         except ValueError:
-            raise InputFileError(f"{path}: column '{name}' is not numeric: line {lines[r]} holds {cell!r}") from None
+            raise InputFileError(f"{path}: column {quote(name)} is not numeric: line {lines[r]} holds {cell!r}") from None
         if not math.isfinite(out[r]):
-            raise InputFileError(f"{path}: column '{name}' holds {out[r]} at line {lines[r]}; all values must be finite")
+            raise InputFileError(f"{path}: column {quote(name)} holds {out[r]} at line {lines[r]}; all values must be finite")
     return out
 
 
@@ -169,6 +170,37 @@ def fs_from_times(times: np.ndarray, source: str) -> float:
     return 1.0 / dt
 
 
+def list_columns(path) -> list[dict]:
+    """The signal columns of a table as ``list_channels`` entries, from one parse of the file (fs from
+    the time column, None without one); the error of the last unreadable column if none is readable."""
+    path = Path(path)
+    names, frame, lines, decimal = _table(path)
+    lowered = [n.lower() for n in names]
+    time_index = next((lowered.index(n) for n in TIME_NAMES if n in lowered), None)
+    file_fs, time_error = None, None
+    if time_index is not None:
+        try:
+            file_fs = fs_from_times(_numeric(frame, time_index, names[time_index], lines, decimal, path), str(path))
+        except InputFileError as exc:
+            time_error = exc
+    out, error = [], None
+    for index, name in enumerate(names):
+        if lowered[index] in TIME_NAMES:
+            continue
+        try:
+            values = _numeric(frame, index, name, lines, decimal, path)
+        except InputFileError as exc:
+            error = exc
+            continue
+        if time_error is not None:
+            error = time_error
+            continue
+        out.append({"name": name, "fs": file_fs, "samples": int(values.size), "unit": ""})
+    if not out and error is not None:
+        raise error
+    return out
+
+
 def read_csv(path, *, column=None, fs=None, time_column=None) -> Channel:
     """Read one signal column of a table; see the module docstring."""
     path = Path(path)
@@ -185,7 +217,7 @@ def read_csv(path, *, column=None, fs=None, time_column=None) -> Channel:
     else:
         index = _index(names, column, path, "column")
     if index == time_index:
-        raise InputFileError(f"{path}: column '{names[index]}' is the time column, not a signal")
+        raise InputFileError(f"{path}: column {quote(names[index])} is the time column, not a signal")
     values = _numeric(frame, index, names[index], lines, decimal, path)
     t0 = 0.0
     if time_index is not None:

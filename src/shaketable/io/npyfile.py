@@ -13,9 +13,10 @@ from ..errors import InputFileError
 from ._channel import Channel
 from ._messages import reason
 
-# numpy's header parser raises tokenize.TokenError (not ValueError) on some unterminated
-# Python-2 style headers.
-NPY_ERRORS = (ValueError, OSError, EOFError, tokenize.TokenError)
+# What numpy's .npy header parser raises on a corrupt header besides ValueError: tokenize.TokenError
+# (an unterminated Python-2 style header), SyntaxError (numpy.dtype parsing a descr string such as
+# "(3,x)f8"), TypeError (sorting the keys of a header dict mixing bytes and str keys).
+NPY_ERRORS = (ValueError, OSError, EOFError, tokenize.TokenError, SyntaxError, TypeError)
 
 
 def check_declared_size(fp, available: int, where: str) -> None:
@@ -58,6 +59,9 @@ def read_npy(path, *, column=None, fs=None) -> Channel:
         array = np.load(path, allow_pickle=False)
     except InputFileError:
         raise
+    except (tokenize.TokenError, SyntaxError, TypeError) as exc:  # raised parsing the header
+        why = exc.args[0] if isinstance(exc, tokenize.TokenError) and exc.args else reason(exc)
+        raise InputFileError(f"{path}: not a readable .npy array (its header does not parse: {why})") from None
     except NPY_ERRORS as exc:
         raise InputFileError(f"{path}: not a readable .npy array ({reason(exc)})") from None
     if not isinstance(array, np.ndarray):

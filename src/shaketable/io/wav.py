@@ -37,6 +37,11 @@ def load(path: Path) -> tuple[float, np.ndarray]:
         rate, data = wavfile.read(io.BytesIO(raw))
     except UnboundLocalError:  # scipy's name for a file that ends without a fmt and a data chunk
         raise InputFileError(f"{path}: not a readable WAV file (it ends before a fmt and a data chunk)") from None
+    except struct.error:
+        raise InputFileError(f"{path}: not a readable WAV file (it ends inside a chunk header)") from None
+    except ZeroDivisionError:
+        raise InputFileError(f"{path}: not a readable WAV file (its fmt chunk gives 0 channels, or fewer bytes per "
+                             "frame than channels)") from None
     except _WAV_ERRORS as exc:
         raise InputFileError(f"{path}: not a readable WAV file ({reason(exc)})") from None
     if not rate > 0:
