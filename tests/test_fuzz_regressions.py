@@ -2,9 +2,10 @@
 
 The contract: for any file content ``read_signal`` and ``list_channels`` give a Channel (or a
 channel list) or raise InputFileError with a one-line message naming the file. Each case below
-crashed before the fix (the "was:" comment says how); the bytes are the fuzzer's input after
+failed before the fix (the "was:" comment says how); the bytes are the fuzzer's input after
 minimisation (deleting bytes, or reverting bytes to the seed file they were mutated from, while
-the old code still failed the same way). Larger inputs are stored zlib-compressed.
+the old code still failed the same way), except where the comment says the input was rebuilt by
+hand or the bug found otherwise. Larger inputs are stored zlib-compressed.
 """
 
 import base64
@@ -15,7 +16,6 @@ import textwrap
 import threading
 import zlib
 
-import numpy as np
 import pytest
 
 from shaketable.errors import InputFileError
@@ -241,6 +241,15 @@ def test_crash_input_is_one_clear_error(tmp_path, suffix, data, message):
 # Inputs that killed or hung the interpreter: read in a child process, so that a regression fails
 # this test instead of the test run.
 PROCESS_KILLERS = [
+    # was: OUT OF MEMORY (4 GB zeroed by HDF5 at open): a MATLAB v7.3 seed whose superblock gains a driver information block at byte 767 declaring 4278190080 bytes (2760 bytes)
+    pytest.param('.mat', _z('eNrzdQzxcXRSMNczVvB1DNFNy8xJ1VEIyEksScsvyrVScPfxi3A0M9FRcC5KTSxJTVHIz7NSCMkoVfBKzFNQMFQwMLACIwUjAyMz'
+       'BQ8XN1OF4uSM1NxEBUM9oKieAjbAAANMnr4Mo2BAQScwzni5pLjAHA4OBhYGAWjcQKj/UHCCC8pH058ApRmhdAeUXsEEE2cEy0lA'
+       'xQWh5qOrCwlydQWp/o8GYPYYsEBoDpqEwv/RhDDIgYerYwCIjoDyYenpBBOqurRiCJ2YnIySLh3ItJeRgRViBiOMrwGhmRhRzMdF'
+       'MwNdCmILKthD064Dgwk3g8l/Zog8K1AUJM/EBDGQA+ozZkZYUkdP8RUDGg/Bfv4ujMDCQQDmGlb86mGuV2AeTcPkpCsJtPQkQXG6'
+       '4oBGyYFBla5GwQACh3548XisoYvt0Icr9qnTFSrWn3xs/46Hsz/k7St7L9XmZlmp9/ZlUuKnEm+9t3fbcvHVN4m39kl1JxhalZ/b'
+       'v843yPjifNc++uq2XAuBQ/Ym06U/tKec2H+92VarjOvB/nVyd+7uNH+xX/d737yaXW/3X12a7Fvw/f1+45kPvjauf7dfWNA05jTb'
+       'q/3GG2Jmzmx4tP/Aog1dHx9e3H9CTy/CftVK++gPhxkkPl235+DKPcTB9tSeZ2nP6Y5Dr+2L6pdqbyl4bw8ANsGuFA=='),
+                 'not a readable HDF5 file (its driver information block at byte 767', id='mat73_driver_info_block_of_4_gb'),
     # was: OUT OF MEMORY in scipy's VarReader5.read_cells: a cell array declaring 1543503874 elements (an object array of 11.5 GiB, filled) (408 bytes)
     pytest.param('.mat', _z('eNrzdQzxcXRSMNUzUPB1DNFNy8xJVQjISSxJyy/KtVIoyC/OrNBRcC5KTSxJTVHIz7NSCE4sUXBJTVYwNFIwsLAyNLUyMFAwMjAy'
        'YyADMHr68gGpB0DMBsQcQMwElWKF8hnhmJGhGCzOApYDiXEBcSJIcV5ibipUH8i8ACTz2LCYxwKlQYATiBWQnHSsoYvt0Icr9qnT'
@@ -304,6 +313,7 @@ def _child(path, folder, timeout=120):
     return child.returncode, out.read_text(), err.read_text(), usage.ru_maxrss / 1024
 
 
+@pytest.mark.skipif(not hasattr(os, "wait4"), reason="measures the child's peak memory with os.wait4")
 @pytest.mark.parametrize("suffix, data, message", PROCESS_KILLERS)
 def test_input_that_killed_the_interpreter_is_one_clear_error(tmp_path, suffix, data, message):
     path = tmp_path / f"crash{suffix}"
