@@ -202,25 +202,24 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
     reused = len(keyed_jobs) - len(todo)
     client = connect(scheduler, timeout=timeout, security=security) if scheduler is not None else None
     jobs = [j for _, j in todo]
-    state = {"last": time.monotonic(), "done": 0}
+    last_write = [time.monotonic()]
     warnings = []
     if progress is not None:
         progress.start(len(keyed_jobs), already=reused)
     with store.open_journal() as journal:
 
         def done(chunk, results):
-            for job, rows in zip(chunk, results):
+            for rows in results:
                 store.add(rows, journal)
-            state["done"] += len(chunk)
             if progress is not None:
                 progress.advance(len(chunk))
-            if time.monotonic() - state["last"] > checkpoint:
+            if time.monotonic() - last_write[0] > checkpoint:
                 store.write(keys)
-                state["last"] = time.monotonic()
+                last_write[0] = time.monotonic()
 
         try:
             if not jobs:
-                pass
+                pass  # everything was done by an earlier run
             elif client is not None:
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})))
                 run_dask(kind, jobs, params, done, client, chunk_size(len(jobs), n_workers))
@@ -232,6 +231,21 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
             if client is not None:
                 client.close()
     return len(jobs), reused, tuple(warnings)
+
+
+def _check_scheduler(scheduler) -> None:
+    if scheduler is not None:
+        from ._execute import check_address
+
+        check_address(scheduler)
+
+
+def _complete(kind, keyed, params, store, t0, **execution) -> BatchResult:
+    """Read what an earlier run left, run the rest, write the table of ``keyed`` in order."""
+    store.load()
+    computed, reused, warnings = _run(kind, keyed, params, store, **execution)
+    table = store.finish([k for k, _ in keyed])
+    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0, warnings)
 
 
 def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
@@ -271,22 +285,15 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
     params = _file_params(f0=f0, refine=refine, harmonics=harmonics, method=method, channel=channel, fs=fs,
                           unit=unit, scale=scale, time_column=time_column, seed=seed, offset=offset,
                           detrend=detrend, band=band, allow_clipped=allow_clipped)
-    workers = _check_workers(workers)
-    timeout = _check_timeout(timeout)
+    workers, timeout = _check_workers(workers), _check_timeout(timeout)
     store = ResultStore(output, _jobs.FILE_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.FILE_EXTRA,
                         _jobs.FILE_KEY, kind="batch")
-    if scheduler is not None:
-        from ._execute import check_address
-
-        check_address(scheduler)
+    _check_scheduler(scheduler)
     paths = discover(inputs, exclude=[store.path, store.journal])
     jobs = [_file_job(p) for p in paths]
     keyed = [((j["path"], j["size"], j["mtime_ns"], params["config"]), j) for j in jobs]
-    store.load()
-    computed, reused, warnings = _run("file", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
-                            security=security, progress=progress, checkpoint=checkpoint)
-    table = store.finish([k for k, _ in keyed])
-    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0, warnings)
+    return _complete("file", keyed, params, store, t0, workers=workers, scheduler=scheduler, timeout=timeout,
+                     security=security, progress=progress, checkpoint=checkpoint)
 
 
 # -- the THD map -----------------------------------------------------------------------------------
@@ -376,19 +383,12 @@ def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, 
               "window": _validate.positive_float(window, "window", "s"),
               "periods": _validate.integer(periods, "periods", minimum=1, maximum=10_000)}
     params["config"] = _jobs.config_hash(params)
-    workers = _check_workers(workers)
-    timeout = _check_timeout(timeout)
+    workers, timeout = _check_workers(workers), _check_timeout(timeout)
     store = ResultStore(output, _jobs.MAP_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.MAP_EXTRA,
                         _jobs.MAP_KEY, kind="map")
-    if scheduler is not None:
-        from ._execute import check_address
-
-        check_address(scheduler)
+    _check_scheduler(scheduler)
     # Frequency-major order: a row of the heat map is one frequency's amplitudes.
     keyed = [((f, a, params["config"]), {"f0": f, "amplitude": a}) for f in f0s for a in amps]
-    store.load()
-    computed, reused, warnings = _run("map", keyed, params, store, workers=workers, scheduler=scheduler, timeout=timeout,
-                            security=security, progress=progress, checkpoint=checkpoint)
-    table = store.finish([k for k, _ in keyed])
-    return BatchResult(table, store.path, computed, reused, time.perf_counter() - t0, warnings)
+    return _complete("map", keyed, params, store, t0, workers=workers, scheduler=scheduler, timeout=timeout,
+                     security=security, progress=progress, checkpoint=checkpoint)
 

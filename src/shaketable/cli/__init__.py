@@ -13,7 +13,7 @@ import csv
 import os
 import sys
 
-from ._common import EXIT_USAGE, _UsageError, add_input_arguments
+from ._common import EXIT_USAGE, _UsageError, add_channel_options, add_input_arguments
 from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, _cmd_reproduce, _f0_value
 from .campaign import _cmd_batch, _cmd_map, add_execution_arguments
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
@@ -76,14 +76,9 @@ def _build_parser() -> argparse.ArgumentParser:
     bat.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
     bat.add_argument("--seed", type=int, default=0, metavar="S", help="seed of a stochastic method (default 0)")
     bat.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
-    bat.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
-                     help="analyse only this channel of each file (default: every channel)")
-    bat.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
-    bat.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] for files that give none")
-    bat.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
-    bat.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
-    bat.add_argument("--allow-clipped", action="store_true",
-                     help="analyse channels that look clipped (otherwise error rows, as constant channels are)")
+    add_channel_options(bat, column_help="analyse only this channel of each file (default: every channel)",
+                        clipped_help="analyse channels that look clipped (otherwise error rows, as constant "
+                                     "channels are)")
     add_execution_arguments(bat)
     bat.set_defaults(handler=_cmd_batch)
 

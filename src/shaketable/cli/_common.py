@@ -13,16 +13,21 @@ def add_input_arguments(p) -> None:
     """INPUT and the options every command that reads a file takes: channel, sampling, unit, segment."""
     p.add_argument("input", metavar="INPUT", help="a recording: CSV/TSV/text, .npy, .npz, .mat, HDF5, TDMS or WAV "
                                                    "(see 'shaketable channels')")
-    p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX",
-                   help="signal column or channel (default: the first non-time one)")
+    add_channel_options(p, column_help="signal column or channel (default: the first non-time one)",
+                        clipped_help="analyse a record that looks clipped (more than 2 %% of its samples at its max "
+                                     "or min)")
+    p.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
+    p.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
+
+
+def add_channel_options(p, *, column_help: str, clipped_help: str) -> None:
+    """How a channel is picked and read from a file: for one INPUT and for a batch alike."""
+    p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX", help=column_help)
     p.add_argument("--time-column", metavar="NAME|INDEX", help="tables: the column holding the time")
     p.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] when the file gives none")
     p.add_argument("--unit", choices=("g", "m/s^2"), help="the unit the samples are in (g is converted to m/s^2)")
     p.add_argument("--scale", type=float, metavar="X", help="WAV files: digital full scale in physical units")
-    p.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
-    p.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
-    p.add_argument("--allow-clipped", action="store_true",
-                   help="analyse a record that looks clipped (more than 2 %% of its samples at its max or min)")
+    p.add_argument("--allow-clipped", action="store_true", help=clipped_help)
 
 
 def read_input(args):
