@@ -6,7 +6,7 @@ compiled `derivatives`, so the comparison is of integrators, not of Python) with
 LSODA over every control period, the controller running between the calls, at the
 tolerance that reaches the same accuracy. Prints the real-time factor (target >= 100x)
 and the speed-up over LSODA (target >= 3x), with the accuracy of both against a
-reference run at a quarter of our step.
+reference run at a quarter of our step; and the canceller's real-time factor (target >= 50x).
 """
 
 from __future__ import annotations
@@ -24,34 +24,40 @@ DURATION = 3.0
 
 
 def lsoda_run(command, plant, nl, controller, rtol):
-    """The same closed loop with LSODA between control instants (quantisation and noise off)."""
+    """The same closed loop with LSODA between control instants (quantisation and noise off), from the
+    same equilibrium, on the kernel's own right-hand side."""
     from shaketable._kernels import plant as kernel
+    from shaketable.plant import ClosedLoop
 
-    p, nla, c = plant.as_array(), nl.as_array(), controller.as_array(plant)
-    T = c[0]
-    x = np.zeros(6)
-    dx = np.zeros(6)
-    a_r = v_r = d_r = w = u = 0.0
+    loop = ClosedLoop(plant, controller, nl)
+    p, nla, c = loop.records
+    cr = c[0]
+    x, ctrl, u = loop.equilibrium()
+    a_r, v_r, d_r, w = ctrl
+    T = cr["period"]
+    dx = np.zeros(x.size)
     acc_out = np.empty(command.size)
 
     def rhs(t, state, u):
-        out = np.zeros(6)
-        kernel.derivatives(state, u, p, nla, out)
+        out = np.zeros(state.size)
+        kernel.rhs(state, u, p, nla, out)
         return out
 
     for k in range(command.size):
-        acc, _ = kernel.derivatives(x, u, p, nla, dx)
+        kernel.rhs(x, u, p, nla, dx)
+        acc = dx[5]
         acc_out[k] = acc
-        a_r += c[7] * (command[k] - a_r)
-        v_r = c[8] * v_r + T * a_r
-        d_r = c[8] * d_r + T * v_r
-        v_f = w + c[9] * x[4]
-        raw = (c[1] * d_r + c[2] * v_r + c[3] * a_r) - (c[4] * x[4] + c[5] * v_f + c[6] * acc)
-        w += T * (acc - c[9] * v_f)
+        a_r += cr["input_beta"] * (command[k] - a_r)
+        v_r = cr["reference_leak"] * v_r + T * a_r
+        d_r = cr["reference_leak"] * d_r + T * v_r
+        v_f = w + cr["velocity_crossover"] * x[4]
+        raw = (cr["kdr"] * d_r + cr["kvr"] * v_r + cr["kar"] * a_r) - (cr["kdf"] * x[4] + cr["kvf"] * v_f
+                                                                       + cr["kaf"] * acc)
+        w += T * (acc - cr["velocity_crossover"] * v_f)
         u = min(max(raw, -1.0), 1.0)
         sol = solve_ivp(rhs, (0.0, T), x, method="LSODA", args=(u,), rtol=rtol, atol=rtol * 1e-3)
         x = sol.y[:, -1].copy()
-        if nla[8] > 0:
+        if nl.valve_saturation:
             x[0] = min(max(x[0], -1.0), 1.0)
     return acc_out
 
@@ -90,6 +96,23 @@ def main() -> int:
                    anchor_name=f"scipy solve_ivp/LSODA rtol {rtol:.0e}", unit="ms", ratio=t_anchor / t_ours,
                    target=">= 3x" if checked else "", holds=t_anchor / t_ours >= 3 if checked else None,
                    note=f"error: ours {err_ours:.1e}, LSODA {err:.1e} of the peak")
+    # The canceller: a 60 s run at 5 Hz (every harmonic up to the loop's bandwidth driven, every one below
+    # Nyquist followed), all of cancel() counted: its uncancelled reference run and the measures too.
+    from shaketable.cancellation import cancel
+
+    cancel(cmd, 3.0, seed=0)  # compile
+    runs = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        result = cancel(cmd, 60.0, seed=0)
+        runs.append(time.perf_counter() - t0)
+    t_cancel = float(np.median(runs))
+    print(f"canceller, 60 s simulated at 5 Hz: {t_cancel * 1e3:.0f} ms = {60.0 / t_cancel:.0f}x real time "
+          f"(target >= 50x); total distortion {100 * result.total_distortion_before:.1f} % -> "
+          f"{100 * result.total_distortion_after:.2f} %")
+    report.add("canceller real-time factor", ours=t_cancel * 1e3, anchor=60e3, anchor_name="real time (60 s simulated)",
+               unit="ms", ratio=60.0 / t_cancel, target=">= 50x", holds=60.0 / t_cancel >= 50,
+               note=f"{result.driven_count} harmonics driven, its uncancelled reference run included")
     return report.finish()
 
 

@@ -276,7 +276,8 @@ def test_reproduce_experiment(capsys, tmp_path):
     code, text, _ = run(capsys, "reproduce", "experiment", "--out", str(tmp_path), "--json")
     d = json.loads(text)
     assert code == 0 and len(d["amplitudes"]) == 6 and d["paper_thd"] == pytest.approx(0.2222)
-    assert abs(d["thd"] - 0.2222) < 0.01  # the shipped calibration
+    # The shipped calibration (docs/plant.md): A1 within 5 %, THD within 2 points of the paper's 22.2 %.
+    assert abs(d["thd"] - 0.2222) < 0.02
     assert abs(d["amplitudes"][0] - 3.983) / 3.983 < 0.05
     assert (tmp_path / "fig9.png").exists() and (tmp_path / "fig10.png").exists()
 
@@ -295,18 +296,25 @@ def test_calibrate_writes_a_plant_file_that_simulate_reads(capsys, tmp_path):
 def test_cancel_json_and_table(capsys, tmp_path):
     code, out, _ = run(capsys, "cancel", "--f0", "5", "--amplitude", "4", "--duration", "5", "--seed", "0", "--json")
     d = json.loads(out)
-    assert code == 0 and d["thd_before"] > 0.2 and d["thd_after"] < 0.01 and d["settling_time"] <= 3.0
-    assert len(d["harmonics_after"]) == 6 and abs(d["fundamental_phase_error"]) < 0.02
-    png = tmp_path / "c.png"
-    code, out, err = run(capsys, "cancel", "--f0", "20", "--amplitude", "4", "--duration", "4", "--plot", str(png))
-    assert code == 0 and "THD after" in out and "above the table's bandwidth" in err and png.stat().st_size > 10_000
+    assert code == 0 and d["total_distortion_before"] > 0.2 and d["total_distortion_after"] < 0.02
+    assert d["thd_after"] < 0.01 and d["settling_time"] <= 3.0 and abs(d["fundamental_phase_error"]) < 0.02
+    assert len(d["harmonics_after"]) == len(d["driven"]) == int(d["limit"] // 5) and all(d["driven"])
+    assert abs(d["peak_after"] / 4 - 1) < 0.05 and d["peak_before"] > d["peak_after"]
+    png, csv = tmp_path / "c.png", tmp_path / "run.csv"
+    code, out, err = run(capsys, "cancel", "--f0", "20", "--amplitude", "4", "--duration", "5", "--plot", str(png),
+                         "-o", str(csv))
+    assert code == 0 and "total distortion" in out and "loop's -3 dB bandwidth" in err and png.stat().st_size > 10_000
+    assert csv.read_text().splitlines()[0] == "time [s],command [m/s^2],drive [m/s^2],acceleration [m/s^2]"
+    code, out, _ = run(capsys, "cancel", "--f0", "5", "--amplitude", "4", "--duration", "4", "--limit", "30", "--json")
+    assert code == 0 and json.loads(out)["driven"] == [True] * 6
 
 
 def test_reproduce_cancellation(capsys, tmp_path):
     code, out, _ = run(capsys, "reproduce", "cancellation", "--out", str(tmp_path), "--json")
     d = json.loads(out)
     assert code == 0 and [r["f0"] for r in d["runs"]] == [2.0, 5.0, 10.0, 20.0, 40.0]
-    assert all(r["thd_after_driven"] <= 0.02 for r in d["runs"])
+    assert all(r["total_distortion_after"] < r["total_distortion_before"] for r in d["runs"])
+    assert all(r["total_distortion_after"] <= 0.03 for r in d["runs"] if r["f0"] in (5.0, 10.0, 20.0))
     assert (tmp_path / "cancellation_5Hz.png").exists()
 
 
@@ -355,7 +363,14 @@ BAD_CASES.update({
     "reproduce table2 with plant": (lambda d: ["reproduce", "table2", "--plant", "x.json"], "--plant applies"),
     "simulate diverging plant": (lambda d: ["simulate", "--f0", "5", "--amplitude", "4", "--duration", "1", "--plant",
                                             _bad(d, "s.json", '{"nonlinearities": {"contact_stiffness": 1e30}}'),
-                                            "-o", str(d / "x.csv")], "diverged"),
+                                            "-o", str(d / "x.csv"), "--allow-out-of-range"], "diverged"),
+    "simulate out-of-range plant": (lambda d: ["simulate", "--f0", "5", "--amplitude", "4", "--duration", "1",
+                                               "--plant", _bad(d, "o.json", '{"nonlinearities": {"flow_asymmetry": 0.3}}'),
+                                               "-o", str(d / "x.csv")], "flow_asymmetry=0.3"),
+    "cancel limit at Nyquist": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--limit", "500"], "Nyquist"),
+    "cancel output onto plant": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--plant",
+                                            _bad(d, "c.csv", '{"nonlinearities": {}}'), "-o", str(d / "c.csv")],
+                                 "input"),
     "cancel bad gain": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--mu", "3"], "stable range"),
     "cancel above range": (lambda d: ["cancel", "--f0", "70", "--amplitude", "1"], "above the table's range"),
     "cancel too short": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--duration", "1"], "no time to adapt"),

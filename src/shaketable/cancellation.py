@@ -1,23 +1,25 @@
-"""Closed-loop harmonic cancellation on the simulated table (amplitude-phase control).
+"""Closed-loop harmonic cancellation on the simulated table, judged on the whole waveform.
 
-Inside the control loop, at the control rate, an RLS tracker estimates the phasor of
-every harmonic of the measured acceleration. The acceleration command given to the
-three-variable controller is synthesised from drive phasors D_n; after the fade-in and
-a settling time, each is adapted once per sample,
+Inside the control loop, at the control rate, a normalised-LMS harmonic analyser (the
+adaptive Fourier analyser; O(N) per sample) estimates the phasor of every harmonic of the
+measured acceleration below Nyquist. The acceleration command given to the
+three-variable controller is synthesised from drive phasors D_n; after the fade-in and a
+settling time, each is adapted once per sample,
 
     D_n <- D_n + (mu / N_p) (T_n - R_n) / H_n,
 
-towards T_1 = the commanded fundamental (so the response's fundamental matches the
-command in amplitude and phase) and T_n = 0 for n >= 2 (so the harmonics vanish).
-H_n is the model of the table's response at n f0: the linear closed loop of the
-controller and plant (``plant.closed_loop_response``), computed before the test, not
-identified online. With the true response H, the error of each harmonic shrinks by
-the factor |1 - mu H / H_n| per fundamental period, so the loop is stable for any model
-error with |1 - mu H / H_n| < 1; at the default mu = 0.7 that admits, for example, a model
-20 % off in gain and 20 degrees off in phase (factor 0.48), and any phase error below
-about 60 degrees at the right gain. THD is measured, as a DAQ would, by least squares
-over one-second windows of the recorded acceleration. ``docs/cancellation.md`` has the
-details.
+towards T_1 = the commanded fundamental (its amplitude and phase on the command's clock)
+and T_n = 0 for n >= 2. H_n is the model of the table's response at n f0: the linear closed
+loop of controller and plant (``plant.closed_loop_response``), computed before the test.
+With the true response H the error of each harmonic shrinks by |1 - mu H / H_n| per
+fundamental period. Every harmonic up to the loop's -3 dB bandwidth is driven (the loop can
+follow it there); above it a warning says what is left alone.
+
+What is reported is measured on the whole waveform of the last second, as a DAQ would
+(least squares over every harmonic below Nyquist, and the RMS): the total distortion (all
+harmonics and noise), THD over the driven harmonics, peak and crest factor, the fundamental
+on the command's clock; "before" is an uncancelled run of the same command and seed over
+the same window, in steady state. ``docs/cancellation.md`` has the details and the results.
 """
 
 from __future__ import annotations
@@ -29,108 +31,258 @@ import numpy as np
 
 from . import _validate
 from .diagnostics import Diagnostic, WarningCode, as_json
-from .distortion import thd_f
 from .errors import InvalidParameterError
-from .harmonics import weights_to_amplitude_phase
+from .harmonics import weights_to_amplitude_phase, wrap_phase
 
-__all__ = ["cancel", "CancellationResult", "MU_MAX"]
+__all__ = ["cancel", "CancellationResult", "Waveform", "drive_limit", "waveform", "MU_MAX"]
 
 # Drives beyond this multiple of the command mean the canceller is not converging.
 RUNAWAY = 5.0
-# At most this many control periods (as the simulator).
-MAX_PERIODS = 10_000_000
 # Adaptation gains above this are refused: |1 - mu| < 1 needs mu < 2 for a perfect
 # model, and the estimator's lag of about a period halves the usable range.
 MU_MAX = 1.0
+# The in-loop analyser follows every harmonic below Nyquist (so none leaks into the driven ones), at most
+# MAX_TRACKED (its cost grows linearly: 500 is every harmonic of 1 Hz at 1 kHz).
+MAX_TRACKED = 500
+# The settling time is measured on total distortion over windows of this length every STEP.
+WINDOW, STEP = 1.0, 0.1
+
+
+def drive_limit(plant, controller) -> float:
+    """The highest frequency the canceller drives [Hz]: the table's own closed loop (the specimen's
+    mode is in the model, so its notch is no limit) up to its -3 dB bandwidth, at most 0.45 of the
+    control rate."""
+    from dataclasses import replace
+
+    from .plant.controller import closed_loop_response
+
+    top = 0.45 * controller.rate
+    f = np.arange(1.0, top, 0.5)
+    t = closed_loop_response(f, replace(plant, specimen_mass=0.0), controller, channel="control")
+    beyond = np.flatnonzero(np.abs(t) < 1.0 / math.sqrt(2.0))
+    return float(f[beyond[0]]) if beyond.size else float(top)
+
+
+@dataclass(frozen=True)
+class Waveform:
+    """Measures of one window of the acceleration, over every harmonic below Nyquist.
+
+    ``amplitudes`` A_1..A_M (M: the last harmonic below Nyquist, at most 200); ``phase`` the
+    fundamental's phase on the command's clock [rad]; ``total_distortion`` sqrt(a_rms^2 - a1_rms^2)
+    / a1_rms with a_rms the window's RMS (offset removed): all harmonics and the noise.
+    """
+
+    start: float
+    amplitudes: np.ndarray
+    phase: float
+    total_distortion: float
+    peak: float
+    rms: float
+
+    @property
+    def crest_factor(self) -> float:
+        return self.peak / self.rms if self.rms > 0 else math.nan
+
+    def thd(self, harmonics: int) -> float:
+        """THD_F (eq. 14) over harmonics 2..``harmonics``."""
+        from .distortion import thd_f
+
+        return thd_f(self.amplitudes[:harmonics])
+
+    def to_dict(self) -> dict:
+        return {"start": self.start, "amplitudes": self.amplitudes.tolist(), "phase": self.phase,
+                "total_distortion": _finite(self.total_distortion), "peak": self.peak, "rms": self.rms,
+                "crest_factor": _finite(self.crest_factor)}
+
+
+def waveform(acceleration, rate: float, f0: float, start: float, duration: float = WINDOW) -> Waveform:
+    """:class:`Waveform` of ``acceleration`` from ``start`` [s] over ``duration`` (least squares, all harmonics)."""
+    from .estimation import estimate
+
+    first = int(round(start * rate))
+    x = np.asarray(acceleration[first: first + int(round(duration * rate))], dtype=np.float64)
+    harmonics = min(200, max(1, int((rate / 2.0 - 1e-9) // f0)))
+    est = estimate(x, rate, f0=f0, harmonics=harmonics, method="ls")
+    ac = x - est.offset
+    rms = float(np.sqrt(np.mean(ac * ac)))
+    a1 = est.amplitudes[0]
+    total = _total_distortion(ac, est.weights[:2], rate, f0, a1)
+    phase = wrap_phase(est.phases[0] - 2.0 * math.pi * f0 * first / rate)  # on the command's clock
+    return Waveform(start=first / rate, amplitudes=est.amplitudes, phase=float(phase), total_distortion=total,
+                    peak=float(np.abs(x).max()), rms=rms)
+
+
+def _total_distortion(ac, fundamental_weights, rate, f0, a1):
+    """RMS of everything but the fitted fundamental (every harmonic and the noise) over the fundamental's RMS.
+    (Not sqrt(rms^2 - A1^2 / 2): over a window of a non-whole number of periods the fundamental's mean square
+    is not A1^2 / 2, and that difference would be counted as distortion.)"""
+    if not a1 > 0:
+        return math.inf
+    phase = 2.0 * math.pi * f0 * np.arange(ac.size) / rate
+    rest = ac - (fundamental_weights[0] * np.sin(phase) + fundamental_weights[1] * np.cos(phase))
+    return float(np.sqrt(np.mean(rest * rest))) / (a1 / math.sqrt(2.0))
+
+
+def _finite(v):
+    return None if v is None or not math.isfinite(v) else float(v)
 
 
 @dataclass(frozen=True, eq=False)
 class CancellationResult:
-    """Time histories of a cancellation run.
+    """A cancellation run and the uncancelled run it is judged against.
 
     Attributes
     ----------
-    t : numpy.ndarray
-    command : numpy.ndarray
-        The synthesised acceleration command given to the controller.
-    acceleration : numpy.ndarray
-        The measured acceleration response.
-    drive, response : numpy.ndarray
-        (n, 2N) drive and estimated response phasors over time (sine, cosine parts).
-    f0, amplitude : float
-    active : tuple of bool
-        Which harmonics were driven (harmonics above the table's range or Nyquist are not).
-    thd_before, thd_after : float
-        THD of the response before adaptation started and over the last second.
-    fundamental_amplitude_error, fundamental_phase_error : float
-        Relative amplitude error and phase error [rad] of the response's fundamental at the end.
+    t, command, drive, acceleration, reference : numpy.ndarray
+        Time [s], the sine commanded, the command the canceller gave the controller, the
+        measured acceleration of the cancelled run and of the uncancelled one.
+    drive_phasors, response_phasors : numpy.ndarray
+        (n, 2N) drive and estimated response phasors over time (sine, cosine parts, eq. 9).
+    driven : tuple of bool
+        Which of harmonics 1..N were driven (those up to ``limit``).
+    limit : float
+        The highest frequency driven [Hz] (the loop's -3 dB bandwidth, or as given).
+    before, after : Waveform
+        The last second of the uncancelled and of the cancelled run.
     settling_time : float or None
-        Simulated time [s] from the start of the run at which the THD, over one-second
-        windows ending there (every 0.1 s), falls below ``target_thd`` for good.
-    thd_windows : numpy.ndarray
-        (k, 2): end time and THD of those windows.
-    harmonics_after : numpy.ndarray
-        Amplitudes A_1..A_N over the last second.
-    thd_after_driven : float
-        THD over the driven harmonics only (those the table can produce).
+        Simulated time [s] from which the total distortion, over one-second windows every
+        0.1 s, stays below ``target`` to the end (None if it never does).
+    distortion_windows : numpy.ndarray
+        (k, 2): end time and total distortion of those windows.
     """
 
     t: np.ndarray
     command: np.ndarray
-    acceleration: np.ndarray
     drive: np.ndarray
-    response: np.ndarray
+    acceleration: np.ndarray
+    reference: np.ndarray
+    drive_phasors: np.ndarray
+    response_phasors: np.ndarray
     f0: float
     amplitude: float
     fs: float
-    active: tuple
+    driven: tuple
+    limit: float
     adapt_from: float
-    target_thd: float
-    thd_before: float
-    thd_after: float
-    harmonics_before: np.ndarray
-    harmonics_after: np.ndarray
-    fundamental_amplitude_error: float
-    fundamental_phase_error: float
+    target: float
+    before: Waveform
+    after: Waveform
     settling_time: float | None
-    thd_windows: np.ndarray
+    distortion_windows: np.ndarray
     warnings: tuple = field(default=())
 
     @property
+    def harmonics(self) -> int:
+        return len(self.driven)
+
+    @property
+    def active(self) -> tuple:
+        """The harmonics driven (an older name of ``driven``)."""
+        return self.driven
+
+    @property
+    def driven_count(self) -> int:
+        """Harmonics 1..K driven, K the last one driven."""
+        return int(np.flatnonzero(self.driven)[-1]) + 1
+
+    @property
+    def thd_before(self) -> float:
+        """THD_F over the driven harmonics, uncancelled."""
+        return self.before.thd(self.driven_count)
+
+    @property
+    def thd_after(self) -> float:
+        """THD_F over the driven harmonics, cancelled."""
+        return self.after.thd(self.driven_count)
+
+    @property
     def thd_after_driven(self) -> float:
-        a = self.harmonics_after
-        driven = np.array(self.active)[: a.size]
-        driven[0] = True
-        return thd_f(a[driven])
+        return self.thd_after
+
+    @property
+    def total_distortion_before(self) -> float:
+        return self.before.total_distortion
+
+    @property
+    def total_distortion_after(self) -> float:
+        return self.after.total_distortion
+
+    @property
+    def peak_before(self) -> float:
+        return self.before.peak
+
+    @property
+    def peak_after(self) -> float:
+        return self.after.peak
+
+    @property
+    def crest_factor_before(self) -> float:
+        return self.before.crest_factor
+
+    @property
+    def crest_factor_after(self) -> float:
+        return self.after.crest_factor
+
+    @property
+    def harmonics_before(self) -> np.ndarray:
+        return self.before.amplitudes[: self.harmonics]
+
+    @property
+    def harmonics_after(self) -> np.ndarray:
+        return self.after.amplitudes[: self.harmonics]
+
+    @property
+    def fundamental_amplitude_error(self) -> float:
+        """Relative error of the cancelled response's fundamental."""
+        return float(self.after.amplitudes[0] / self.amplitude - 1.0)
+
+    @property
+    def fundamental_phase_error(self) -> float:
+        """Phase error [rad] of the cancelled response's fundamental on the command's clock."""
+        return self.after.phase
 
     @property
     def response_amplitudes(self) -> np.ndarray:
         """(n, N) estimated response amplitudes over time."""
-        return weights_to_amplitude_phase(self.response)[0]
+        return weights_to_amplitude_phase(self.response_phasors)[0]
 
     def to_dict(self) -> dict:
-        def f(v):
-            return None if v is None or not math.isfinite(v) else float(v)
-
         return {
             "f0": self.f0,
             "amplitude": self.amplitude,
-            "thd_before": f(self.thd_before),
-            "thd_after": f(self.thd_after),
-            "settling_time": f(self.settling_time),
-            "fundamental_amplitude_error": f(self.fundamental_amplitude_error),
-            "fundamental_phase_error": f(self.fundamental_phase_error),
+            "limit": self.limit,
+            "driven": [bool(a) for a in self.driven],
+            "total_distortion_before": _finite(self.total_distortion_before),
+            "total_distortion_after": _finite(self.total_distortion_after),
+            "thd_before": _finite(self.thd_before),
+            "thd_after": _finite(self.thd_after),
+            "thd_after_driven": _finite(self.thd_after),
+            "peak_before": self.before.peak,
+            "peak_after": self.after.peak,
+            "crest_factor_before": _finite(self.before.crest_factor),
+            "crest_factor_after": _finite(self.after.crest_factor),
+            "settling_time": _finite(self.settling_time),
+            "fundamental_amplitude_error": _finite(self.fundamental_amplitude_error),
+            "fundamental_phase_error": _finite(self.fundamental_phase_error),
             "harmonics_before": self.harmonics_before.tolist(),
             "harmonics_after": self.harmonics_after.tolist(),
-            "thd_after_driven": f(self.thd_after_driven),
-            "driven": [bool(a) for a in self.active],
             "warnings": as_json(self.warnings),
         }
 
     def __repr__(self) -> str:
         settled = "never settles" if self.settling_time is None else f"settles in {self.settling_time:.3g} s"
-        return (f"CancellationResult: {self.amplitude:g} m/s^2 at {self.f0:g} Hz, THD {100 * self.thd_before:.3g} % -> "
-                f"{100 * self.thd_after:.3g} %, {settled}, {len(self.warnings)} warning(s)")
+        return (f"CancellationResult: {self.amplitude:g} m/s^2 at {self.f0:g} Hz, total distortion "
+                f"{100 * self.total_distortion_before:.3g} % -> {100 * self.total_distortion_after:.3g} %, {settled}, "
+                f"{len(self.warnings)} warning(s)")
+
+    def to_csv(self, path) -> None:
+        """Write ``time [s], command, drive, acceleration [m/s^2]`` of the cancelled run."""
+        from pathlib import Path
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(path, np.column_stack([self.t, self.command, self.drive, self.acceleration]), delimiter=",",
+                   header="time [s],command [m/s^2],drive [m/s^2],acceleration [m/s^2]", comments="", fmt="%.17g")
 
     def plot(self, *, path=None):
         from . import plotting
@@ -161,7 +313,8 @@ def identify(command, *, plant=None, controller=None, nonlinearities=None, harmo
                      nonlinearities=nonlinearities, seed=seed)
         start = int(round((command.ramp + 0.5) * r.fs))
         w = estimate(r.acceleration[start:], r.fs, f0=command.frequency, harmonics=harmonics, method="ls").weights
-        return w[0::2] + 1j * w[1::2], r.fs
+        shift = np.exp(-1j * 2.0 * math.pi * command.frequency * np.arange(1, harmonics + 1) * start / r.fs)
+        return (w[0::2] + 1j * w[1::2]) * shift, r.fs  # on the command's clock
 
     base, fs = phasors(lambda t: 0.0 * t)
     response = np.empty(harmonics, dtype=complex)
@@ -171,6 +324,7 @@ def identify(command, *, plant=None, controller=None, nonlinearities=None, harmo
         if n * command.frequency >= fs / 2:
             response[n - 1] = np.nan
             continue
+
         def extra(t, n=n):
             return probe * np.sin(n * w0 * np.asarray(t, dtype=np.float64))
 
@@ -179,58 +333,12 @@ def identify(command, *, plant=None, controller=None, nonlinearities=None, harmo
     return response
 
 
-def cancel(command, duration, *, plant=None, controller=None, nonlinearities=None, harmonics=6, mu=0.7,
-           forgetting=0.99, tracked=24, model="linear", model_gain=1.0, model_phase=0.0, settle=0.5,
-           target_thd=0.01, seed=None, allow_out_of_range=False) -> CancellationResult:
-    """Run the simulated table with the harmonic canceller for ``duration`` seconds.
-
-    Parameters
-    ----------
-    command : plant.Sine
-        The acceleration command a sin(2 pi f0 t); it is faded in over ``command.ramp``.
-    harmonics : int
-        Harmonics tracked and cancelled (2..N; 1 is the amplitude-phase control).
-    mu : float
-        Adaptation gain per fundamental period, in (0, 1].
-    forgetting : float
-        Forgetting factor of the in-loop RLS tracker.
-    tracked : int
-        Harmonics the in-loop tracker follows (>= ``harmonics``; capped below Nyquist), so
-        the response's higher harmonics do not leak into the cancelled ones.
-    model : {"linear", "sweep"}
-        The canceller's model H_n of the table: the linear closed loop of controller and
-        plant (default), or a short sweep before the test (:func:`identify`), which on
-        the calibrated plant is less reliable (docs/cancellation.md).
-    model_gain, model_phase : float
-        Deliberate error of the canceller's model of the table (gain factor, phase [rad]),
-        for robustness studies; 1 and 0 use the model as it is.
-    settle : float
-        Seconds after the fade-in before adaptation starts.
-    target_thd : float
-        The THD the settling time is measured against (fraction).
-    """
-    from .estimation import estimate
-    from .plant import ControllerParameters, Nonlinearities, PlantParameters, Sine
-    from .plant.calibration import table3_model
-    from .plant.controller import closed_loop_response
+def _check(command, duration, mu, forgetting, model_gain, model_phase, settle, target, limit, rate):
+    from .plant import Sine
 
     if not isinstance(command, Sine):
         raise InvalidParameterError(f"command={command!r} must be a plant.Sine (the canceller drives a sine test)")
-    plant = PlantParameters() if plant is None else plant
-    controller = ControllerParameters() if controller is None else controller
-    nonlinearities = table3_model() if nonlinearities is None else nonlinearities
-    for value, cls in ((plant, PlantParameters), (controller, ControllerParameters), (nonlinearities, Nonlinearities)):
-        if not isinstance(value, cls):
-            raise InvalidParameterError(f"{value!r} is not a {cls.__name__}")
-    from .plant.simulation import check_amplitude
-
-    check_amplitude(command, plant)
     duration = _validate.positive_float(duration, "duration", "s")
-    if duration * controller.rate > MAX_PERIODS:
-        raise InvalidParameterError(
-            f"duration={duration:.3g} s is {duration * controller.rate:.3g} control periods; at most {MAX_PERIODS:.0e}"
-        )
-    harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=50)
     mu = _validate.positive_float(mu, "mu")
     if mu > MU_MAX:
         raise InvalidParameterError(f"mu={mu} is outside the stable range of the adaptation; it must be in (0, {MU_MAX}]")
@@ -249,14 +357,59 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     settle = float(settle)
     if not math.isfinite(settle) or settle < 0:
         raise InvalidParameterError(f"settle={settle} s must be finite and >= 0")
-    target_thd = _validate.positive_float(target_thd, "target_thd")
-    f0, rate = command.frequency, controller.rate
-    if f0 >= rate / 2:
-        raise InvalidParameterError(f"frequency={f0:g} Hz is at or above the controller's Nyquist ({rate / 2:g} Hz)")
-    if f0 > plant.max_frequency and not allow_out_of_range:
-        raise InvalidParameterError(
-            f"frequency={f0:g} Hz is above the table's range (0..{plant.max_frequency:g} Hz, Table 1)"
-        )
+    target = _validate.positive_float(target, "target")
+    if limit is not None:
+        limit = _validate.positive_float(limit, "limit", "Hz")
+        if limit >= rate / 2:
+            raise InvalidParameterError(f"limit={limit:g} Hz is at or above the controller's Nyquist ({rate / 2:g} Hz); "
+                                        "harmonics there cannot be driven")
+    return duration, mu, forgetting, model_gain, model_phase, settle, target, limit
+
+
+def cancel(command, duration, *, plant=None, controller=None, nonlinearities=None, harmonics=None, limit=None,
+           mu=0.7, forgetting=0.99, model="linear", model_gain=1.0, model_phase=0.0, settle=0.5, target=0.03,
+           seed=None, allow_out_of_range=False) -> CancellationResult:
+    """Run the simulated table with the harmonic canceller for ``duration`` seconds.
+
+    Parameters
+    ----------
+    command : plant.Sine
+        The acceleration command a sin(2 pi f0 t); it is faded in over ``command.ramp``.
+    harmonics : int, optional
+        The highest harmonic the canceller may drive; default every harmonic up to ``limit``.
+    limit : float, optional
+        The highest frequency driven [Hz]; default the loop's -3 dB bandwidth
+        (:func:`drive_limit`). Must be below the controller's Nyquist frequency.
+    mu : float
+        Adaptation gain per fundamental period, in (0, 1].
+    forgetting : float
+        Memory of the in-loop harmonic analyser, as a forgetting factor: 1 / (1 - forgetting)
+        samples, at least one fundamental period.
+    model : {"linear", "sweep"}
+        The canceller's model H_n of the table: the linear closed loop of controller and
+        plant (default), or a short sweep before the test (:func:`identify`).
+    model_gain, model_phase : float
+        Deliberate error of the canceller's model of the table (gain factor, phase [rad]),
+        for robustness studies; 1 and 0 use the model as it is.
+    settle : float
+        Seconds after the fade-in before adaptation starts.
+    target : float
+        The total distortion the settling time is measured against (fraction, default 3 %).
+    """
+    from ._kernels import plant as kernel
+    from ._kernels.layout import CANCELLER, Status, record
+    from .plant import simulate
+    from .plant.controller import closed_loop_response
+    from .plant.loop import MAX_PERIODS
+    from .plant.simulation import check_sine, session
+
+    loop, warnings = session(plant, controller, nonlinearities, allow_out_of_range=allow_out_of_range)
+    plant, controller, nonlinearities = loop.plant, loop.controller, loop.nonlinearities
+    rate = loop.rate
+    duration, mu, forgetting, model_gain, model_phase, settle, target, limit = _check(
+        command, duration, mu, forgetting, model_gain, model_phase, settle, target, limit, rate)
+    f0 = command.frequency
+    warnings = check_sine(command, plant, rate, allow_out_of_range=allow_out_of_range) + warnings
     n = int(round(duration * rate))
     adapt_from = int(round((command.ramp + settle) * rate))
     if adapt_from + int(rate) > n:
@@ -264,124 +417,125 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
             f"duration={duration:g} s leaves no time to adapt: it needs more than the fade-in, {settle:g} s of "
             f"settling and 1 s of measurement ({command.ramp + settle + 1:g} s)"
         )
-    warnings = []
-    orders = np.arange(1, harmonics + 1)
-    active = np.ones(harmonics)
-    # Table 1's frequency range is the bandwidth the table is specified for; driving harmonics
-    # above it (where the closed loop is near its resonance and the backlash rattles)
-    # diverges, so they are left alone.
-    limit = plant.max_frequency
-    for k, fn in enumerate(orders * f0):
-        if k == 0:
-            continue
-        if fn >= rate / 2:
-            active[k] = 0.0
-            warnings.append(Diagnostic(WarningCode.HARMONIC_ABOVE_NYQUIST,
-                                       f"harmonic {k + 1} at {fn:g} Hz is at or above Nyquist ({rate / 2:g} Hz): left alone"))
-        elif fn > limit:
-            active[k] = 0.0
-            warnings.append(Diagnostic(
-                WarningCode.HARMONIC_OUT_OF_BAND,
-                f"harmonic {k + 1} at {fn:g} Hz is above the table's bandwidth (0..{limit:g} Hz, Table 1): left alone"
-            ))
+    if n > MAX_PERIODS:
+        raise InvalidParameterError(f"duration={duration:.3g} s is {n:.3g} control periods; at most {MAX_PERIODS:.0e}")
+    top = limit if limit is not None else drive_limit(plant, controller)
+    below_nyquist = int((rate / 2 - 1e-9) // f0)
+    reach = max(1, int(math.floor(top / f0 + 1e-9)))  # harmonics up to the limit
+    if harmonics is None:
+        nh = max(1, min(reach, below_nyquist, MAX_TRACKED))
+    else:
+        nh = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_TRACKED)
+    active = np.array([1.0 if (k == 0 or ((k + 1) * f0 <= top and (k + 1) * f0 < rate / 2)) else 0.0
+                       for k in range(nh)])
+    left = [k + 1 for k in range(1, nh) if not active[k]]
+    if left:
+        warnings.append(Diagnostic(
+            WarningCode.HARMONIC_OUT_OF_BAND,
+            f"harmonic(s) {', '.join(map(str, left))} lie above {top:g} Hz, the loop's -3 dB bandwidth (or the limit "
+            "given): left alone"))
+    if reach < below_nyquist and harmonics is None:
+        warnings.append(Diagnostic(
+            WarningCode.HARMONIC_OUT_OF_BAND,
+            f"harmonics above the {reach}th ({top:g} Hz, the loop's -3 dB bandwidth) are not driven: the loop cannot "
+            "follow them"))
+    nt = max(nh, min(below_nyquist, MAX_TRACKED))  # the analyser follows every harmonic below Nyquist
+    orders = np.arange(1, nh + 1)
     if model == "sweep":
         response = identify(command, plant=plant, controller=controller, nonlinearities=nonlinearities,
-                            harmonics=harmonics, seed=seed)
+                            harmonics=nh, seed=seed)
         linear = closed_loop_response(np.minimum(orders * f0, rate / 2 * 0.999), plant, controller)
-        # A measured gain far from the linear one (below a fifth of it) is not trusted.
         trusted = np.isfinite(response) & (np.abs(response) > 0.2 * np.abs(linear))
         if not trusted.all():
             warnings.append(Diagnostic(
                 WarningCode.MODEL_IMPLAUSIBLE,
                 "the sweep measured implausible gains at harmonic(s) "
-                f"{', '.join(str(k + 1) for k in np.flatnonzero(~trusted))}; the linear model is used there"
-            ))
+                f"{', '.join(str(k + 1) for k in np.flatnonzero(~trusted))}; the linear model is used there"))
         response = np.where(trusted, response, linear)
     elif model == "linear":
         response = closed_loop_response(np.minimum(orders * f0, rate / 2 * 0.999), plant, controller)
     else:
         raise InvalidParameterError(f"model={model!r} is not known; use 'sweep' or 'linear'")
-    model = response * model_gain * np.exp(1j * model_phase)
-    inverse = 1.0 / model
-    target = np.zeros(2 * harmonics)
-    target[0] = command.amplitude  # the fundamental's phasor: amplitude, phase 0
+    inverse = 1.0 / (response * model_gain * np.exp(1j * model_phase))
+    target_phasors = np.zeros(2 * nh)
+    target_phasors[0] = command.amplitude  # the fundamental's phasor on the command's clock: amplitude, phase 0
+    drive = target_phasors.copy()
+    m = 2 * nt + 1
+    # The analyser's memory: 1 / (1 - forgetting) samples, at least one period (its step is at most 1).
+    step = min(1.0, (nt + 1.0) * (1.0 - forgetting)) if forgetting < 1.0 else 1.0 / (nt + 1.0)
+    cfg = record(CANCELLER, ratio=f0 / rate, rate=rate, driven=nh, tracked=nt, ramp=int(round(command.ramp * rate)),
+                 adapt_from=adapt_from, step=step, gain=mu * f0 / rate)
+    drive_hist, response_hist = np.zeros((n, 2 * nh)), np.zeros((n, 2 * nh))
+    state = (cfg, np.zeros(m), np.zeros(m), drive, target_phasors, np.ascontiguousarray(inverse.real),
+             np.ascontiguousarray(inverse.imag), active, drive_hist, response_hist)
     noise = np.zeros(n)
     if nonlinearities.noise_rms > 0:
         noise = np.random.default_rng(_validate.seed_value(seed)).normal(0.0, nonlinearities.noise_rms, n)
-    from ._kernels import plant as kernel
-    from .plant.simulation import SIGNALS
-
-    out = np.empty((n, len(SIGNALS)))
-    drive = np.empty((n, 2 * harmonics))
-    response = np.empty((n, 2 * harmonics))
-    flags = np.zeros(6)
-    # The tracker follows at least the controlled harmonics (the kernel reads them from it).
-    tracked = max(min(_validate.integer(tracked, "tracked", minimum=1), int((rate / 2 - 1e-9) // f0)), harmonics)
-    kernel.run_cancel(n, plant.as_array(), nonlinearities.as_array(), controller.as_array(plant), noise, 12,
-                      f0 / rate, harmonics, tracked, target, inverse.real.copy(), inverse.imag.copy(), active, forgetting, mu,
-                      adapt_from, int(round(command.ramp * rate)), out, drive, response, flags)
-    if flags[4]:
+    run = loop.run(n, kernel.cancel_hook, state, noise=noise)
+    if Status.DIVERGED in run.status:
         raise InvalidParameterError(
-            f"the cancellation diverged at t={flags[5] / rate:.4g} s (the state is no longer finite): lower mu or "
-            "check the model of the table"
+            f"the cancellation diverged at t={run.diverged_at / rate:.4g} s (the state is no longer finite): lower mu "
+            "or check the model of the table"
         )
-    if flags[0]:
-        warnings.append(Diagnostic(WarningCode.STROKE_REACHED, "the table saturated: the piston reached the end of its "
-                                   f"stroke (+-{1e3 * plant.stroke / 2:g} mm)"))
-    if flags[2]:
-        warnings.append(Diagnostic(WarningCode.SPOOL_LIMIT, "the table saturated: the spool reached its stroke (full flow)"))
-    if flags[3]:
-        warnings.append(Diagnostic(WarningCode.SENSOR_CLIPPED, "a sensor saturated: the acceleration or displacement "
-                                   "exceeded its A/D range and was clipped"))
-    if np.abs(drive).max() > RUNAWAY * command.amplitude:
+    warnings += list(run.warnings(loop))
+    if np.abs(drive_hist).max() > RUNAWAY * command.amplitude:
         warnings.append(Diagnostic(
             WarningCode.RUNAWAY,
-            f"the canceller ran away: its drive reached {np.abs(drive).max():.3g} m/s^2 for a {command.amplitude:g} m/s^2 "
-            "command; the table cannot follow it here (dead zone, backlash or range); the result is not a cancellation"
-        ))
-    if flags[1]:
-        warnings.append(Diagnostic(WarningCode.COMMAND_CLIPPED,
-                                   "the table saturated: the valve command was clipped at the D/A range (+-1)"))
-    acc = out[:, 6]
-    one_second = int(rate)
-    measured = min(harmonics, int((rate / 2 - 1e-9) // f0))  # harmonics below Nyquist
-    before = estimate(acc[adapt_from - min(one_second, adapt_from - int(command.ramp * rate)) : adapt_from], rate,
-                      f0=f0, harmonics=measured, method="ls")
-    after = estimate(acc[-one_second:], rate, f0=f0, harmonics=measured, method="ls")
-    if thd_f(after.amplitudes) > thd_f(before.amplitudes):
-        warnings.append(Diagnostic(WarningCode.NOT_CANCELLED,
-                                   "the THD after is higher than before: the cancellation did not converge"))
-    t = np.arange(n) / rate
-    result = CancellationResult(
-        t=t, command=out[:, 0].copy(), acceleration=acc.copy(), drive=drive, response=response, f0=f0,
-        amplitude=command.amplitude, fs=rate, active=tuple(bool(a) for a in active), adapt_from=adapt_from / rate,
-        target_thd=target_thd, thd_before=thd_f(before.amplitudes), thd_after=thd_f(after.amplitudes),
-        harmonics_before=before.amplitudes, harmonics_after=after.amplitudes,
-        fundamental_amplitude_error=float(after.amplitudes[0] / command.amplitude - 1.0),
-        fundamental_phase_error=float(after.phases[0]),
-        settling_time=None, thd_windows=np.empty((0, 2)), warnings=tuple(warnings),
-    )
-    windows = _windowed_thd(acc, rate, f0, measured)
-    above = np.flatnonzero(~(windows[:, 1] <= target_thd))
+            f"the canceller ran away: its drive reached {np.abs(drive_hist).max():.3g} m/s^2 for a {command.amplitude:g} "
+            "m/s^2 command; the table cannot follow it here; the result is not a cancellation"))
+    acc = run.out[:, 6]
+    reference = simulate(command, duration, plant=plant, controller=controller, nonlinearities=nonlinearities,
+                         seed=seed, allow_out_of_range=allow_out_of_range)
+    window = duration - WINDOW  # the last second, of both runs
+    before = waveform(reference.acceleration, rate, f0, window)
+    after = waveform(acc, rate, f0, window)
+    if after.total_distortion > before.total_distortion:
+        warnings.append(Diagnostic(WarningCode.NOT_CANCELLED, "the total distortion after is higher than before: the "
+                                   "cancellation did not converge"))
+    windows = _distortion_windows(acc, rate, f0)
+    above = np.flatnonzero(~(windows[:, 1] <= target))
     if above.size == 0:
         settling = float(windows[0, 0])
     elif above[-1] + 1 < windows.shape[0]:
         settling = float(windows[above[-1] + 1, 0])
     else:
         settling = None
-    from dataclasses import replace
+    t = np.arange(n) / rate
+    return CancellationResult(
+        t=t, command=command(t), drive=run.out[:, 0].copy(), acceleration=acc.copy(),
+        reference=reference.acceleration.copy(), drive_phasors=drive_hist,
+        response_phasors=response_hist, f0=f0, amplitude=command.amplitude, fs=rate,
+        driven=tuple(bool(a) for a in active), limit=float(top), adapt_from=adapt_from / rate, target=target,
+        before=before, after=after, settling_time=settling, distortion_windows=windows, warnings=tuple(warnings),
+    )
 
-    return replace(result, settling_time=settling, thd_windows=windows)
 
-
-def _windowed_thd(acc, rate, f0, harmonics, window=1.0, step=0.1):
-    """(end time, THD) of least-squares fits over sliding windows of the response."""
-    from .estimation import estimate
-
+def _distortion_windows(acc, rate, f0, window=WINDOW, step=STEP):
+    """(end time, total distortion) over sliding windows of the response: the offset and fundamental by
+    least squares (3 x 3 normal equations from running sums), the rest from the RMS of what they leave
+    (every harmonic and the noise)."""
     w, s = int(round(window * rate)), int(round(step * rate))
-    rows = []
-    for start in range(0, acc.size - w + 1, s):
-        est = estimate(acc[start : start + w], rate, f0=f0, harmonics=harmonics, method="ls")
-        rows.append((start + w) / rate)
-        rows.append(thd_f(est.amplitudes))
-    return np.array(rows).reshape(-1, 2)
+    x = np.asarray(acc, dtype=np.float64)
+    if x.size < w:
+        return np.zeros((0, 2))
+    phase = 2.0 * math.pi * f0 * np.arange(x.size) / rate
+    cols = np.stack([np.ones_like(x), np.sin(phase), np.cos(phase)])
+
+    def window_sums(v):
+        c = np.concatenate([[0.0], np.cumsum(v)])
+        starts = np.arange(0, x.size - w + 1, s)
+        return c[starts + w] - c[starts], starts
+
+    gram = np.empty((len(range(0, x.size - w + 1, s)), 3, 3))
+    rhs = np.empty((gram.shape[0], 3))
+    for i in range(3):
+        rhs[:, i], starts = window_sums(cols[i] * x)
+        for j in range(i, 3):
+            gram[:, i, j] = gram[:, j, i] = window_sums(cols[i] * cols[j])[0]
+    xx = window_sums(x * x)[0]
+    coef = np.linalg.solve(gram, rhs[..., None])[..., 0]
+    residual = np.maximum(xx - np.einsum("ki,ki->k", coef, rhs), 0.0) / w  # |x|^2 - c'H'x at the optimum
+    a1 = np.hypot(coef[:, 1], coef[:, 2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.where(a1 > 0, np.sqrt(residual) / (a1 / math.sqrt(2.0)), np.inf)
+    return np.column_stack([(starts + w) / rate, d])

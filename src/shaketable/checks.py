@@ -50,6 +50,10 @@ DRIFT_SIGNIFICANCE = 6.0
 DRIFT_FRACTION = 0.01
 # The N suggested holds this fraction of the distortion's RSS.
 HOLD_FRACTION = 0.99
+# A tracker's error holds every harmonic above N: above this fraction of A1 (the 1 % total vector error a
+# tracker converges to) they keep its estimates rippling, so ``track`` says so even where a batch estimate,
+# which they do not bias, is silent.
+TRACKING_FLOOR = 0.01
 _CHUNK = 1 << 16
 # Beyond this many samples the f0 step is taken from F0_BLOCKS blocks through the record.
 F0_SAMPLES = 1 << 18
@@ -251,6 +255,52 @@ def beyond_n(signal, est, *, residual=None) -> tuple[np.ndarray, np.ndarray]:
     return orders[strong], amplitudes[strong]
 
 
+def _hold(est, orders, amplitudes) -> int:
+    """The harmonic count that holds HOLD_FRACTION of the distortion (RSS of harmonics 2..)."""
+    every = np.zeros(max(int(orders.max()) if orders.size else 0, est.harmonics))
+    every[: est.harmonics] = est.amplitudes
+    every[orders - 1] = amplitudes
+    rss = np.sqrt(np.cumsum(every[1:] ** 2))  # RSS of harmonics 2..k, k = 2, 3, ...
+    return int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2
+
+
+def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
+    """For a tracker: HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
+    (RSS) and those above N exceed TRACKING_FLOOR of A1: they stay in its error and keep its estimates
+    rippling. Every harmonic is measured once by least squares up to 0.98 Nyquist (on the central
+    SPECTRUM_SAMPLES), each amplitude's noise expectation taken off, so the count it names, the one that
+    holds HOLD_FRACTION, is the same whatever N was given (and there the check is silent)."""
+    from .estimation import _to_estimate, get_estimator, make_problem
+
+    if est.fundamental_missing or est.duration * est.f0 < 3:
+        return None
+    a = np.asarray(signal, dtype=np.float64)
+    top = int(math.floor(0.98 * est.fs / 2.0 / est.f0))
+    if top <= est.harmonics:
+        return None
+    start = max(0, (a.size - SPECTRUM_SAMPLES) // 2)
+    segment = a[start: start + SPECTRUM_SAMPLES]
+    if segment.size < 2 * (2 * top + 1):
+        return None
+    problem = make_problem(segment, est.fs, f0=est.f0, harmonics=top, offset=True)
+    full, _ = _to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)  # no checks of its own
+    noise = 4.0 * full.residual_rms**2 / segment.size  # E[A^2] of a line that is not there
+    power = np.maximum(full.amplitudes**2 - noise, 0.0)
+    within = float(np.sqrt(np.sum(power[1:est.harmonics])))
+    beyond = float(np.sqrt(np.sum(power[est.harmonics:])))
+    if not (beyond > TRACKING_FLOOR * full.amplitudes[0] and within < HOLD_FRACTION * math.hypot(within, beyond)):
+        return None
+    rss = np.sqrt(np.cumsum(power[1:]))
+    hold = int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2
+    strongest = est.harmonics + 1 + int(np.argmax(power[est.harmonics:]))
+    return Diagnostic(
+        WarningCode.HARMONICS_BEYOND_N,
+        f"harmonics above N={est.harmonics} (strongest: {strongest}, RSS {100 * beyond / full.amplitudes[0]:.3g} % "
+        f"of the fundamental) stay in the tracker's error and keep its estimates rippling; use --harmonics {hold} "
+        f"(harmonics={hold}), which holds {100 * HOLD_FRACTION:g} % of the distortion",
+    )
+
+
 def beyond_n_check(signal, est, *, residual=None) -> Diagnostic | None:
     """The HARMONICS_BEYOND_N warning when harmonics above N hold more distortion than 2..N, else None."""
     if est.fundamental_missing:
@@ -265,7 +315,7 @@ def beyond_n_check(signal, est, *, residual=None) -> Diagnostic | None:
     every[: est.harmonics] = a
     every[orders - 1] = amplitudes
     rss = np.sqrt(np.cumsum(every[1:] ** 2))  # RSS of harmonics 2..k, k = 2, 3, ...
-    hold = int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2
+    hold = _hold(est, orders, amplitudes)
     unit = f" {est.unit}" if est.unit else ""
     return Diagnostic(
         WarningCode.HARMONICS_BEYOND_N,

@@ -43,6 +43,7 @@ class WarningCode(enum.StrEnum):
     DISPLACEMENT_LIMIT = "displacement_limit"  # the command needs more than the stroke
     ACCELERATION_LIMIT = "acceleration_limit"  # the command exceeds Table 1's maximum acceleration
     UNSTABLE = "unstable"  # the linear closed loop is unstable
+    OUT_OF_RANGE = "out_of_range"  # a plant's parameters outside their documented ranges (allowed explicitly)
     STROKE_REACHED = "stroke_reached"  # the piston hit the end of its stroke
     COMMAND_CLIPPED = "command_clipped"  # the valve command was clipped at the D/A range
     SPOOL_LIMIT = "spool_limit"  # the spool reached its stroke

@@ -130,6 +130,9 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
         elif quantity == "error":
             ax.plot(tr.t, tr.error, ls, lw=0.9, label=label)
             ax.set_ylabel("error e(k) = a(k) - a_hat(k)" + _unit(tr))
+        elif quantity == "abs_error":  # the whole transient, down to rounding, on a log axis
+            ax.semilogy(tr.t, np.maximum(np.abs(tr.error), 1e-16), ls, lw=0.9, label=label)
+            ax.set_ylabel("|e(k)| = |a(k) - a_hat(k)|" + _unit(tr))
         elif quantity == "tve":
             ax.semilogy(tr.t, np.maximum(tr.tve, 1e-16), ls, lw=1.0, label=label)
             ax.axhline(0.01, color="0.5", lw=0.8)
@@ -139,7 +142,8 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
                 ax.plot(tr.t, tr.harmonic(n), lw=0.9, label=f"n={n}")
             ax.set_ylabel("harmonic (eq. 13)" + _unit(tr))
         else:
-            raise InvalidParameterError(f"quantity={quantity!r} is not one of amplitudes, phases, error, tve, harmonics")
+            raise InvalidParameterError(f"quantity={quantity!r} is not one of amplitudes, phases, error, abs_error, tve, "
+                                        "harmonics")
     if given is not None:
         for n, value in enumerate(given):
             ax.axhline(value, color=f"C{n}", lw=0.7, ls=(0, (2, 3)), alpha=0.8)
@@ -188,7 +192,13 @@ def single_panel_figure(tracks, quantity, path, *, title, given=None):
     return _save(fig, path)
 
 
-def simulation_figure(result, *, path=None, periods=None):
+def _spectrum_top(result, f0=None, orders=12) -> float:
+    """The spectrum drawn to at least ``orders`` harmonics of the command (the whole band without one)."""
+    f0 = f0 if f0 is not None else getattr(result, "f0", None)
+    return result.fs / 2 if f0 is None else min(result.fs / 2, (orders + 0.5) * f0)
+
+
+def simulation_figure(result, *, path=None, periods=None, f0=None):
     """Command and response against time, and the response's spectrum (Figures 9 and 10)."""
     from matplotlib.figure import Figure
 
@@ -202,8 +212,8 @@ def simulation_figure(result, *, path=None, periods=None):
     ax_t.legend(loc="upper right", fontsize="small")
     ax_t.set_title("response in the time domain")
     freqs, amps = _spectrum(np.asarray(result.acceleration), result.fs)
-    ax_f.plot(freqs, amps, color="C0", lw=1.0)
-    ax_f.set_xlim(0, min(result.fs / 2, 60.0))
+    ax_f.semilogy(freqs, np.maximum(amps, 1e-6), color="C0", lw=1.0)
+    ax_f.set_xlim(0, result.fs / 2 if f0 is None else _spectrum_top(result, f0, 20))
     ax_f.set_xlabel("frequency [Hz]")
     ax_f.set_ylabel("peak amplitude [m/s^2]")
     ax_f.set_title("response in the frequency domain")
@@ -229,16 +239,17 @@ def single_axes_time(result, path, *, title, periods=5):
     return _save(fig, path)
 
 
-def single_axes_spectrum(result, path, *, title):
-    """Amplitude spectrum of a simulated response (Figure 10)."""
+def single_axes_spectrum(result, path, *, title, f0=5.0, orders=20):
+    """Amplitude spectrum of a simulated response (Figure 10), drawn to ``orders`` harmonics of ``f0``
+    (the paper cuts it at 40 Hz, which hid the higher harmonics of an earlier model)."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8.0, 4.5), constrained_layout=True)
     ax = fig.subplots()
     start = result.t.size // 3
     freqs, amps = _spectrum(np.asarray(result.acceleration[start:]), result.fs)
-    ax.plot(freqs, amps, color="C0", lw=1.0)
-    ax.set_xlim(0, 40)
+    ax.semilogy(freqs, np.maximum(amps, 1e-5), color="C0", lw=1.0)
+    ax.set_xlim(0, min(result.fs / 2, (orders + 0.5) * f0))
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("peak amplitude [m/s^2]")
     ax.set_title(title)
@@ -246,38 +257,37 @@ def single_axes_spectrum(result, path, *, title):
 
 
 def cancellation_figure(result, *, path=None):
-    """Waveform and spectrum before and after cancellation, and the harmonic amplitudes over time."""
+    """Waveform and spectrum before (the uncancelled run) and after cancellation, and the harmonics over time."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9.0, 10.0), constrained_layout=True)
     ax_w, ax_s, ax_h = fig.subplots(3, 1)
     period = int(round(result.fs / result.f0))
-    start_before = int(round(result.adapt_from * result.fs)) - 2 * period
     t = np.arange(2 * period) / result.fs
-    ax_w.plot(t, result.acceleration[start_before : start_before + 2 * period], color="C3", lw=1.0, label="before")
-    ax_w.plot(t, result.acceleration[-2 * period :], color="C0", lw=1.2, label="after")
-    ax_w.set_xlabel("time within two periods [s]")
+    ax_w.plot(t, result.reference[-2 * period:], color="C3", lw=1.0, label="before (uncancelled run)")
+    ax_w.plot(t, result.acceleration[-2 * period:], color="C0", lw=1.2, label="after")
+    ax_w.plot(t, result.command[-2 * period:], color="0.5", lw=0.8, ls="--", label="command")
+    ax_w.set_xlabel("time within the last two periods [s]")
     ax_w.set_ylabel("acceleration [m/s^2]")
-    ax_w.set_title(f"{result.amplitude:g} m/s^2 at {result.f0:g} Hz: THD {100 * result.thd_before:.1f} % -> "
-                   f"{100 * result.thd_after:.2f} %")
+    ax_w.set_title(f"{result.amplitude:g} m/s^2 at {result.f0:g} Hz: total distortion "
+                   f"{100 * result.total_distortion_before:.1f} % -> {100 * result.total_distortion_after:.2f} %")
     ax_w.legend(loc="upper right", fontsize="small")
     one = int(result.fs)
-    adapt = int(round(result.adapt_from * result.fs))
-    for segment, color, label in ((result.acceleration[max(0, adapt - one) : adapt], "C3", "before"),
-                                  (result.acceleration[-one:], "C0", "after")):
+    for segment, color, label in ((result.reference[-one:], "C3", "before"), (result.acceleration[-one:], "C0", "after")):
         freqs, amps = _spectrum(np.asarray(segment), result.fs)
         ax_s.semilogy(freqs, np.maximum(amps, 1e-6), color=color, lw=1.0, label=label)
-    ax_s.set_xlim(0, (len(result.active) + 1.5) * result.f0)
-    ax_s.set_xlabel("frequency [Hz]")
+    ax_s.axvline(result.limit, color="0.5", lw=0.8, ls=":")
+    ax_s.set_xlim(0, min(result.fs / 2, max(result.limit * 1.3, 12.5 * result.f0)))
+    ax_s.set_xlabel("frequency [Hz] (dotted: the highest harmonic driven)")
     ax_s.set_ylabel("peak amplitude [m/s^2]")
     ax_s.legend(loc="upper right", fontsize="small")
     amps = result.response_amplitudes
     shown = result.t >= 0.5 * result.adapt_from  # after the fade-in: the tracker's start-up is not shown
-    for n in range(amps.shape[1]):
+    for n in range(min(amps.shape[1], 10)):
         ax_h.semilogy(result.t[shown], np.maximum(amps[shown, n], 1e-5), lw=1.0, label=f"A{n + 1}")
     ax_h.axvline(result.adapt_from, color="0.5", lw=0.8)
     ax_h.set_xlabel("time [s]")
-    ax_h.set_ylabel("harmonic amplitude (in-loop estimate)")
+    ax_h.set_ylabel("harmonic amplitude [m/s^2] (in-loop estimate)")
     ax_h.legend(loc="upper right", fontsize="x-small", ncol=3)
     if path is not None:
         _save(fig, path)

@@ -113,13 +113,22 @@ def table3() -> Table3:
     return Table3()
 
 
-# The distorted response of Figures 11-13: the paper's measured amplitudes (Table 3)
-# with phases of our choosing (the paper prints none), an offset and 40 dB of noise.
-FIGURE_RESPONSE_PHASES = (-0.12, 0.9, -2.1, 0.4, 2.6, -1.3)
+# Figures 11-13 are drawn on the simulated experiment's response (4 sin(2 pi 5 t) m/s^2 on the
+# calibrated table), as the paper drew them on its measured one: this much of it after the settling.
+FIGURE_RESPONSE = (1.0, 2.0)  # (settling, length) [s]
 
 
-def figures(out_dir, *, seed=0) -> dict:
-    """Figures 6-8 (SA on the section-5 signal) and 11-13 (SA against RLS on a distorted response).
+def experiment_response(*, seed=0, nonlinearities=None, settle=FIGURE_RESPONSE[0], length=FIGURE_RESPONSE[1]):
+    """The acceleration of the simulated section-6 experiment after ``settle`` s, ``length`` s of it."""
+    from .plant import Sine, simulate
+
+    r = simulate(Sine(paper.TABLE3_EXCITATION_AMPLITUDE, paper.TABLE3_F0), settle + length,
+                 nonlinearities=nonlinearities, seed=seed)
+    return r.acceleration[int(round(settle * r.fs)):], r.fs
+
+
+def figures(out_dir, *, seed=0, nonlinearities=None) -> dict:
+    """Figures 6-8 (SA on the section-5 signal) and 11-13 (SA against RLS on the simulated table's response).
 
     Writes ``fig6.png`` ... ``fig13.png`` to ``out_dir``; returns the paths and the
     convergence times (TVE within 1 %) of the tracks drawn.
@@ -128,7 +137,6 @@ def figures(out_dir, *, seed=0) -> dict:
 
     from .harmonics import amplitude_phase_to_weights
     from .plotting import single_panel_figure
-    from .signals import harmonic_signal
     from .tracking import track
 
     out = Path(out_dir)
@@ -141,19 +149,19 @@ def figures(out_dir, *, seed=0) -> dict:
                                     title="Figure 6: estimated amplitudes (SA, section-5 signal)"),
         "fig7": single_panel_figure([sim], "phases", out / "fig7.png", given=paper.TABLE2_PHASES,
                                     title="Figure 7: estimated phases (SA, section-5 signal)"),
-        "fig8": single_panel_figure([sim], "error", out / "fig8.png",
-                                    title="Figure 8: estimation error e(k) (SA, section-5 signal)"),
+        "fig8": single_panel_figure([sim], "abs_error", out / "fig8.png",
+                                    title="Figure 8: estimation error |e(k)| (SA, section-5 signal, log scale)"),
     }
-    _, response = harmonic_signal(paper.TABLE3_AMPLITUDES, FIGURE_RESPONSE_PHASES, f0=paper.TABLE3_F0, fs=fs,
-                                  duration=2.0, offset=0.05, snr_db=40.0, seed=seed)
-    sa = track(response, fs, f0=paper.TABLE3_F0, method="sa", seed=seed)
-    rls = track(response, fs, f0=paper.TABLE3_F0, method="rls")
+    response, rate = experiment_response(seed=seed, nonlinearities=nonlinearities)
+    sa = track(response, rate, f0=paper.TABLE3_F0, method="sa", seed=seed)
+    rls = track(response, rate, f0=paper.TABLE3_F0, method="rls")
+    what = "simulated response"
     paths["fig11"] = single_panel_figure([sa, rls], "amplitudes", out / "fig11.png",
-                                         title="Figure 11: amplitudes, SA (solid) against RLS (dashed)")
+                                         title=f"Figure 11: amplitudes, SA (solid) against RLS (dashed), {what}")
     paths["fig12"] = single_panel_figure([sa, rls], "phases", out / "fig12.png",
-                                         title="Figure 12: phases, SA (solid) against RLS (dashed)")
+                                         title=f"Figure 12: phases, SA (solid) against RLS (dashed), {what}")
     paths["fig13"] = single_panel_figure([sa], "harmonics", out / "fig13.png",
-                                         title="Figure 13: each harmonic extracted over time (SA)")
+                                         title=f"Figure 13: each harmonic extracted over time (SA), {what}")
     return {
         "files": {name: str(p) for name, p in paths.items()},
         "convergence_time": {"sa_simulation": sim.convergence_time, "sa_response": sa.convergence_time,

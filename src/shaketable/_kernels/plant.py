@@ -1,14 +1,16 @@
-"""Fixed-step integrator of the table: valve, cylinder, load, joint and controller (numba, cached).
+"""The table's closed loop, compiled (numba, cached): valve, cylinder, load, joint, specimen, controller.
 
-The plant is integrated with classical RK4 at ``substeps`` steps per control period
-(default 12, i.e. 83 us at a 1 kHz control rate, well below the fastest time constants:
-the spool at 120 Hz, the oil column near 120 Hz, the joint contact near 600 Hz); the
-controller runs once per control period and holds its output (zero-order hold).
+One loop (:func:`closed_loop`) serves every caller: each control period it senses, asks an
+in-loop *hook* for the acceleration command (samples given in advance, or the harmonic
+canceller working on the measured acceleration), runs the three-variable controller,
+holds the valve command (zero-order hold) and integrates the plant with classical RK4 at
+``substeps`` steps per period. Parameters come in as the named records of
+:mod:`.layout`; what happened goes out in its STATUS record.
 
-Plant array ``p``: A, m_table, m_piston, beta_e, V_t, K_q, w_valve, K_c, C_tp, B, p_s, p_r,
-half stroke. Nonlinearity array ``nl``: dead zone, Coulomb, Stribeck, Stribeck velocity,
-friction smoothing, backlash, contact stiffness, contact damping, valve saturation,
-asymmetry, orifice law. State: x_v, p_L, y_piston, v_piston, y_table, v_table.
+State (layout indices): spool x_v, load pressure p_L, piston y_p and v_p, table y_t and v_t,
+the Dahl friction state z, specimen y_s and v_s, and the two sections of the recorded
+acceleration channel's anti-alias filter (a 4-pole Butterworth on the table's acceleration,
+integrated with the rest, so what is sampled is band-limited as a DAQ's channel is).
 """
 
 from __future__ import annotations
@@ -18,108 +20,142 @@ import math
 import numpy as np
 from numba import njit
 
-from .trackers import _dot, _potter, _row
+from .layout import N_STATES
+from .primitives import dot, harmonic_row
 
-# End stops beyond the stroke: a stiff spring, and the result is flagged.
+# End stops beyond the stroke: a stiff spring, and the run is flagged.
 _STOP_STIFFNESS = 5e7
 _STOP_DAMPING = 5e3
+# Damping ratios of the two sections of a 4-pole Butterworth low-pass.
+_ZETA_1 = math.cos(math.pi / 8.0)
+_ZETA_2 = math.cos(3.0 * math.pi / 8.0)
 
 
 @njit(cache=True, inline="always")
-def _dead_zone(u, width):
-    if width <= 0.0:
-        return u
-    mag = abs(u) - width
-    if mag <= 0.0:
-        return 0.0
-    return math.copysign(mag / (1.0 - width), u)
+def opening(xv, nl):
+    """Metering opening of a spool with overlap w: x - w tanh(x / w) (a smooth dead zone: zero slope at
+    null, the full slope beyond the overlap), w per side."""
+    w = nl.overlap_extend if xv >= 0.0 else nl.overlap_retract
+    if w <= 0.0:
+        return xv
+    r = xv / w
+    if abs(r) >= 19.0:  # tanh is +-1 to double precision
+        return xv - math.copysign(w, xv)
+    return xv - w * math.tanh(r)
+
+
+@njit(cache=True, inline="always")
+def friction_level(v, nl):
+    """The Dahl model's steady friction at velocity v: Coulomb + Stribeck, times (1 +- asymmetry)."""
+    ratio = v / nl.stribeck_velocity
+    level = nl.coulomb + ((nl.breakaway - nl.coulomb) * math.exp(-ratio * ratio) if abs(ratio) < 6.0 else 0.0)
+    return level * ((1.0 + nl.friction_asymmetry) if v >= 0.0 else (1.0 - nl.friction_asymmetry))
 
 
 @njit(cache=True, inline="always")
 def derivatives(x, u, p, nl, dx):
-    """dx = f(x, u); returns the table acceleration and whether an end stop is touched."""
-    area, m_t, m_p, beta, vt, kq, wv, kc, ctp, damping, ps, pr, half = (
-        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12])
-    xv, pl, yp, vp, yt, vtab = x[0], x[1], x[2], x[3], x[4], x[5]
-    # Servo valve: dead zone on the command, first-order spool, optional spool stroke limit.
-    target = _dead_zone(u, nl[0])
-    dxv = wv * (target - xv)
-    if nl[8] > 0.0:
+    """dx = f(x, u); returns (the table's acceleration, whether an end stop is touched)."""
+    xv, pl, yp, vp, yt, vt, z, ys, vs = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8]
+    # Servo valve: first-order spool, limited to its stroke.
+    dxv = p.valve_omega * (u - xv)
+    if nl.valve_saturation > 0.0:
         if (xv >= 1.0 and dxv > 0.0) or (xv <= -1.0 and dxv < 0.0):
             dxv = 0.0
         xv = min(max(xv, -1.0), 1.0)
-    # Flow: orifice law (or its linearisation, eq. 1), with extension/retraction asymmetry.
-    gain = kq if xv >= 0.0 else kq * (1.0 - nl[9])
-    if nl[10] > 0.0:
-        drop = ps - pr
-        head = drop - pl if xv >= 0.0 else drop + pl
-        q = gain * xv * math.sqrt(max(head, 0.0) / drop)
+    # Flow through the metering edges (orifice law, or eq. 1), with the overlap and the edges' asymmetry.
+    o = opening(xv, nl)
+    gain = p.flow_gain * ((1.0 + 0.5 * nl.flow_asymmetry) if o >= 0.0 else (1.0 - 0.5 * nl.flow_asymmetry))
+    if nl.orifice > 0.0:
+        drop = p.supply_pressure - p.return_pressure
+        head = drop - pl if o >= 0.0 else drop + pl
+        q = gain * o * math.sqrt(max(head, 0.0) / drop)
     else:
-        q = gain * xv
-    q -= kc * pl
+        q = gain * o
+    q -= p.flow_pressure * pl
     # Continuity with compressibility and leakage, eq. (2).
-    dpl = 4.0 * beta / vt * (q - area * vp - ctp * pl)
-    # Friction (Coulomb + Stribeck, smoothed sign) in the table's guides and the seals,
-    # acting on the table's velocity.
+    dpl = 4.0 * p.bulk_modulus / p.total_volume * (q - p.area * vp - p.leakage * pl)
+    # Friction of the seals on the piston: the Dahl model (a presliding spring that saturates at the
+    # Coulomb/Stribeck level), so velocity reversals are smooth as in real seals.
     friction = 0.0
-    if nl[2] > 0.0:
-        ratio = vtab / nl[3]
-        level = nl[1] + ((nl[2] - nl[1]) * math.exp(-ratio * ratio) if abs(ratio) < 6.0 else 0.0)
-        smooth = vtab / nl[4]
-        # tanh is +-1 to double precision beyond |x| = 19
-        friction = level * (math.tanh(smooth) if abs(smooth) < 19.0 else math.copysign(1.0, smooth))
+    dz = 0.0
+    if nl.coulomb > 0.0:
+        level = friction_level(vp, nl)
+        sigma = nl.coulomb / nl.presliding
+        dz = vp - abs(vp) * sigma * z / level
+        friction = sigma * z
     stop = 0.0
     touched = False
-    if yp > half:
-        stop = _STOP_STIFFNESS * (yp - half) + _STOP_DAMPING * vp
+    if yp > p.half_stroke:
+        stop = _STOP_STIFFNESS * (yp - p.half_stroke) + _STOP_DAMPING * vp
         touched = True
-    elif yp < -half:
-        stop = _STOP_STIFFNESS * (yp + half) + _STOP_DAMPING * vp
+    elif yp < -p.half_stroke:
+        stop = _STOP_STIFFNESS * (yp + p.half_stroke) + _STOP_DAMPING * vp
         touched = True
-    force = area * pl - damping * vp - stop  # eq. (3), the load force F_L being zero
+    # Rod-to-table joint: a contact spring outside the play (+-backlash); its damping grows smoothly with
+    # penetration (over a tenth of the play), so the force stays continuous when the joint closes.
+    gap = yp - yt
+    pen = gap
+    if nl.backlash > 0.0:
+        if gap > nl.backlash:
+            pen = gap - nl.backlash
+        elif gap < -nl.backlash:
+            pen = gap + nl.backlash
+        else:
+            pen = 0.0
+        depth = abs(pen) / (0.1 * nl.backlash)
+        closing = math.tanh(depth) if depth < 19.0 else 1.0
+    else:
+        closing = 1.0
+    contact = nl.contact_stiffness * pen + nl.contact_damping * (vp - vt) * closing
+    # The specimen on its mount, and gravity along a vertical table's axis.
+    mount = 0.0
+    if p.specimen_mass > 0.0:
+        mount = p.specimen_stiffness * (yt - ys) + p.specimen_damping * (vt - vs)
+        dx[7] = vs
+        dx[8] = mount / p.specimen_mass - p.gravity
+    else:
+        dx[7] = 0.0
+        dx[8] = 0.0
+    acc = (contact - mount) / p.table_mass - p.gravity
     dx[0] = dxv
     dx[1] = dpl
-    if nl[5] > 0.0:
-        # Backlash in the rod-to-table joint: a contact spring outside the play.
-        gap = yp - yt
-        pen = 0.0
-        if gap > nl[5]:
-            pen = gap - nl[5]
-        elif gap < -nl[5]:
-            pen = gap + nl[5]
-        # The contact's damping grows smoothly with penetration (over a tenth of the
-        # play), so the force stays continuous when the joint closes.
-        depth = abs(pen) / (0.1 * nl[5])
-        contact = nl[6] * pen + nl[7] * (vp - vtab) * (math.tanh(depth) if depth < 19.0 else 1.0)
-        dx[2] = vp
-        dx[3] = (force - contact) / m_p
-        dx[4] = vtab
-        dx[5] = (contact - friction) / m_t
+    dx[2] = vp
+    dx[3] = (p.area * pl - p.viscous_damping * vp - stop - friction - contact) / p.piston_mass - p.gravity
+    dx[4] = vt
+    dx[5] = acc
+    dx[6] = dz
+    # The recorded channel's anti-alias filter: two second-order sections (Butterworth: zeta = cos(pi/8),
+    # cos(3 pi/8)), y'' + 2 zeta w y' + w^2 y = w^2 input.
+    w = p.filter_omega
+    if w > 0.0:
+        dx[9] = x[10]
+        dx[10] = w * (w * (acc - x[9]) - 2.0 * _ZETA_1 * x[10])
+        dx[11] = x[12]
+        dx[12] = w * (w * (x[9] - x[11]) - 2.0 * _ZETA_2 * x[12])
     else:
-        acc = (force - friction) / (m_p + m_t)
-        dx[2] = vp
-        dx[3] = acc
-        dx[4] = vp
-        dx[5] = acc
-    return dx[5], touched
+        dx[9] = dx[10] = dx[11] = dx[12] = 0.0
+    return acc, touched
 
 
 @njit(cache=True, inline="always")
 def _rk4(x, u, p, nl, h, k1, k2, k3, k4, tmp):
     derivatives(x, u, p, nl, k1)
-    for i in range(6):
+    for i in range(N_STATES):
         tmp[i] = x[i] + 0.5 * h * k1[i]
     derivatives(tmp, u, p, nl, k2)
-    for i in range(6):
+    for i in range(N_STATES):
         tmp[i] = x[i] + 0.5 * h * k2[i]
     derivatives(tmp, u, p, nl, k3)
-    for i in range(6):
+    for i in range(N_STATES):
         tmp[i] = x[i] + h * k3[i]
     derivatives(tmp, u, p, nl, k4)
-    for i in range(6):
+    for i in range(N_STATES):
         x[i] += h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
-    if nl[8] > 0.0:
+    if nl.valve_saturation > 0.0:
         x[0] = min(max(x[0], -1.0), 1.0)
+    if nl.coulomb > 0.0:  # the Dahl state never beyond its saturation (a step may overshoot it)
+        bound = max(nl.breakaway, nl.coulomb) * (1.0 + abs(nl.friction_asymmetry)) * nl.presliding / nl.coulomb
+        x[6] = min(max(x[6], -bound), bound)
 
 
 @njit(cache=True, inline="always")
@@ -134,163 +170,136 @@ def _quantise(value, full_scale, bits):
 @njit(cache=True, inline="always")
 def _control(c, command, a_meas, d_meas, ctrl):
     """One step of the three-variable controller; ``ctrl`` holds (a_r, v_r, d_r, w). Returns the raw command."""
-    T = c[0]
+    T = c.period
     # Reference generator: first-order input filter, then two leaky integrators.
-    ctrl[0] += c[7] * (command - ctrl[0])
-    ctrl[1] = c[8] * ctrl[1] + T * ctrl[0]
-    ctrl[2] = c[8] * ctrl[2] + T * ctrl[1]
+    ctrl[0] += c.input_beta * (command - ctrl[0])
+    ctrl[1] = c.reference_leak * ctrl[1] + T * ctrl[0]
+    ctrl[2] = c.reference_leak * ctrl[2] + T * ctrl[1]
     # Velocity from displacement (low frequencies) and acceleration (high frequencies),
     # complementary first-order filters: v_f = (w_c s d + a) / (s + w_c).
-    v_f = ctrl[3] + c[9] * d_meas
-    raw = (c[1] * ctrl[2] + c[2] * ctrl[1] + c[3] * ctrl[0]) - (c[4] * d_meas + c[5] * v_f + c[6] * a_meas)
-    ctrl[3] += T * (a_meas - c[9] * v_f)
+    v_f = ctrl[3] + c.velocity_crossover * d_meas
+    raw = (c.kdr * ctrl[2] + c.kvr * ctrl[1] + c.kar * ctrl[0]) - (c.kdf * d_meas + c.kvf * v_f + c.kaf * a_meas)
+    ctrl[3] += T * (a_meas - c.velocity_crossover * v_f)
     return raw
 
 
-@njit(cache=True, inline="always")
-def _record_row(out, k, command, ctrl, x, a_meas, acc, u, p):
-    out[k, 0] = command
-    out[k, 1] = ctrl[2]
-    out[k, 2] = ctrl[1]
-    out[k, 3] = ctrl[0]
-    out[k, 4] = x[4]
-    out[k, 5] = x[5]
-    out[k, 6] = a_meas
-    out[k, 7] = acc
-    out[k, 8] = x[0]
-    out[k, 9] = 0.5 * (p[10] + p[11] + x[1])
-    out[k, 10] = 0.5 * (p[10] + p[11] - x[1])
-    out[k, 11] = u
-
-
-@njit(cache=True, inline="always")
-def _harmonic_row(k, ratio, nt, row):
-    """Regressor of eq. (9) with the offset last (the trackers' row)."""
-    _row(k, ratio, nt, 1, row)
-
-
-@njit(cache=True, inline="always")
-def _sense(x, u, p, nl, c, noise, dx, flags):
-    """Sensors at a control instant: (true acceleration, measured acceleration, measured displacement).
-
-    ``flags[3]`` is set when a sensor reads beyond its A/D range (clipped), ``flags[4]``
-    when the state is no longer finite (the integration diverged).
-    """
-    acc, touched = derivatives(x, u, p, nl, dx)
-    if touched:
-        flags[0] = 1.0
-    if abs(acc + noise) > c[11] or abs(x[4]) > c[10]:
-        flags[3] = 1.0
-    if not (math.isfinite(acc) and math.isfinite(x[1]) and math.isfinite(x[3])):
-        flags[4] = 1.0
-    bits = int(c[12])
-    return acc, _quantise(acc + noise, c[11], bits), _quantise(x[4], c[10], bits)
-
-
-@njit(cache=True, inline="always")
-def _actuate(raw, c, flags):
-    """The D/A: clip to +-1 (flagged) and quantise."""
-    if abs(raw) > 1.0:
-        flags[1] = 1.0
-    return _quantise(min(max(raw, -1.0), 1.0), 1.0, int(c[13]))
-
-
-@njit(cache=True, inline="always")
-def _advance(x, u, p, nl, c, substeps, work, flags):
-    """Integrate one control period with the command held (zero-order hold)."""
-    if nl[8] > 0.0 and abs(x[0]) >= 1.0:
-        flags[2] = 1.0
-    h = c[0] / substeps
-    for _ in range(substeps):
-        _rk4(x, u, p, nl, h, work[0], work[1], work[2], work[3], work[4])
+@njit(cache=True)
+def samples_hook(k, a_meas, state):
+    """The command given in advance: ``state`` is ``(samples,)``."""
+    return state[0][k]
 
 
 @njit(cache=True)
-def run(command, p, nl, c, noise, substeps, closed_loop, out, flags):
-    """Simulate ``command.size`` control periods.
+def cancel_hook(k, a_meas, state):
+    """The harmonic canceller in the loop (``cancellation.cancel``).
 
-    ``c``: T, Kdr, Kvr, Kar, Kdf, Kvf, Kaf, input-filter beta, reference leak rho,
-    velocity-synthesis corner w_c [rad/s], displacement A/D range, acceleration A/D range,
-    A/D bits, D/A bits. With ``closed_loop`` false, ``command`` is the valve command itself.
-    ``out`` columns: command, d_r, v_r, a_r, displacement, velocity, acceleration
-    (measured), acceleration (true), spool position, p_1, p_2, valve command.
-    ``flags``: stroke end touched, valve command clipped, spool at its limit.
+    ``state`` = (cfg, w, row, drive, target, gain_re, gain_im, active, drive_hist, response_hist);
+    ``cfg`` a CANCELLER record. The command is synthesised from drive phasors D_n,
+    c(k) = sum_n Re D_n sin(n w k) + Im D_n cos(n w k). A normalised LMS harmonic analyser
+    (the adaptive Fourier analyser: every harmonic below Nyquist and the offset, step
+    ``cfg.step`` over the row's squared norm; with step 1 and a whole number of samples per
+    period it is the sliding DFT of one period) follows the measured acceleration at O(N) per
+    sample, and from ``cfg.adapt_from`` on each active harmonic adapts
+    D_n <- D_n + gain (T_n - R_n) / H_n with 1 / H_n = (gain_re, gain_im).
+    During the fade-in (``cfg.ramp`` samples) the command is the second derivative of the faded
+    displacement, so the table starts centred and without a velocity offset.
     """
-    x = np.zeros(6)
-    work = np.zeros((5, 6))
-    dx = np.zeros(6)
-    ctrl = np.zeros(4)
-    u = 0.0
-    for k in range(command.shape[0]):
-        acc, a_meas, d_meas = _sense(x, u, p, nl, c, noise[k], dx, flags)
-        if flags[4] > 0.0:
-            flags[5] = k
-            break
-        raw = _control(c, command[k], a_meas, d_meas, ctrl) if closed_loop else command[k]
-        u = _actuate(raw, c, flags)
-        _record_row(out, k, command[k], ctrl, x, a_meas, acc, u, p)
-        _advance(x, u, p, nl, c, substeps, work, flags)
-
-
-@njit(cache=True)
-def run_cancel(n_periods, p, nl, c, noise, substeps, ratio, nh, nt, target, gain_re, gain_im, active, lam, mu,
-               adapt_from, ramp, out, drive_hist, response_hist, flags):
-    """The closed loop with the harmonic canceller in it, at the control rate.
-
-    The acceleration command is synthesised from drive phasors D_n (n = 1..N):
-    c(k) = sum_n Re D_n sin(n w k) + Im D_n cos(n w k). An RLS tracker (Potter form,
-    forgetting ``lam``) estimates the response phasors R_n of the measured acceleration;
-    from sample ``adapt_from`` on, every active harmonic adapts
-    D_n <- D_n + mu / N_p (T_n - R_n) / H_n, with T_1 the command's phasor, T_n = 0
-    otherwise, 1 / H_n given as (gain_re, gain_im) and N_p the samples per fundamental
-    period (so mu is the gain per period). The tracker follows ``nt`` >= N harmonics, so
-    the response's higher harmonics (backlash impacts) do not leak into the N that are
-    cancelled. Histories of D_n and R_n are written as (n_periods, 2N) real arrays (sine
-    and cosine parts, as eq. 9). The command is faded in over ``ramp`` samples (raised
-    cosine), as ``Sine`` does.
-    """
-    x = np.zeros(6)
-    work = np.zeros((5, 6))
-    dx = np.zeros(6)
-    ctrl = np.zeros(4)
-    u = 0.0
-    m = 2 * nt + 1
-    w = np.zeros(m)  # tracker weights, offset last
-    S = np.eye(m) * 1e3
-    row = np.zeros(m)
-    phi = np.zeros(m)
-    sphi = np.zeros(m)
-    drive = np.zeros(2 * nh)
-    drive[0] = target[0]
-    drive[1] = target[1]
-    gain = mu * ratio  # mu per period = mu / N_p per sample
-    for k in range(n_periods):
-        acc, a_meas, d_meas = _sense(x, u, p, nl, c, noise[k], dx, flags)
-        if flags[4] > 0.0 or not math.isfinite(w[0]):
-            flags[4] = 1.0
-            flags[5] = k
-            break
-        _harmonic_row(k, ratio, nt, row)
-        command = 0.0
+    cfg, w, row, drive, target, gain_re, gain_im, active, drive_hist, response_hist = state
+    c = cfg[0]
+    nh, nt = c.driven, c.tracked
+    harmonic_row(k, c.ratio, nt, 1, row)
+    command = 0.0
+    if k < c.ramp:
+        omega = 2.0 * math.pi * c.ratio * c.rate  # rad/s of the fundamental
+        r = math.pi / (c.ramp / c.rate)
+        t = k / c.rate
+        e = 0.5 - 0.5 * math.cos(r * t)
+        de = 0.5 * r * math.sin(r * t)
+        dde = 0.5 * r * r * math.cos(r * t)
+        for n in range(nh):
+            wn = (n + 1) * omega
+            y = drive[2 * n] * row[2 * n] + drive[2 * n + 1] * row[2 * n + 1]
+            dy = wn * (drive[2 * n] * row[2 * n + 1] - drive[2 * n + 1] * row[2 * n])
+            command += e * y - (dde * y + 2.0 * de * dy) / (wn * wn)
+    else:
         for j in range(2 * nh):
             command += drive[j] * row[j]
-        if k < ramp:
-            command *= 0.5 - 0.5 * math.cos(math.pi * k / ramp)
-        # RLS on the measured acceleration (Potter square root, shared with the trackers).
-        e = a_meas - _dot(row, w)
-        alpha, _ = _potter(S, row, lam, phi, sphi)
-        for q in range(m):
-            w[q] += sphi[q] * (e / alpha)
-        if k >= adapt_from:
-            for n in range(nh):
-                if active[n] > 0.0:
-                    er = target[2 * n] - w[2 * n]
-                    ei = target[2 * n + 1] - w[2 * n + 1]
-                    drive[2 * n] += gain * (er * gain_re[n] - ei * gain_im[n])
-                    drive[2 * n + 1] += gain * (er * gain_im[n] + ei * gain_re[n])
+    # Normalised LMS on the measured acceleration.
+    e_k = a_meas - dot(row, w)
+    g = c.step * e_k / dot(row, row)
+    for q in range(w.shape[0]):
+        w[q] += g * row[q]
+    if k >= c.adapt_from:
+        for n in range(nh):
+            if active[n] > 0.0:
+                er = target[2 * n] - w[2 * n]
+                ei = target[2 * n + 1] - w[2 * n + 1]
+                drive[2 * n] += c.gain * (er * gain_re[n] - ei * gain_im[n])
+                drive[2 * n + 1] += c.gain * (er * gain_im[n] + ei * gain_re[n])
+    if not math.isfinite(w[0]):
+        return math.nan
+    if drive_hist.shape[0] > 0:
         for j in range(2 * nh):
             drive_hist[k, j] = drive[j]
             response_hist[k, j] = w[j]
-        u = _actuate(_control(c, command, a_meas, d_meas, ctrl), c, flags)
-        _record_row(out, k, command, ctrl, x, a_meas, acc, u, p)
-        _advance(x, u, p, nl, c, substeps, work, flags)
+    return command
+
+
+@njit(cache=True)
+def closed_loop(n_periods, p, nl, c, noise, substeps, open_loop, x, ctrl, u0, hook, hook_state, out, status):
+    """Run ``n_periods`` control periods from the state ``x`` (and controller state ``ctrl``, held
+    command ``u0``), in place. ``hook(k, a_rec, hook_state)`` gives the acceleration command of
+    period k (with ``open_loop``, the valve command itself) from the recorded acceleration.
+    ``out`` (n, 12): command, d_r, v_r, a_r, displacement, velocity, acceleration (recorded:
+    filtered, noisy, quantised), acceleration (true, at the instant), spool position, p_1, p_2,
+    valve command."""
+    pr, nr, cr, st = p[0], nl[0], c[0], status[0]
+    work = np.zeros((5, N_STATES))
+    dx = np.zeros(N_STATES)
+    u = u0
+    h = cr.period / substeps
+    for k in range(n_periods):
+        # Sensors at the control instant: 16-bit A/D of the accelerometer (with its noise) and displacement;
+        # the controller's own acceleration feedback, and the recorded channel through its anti-alias filter.
+        acc, touched = derivatives(x, u, pr, nr, dx)
+        if touched:
+            st.stroke = 1
+        recorded = (x[11] if pr.filter_omega > 0.0 else acc) + noise[k]
+        if (abs(acc + noise[k]) > cr.acceleration_range or abs(recorded) > cr.acceleration_range
+                or abs(x[4]) > cr.displacement_range):
+            st.sensor_clipped = 1
+        a_meas = _quantise(acc + noise[k], cr.acceleration_range, cr.adc_bits)
+        a_rec = _quantise(recorded, cr.acceleration_range, cr.adc_bits)
+        d_meas = _quantise(x[4], cr.displacement_range, cr.adc_bits)
+        command = hook(k, a_rec, hook_state)
+        if not (math.isfinite(acc) and math.isfinite(x[1]) and math.isfinite(x[3]) and math.isfinite(command)):
+            st.diverged = 1
+            st.diverged_at = k
+            break
+        raw = command if open_loop else _control(cr, command, a_meas, d_meas, ctrl)
+        if abs(raw) > 1.0:  # the D/A: clipped and quantised
+            st.command_clipped = 1
+        u = _quantise(min(max(raw, -1.0), 1.0), 1.0, cr.dac_bits)
+        out[k, 0] = command
+        out[k, 1] = ctrl[2]
+        out[k, 2] = ctrl[1]
+        out[k, 3] = ctrl[0]
+        out[k, 4] = x[4]
+        out[k, 5] = x[5]
+        out[k, 6] = a_rec
+        out[k, 7] = acc
+        out[k, 8] = x[0]
+        out[k, 9] = 0.5 * (pr.supply_pressure + pr.return_pressure + x[1])
+        out[k, 10] = 0.5 * (pr.supply_pressure + pr.return_pressure - x[1])
+        out[k, 11] = u
+        if nr.valve_saturation > 0.0 and abs(x[0]) >= 1.0:
+            st.spool_limit = 1
+        for _ in range(substeps):
+            _rk4(x, u, pr, nr, h, work[0], work[1], work[2], work[3], work[4])
+    return u
+
+
+@njit(cache=True)
+def rhs(x, u, p, nl, dx):
+    """The plant's right-hand side alone (for an independent integrator to check this one against)."""
+    derivatives(x, u, p[0], nl[0], dx)

@@ -16,35 +16,7 @@ import numpy as np
 from numba import njit
 
 from .annealing import adapt_step, metropolis, rng_uniform
-
-_TWO_PI = 2.0 * math.pi
-
-
-@njit(cache=True, inline="always")
-def _row(k, ratio, nh, offset, h):
-    """h(k) = [sin w k, cos w k, ..., sin N w k, cos N w k, (1)] with w k = 2 pi k f0 / fs."""
-    cycles = k * ratio
-    cycles -= math.floor(cycles)
-    theta = _TWO_PI * cycles
-    s1 = math.sin(theta)
-    c1 = math.cos(theta)
-    s = s1
-    c = c1
-    for n in range(nh):
-        h[2 * n] = s
-        h[2 * n + 1] = c
-        s, c = s * c1 + c * s1, c * c1 - s * s1
-    if offset:
-        h[2 * nh] = 1.0
-
-
-@njit(cache=True, inline="always")
-def _dot(a, b):
-    v = 0.0
-    for i in range(a.shape[0]):
-        v += a[i] * b[i]
-    return v
-
+from .primitives import dot, harmonic_row, potter
 
 @njit(cache=True, inline="always")
 def _record(i, x, e, stats, beta, a, hist_w, hist_e):
@@ -57,34 +29,6 @@ def _record(i, x, e, stats, beta, a, hist_w, hist_e):
         for j in range(hist_w.shape[1]):
             hist_w[i, j] = x[j]
         hist_e[i] = e
-
-
-@njit(cache=True, inline="always")
-def _potter(S, h, lam, phi, sphi):
-    """Potter's square-root update S <- (S - beta_p (S phi) phi') / sqrt(lam) for P = S S'.
-
-    Leaves phi = S_old' h and sphi = S_old phi in the work arrays; returns
-    (alpha, beta_p) with alpha = lam + phi'phi, beta_p = 1 / (alpha (1 + sqrt(lam / alpha))).
-    """
-    m = h.shape[0]
-    for j in range(m):
-        v = 0.0
-        for q in range(m):
-            v += S[q, j] * h[q]
-        phi[j] = v
-    alpha = lam + _dot(phi, phi)
-    for q in range(m):
-        v = 0.0
-        for j in range(m):
-            v += S[q, j] * phi[j]
-        sphi[q] = v
-    beta_p = 1.0 / (alpha * (1.0 + math.sqrt(lam / alpha)))
-    root_lam = math.sqrt(lam)
-    for q in range(m):
-        bq = beta_p * sphi[q]
-        for j in range(m):
-            S[q, j] = (S[q, j] - bq * phi[j]) / root_lam
-    return alpha, beta_p
 
 
 @njit(cache=True)
@@ -100,10 +44,10 @@ def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist
     phi = np.empty(m)
     sphi = np.empty(m)
     for i in range(samples.shape[0]):
-        _row(k0 + i, ratio, nh, offset, h)
+        harmonic_row(k0 + i, ratio, nh, offset, h)
         a = samples[i]
-        e = a - _dot(h, x)
-        alpha, _ = _potter(S, h, lam, phi, sphi)
+        e = a - dot(h, x)
+        alpha, _ = potter(S, h, lam, phi, sphi)
         for r in range(m):  # gain S_old phi / alpha
             x[r] += sphi[r] * (e / alpha)
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
@@ -115,10 +59,10 @@ def nlms_run(samples, k0, ratio, nh, offset, x, mu, eps, stats, beta, hist_w, hi
     m = x.shape[0]
     h = np.empty(m)
     for i in range(samples.shape[0]):
-        _row(k0 + i, ratio, nh, offset, h)
+        harmonic_row(k0 + i, ratio, nh, offset, h)
         a = samples[i]
-        e = a - _dot(h, x)
-        g = mu * e / (eps + _dot(h, h))
+        e = a - dot(h, x)
+        g = mu * e / (eps + dot(h, h))
         for j in range(m):
             x[j] += g * h[j]
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
@@ -134,17 +78,17 @@ def kalman_run(samples, k0, ratio, nh, offset, x, P, q, r, stats, beta, hist_w, 
     h = np.empty(m)
     ph = np.empty(m)
     for i in range(samples.shape[0]):
-        _row(k0 + i, ratio, nh, offset, h)
+        harmonic_row(k0 + i, ratio, nh, offset, h)
         for j in range(m):  # time update: P <- P + q I
             P[j, j] += q
         a = samples[i]
-        e = a - _dot(h, x)
+        e = a - dot(h, x)
         for j in range(m):
             v = 0.0
             for c in range(m):
                 v += P[j, c] * h[c]
             ph[j] = v
-        s = _dot(h, ph) + r
+        s = dot(h, ph) + r
         for j in range(m):
             x[j] += ph[j] * (e / s)
         for j in range(m):  # P <- P - (P h)(P h)' / s, kept symmetric
@@ -189,16 +133,16 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
     sphi = np.empty(m)
     root_lam = math.sqrt(lam)
     for i in range(samples.shape[0]):
-        _row(k0 + i, ratio, nh, offset, h)
+        harmonic_row(k0 + i, ratio, nh, offset, h)
         a = samples[i]
-        e = a - _dot(h, x)
-        alpha, beta_p = _potter(S, h, lam, phi, sphi)
-        phir = _dot(phi, r)
+        e = a - dot(h, x)
+        alpha, beta_p = potter(S, h, lam, phi, sphi)
+        phir = dot(phi, r)
         for j in range(m):
             r[j] = root_lam * (r[j] - beta_p * phi[j] * phir) - e * phi[j] / math.sqrt(alpha)
         state[0] = lam * state[0] + e * e  # J_k at the current x
         state[1] = lam * state[1] + 1.0  # n_eff
-        excess = _dot(r, r)
+        excess = dot(r, r)
         dof = state[1] - m
         noise = max(state[0] - excess, 0.0) / dof if dof > 1.0 else 0.0
         # J carries the rounding of its own large early values; the recent mean squared
@@ -210,11 +154,11 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
         length = math.sqrt(excess / m + temperature)
         accepted = 0
         # Innovation moves along v = phi / |phi|; x moves along S_new v = S_old phi / (|phi| sqrt(alpha)).
-        norm = math.sqrt(_dot(phi, phi))
+        norm = math.sqrt(dot(phi, phi))
         tried_v = 0.0
         taken_v = 0.0
         if norm > 0.0:
-            rv = _dot(r, phi) / norm  # the component of r along v
+            rv = dot(r, phi) / norm  # the component of r along v
             for t in range(innovation_moves):
                 step = steps[m] * length * (2.0 * rng_uniform(rng) - 1.0)
                 df = step * (2.0 * rv + step)
@@ -261,9 +205,9 @@ def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves
     h = np.empty(m)
     d = np.empty(m)
     for i in range(samples.shape[0]):
-        _row(k0 + i, ratio, nh, offset, h)
+        harmonic_row(k0 + i, ratio, nh, offset, h)
         a = samples[i]
-        e = a - _dot(h, x)
+        e = a - dot(h, x)
         state[0] = lam * state[0] + a * a
         state[1] = lam * state[1] + 1.0
         for p in range(m):
@@ -277,7 +221,7 @@ def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves
             for c in range(m):
                 v += G[p, c] * x[c]
             d[p] = v
-        energy = state[0] - _dot(b, x) + _dot(x, d)
+        energy = state[0] - dot(b, x) + dot(x, d)
         excess = 0.0
         for j in range(m):
             excess += d[j] * d[j] / G[j, j]

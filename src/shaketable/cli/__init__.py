@@ -117,7 +117,8 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise")
     sim.add_argument("--plant", metavar="FILE", help="plant file from 'shaketable calibrate' (default: built-in model)")
     sim.add_argument("--linear", action="store_true", help="switch every nonlinearity off")
-    sim.add_argument("--allow-out-of-range", action="store_true", help="permit a frequency above the table's 50 Hz")
+    sim.add_argument("--allow-out-of-range", action="store_true",
+                     help="permit a frequency above the table's 50 Hz, or a plant file beyond its documented ranges")
     sim.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="where to write the response")
     sim.add_argument("--plot", metavar="FILE.png", help="write the response in time and frequency")
     sim.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -165,12 +166,20 @@ def _build_parser() -> argparse.ArgumentParser:
     can.add_argument("--f0", type=float, required=True, metavar="HZ", help="command frequency [Hz]")
     can.add_argument("--amplitude", type=float, required=True, metavar="A", help="command amplitude [m/s^2]")
     can.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
-    can.add_argument("--harmonics", type=int, default=6, metavar="N", help="harmonics to cancel (default 6)")
+    can.add_argument("--harmonics", type=int, metavar="N",
+                     help="the highest harmonic to drive (default: every one up to the loop's bandwidth)")
+    can.add_argument("--limit", type=float, metavar="HZ",
+                     help="the highest frequency to drive (default: the loop's -3 dB bandwidth)")
+    can.add_argument("--target", type=float, default=3.0, metavar="PCT",
+                     help="total distortion [%%] the settling time is measured against (default 3)")
     can.add_argument("--mu", type=float, default=0.7, help="adaptation gain per fundamental period, (0, 1] (default 0.7)")
     can.add_argument("--plant", metavar="FILE", help="plant file (default: the Table 3 calibration)")
     can.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise")
     can.add_argument("--json", action="store_true", help="print a JSON summary")
     can.add_argument("--plot", metavar="FILE.png", help="waveform, spectrum and harmonics before and after")
+    can.add_argument("-o", "--output", metavar="FILE.csv", help="write time, command, drive and acceleration")
+    can.add_argument("--allow-out-of-range", action="store_true",
+                     help="permit a frequency above the table's 50 Hz, or a plant file beyond its documented ranges")
     can.set_defaults(handler=_cmd_cancel)
 
     rpt = commands.add_parser(

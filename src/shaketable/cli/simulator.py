@@ -68,25 +68,54 @@ def _cmd_cancel(args) -> int:
     from ..cancellation import cancel
     from ..plant import Sine
 
-    _check_plot_path(args.plot, inputs=[args.plant])
-    result = cancel(Sine(args.amplitude, args.f0), args.duration, harmonics=args.harmonics, mu=args.mu,
-                    nonlinearities=_plant_file(args.plant), seed=args.seed)
+    _check_plot_path(args.plot, inputs=[args.plant, args.output])
+    if args.output is not None:
+        from pathlib import Path
+
+        from ..errors import InvalidParameterError
+
+        if Path(args.output).suffix.lower() != ".csv":
+            raise InvalidParameterError(f"output {args.output}: give a .csv file name")
+        _check_output_parent(args.output, inputs=[args.plant])
+    if not (args.target > 0 and math.isfinite(args.target)):
+        raise _UsageError(f"shaketable cancel: --target {args.target:g} must be a percentage > 0")
+    result = cancel(Sine(args.amplitude, args.f0), args.duration, harmonics=args.harmonics, limit=args.limit,
+                    mu=args.mu, nonlinearities=_plant_file(args.plant), seed=args.seed, target=args.target / 100.0,
+                    allow_out_of_range=args.allow_out_of_range)
+    if args.output is not None:
+        result.to_csv(args.output)
     d = result.to_dict()
     if args.json:
         _print_json(d)
     else:
-        print(f"cancellation at {args.f0:g} Hz, {args.amplitude:g} m/s^2, {args.duration:g} s simulated")
-        print(f"THD before    {100 * result.thd_before:.2f} %")
-        print(f"THD after     {100 * result.thd_after:.2f} %   (driven harmonics only: {100 * result.thd_after_driven:.2f} %)")
+        k = result.driven_count
+        print(f"cancellation at {args.f0:g} Hz, {args.amplitude:g} m/s^2, {args.duration:g} s simulated; harmonics "
+              f"driven up to {result.limit:g} Hz ({k})")
+        print(f"{'':22}{'before':>10}  {'after':>10}")
+        print(f"{'total distortion':22}{100 * result.total_distortion_before:>9.2f}%  "
+              f"{100 * result.total_distortion_after:>9.2f}%   (all harmonics and noise, from the RMS)")
+        print(f"{f'THD_F, harmonics 2..{k}':22}{100 * result.thd_before:>9.2f}%  {100 * result.thd_after:>9.2f}%")
+        print(f"{'peak [m/s^2]':22}{result.before.peak:>10.3f}  {result.after.peak:>10.3f}")
+        print(f"{'crest factor':22}{result.before.crest_factor:>10.3f}  {result.after.crest_factor:>10.3f}   "
+              f"(a sine: {math.sqrt(2):.3f})")
         st = result.settling_time
-        print(f"settling      {'not reached' if st is None else f'{st:.1f} s'} (THD <= {100 * result.target_thd:g} % "
+        print(f"settling      {'not reached' if st is None else f'{st:.1f} s'} (total distortion <= {args.target:g} % "
               "over 1 s windows, for good)")
         print(f"fundamental   amplitude error {100 * result.fundamental_amplitude_error:+.3f} %, phase error "
-              f"{math.degrees(result.fundamental_phase_error):+.3f} deg")
+              f"{math.degrees(result.fundamental_phase_error):+.3f} deg (on the command's clock)")
         print(f"{'order':>5}  {'before':>9}  {'after':>9}  driven")
-        for n, (b, a, on) in enumerate(zip(result.harmonics_before, result.harmonics_after, result.active), start=1):
+        shown = 12  # the rest as one line (--json has them all)
+        for n, (b, a, on) in enumerate(zip(result.harmonics_before, result.harmonics_after, result.driven), start=1):
+            if n > shown:
+                break
             print(f"{n:>5}  {b:>9.4f}  {a:>9.4f}  {'yes' if on else 'no'}")
+        if result.harmonics > shown:
+            rest_b = math.sqrt(float((result.harmonics_before[shown:] ** 2).sum()))
+            rest_a = math.sqrt(float((result.harmonics_after[shown:] ** 2).sum()))
+            print(f"{shown + 1}..{result.harmonics}  {rest_b:>9.4f}  {rest_a:>9.4f}  (RSS; every one in --json)")
     print_warnings(result.warnings)
+    if args.output is not None and not args.json:
+        print(f"run written to {args.output}")
     if args.plot:
         result.plot(path=args.plot)
     return 0

@@ -2,7 +2,8 @@
 three-variable controller (section 2.2) and the nonlinearities that distort the response."""
 
 from .controller import ControllerParameters, closed_loop_poles, closed_loop_response, linear_plant
-from .nonlinearities import Nonlinearities, backlash_force, dead_zone, friction
+from .loop import ClosedLoop
+from .nonlinearities import RANGES, Nonlinearities, opening, steady_friction
 from .parameters import PlantParameters
 from .simulation import SIGNALS, SimulationResult, Sine, simulate
 
@@ -17,7 +18,8 @@ __all__ = [
     "closed_loop_response",
     "closed_loop_poles",
     "linear_plant",
-    "dead_zone",
-    "friction",
-    "backlash_force",
+    "ClosedLoop",
+    "RANGES",
+    "opening",
+    "steady_friction",
 ]

@@ -36,8 +36,8 @@ class ControllerParameters:
     """
 
     rate: float = 1000.0  # Hz
-    kdf: float = 60.0  # 1/m
-    kvf: float = 0.3  # s/m
+    kdf: float = 72.86  # 1/m (fitted with the plant to Table 3: docs/plant.md)
+    kvf: float = 0.1002  # s/m (fitted)
     kaf: float = 0.002  # s^2/m
     kdr: float | None = None
     kvr: float | None = None
@@ -78,20 +78,80 @@ class ControllerParameters:
         kar = self.kaf + 1.0 / (velocity_gain * wv) if self.kar is None else self.kar
         return kdr, kvr, kar, self.kdf, self.kvf, self.kaf
 
-    def as_array(self, plant: PlantParameters) -> np.ndarray:
-        T = self.period
-        return np.array([
-            T, *self.gains(plant), 1.0 - math.exp(-2.0 * math.pi * self.input_filter * T),
-            math.exp(-2.0 * math.pi * self.reference_highpass * T), 2.0 * math.pi * self.velocity_crossover,
-            self.displacement_range, self.acceleration_range, float(self.adc_bits), float(self.dac_bits),
-        ])
+    @property
+    def input_beta(self) -> float:
+        """The input filter's coefficient: a_r += beta (command - a_r)."""
+        return 1.0 - math.exp(-2.0 * math.pi * self.input_filter * self.period)
+
+    @property
+    def reference_leak(self) -> float:
+        """rho of the leaky reference integrators: v_r = rho v_r + T a_r."""
+        return math.exp(-2.0 * math.pi * self.reference_highpass * self.period)
+
+    def record(self, plant: PlantParameters) -> np.ndarray:
+        """The kernels' CONTROL record (``_kernels.layout``)."""
+        from .._kernels.layout import CONTROL, record
+
+        kdr, kvr, kar, kdf, kvf, kaf = self.gains(plant)
+        return record(
+            CONTROL, period=self.period, kdr=kdr, kvr=kvr, kar=kar, kdf=kdf, kvf=kvf, kaf=kaf,
+            input_beta=self.input_beta, reference_leak=self.reference_leak,
+            velocity_crossover=2.0 * math.pi * self.velocity_crossover, displacement_range=self.displacement_range,
+            acceleration_range=self.acceleration_range, adc_bits=self.adc_bits, dac_bits=self.dac_bits,
+        )
 
 
 def linear_plant(plant: PlantParameters):
-    """Continuous state space of the linear plant: spool, eqs. (1)-(3); outputs displacement and acceleration."""
+    """Continuous state space of the linear plant: spool, eqs. (1)-(3), the specimen on its mount and the
+    recorded acceleration channel's anti-alias filter.
+
+    States x_v, p_L, y, v (and y_s, v_s with a specimen, and four filter states); outputs the
+    table's displacement, its acceleration (the controller's feedback) and the recorded
+    acceleration (through the filter; the acceleration itself when there is none). Gravity
+    only sets the operating point; the joint is rigid.
+    """
+    A, B, C = _mechanics(plant)
+    if plant.accelerometer_filter == 0:
+        return A, B, np.vstack([C, C[1]])
+    n = A.shape[0]
+    w = 2.0 * math.pi * plant.accelerometer_filter
+    z1, z2 = math.cos(math.pi / 8.0), math.cos(3.0 * math.pi / 8.0)
+    F = np.zeros((n + 4, n + 4))
+    F[:n, :n] = A
+    F[n, n + 1] = 1.0
+    F[n + 1, :n] = w * w * C[1]
+    F[n + 1, n] = -w * w
+    F[n + 1, n + 1] = -2.0 * z1 * w
+    F[n + 2, n + 3] = 1.0
+    F[n + 3, n] = w * w
+    F[n + 3, n + 2] = -w * w
+    F[n + 3, n + 3] = -2.0 * z2 * w
+    G = np.vstack([B, np.zeros((4, 1))])
+    H = np.zeros((3, n + 4))
+    H[:2, :n] = C
+    H[2, n + 2] = 1.0
+    return F, G, H
+
+
+def _mechanics(plant: PlantParameters):
+    """Spool, eqs. (1)-(3) and the specimen: (A, B, C) with outputs displacement and acceleration."""
     a, m, be, vt = plant.area, plant.moving_mass, plant.bulk_modulus, plant.total_volume
     wv, kq, kce, b = 2.0 * math.pi * plant.valve_bandwidth, plant.flow_gain, plant.flow_pressure_coefficient + plant.leakage, plant.viscous_damping
     k = 4.0 * be / vt
+    if plant.specimen_mass > 0:
+        ms, ks = plant.specimen_mass, plant.specimen_stiffness
+        cs = 2.0 * plant.specimen_damping * ms * 2.0 * math.pi * plant.specimen_frequency
+        A = np.array([
+            [-wv, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [k * kq, -k * kce, 0.0, -k * a, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+            [0.0, a / m, -ks / m, -(b + cs) / m, ks / m, cs / m],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+            [0.0, 0.0, ks / ms, cs / ms, -ks / ms, -cs / ms],
+        ])
+        B = np.array([[wv], [0.0], [0.0], [0.0], [0.0], [0.0]])
+        C = np.array([[0.0, 0.0, 1.0, 0.0, 0.0, 0.0], A[3]])
+        return A, B, C
     A = np.array([
         [-wv, 0.0, 0.0, 0.0],
         [k * kq, -k * kce, 0.0, -k * a],
@@ -110,21 +170,25 @@ def _response(Ad, Bd, C, z):
 
 
 def closed_loop_response(frequencies, plant: PlantParameters | None = None,
-                         controller: ControllerParameters | None = None) -> np.ndarray:
-    """Linear closed loop, measured acceleration over acceleration command, at ``frequencies`` [Hz]."""
+                         controller: ControllerParameters | None = None, *, channel: str = "recorded") -> np.ndarray:
+    """Linear closed loop, acceleration over acceleration command, at ``frequencies`` [Hz]: the recorded
+    channel (through its anti-alias filter, what ``simulate`` returns as ``acceleration``) or, with
+    ``channel="control"``, the controller's own feedback sensor (the loop itself)."""
     from scipy.signal import cont2discrete
 
+    if channel not in ("recorded", "control"):
+        raise InvalidParameterError(f"channel={channel!r} is not known; use 'recorded' or 'control'")
     plant = PlantParameters() if plant is None else plant
     controller = ControllerParameters() if controller is None else controller
     T = controller.period
     A, B, C = linear_plant(plant)
-    Ad, Bd, _, _, _ = cont2discrete((A, B, C, np.zeros((2, 1))), T, method="zoh")
+    Ad, Bd, _, _, _ = cont2discrete((A, B, C, np.zeros((3, 1))), T, method="zoh")
     z = np.exp(2j * np.pi * np.asarray(frequencies, dtype=np.float64) * T)
     g = _response(Ad, Bd, C, z)
     g_d, g_a = g[:, 0], g[:, 1]
+    g_out = g[:, 2] if channel == "recorded" else g_a
     kdr, kvr, kar, kdf, kvf, kaf = controller.gains(plant)
-    c = controller.as_array(plant)
-    beta, rho, wc = c[7], c[8], c[9]
+    beta, rho, wc = controller.input_beta, controller.reference_leak, 2.0 * math.pi * controller.velocity_crossover
     zi = 1.0 / z
     a_r = beta / (1.0 - (1.0 - beta) * zi)
     v_r = T * a_r / (1.0 - rho * zi)
@@ -135,7 +199,7 @@ def closed_loop_response(frequencies, plant: PlantParameters | None = None,
     wa = T / (z - 1.0 + T * wc)
     h_d = kdf + kvf * (wc + wd)
     h_a = kaf + kvf * wa
-    return g_a * feedforward / (1.0 + h_d * g_d + h_a * g_a)
+    return g_out * feedforward / (1.0 + h_d * g_d + h_a * g_a)
 
 
 def closed_loop_poles(plant: PlantParameters | None = None, controller: ControllerParameters | None = None):
@@ -150,11 +214,11 @@ def _poles(plant: PlantParameters, controller: ControllerParameters) -> np.ndarr
     from scipy.signal import cont2discrete
 
     T = controller.period
-    A, B, C = linear_plant(plant)
+    A, B, C = _mechanics(plant)
     Ad, Bd, _, _, _ = cont2discrete((A, B, C, np.zeros((2, 1))), T, method="zoh")
     _, _, _, kdf, kvf, kaf = controller.gains(plant)
     wc = 2.0 * math.pi * controller.velocity_crossover
-    # Augmented state [x (4), w]: u = -Kdf d - Kvf (w + wc d) - Kaf a
+    # Augmented state [x, w]: u = -Kdf d - Kvf (w + wc d) - Kaf a
     cd, ca = C[0], C[1]
     k_x = (kdf + kvf * wc) * cd + kaf * ca
     top = np.hstack([Ad - Bd @ k_x[None, :], -Bd * kvf])

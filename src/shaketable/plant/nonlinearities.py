@@ -1,7 +1,8 @@
-"""The nonlinearities that make a table distort, each with its parameters and its switch.
+"""The nonlinearities that make a table distort, each with its parameters, its documented range and its switch.
 
-Every one is also a small pure function, so it can be plotted and tested on its own;
-the compiled integrator implements the same formulas.
+The formulas are the compiled kernel's own (``_kernels.plant``: :func:`opening`,
+:func:`friction_level`), called here through numba's Python fallback-free dispatch, so the
+functions a test plots and checks are the functions the simulator runs.
 """
 
 from __future__ import annotations
@@ -13,6 +14,23 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 
+# The range of every parameter a reviewer would accept for this table, with the reason
+# (docs/plant.md); outside them a plant file is refused unless allowed explicitly.
+RANGES = {
+    "overlap_extend": (0.0, 0.05),  # servo-valve lap: critically lapped to a few percent of spool stroke
+    "overlap_retract": (0.0, 0.05),
+    "coulomb_friction": (0.0, 150.0),  # seals of a 40 mm cylinder at 8 MPa: up to ~6 % of A p_s
+    "stribeck_friction": (0.0, 300.0),  # breakaway, up to twice the Coulomb level
+    "stribeck_velocity": (1e-3, 0.02),  # m/s: seals in mineral oil reach their Coulomb level within ~1-20 mm/s
+    "presliding": (5e-6, 5e-4),  # m, seals' presliding displacement (Dahl/LuGre literature: 10-100 um)
+    "friction_asymmetry": (-0.5, 0.5),  # extending vs retracting friction, seal lips differ
+    "backlash": (0.0, 5e-5),  # m, half play of a rod-end joint
+    "contact_stiffness": (1e7, 1e9),  # N/m, a steel rod end and its mount
+    "contact_damping": (0.0, 1e4),  # N s/m
+    "flow_asymmetry": (-0.05, 0.05),  # metering edges of a symmetric valve: a few percent at most
+    "noise_rms": (0.0, 1.0),  # m/s^2 on the accelerometer
+}
+
 
 @dataclass(frozen=True)
 class Nonlinearities:
@@ -20,40 +38,46 @@ class Nonlinearities:
 
     Attributes
     ----------
-    dead_zone : float
-        Half-width of the servo-valve dead zone, as a fraction of full command (0..0.5).
+    overlap_extend, overlap_retract : float
+        Spool overlap on each side of null, as a fraction of full opening: the metering
+        opening is x - w tanh(x / w), a dead zone with a smooth edge (zero flow gain at null,
+        the full gain beyond the overlap).
     coulomb_friction, stribeck_friction : float
-        Coulomb force and breakaway (static) force [N]; breakaway >= Coulomb.
+        Coulomb force and breakaway (static) force [N] of the seals; breakaway >= Coulomb.
     stribeck_velocity : float
         Velocity scale of the Stribeck decay [m/s].
-    friction_smoothing : float
-        Velocity below which the friction sign is smoothed by tanh(v / v_s) [m/s], so the
-        integrator does not chatter.
+    presliding : float
+        Presliding displacement of the seals [m]: the Dahl model's friction is a spring of
+        stiffness Coulomb / presliding that saturates at the Coulomb/Stribeck level, so a
+        velocity reversal is a smooth transition, not a jump.
+    friction_asymmetry : float
+        Friction is (1 + a) times the level when extending and (1 - a) when retracting.
     backlash : float
-        Half-width of the play in the joint between rod and table [m]; the joint is a
-        contact spring outside the play.
+        Half-width of the play in the joint between rod and table [m].
     contact_stiffness, contact_damping : float
-        Stiffness [N/m] and damping [N s/m] of that contact.
+        Stiffness [N/m] and damping [N s/m] of that joint (outside the play).
     valve_saturation : bool
         Limit the spool to its stroke, |x_v| <= 1.
-    asymmetry : float
-        Flow-gain reduction when retracting, q(-x_v) = (1 - asymmetry) q(x_v) (0..0.9): even harmonics.
+    flow_asymmetry : float
+        Flow gain (1 + a/2) K_q through the extending edges and (1 - a/2) K_q through the retracting ones.
     orifice : bool
         Use the orifice law q = K_q x_v sqrt((p_s - sign(x_v) p_L) / p_s); off: its linearisation, eq. (1).
     noise_rms : float
         RMS of white measurement noise on the accelerometer [m/s^2] (seeded).
     """
 
-    dead_zone: float = 0.02
+    overlap_extend: float = 0.005
+    overlap_retract: float = 0.005
     coulomb_friction: float = 60.0
     stribeck_friction: float = 90.0
     stribeck_velocity: float = 0.01
-    friction_smoothing: float = 1e-3
-    backlash: float = 2e-6
-    contact_stiffness: float = 2e7
+    presliding: float = 5e-5
+    friction_asymmetry: float = 0.0
+    backlash: float = 0.0
+    contact_stiffness: float = 2e8
     contact_damping: float = 2e3
     valve_saturation: bool = True
-    asymmetry: float = 0.05
+    flow_asymmetry: float = 0.0
     orifice: bool = True
     noise_rms: float = 0.01
 
@@ -64,57 +88,71 @@ class Nonlinearities:
                 if not isinstance(value, (bool, np.bool_)):
                     raise InvalidParameterError(f"{f.name}={value!r} must be True or False")
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise InvalidParameterError(f"{f.name}={value!r} is not valid; it must be a finite number >= 0")
-        if self.dead_zone >= 0.5:
-            raise InvalidParameterError(f"dead_zone={self.dead_zone} must be below 0.5 of full command")
-        if self.asymmetry > 0.9:
-            raise InvalidParameterError(f"asymmetry={self.asymmetry} must be in [0, 0.9]")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InvalidParameterError(f"{f.name}={value!r} is not valid; it must be a finite number")
+            if value < 0 and f.name not in ("friction_asymmetry", "flow_asymmetry"):
+                raise InvalidParameterError(f"{f.name}={value!r} is not valid; it must be >= 0")
+        for name in ("overlap_extend", "overlap_retract"):
+            if getattr(self, name) >= 0.5:
+                raise InvalidParameterError(f"{name}={getattr(self, name)} must be below 0.5 of full opening")
+        for name in ("friction_asymmetry", "flow_asymmetry"):
+            if abs(getattr(self, name)) >= 1.0:
+                raise InvalidParameterError(f"{name}={getattr(self, name)} must be in (-1, 1)")
         if self.stribeck_friction < self.coulomb_friction:
             raise InvalidParameterError(
                 f"stribeck_friction={self.stribeck_friction} N must be >= coulomb_friction={self.coulomb_friction} N"
             )
-        for name in ("stribeck_velocity", "friction_smoothing", "contact_stiffness"):
+        for name in ("stribeck_velocity", "presliding", "contact_stiffness"):
             if getattr(self, name) <= 0:
                 raise InvalidParameterError(f"{name}={getattr(self, name)} must be > 0")
 
     @classmethod
     def linear(cls) -> "Nonlinearities":
-        """Everything off: the plant of eqs. (1)-(3)."""
-        return cls(dead_zone=0.0, coulomb_friction=0.0, stribeck_friction=0.0, backlash=0.0,
-                   valve_saturation=False, asymmetry=0.0, orifice=False, noise_rms=0.0)
+        """Everything off: the plant of eqs. (1)-(3) (a stiff joint without play)."""
+        return cls(overlap_extend=0.0, overlap_retract=0.0, coulomb_friction=0.0, stribeck_friction=0.0,
+                   friction_asymmetry=0.0, backlash=0.0, valve_saturation=False, flow_asymmetry=0.0, orifice=False,
+                   noise_rms=0.0)
 
     def with_(self, **changes) -> "Nonlinearities":
         return replace(self, **changes)
 
-    def as_array(self) -> np.ndarray:
-        return np.array([
-            self.dead_zone, self.coulomb_friction, self.stribeck_friction, self.stribeck_velocity,
-            self.friction_smoothing, self.backlash, self.contact_stiffness, self.contact_damping,
-            float(self.valve_saturation), self.asymmetry, float(self.orifice),
-        ])
+    def out_of_range(self) -> list[str]:
+        """The parameters outside their documented range (:data:`RANGES`), each as ``name=value (lo..hi)``."""
+        out = []
+        for name, (lo, hi) in RANGES.items():
+            value = getattr(self, name)
+            if value != 0 and not lo <= value <= hi:  # 0 switches one off (or is refused where it cannot be)
+                out.append(f"{name}={value:g} ({lo:g}..{hi:g})")
+        return out
+
+    def record(self) -> np.ndarray:
+        """The kernels' NONLINEAR record (``_kernels.layout``)."""
+        from .._kernels.layout import NONLINEAR, record
+
+        return record(
+            NONLINEAR, overlap_extend=self.overlap_extend, overlap_retract=self.overlap_retract,
+            coulomb=self.coulomb_friction, breakaway=self.stribeck_friction, stribeck_velocity=self.stribeck_velocity,
+            presliding=self.presliding, friction_asymmetry=self.friction_asymmetry, backlash=self.backlash,
+            contact_stiffness=self.contact_stiffness, contact_damping=self.contact_damping,
+            valve_saturation=float(self.valve_saturation), flow_asymmetry=self.flow_asymmetry,
+            orifice=float(self.orifice),
+        )
 
 
-def dead_zone(u, width):
-    """Valve dead zone: nothing within +-width, then linear, reaching 1 at full command."""
-    u = np.asarray(u, dtype=np.float64)
-    if width == 0:
-        return u
-    return np.sign(u) * np.maximum(np.abs(u) - width, 0.0) / (1.0 - width)
+def opening(x, nonlinearities: Nonlinearities):
+    """The metering opening the kernel uses for spool positions ``x`` (its smooth dead zone)."""
+    from .._kernels import plant as kernel
+
+    nl = nonlinearities.record()[0]
+    return np.array([kernel.opening(float(v), nl) for v in np.ravel(x)]).reshape(np.shape(x))
 
 
-def friction(v, coulomb, breakaway, stribeck_velocity, smoothing):
-    """Coulomb + Stribeck friction force [N] opposing velocity v, smoothed near v = 0."""
-    v = np.asarray(v, dtype=np.float64)
-    level = coulomb + (breakaway - coulomb) * np.exp(-((v / stribeck_velocity) ** 2))
-    return level * np.tanh(v / smoothing)
+def steady_friction(v, nonlinearities: Nonlinearities):
+    """The Dahl model's friction at a steady velocity ``v`` [N]: the kernel's level, signed."""
+    from .._kernels import plant as kernel
 
-
-def backlash_force(gap, relative_velocity, half_width, stiffness, damping):
-    """Joint force [N] for a rod-to-table offset ``gap``: zero inside the play."""
-    gap = np.asarray(gap, dtype=np.float64)
-    pen = np.sign(gap) * np.maximum(np.abs(gap) - half_width, 0.0)
-    if half_width == 0:
-        return stiffness * gap + damping * relative_velocity
-    # The damping grows smoothly with penetration, so the force is continuous at closing.
-    return stiffness * pen + damping * relative_velocity * np.tanh(np.abs(pen) / (0.1 * half_width))
+    nl = nonlinearities.record()[0]
+    if nonlinearities.coulomb_friction == 0:
+        return np.zeros(np.shape(v))
+    values = [math.copysign(kernel.friction_level(float(u), nl), u) if u != 0 else 0.0 for u in np.ravel(v)]
+    return np.array(values).reshape(np.shape(v))

@@ -43,20 +43,26 @@ class PlantParameters:
     max_frequency: float = 50.0  # Hz, Table 1
     max_velocity: float = 1.4  # m/s, Table 1
     max_acceleration: float = 10.0  # m/s^2, Table 1
-    table_mass: float = 20.0  # kg, platform and specimen
+    table_mass: float = 20.0  # kg, the platform
     piston_mass: float = 1.5  # kg, piston and rod
-    bulk_modulus: float = 7e8  # Pa, effective (oil with entrained air and hoses)
-    total_volume: float = 2.0e-5  # m^3, V_t = V_i + V_o with the lines
+    specimen_mass: float = 30.0  # kg, the specimen on the table (0: none)
+    specimen_frequency: float = 12.07  # Hz, the first mode of the specimen on its mount (fitted to Table 3)
+    specimen_damping: float = 0.01005  # damping ratio of that mode (fitted: a bolted steel specimen)
+    gravity: float = 9.80665  # m/s^2 along the axis: a vertical table lifts its load (0: horizontal)
+    bulk_modulus: float = 1.0e9  # Pa, effective (oil, a stiff manifold, short rigid lines)
+    total_volume: float = 1.2e-5  # m^3, V_t = V_i + V_o with the manifold
     rated_flow: float = 4.5e-4  # m^3/s at full opening and no load (27 L/min)
     valve_bandwidth: float = 120.0  # Hz, first-order spool dynamics
     flow_pressure_coefficient: float = 1.0e-12  # m^3/(s Pa), K_c of eq. (1) at null
-    leakage: float = 1.0e-12  # m^3/(s Pa), C_tp of eq. (2)
+    leakage: float = 3.0e-12  # m^3/(s Pa), C_tp of eq. (2): seals and a laminar bypass that damps the oil column
     viscous_damping: float = 300.0  # N s/m, B of eq. (3)
     fluid_density: float = 870.0  # kg/m^3
+    accelerometer_filter: float = 200.0  # Hz, the recorded acceleration channel's 4-pole Butterworth anti-alias filter (0: none)
 
     def __post_init__(self):
-        _positive(self, [f.name for f in fields(self) if f.name not in ("return_pressure",)])
-        _non_negative(self, ["return_pressure"])
+        optional = ("return_pressure", "specimen_mass", "specimen_damping", "gravity", "accelerometer_filter")
+        _positive(self, [f.name for f in fields(self) if f.name not in optional])
+        _non_negative(self, list(optional))
         if self.rod_diameter >= self.piston_diameter:
             raise InvalidParameterError(
                 f"rod_diameter={self.rod_diameter} m must be smaller than piston_diameter={self.piston_diameter} m"
@@ -73,8 +79,24 @@ class PlantParameters:
 
     @property
     def moving_mass(self) -> float:
-        """m of eq. (3): table and piston together [kg]."""
+        """m of eq. (3) and (4): table and piston together [kg]. The specimen rides on its mount, whose
+        mode lies below the oil column's: at omega_h it is decoupled, so it is not part of m."""
         return self.table_mass + self.piston_mass
+
+    @property
+    def total_mass(self) -> float:
+        """Everything the cylinder carries: piston, table and specimen [kg]."""
+        return self.table_mass + self.piston_mass + self.specimen_mass
+
+    @property
+    def static_load_pressure(self) -> float:
+        """The load pressure that holds a vertical table's weight at rest, m g / A [Pa]."""
+        return self.total_mass * self.gravity / self.area
+
+    @property
+    def specimen_stiffness(self) -> float:
+        """Stiffness of the specimen's mount, m_s (2 pi f_s)^2 [N/m]."""
+        return self.specimen_mass * (2.0 * math.pi * self.specimen_frequency) ** 2
 
     @property
     def pressure_drop(self) -> float:
@@ -97,15 +119,22 @@ class PlantParameters:
         m, a, vt, be = self.moving_mass, self.area, self.total_volume, self.bulk_modulus
         return kce / a * math.sqrt(be * m / vt) + self.viscous_damping / (4.0 * a) * math.sqrt(vt / (be * m))
 
+    @property
+    def leakage_load_term(self) -> float:
+        """K_ce B / A^2, the term eq. (4) drops against 1 (the steady velocity gain is K_q / A / (1 + it))."""
+        return (self.flow_pressure_coefficient + self.leakage) * self.viscous_damping / self.area**2
+
     def transfer_function(self):
-        """Eq. (4), Y / X_v = (K_q / A) / (s (s^2 / w_h^2 + 2 zeta_h s / w_h + 1)), as (num, den) in s."""
+        """Eq. (4) as eqs. (1)-(3) give it exactly, Y / X_v = (K_q / A) / (s (s^2 / w_h^2 + 2 zeta_h s / w_h
+        + 1 + K_ce B / A^2)), as (num, den) in s; the paper drops K_ce B / A^2 (``leakage_load_term``)."""
         wh, zh = self.hydraulic_frequency, self.hydraulic_damping
         num = np.array([self.flow_gain / self.area])
-        den = np.array([1.0 / wh**2, 2.0 * zh / wh, 1.0, 0.0])
+        den = np.array([1.0 / wh**2, 2.0 * zh / wh, 1.0 + self.leakage_load_term, 0.0])
         return num, den
 
     def frequency_response(self, frequencies) -> np.ndarray:
-        """Eq. (4) at ``frequencies`` [Hz], complex, displacement per unit spool position."""
+        """Eq. (4) (exact form, :meth:`transfer_function`) at ``frequencies`` [Hz], complex, displacement per unit
+        spool position."""
         num, den = self.transfer_function()
         s = 2j * np.pi * np.asarray(frequencies, dtype=np.float64)
         return np.polyval(num, s) / np.polyval(den, s)
@@ -114,10 +143,29 @@ class PlantParameters:
         """First-order spool dynamics X_v / U at ``frequencies`` [Hz]."""
         return 1.0 / (1.0 + 1j * np.asarray(frequencies, dtype=np.float64) / self.valve_bandwidth)
 
-    def as_array(self) -> np.ndarray:
-        """The values the compiled integrator reads, in a fixed order (see ``_kernels/plant.py``)."""
-        return np.array([
-            self.area, self.table_mass, self.piston_mass, self.bulk_modulus, self.total_volume, self.rated_flow,
-            2.0 * math.pi * self.valve_bandwidth, self.flow_pressure_coefficient, self.leakage,
-            self.viscous_damping, self.supply_pressure, self.return_pressure, self.stroke / 2.0,
-        ])
+    def record(self) -> np.ndarray:
+        """The kernels' PLANT record (``_kernels.layout``)."""
+        from .._kernels.layout import PLANT, record
+
+        w = 2.0 * math.pi * self.specimen_frequency
+        return record(
+            PLANT, area=self.area, piston_mass=self.piston_mass, table_mass=self.table_mass,
+            specimen_mass=self.specimen_mass, specimen_stiffness=self.specimen_stiffness,
+            specimen_damping=2.0 * self.specimen_damping * self.specimen_mass * w, gravity=self.gravity,
+            bulk_modulus=self.bulk_modulus, total_volume=self.total_volume, flow_gain=self.rated_flow,
+            valve_omega=2.0 * math.pi * self.valve_bandwidth, flow_pressure=self.flow_pressure_coefficient,
+            leakage=self.leakage, viscous_damping=self.viscous_damping, supply_pressure=self.supply_pressure,
+            return_pressure=self.return_pressure, half_stroke=self.stroke / 2.0,
+            filter_omega=2.0 * math.pi * self.accelerometer_filter,
+        )
+
+    def accelerometer_response(self, frequencies) -> np.ndarray:
+        """The recorded acceleration channel's anti-alias filter at ``frequencies`` [Hz] (complex; 1 when off)."""
+        f = np.asarray(frequencies, dtype=np.float64)
+        if self.accelerometer_filter == 0:
+            return np.ones(f.shape, dtype=complex)
+        s = 1j * f / self.accelerometer_filter
+        out = np.ones(f.shape, dtype=complex)
+        for zeta in (math.cos(math.pi / 8.0), math.cos(3.0 * math.pi / 8.0)):
+            out = out / (s * s + 2.0 * zeta * s + 1.0)
+        return out

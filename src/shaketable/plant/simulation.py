@@ -8,22 +8,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _validate
+from .._kernels.layout import COLUMNS as SIGNALS
+from .._kernels.layout import Status
 from ..diagnostics import Diagnostic, WarningCode, codes
 from ..errors import InvalidParameterError
 from .controller import ControllerParameters
-from .nonlinearities import Nonlinearities
+from .loop import MAX_PERIODS, SUBSTEPS
 from .parameters import PlantParameters
 
-# Internal RK4 steps per control period (83 us at 1 kHz); halving the step changes the
-# nonlinear response by about 3e-3 of its peak and its THD by about 2e-4 of itself
-# (tests/test_plant.py, docs/plant.md).
-SUBSTEPS = 12
-# At most this many control periods per simulation (about 2.8 hours at 1 kHz, 1 GB of signals).
-MAX_PERIODS = 10_000_000
-
-SIGNALS = ("command", "displacement_reference", "velocity_reference", "acceleration_reference", "displacement",
-           "velocity", "acceleration", "acceleration_true", "valve_position", "pressure_1", "pressure_2",
-           "valve_command")
 # The unit of each signal (SI; the spool position and the valve command are fractions of full scale).
 UNITS = {"command": "m/s^2", "displacement_reference": "m", "velocity_reference": "m/s",
          "acceleration_reference": "m/s^2", "displacement": "m", "velocity": "m/s", "acceleration": "m/s^2",
@@ -33,11 +25,13 @@ UNITS = {"command": "m/s^2", "displacement_reference": "m", "velocity_reference"
 
 @dataclass(frozen=True)
 class Sine:
-    """The command a sin(2 pi f t) [m/s^2], faded in over ``ramp`` seconds.
+    """The command a sin(2 pi f t) [m/s^2], faded in over ``ramp`` seconds, as a table controller starts a sine.
 
-    The fade-in (a raised cosine) is what a shaker controller does at start-up: a sine
-    switched on at full amplitude would put a constant A / w into the integrated
-    velocity reference and walk the table off its stroke.
+    The fade-in shapes the *displacement*, d(t) = -(a / w^2) e(t) sin(w t) with e a raised
+    cosine from 0 to 1, and the command is its second derivative, a e sin - (a / w^2)(e'' sin +
+    2 e' w cos). So the velocity and displacement the controller integrates from it start at
+    zero and stay centred: fading in the acceleration itself would leave a velocity offset of
+    the order of a / w that walks the table into its end stops (at 2 Hz, 1 m/s^2 a 6 mm drift).
     """
 
     amplitude: float
@@ -52,8 +46,17 @@ class Sine:
 
     def __call__(self, t):
         t = np.asarray(t, dtype=np.float64)
-        envelope = np.ones_like(t) if self.ramp == 0 else 0.5 - 0.5 * np.cos(np.pi * np.clip(t / self.ramp, 0.0, 1.0))
-        return self.amplitude * envelope * np.sin(2.0 * math.pi * self.frequency * t)
+        w = 2.0 * math.pi * self.frequency
+        s, c = np.sin(w * t), np.cos(w * t)
+        if self.ramp == 0:
+            return self.amplitude * s
+        r = math.pi / self.ramp
+        inside = t < self.ramp
+        x = r * np.clip(t, 0.0, self.ramp)
+        e = np.where(inside, 0.5 - 0.5 * np.cos(x), 1.0)
+        de = np.where(inside, 0.5 * r * np.sin(x), 0.0)
+        dde = np.where(inside, 0.5 * r * r * np.cos(x), 0.0)
+        return self.amplitude * (e * s - (dde * s + 2.0 * de * w * c) / w**2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,6 +73,7 @@ class SimulationResult:
     saturated: bool
     warnings: tuple = ()
     flags: dict = field(default_factory=dict)
+    f0: float | None = None  # the frequency of a Sine command (None for another command)
 
     def __getattr__(self, name):
         signals = self.__dict__.get("signals", {})
@@ -97,7 +101,7 @@ class SimulationResult:
     def plot(self, *, path=None):
         from .. import plotting
 
-        return plotting.simulation_figure(self, path=path)
+        return plotting.simulation_figure(self, path=path, f0=self.f0)
 
 
 def _command_samples(command, n: int, rate: float) -> np.ndarray:
@@ -131,6 +135,72 @@ def check_amplitude(command, plant) -> None:
         )
 
 
+def check_sine(command, plant, rate: float, *, allow_out_of_range=False) -> list:
+    """Refuse a sine command the table cannot run; the warnings of one beyond Table 1's limits."""
+    if command.frequency >= rate / 2:
+        raise InvalidParameterError(
+            f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency ({rate / 2:g} Hz)"
+        )
+    check_amplitude(command, plant)
+    if command.frequency > plant.max_frequency and not allow_out_of_range:
+        raise InvalidParameterError(
+            f"frequency={command.frequency:g} Hz is above the table's range (0..{plant.max_frequency:g} Hz, Table 1); "
+            "allow it explicitly (allow_out_of_range=True, --allow-out-of-range)"
+        )
+    warnings = []
+    w = 2.0 * math.pi * command.frequency
+    if command.amplitude / w > plant.max_velocity:
+        warnings.append(Diagnostic(
+            WarningCode.VELOCITY_LIMIT,
+            f"the command needs a velocity of {command.amplitude / w:.3g} m/s, above the valve's capacity "
+            f"({plant.max_velocity:g} m/s, Table 1)"
+        ))
+    if command.amplitude / w**2 > plant.stroke / 2:
+        warnings.append(Diagnostic(
+            WarningCode.DISPLACEMENT_LIMIT,
+            f"the command needs a displacement of {1e3 * command.amplitude / w**2:.3g} mm, beyond the stroke "
+            f"(+-{1e3 * plant.stroke / 2:g} mm, Table 1)"
+        ))
+    if command.amplitude > plant.max_acceleration:
+        warnings.append(Diagnostic(
+            WarningCode.ACCELERATION_LIMIT,
+            f"the command's {command.amplitude:g} m/s^2 exceeds the table's maximum acceleration "
+            f"({plant.max_acceleration:g} m/s^2, Table 1)"
+        ))
+    return warnings
+
+
+def session(plant=None, controller=None, nonlinearities=None, substeps=SUBSTEPS, *, allow_out_of_range=False):
+    """The :class:`~shaketable.plant.loop.ClosedLoop` of these parts (defaults: the documented table,
+    the shipped calibration), and the warning a plant outside its documented ranges gives."""
+    from .loop import ClosedLoop
+
+    plant = PlantParameters() if plant is None else plant
+    controller = ControllerParameters() if controller is None else controller
+    if nonlinearities is None:
+        from .calibration import table3_model
+
+        nonlinearities = table3_model()  # the shipped calibration to the paper's Table 3
+    loop = ClosedLoop(plant, controller, nonlinearities, substeps)
+    warnings = []
+    outside = nonlinearities.out_of_range()
+    if outside:
+        if not allow_out_of_range:
+            raise InvalidParameterError(
+                f"the nonlinearities leave their documented ranges: {', '.join(outside)} (docs/plant.md); allow it "
+                "explicitly (allow_out_of_range=True, --allow-out-of-range)"
+            )
+        warnings.append(Diagnostic(WarningCode.OUT_OF_RANGE, "the nonlinearities leave their documented ranges: "
+                                   + ", ".join(outside)))
+    if loop.unstable is not None:
+        warnings.append(Diagnostic(
+            WarningCode.UNSTABLE,
+            f"the linear closed loop is unstable (largest pole radius {loop.unstable:.3g} >= 1): check the controller "
+            "gains"
+        ))
+    return loop, warnings
+
+
 def simulate(command, duration, *, plant=None, controller=None, nonlinearities=None, fs=None, seed=None,
              closed_loop=True, allow_out_of_range=False, substeps=SUBSTEPS) -> SimulationResult:
     """Simulate the table for ``duration`` seconds.
@@ -149,22 +219,21 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
     seed : None, int or Generator
         Seed of the measurement noise.
     allow_out_of_range : bool
-        Permit a sine command above the table's frequency range (Table 1: 50 Hz).
+        Permit a sine command above the table's frequency range (Table 1: 50 Hz), and
+        nonlinearities outside their documented ranges (with a warning).
     substeps : int
         RK4 steps per control period (default 12: 83 us at 1 kHz).
-    """
-    plant = PlantParameters() if plant is None else plant
-    controller = ControllerParameters() if controller is None else controller
-    if nonlinearities is None:
-        from .calibration import table3_model
 
-        nonlinearities = table3_model()  # the shipped calibration to the paper's Table 3
-    for value, cls in ((plant, PlantParameters), (controller, ControllerParameters), (nonlinearities, Nonlinearities)):
-        if not isinstance(value, cls):
-            raise InvalidParameterError(f"{value!r} is not a {cls.__name__}")
+    The table starts at rest at its equilibrium (a vertical table holding its weight), and
+    a ``Sine`` fades in as the second derivative of a faded displacement, so the table
+    starts centred and without a velocity offset.
+    """
+    from .._kernels import plant as kernel
+
+    loop, warnings = session(plant, controller, nonlinearities, substeps, allow_out_of_range=allow_out_of_range)
+    plant, controller, nonlinearities = loop.plant, loop.controller, loop.nonlinearities
     duration = _validate.positive_float(duration, "duration", "s")
-    substeps = _validate.integer(substeps, "substeps", minimum=1, maximum=10_000)
-    rate = controller.rate
+    rate = loop.rate
     fs = rate if fs is None else _validate.positive_float(fs, "fs", "Hz")
     if not math.isclose(fs, rate, rel_tol=1e-12):
         raise InvalidParameterError(
@@ -177,80 +246,31 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
             f"duration={duration:.3g} s gives {periods:.3g} control periods; 1..{MAX_PERIODS:.0e} are allowed"
         )
     n = int(round(periods))
-    warnings = []
-    if isinstance(command, Sine) and command.frequency >= rate / 2:
-        raise InvalidParameterError(
-            f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency ({rate / 2:g} Hz)"
-        )
-    if isinstance(command, Sine) and closed_loop:
-        check_amplitude(command, plant)
-        if command.frequency > plant.max_frequency and not allow_out_of_range:
+    if isinstance(command, Sine):
+        if closed_loop:
+            warnings = check_sine(command, plant, rate, allow_out_of_range=allow_out_of_range) + warnings
+        elif command.frequency >= rate / 2:
             raise InvalidParameterError(
-                f"frequency={command.frequency:g} Hz is above the table's range (0..{plant.max_frequency:g} Hz, Table 1); "
-                "allow it explicitly (allow_out_of_range=True, --allow-out-of-range)"
+                f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency ({rate / 2:g} Hz)"
             )
-        w = 2.0 * math.pi * command.frequency
-        if command.amplitude / w > plant.max_velocity:
-            warnings.append(Diagnostic(
-                WarningCode.VELOCITY_LIMIT,
-                f"the command needs a velocity of {command.amplitude / w:.3g} m/s, above the valve's capacity "
-                f"({plant.max_velocity:g} m/s, Table 1)"
-            ))
-        if command.amplitude / w**2 > plant.stroke / 2:
-            warnings.append(Diagnostic(
-                WarningCode.DISPLACEMENT_LIMIT,
-                f"the command needs a displacement of {1e3 * command.amplitude / w**2:.3g} mm, beyond the stroke "
-                f"(+-{1e3 * plant.stroke / 2:g} mm, Table 1)"
-            ))
-        if command.amplitude > plant.max_acceleration:
-            warnings.append(Diagnostic(
-                WarningCode.ACCELERATION_LIMIT,
-                f"the command's {command.amplitude:g} m/s^2 exceeds the table's maximum acceleration "
-                f"({plant.max_acceleration:g} m/s^2, Table 1)"
-            ))
     values = _command_samples(command, n, rate)
     noise = np.zeros(n)
     if nonlinearities.noise_rms > 0:
         noise = np.random.default_rng(_validate.seed_value(seed)).normal(0.0, nonlinearities.noise_rms, n)
-    from .._kernels import plant as kernel
-
-    if closed_loop:
-        from .controller import closed_loop_poles
-
-        radius = float(np.abs(closed_loop_poles(plant, controller)).max())
-        if radius >= 1.0:
-            warnings.append(Diagnostic(
-                WarningCode.UNSTABLE,
-                f"the linear closed loop is unstable (largest pole radius {radius:.3g} >= 1): check the controller gains"
-            ))
-    out = np.empty((n, len(SIGNALS)))
-    flags = np.zeros(6)
-    kernel.run(values, plant.as_array(), nonlinearities.as_array(), controller.as_array(plant), noise, substeps,
-               bool(closed_loop), out, flags)
-    if flags[4]:
+    if not closed_loop:
+        warnings = [w for w in warnings if w.code != WarningCode.UNSTABLE]
+    run = loop.run(n, kernel.samples_hook, (values,), noise=noise, open_loop=not closed_loop)
+    if Status.DIVERGED in run.status:
         raise InvalidParameterError(
-            f"the simulation diverged at t={flags[5] / rate:.4g} s (the state is no longer finite): the parameters "
-            "make the model or its integration unstable (stiff contact, unstable gains, or a step too coarse)"
+            f"the simulation diverged at t={run.diverged_at / rate:.4g} s (the state is no longer finite): the "
+            "parameters make the model or its integration unstable (stiff contact, unstable gains, or a step too coarse)"
         )
-    flag_names = {"stroke": bool(flags[0]), "command_clipped": bool(flags[1]), "spool_limit": bool(flags[2]),
-                  "sensor_clipped": bool(flags[3])}
-    if flag_names["stroke"]:
-        warnings.append(Diagnostic(WarningCode.STROKE_REACHED, "the table saturated: the piston reached the end of its "
-                                   f"stroke (+-{1e3 * plant.stroke / 2:g} mm)"))
-    if flag_names["command_clipped"]:
-        warnings.append(Diagnostic(WarningCode.COMMAND_CLIPPED,
-                                   "the table saturated: the valve command was clipped at the D/A range (+-1)"))
-    if flag_names["spool_limit"]:
-        warnings.append(Diagnostic(WarningCode.SPOOL_LIMIT, "the table saturated: the spool reached its stroke (full flow)"))
-    if flag_names["sensor_clipped"]:
-        warnings.append(Diagnostic(
-            WarningCode.SENSOR_CLIPPED,
-            f"a sensor saturated: the acceleration or displacement exceeded its A/D range "
-            f"(+-{controller.acceleration_range:g} m/s^2, +-{1e3 * controller.displacement_range:g} mm) and was clipped"
-        ))
-    signals = {name: out[:, i].copy() for i, name in enumerate(SIGNALS)}
+    warnings += list(run.warnings(loop))
+    flag_names = {"stroke": Status.STROKE in run.status, "command_clipped": Status.COMMAND_CLIPPED in run.status,
+                  "spool_limit": Status.SPOOL_LIMIT in run.status, "sensor_clipped": Status.SENSOR_CLIPPED in run.status}
+    signals = {name: run.out[:, i].copy() for i, name in enumerate(SIGNALS)}
     t = np.arange(n) / rate
     saturated = any(flag_names.values()) or bool(
         codes(warnings) & {WarningCode.VELOCITY_LIMIT, WarningCode.DISPLACEMENT_LIMIT})
     return SimulationResult(t=t, signals=signals, fs=fs, saturated=saturated, warnings=tuple(warnings),
-                            flags=flag_names)
+                            flags=flag_names, f0=command.frequency if isinstance(command, Sine) else None)

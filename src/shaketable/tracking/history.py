@@ -218,6 +218,11 @@ def track(signal, fs=None, *, f0, method="sa", harmonics=6, reference=None, refi
         batch = estimate(a, fs, f0=f0, harmonics=harmonics, method="ls", offset=options.get("offset", True),
                          refine=refine, band=band, seed=seed)
         f0, found, checked = batch.f0, batch.f0_source, batch.warnings
+        if WarningCode.HARMONICS_BEYOND_N not in codes(checked):
+            from ..checks import tracking_beyond_n_check
+
+            ripple = tracking_beyond_n_check(a, batch)
+            checked = checked + ((ripple,) if ripple is not None else ())
         if reference is None:
             reference = batch.weights
     tr = make_tracker(method, fs=fs, f0=f0, harmonics=harmonics, **options)

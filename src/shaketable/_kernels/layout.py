@@ -1,0 +1,136 @@
+"""What crosses the Python / numba boundary of the plant kernels: named records, one layout.
+
+Each record is a one-element numpy structured array; the kernels read fields by name
+(``p.area``), the Python side fills them by name (``plant.simulation`` and friends build
+them from the frozen dataclasses). Status comes back in a :data:`STATUS` record and is
+decoded once into :class:`Status`. Units are SI; the spool position and the valve
+command are fractions of full scale.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+_F = np.float64
+
+# The hydraulics and the masses (plant.PlantParameters, with its load).
+PLANT = np.dtype([
+    ("area", _F),  # effective annulus area A [m^2]
+    ("piston_mass", _F),  # piston and rod [kg]
+    ("table_mass", _F),  # platform [kg]
+    ("specimen_mass", _F),  # the specimen on its mount [kg] (0: none)
+    ("specimen_stiffness", _F),  # its mount's stiffness [N/m]
+    ("specimen_damping", _F),  # its mount's damping [N s/m]
+    ("gravity", _F),  # acceleration of gravity along the axis [m/s^2] (0: horizontal table)
+    ("bulk_modulus", _F),  # effective beta_e [Pa]
+    ("total_volume", _F),  # V_t [m^3]
+    ("flow_gain", _F),  # K_q, flow at full opening and no load [m^3/s]
+    ("valve_omega", _F),  # spool bandwidth [rad/s]
+    ("flow_pressure", _F),  # K_c at null [m^3/(s Pa)]
+    ("leakage", _F),  # C_tp, across the piston (seals and the damping bypass) [m^3/(s Pa)]
+    ("viscous_damping", _F),  # B [N s/m]
+    ("supply_pressure", _F),  # p_s [Pa]
+    ("return_pressure", _F),  # p_r [Pa]
+    ("half_stroke", _F),  # [m]
+    ("filter_omega", _F),  # corner of the recorded acceleration channel's 4-pole Butterworth [rad/s] (0: none)
+])
+
+# The nonlinearities (plant.Nonlinearities); 0 switches one off.
+NONLINEAR = np.dtype([
+    ("overlap_extend", _F),  # spool overlap on the extending side [fraction of full opening]
+    ("overlap_retract", _F),  # ... and on the retracting side
+    ("coulomb", _F),  # Coulomb friction [N]
+    ("breakaway", _F),  # breakaway (static) friction [N]
+    ("stribeck_velocity", _F),  # [m/s]
+    ("presliding", _F),  # Dahl presliding displacement, Coulomb / bristle stiffness [m]
+    ("friction_asymmetry", _F),  # friction (1 +- a) extending / retracting
+    ("backlash", _F),  # half play of the rod-to-table joint [m]
+    ("contact_stiffness", _F),  # joint stiffness [N/m]
+    ("contact_damping", _F),  # joint damping [N s/m]
+    ("valve_saturation", _F),  # 1: spool limited to |x_v| <= 1
+    ("flow_asymmetry", _F),  # flow gain (1 +- a / 2) extending / retracting
+    ("orifice", _F),  # 1: orifice law; 0: its linearisation, eq. (1)
+])
+
+# The three-variable controller (plant.ControllerParameters) and its converters.
+CONTROL = np.dtype([
+    ("period", _F),  # T [s]
+    ("kdr", _F), ("kvr", _F), ("kar", _F),  # feedforward gains
+    ("kdf", _F), ("kvf", _F), ("kaf", _F),  # feedback gains
+    ("input_beta", _F),  # input filter: a_r += beta (command - a_r)
+    ("reference_leak", _F),  # rho of the leaky reference integrators
+    ("velocity_crossover", _F),  # w_c of the velocity synthesis [rad/s]
+    ("displacement_range", _F),  # A/D full scale [m]
+    ("acceleration_range", _F),  # A/D full scale [m/s^2]
+    ("adc_bits", np.int64),
+    ("dac_bits", np.int64),
+])
+
+# The harmonic canceller's settings (cancellation.cancel).
+CANCELLER = np.dtype([
+    ("ratio", _F),  # f0 / control rate
+    ("rate", _F),  # control rate [Hz]
+    ("driven", np.int64),  # harmonics synthesised in the command (1..N)
+    ("tracked", np.int64),  # harmonics the in-loop analyser follows (>= driven; all below Nyquist)
+    ("ramp", np.int64),  # fade-in [control periods]
+    ("adapt_from", np.int64),  # first period of adaptation
+    ("step", _F),  # of the in-loop normalised-LMS harmonic analyser, in (0, 1]
+    ("gain", _F),  # adaptation gain per sample (mu / samples per period)
+])
+
+# What a run reports.
+STATUS = np.dtype([
+    ("stroke", np.int64),  # the piston touched an end stop
+    ("command_clipped", np.int64),  # the valve command exceeded the D/A range
+    ("spool_limit", np.int64),  # the spool sat at its stroke
+    ("sensor_clipped", np.int64),  # a sensor exceeded its A/D range
+    ("diverged", np.int64),  # the state is no longer finite
+    ("diverged_at", np.int64),  # the control period where it stopped
+])
+
+# The state vector of the integrator, by index.
+(SPOOL, LOAD_PRESSURE, PISTON, PISTON_VELOCITY, TABLE, TABLE_VELOCITY, FRICTION, SPECIMEN, SPECIMEN_VELOCITY,
+ FILTER_1, FILTER_1_RATE, FILTER_2, FILTER_2_RATE) = range(13)
+N_STATES = 13
+# The controller's state: a_r, v_r, d_r and the velocity synthesis' integrator w.
+N_CONTROL = 4
+# The columns of a run's record, by index (plant.simulation.SIGNALS names them).
+COLUMNS = ("command", "displacement_reference", "velocity_reference", "acceleration_reference", "displacement",
+           "velocity", "acceleration", "acceleration_true", "valve_position", "pressure_1", "pressure_2",
+           "valve_command")
+
+
+def record(dtype: np.dtype, **values) -> np.ndarray:
+    """A one-element record of ``dtype`` with every field given by name (a missing or unknown one is an error)."""
+    names = set(dtype.names)
+    if set(values) != names:
+        missing, extra = sorted(names - set(values)), sorted(set(values) - names)
+        raise KeyError(f"record fields missing {missing} or unknown {extra}")
+    out = np.zeros(1, dtype=dtype)
+    for name, value in values.items():
+        out[0][name] = value
+    return out
+
+
+class Status(enum.Flag):
+    """What happened in a run, decoded once from the kernel's :data:`STATUS` record."""
+
+    NONE = 0
+    STROKE = enum.auto()
+    COMMAND_CLIPPED = enum.auto()
+    SPOOL_LIMIT = enum.auto()
+    SENSOR_CLIPPED = enum.auto()
+    DIVERGED = enum.auto()
+
+    @classmethod
+    def decode(cls, status: np.ndarray) -> "Status":
+        s = status[0]
+        out = cls.NONE
+        for name, flag in (("stroke", cls.STROKE), ("command_clipped", cls.COMMAND_CLIPPED),
+                           ("spool_limit", cls.SPOOL_LIMIT), ("sensor_clipped", cls.SENSOR_CLIPPED),
+                           ("diverged", cls.DIVERGED)):
+            if s[name]:
+                out |= flag
+        return out
