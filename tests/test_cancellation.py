@@ -15,25 +15,14 @@ from shaketable.errors import InvalidParameterError
 from shaketable.plant import ControllerParameters, Nonlinearities, PlantParameters, Sine
 from shaketable.plant.calibration import table3_model
 
+from ._helpers import harmonic_lstsq
+
 FS = 1000.0
-
-
-def _fit(x, f0, start, fs=FS):
-    """(amplitudes A_1..A_M, fundamental phase on the command's clock, total distortion, peak) of ``x`` by
-    lstsq over every harmonic below Nyquist; the total distortion is the RMS of all but the fundamental."""
-    k = start + np.arange(x.size)
-    m = int((fs / 2 - 1e-9) // f0)
-    w = 2 * np.pi * f0 * k / fs
-    h = np.column_stack([np.ones_like(w)] + [f(n * w) for n in range(1, m + 1) for f in (np.sin, np.cos)])
-    c, *_ = np.linalg.lstsq(h, x, rcond=None)
-    a = np.hypot(c[1::2], c[2::2])
-    rest = x - c[0] - c[1] * np.sin(w) - c[2] * np.cos(w)
-    return a, math.atan2(c[2], c[1]), float(np.sqrt(np.mean(rest**2)) / (a[0] / math.sqrt(2))), np.abs(x).max()
 
 
 def _last_second(r, signal):
     n = int(FS)
-    return _fit(getattr(r, signal)[-n:], r.f0, r.t.size - n)
+    return harmonic_lstsq(getattr(r, signal)[-n:], FS, r.f0, r.t.size - n)
 
 
 @pytest.fixture(scope="module")

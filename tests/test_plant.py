@@ -21,6 +21,8 @@ from shaketable.plant import (
     steady_friction,
 )
 
+from ._helpers import harmonic_lstsq
+
 LINEAR = Nonlinearities.linear()
 # A horizontal table without a specimen: the plant of eqs. (1)-(4) alone.
 BARE = PlantParameters(gravity=0.0, specimen_mass=0.0)
@@ -246,16 +248,9 @@ def test_response_csv_is_estimable(tmp_path):
 
 
 def _spectrum(x, fs, f0, start=0):
-    """Independent of the code under test: lstsq over every harmonic below Nyquist; (A_1..A_M, total
-    distortion = RMS of all but the fundamental over its RMS, peak)."""
-    k = start + np.arange(x.size)
-    w = 2 * np.pi * f0 * k / fs
-    m = int((fs / 2 - 1e-9) // f0)
-    h = np.column_stack([np.ones_like(w)] + [f(n * w) for n in range(1, m + 1) for f in (np.sin, np.cos)])
-    c, *_ = np.linalg.lstsq(h, x, rcond=None)
-    a = np.hypot(c[1::2], c[2::2])
-    rest = x - c[0] - c[1] * np.sin(w) - c[2] * np.cos(w)
-    return a, float(np.sqrt(np.mean(rest**2)) / (a[0] / math.sqrt(2))), float(np.abs(x).max())
+    """(A_1..A_M, total distortion, peak) by the test's own least squares over every harmonic below Nyquist."""
+    a, _, total, peak = harmonic_lstsq(x, fs, f0, start)
+    return a, total, peak
 
 
 @pytest.fixture(scope="module")

@@ -44,6 +44,8 @@ MU_MAX = 1.0
 # The in-loop analyser follows every harmonic below Nyquist (so none leaks into the driven ones), at most
 # MAX_TRACKED (its cost grows linearly: 500 is every harmonic of 1 Hz at 1 kHz).
 MAX_TRACKED = 500
+# The drive and response phasors are kept at this rate [Hz] (they change over periods, not samples).
+HISTORY_RATE = 200.0
 # The settling time is measured on total distortion over windows of this length every STEP.
 WINDOW, STEP = 1.0, 0.1
 
@@ -137,7 +139,8 @@ class CancellationResult:
         Time [s], the sine commanded, the command the canceller gave the controller, the
         measured acceleration of the cancelled run and of the uncancelled one.
     drive_phasors, response_phasors : numpy.ndarray
-        (n, 2N) drive and estimated response phasors over time (sine, cosine parts, eq. 9).
+        (k, 2N) drive and estimated response phasors over time (sine, cosine parts, eq. 9), kept at
+        ``HISTORY_RATE`` (200 Hz), at the times ``phasor_t`` [s].
     driven : tuple of bool
         Which of harmonics 1..N were driven (those up to ``limit``).
     limit : float
@@ -158,6 +161,7 @@ class CancellationResult:
     reference: np.ndarray
     drive_phasors: np.ndarray
     response_phasors: np.ndarray
+    phasor_t: np.ndarray
     f0: float
     amplitude: float
     fs: float
@@ -461,17 +465,27 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     target_phasors[0] = command.amplitude  # the fundamental's phasor on the command's clock: amplitude, phase 0
     drive = target_phasors.copy()
     m = 2 * nt + 1
+    every = max(1, int(round(rate / HISTORY_RATE)))
     # The analyser's memory: 1 / (1 - forgetting) samples, at least one period (its step is at most 1).
     step = min(1.0, (nt + 1.0) * (1.0 - forgetting)) if forgetting < 1.0 else 1.0 / (nt + 1.0)
     cfg = record(CANCELLER, ratio=f0 / rate, rate=rate, driven=nh, tracked=nt, ramp=int(round(command.ramp * rate)),
-                 adapt_from=adapt_from, step=step, gain=mu * f0 / rate)
-    drive_hist, response_hist = np.zeros((n, 2 * nh)), np.zeros((n, 2 * nh))
+                 adapt_from=adapt_from, step=step, gain=mu * f0 / rate, every=every)
+    kept = (n + every - 1) // every
+    drive_hist, response_hist = np.zeros((kept, 2 * nh)), np.zeros((kept, 2 * nh))
     state = (cfg, np.zeros(m), np.zeros(m), drive, target_phasors, np.ascontiguousarray(inverse.real),
              np.ascontiguousarray(inverse.imag), active, drive_hist, response_hist)
     noise = np.zeros(n)
     if nonlinearities.noise_rms > 0:
         noise = np.random.default_rng(_validate.seed_value(seed)).normal(0.0, nonlinearities.noise_rms, n)
-    run = loop.run(n, kernel.cancel_hook, state, noise=noise)
+    # The uncancelled reference run (same command, table and seed) on the other core while the canceller runs:
+    # the compiled loop releases the GIL.
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pending = pool.submit(simulate, command, duration, plant=plant, controller=controller,
+                              nonlinearities=nonlinearities, seed=seed, allow_out_of_range=allow_out_of_range)
+        run = loop.run(n, kernel.cancel_hook, state, noise=noise)
+        reference = pending.result()
     if Status.DIVERGED in run.status:
         raise InvalidParameterError(
             f"the cancellation diverged at t={run.diverged_at / rate:.4g} s (the state is no longer finite): lower mu "
@@ -484,8 +498,6 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
             f"the canceller ran away: its drive reached {np.abs(drive_hist).max():.3g} m/s^2 for a {command.amplitude:g} "
             "m/s^2 command; the table cannot follow it here; the result is not a cancellation"))
     acc = run.out[:, 6]
-    reference = simulate(command, duration, plant=plant, controller=controller, nonlinearities=nonlinearities,
-                         seed=seed, allow_out_of_range=allow_out_of_range)
     window = duration - WINDOW  # the last second, of both runs
     before = waveform(reference.acceleration, rate, f0, window)
     after = waveform(acc, rate, f0, window)
@@ -504,7 +516,8 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     return CancellationResult(
         t=t, command=command(t), drive=run.out[:, 0].copy(), acceleration=acc.copy(),
         reference=reference.acceleration.copy(), drive_phasors=drive_hist,
-        response_phasors=response_hist, f0=f0, amplitude=command.amplitude, fs=rate,
+        response_phasors=response_hist, phasor_t=np.arange(kept) * every / rate, f0=f0, amplitude=command.amplitude,
+        fs=rate,
         driven=tuple(bool(a) for a in active), limit=float(top), adapt_from=adapt_from / rate, target=target,
         before=before, after=after, settling_time=settling, distortion_windows=windows, warnings=tuple(warnings),
     )

@@ -282,9 +282,9 @@ def cancellation_figure(result, *, path=None):
     ax_s.set_ylabel("peak amplitude [m/s^2]")
     ax_s.legend(loc="upper right", fontsize="small")
     amps = result.response_amplitudes
-    shown = result.t >= 0.5 * result.adapt_from  # after the fade-in: the tracker's start-up is not shown
+    shown = result.phasor_t >= 0.5 * result.adapt_from  # after the fade-in: the analyser's start-up is not shown
     for n in range(min(amps.shape[1], 10)):
-        ax_h.semilogy(result.t[shown], np.maximum(amps[shown, n], 1e-5), lw=1.0, label=f"A{n + 1}")
+        ax_h.semilogy(result.phasor_t[shown], np.maximum(amps[shown, n], 1e-5), lw=1.0, label=f"A{n + 1}")
     ax_h.axvline(result.adapt_from, color="0.5", lw=0.8)
     ax_h.set_xlabel("time [s]")
     ax_h.set_ylabel("harmonic amplitude [m/s^2] (in-loop estimate)")

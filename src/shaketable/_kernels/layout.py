@@ -78,6 +78,7 @@ CANCELLER = np.dtype([
     ("adapt_from", np.int64),  # first period of adaptation
     ("step", _F),  # of the in-loop normalised-LMS harmonic analyser, in (0, 1]
     ("gain", _F),  # adaptation gain per sample (mu / samples per period)
+    ("every", np.int64),  # the phasor history is kept every this many samples
 ])
 
 # What a run reports.

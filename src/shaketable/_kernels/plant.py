@@ -31,7 +31,7 @@ _ZETA_1 = math.cos(math.pi / 8.0)
 _ZETA_2 = math.cos(3.0 * math.pi / 8.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def opening(xv, nl):
     """Metering opening of a spool with overlap w: x - w tanh(x / w) (a smooth dead zone: zero slope at
     null, the full slope beyond the overlap), w per side."""
@@ -44,7 +44,7 @@ def opening(xv, nl):
     return xv - w * math.tanh(r)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def friction_level(v, nl):
     """The Dahl model's steady friction at velocity v: Coulomb + Stribeck, times (1 +- asymmetry)."""
     ratio = v / nl.stribeck_velocity
@@ -52,7 +52,7 @@ def friction_level(v, nl):
     return level * ((1.0 + nl.friction_asymmetry) if v >= 0.0 else (1.0 - nl.friction_asymmetry))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def derivatives(x, u, p, nl, dx):
     """dx = f(x, u); returns (the table's acceleration, whether an end stop is touched)."""
     xv, pl, yp, vp, yt, vt, z, ys, vs = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8]
@@ -103,7 +103,7 @@ def derivatives(x, u, p, nl, dx):
         else:
             pen = 0.0
         depth = abs(pen) / (0.1 * nl.backlash)
-        closing = math.tanh(depth) if depth < 19.0 else 1.0
+        closing = 0.0 if pen == 0.0 else (math.tanh(depth) if depth < 19.0 else 1.0)  # tanh(0) = 0 in the play
     else:
         closing = 1.0
     contact = nl.contact_stiffness * pen + nl.contact_damping * (vp - vt) * closing
@@ -137,7 +137,7 @@ def derivatives(x, u, p, nl, dx):
     return acc, touched
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _rk4(x, u, p, nl, h, k1, k2, k3, k4, tmp):
     derivatives(x, u, p, nl, k1)
     for i in range(N_STATES):
@@ -158,7 +158,7 @@ def _rk4(x, u, p, nl, h, k1, k2, k3, k4, tmp):
         x[6] = min(max(x[6], -bound), bound)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _quantise(value, full_scale, bits):
     if bits <= 0:
         return value
@@ -167,7 +167,7 @@ def _quantise(value, full_scale, bits):
     return min(max(v, -full_scale), full_scale)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _control(c, command, a_meas, d_meas, ctrl):
     """One step of the three-variable controller; ``ctrl`` holds (a_r, v_r, d_r, w). Returns the raw command."""
     T = c.period
@@ -183,13 +183,13 @@ def _control(c, command, a_meas, d_meas, ctrl):
     return raw
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def samples_hook(k, a_meas, state):
     """The command given in advance: ``state`` is ``(samples,)``."""
     return state[0][k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cancel_hook(k, a_meas, state):
     """The harmonic canceller in the loop (``cancellation.cancel``).
 
@@ -238,14 +238,15 @@ def cancel_hook(k, a_meas, state):
                 drive[2 * n + 1] += c.gain * (er * gain_im[n] + ei * gain_re[n])
     if not math.isfinite(w[0]):
         return math.nan
-    if drive_hist.shape[0] > 0:
+    if drive_hist.shape[0] > 0 and k % c.every == 0:  # the history, every ``cfg.every`` samples
+        row_k = k // c.every
         for j in range(2 * nh):
-            drive_hist[k, j] = drive[j]
-            response_hist[k, j] = w[j]
+            drive_hist[row_k, j] = drive[j]
+            response_hist[row_k, j] = w[j]
     return command
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", nogil=True)  # without the GIL: cancel() runs its reference run beside it
 def closed_loop(n_periods, p, nl, c, noise, substeps, open_loop, x, ctrl, u0, hook, hook_state, out, status):
     """Run ``n_periods`` control periods from the state ``x`` (and controller state ``ctrl``, held
     command ``u0``), in place. ``hook(k, a_rec, hook_state)`` gives the acceleration command of
@@ -299,7 +300,7 @@ def closed_loop(n_periods, p, nl, c, noise, substeps, open_loop, x, ctrl, u0, ho
     return u
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rhs(x, u, p, nl, dx):
     """The plant's right-hand side alone (for an independent integrator to check this one against)."""
     derivatives(x, u, p[0], nl[0], dx)
