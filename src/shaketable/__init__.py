@@ -36,6 +36,7 @@ from .harmonics import (
 
 from .diagnostics import Diagnostic, WarningCode
 from .plant import SimulationResult, Sine, simulate
+from .sweeps import SweepResult, sweep
 from .tracking import Track, track, tracker
 
 __version__ = "0.1.0"
@@ -43,7 +44,7 @@ __version__ = "0.1.0"
 # Sub-packages a notebook reaches as attributes (shaketable.io.read_signal, shaketable.batch.batch, ...),
 # imported on first use so that ``import shaketable`` stays light (numba loads only when a kernel runs).
 _SUBMODULES = ("accuracy", "batch", "checks", "diagnostics", "distortion", "estimators", "frequency", "harmonics",
-               "io", "plant", "plotting", "records", "report", "reproduce", "signals", "tracking", "units")
+               "io", "plant", "plotting", "records", "report", "reproduce", "signals", "sweeps", "tracking", "units")
 
 
 def __getattr__(name):
@@ -71,6 +72,8 @@ __all__ = [
     "SimulationResult",
     "cancel",
     "CancellationResult",
+    "sweep",
+    "SweepResult",
     "read_signal",
     "Diagnostic",
     "WarningCode",

@@ -54,6 +54,9 @@ class WarningCode(enum.StrEnum):
     MODEL_IMPLAUSIBLE = "model_implausible"  # an identified gain was not trusted
     RUNAWAY = "runaway"  # the canceller's drive grew without bound
     NOT_CANCELLED = "not_cancelled"  # THD after is above THD before
+    # swept sine
+    SWEEP_OUTSIDE_RECORD = "sweep_outside_record"  # the sweep law starts before or ends after the record
+    POINTS_LEFT_OUT = "points_left_out"  # output points whose window does not fit in the record
     # batch
     POOL_FALLBACK = "pool_fallback"  # no worker pool started: the batch ran in its own process
     JOURNAL_LINE_IGNORED = "journal_line_ignored"  # a journal line of the wrong shape was skipped

@@ -256,6 +256,33 @@ def single_axes_spectrum(result, path, *, title, f0=5.0, orders=20):
     return _save(fig, path)
 
 
+def sweep_figure(result, *, path=None):
+    """A swept-sine analysis: each harmonic's amplitude, and THD_F and the distortion, against frequency (log)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 7.0), dpi=150, constrained_layout=True)
+    ax_a, ax_t = fig.subplots(2, 1, sharex=True)
+    f = result.f0
+    unit = result.unit or "signal units"
+    amps = result.amplitudes
+    for n in range(result.harmonics):
+        ax_a.loglog(f, amps[:, n], lw=1.2 if n == 0 else 1.0, label=f"A{n + 1}")
+    ax_a.set_ylabel(f"amplitude [{unit}]")
+    ax_a.grid(True, which="both", alpha=0.3)
+    ax_a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    ax_t.semilogx(f, 100 * result.thd, label="THD_F (eq. 14)")
+    ax_t.semilogx(f, 100 * np.array([p.distortion for p in result.points]), ls="--", label="distortion (with noise)")
+    ax_t.set_ylabel("distortion [%]")
+    ax_t.set_xlabel("fundamental frequency [Hz]")
+    ax_t.grid(True, which="both", alpha=0.3)
+    ax_t.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    source = f"{result.law} sweep law" if result.source == "law" else "drive channel"
+    ax_a.set_title(f"Swept sine: {len(result.points)} points, phase from the {source}")
+    if path is not None:
+        _save(fig, path)
+    return fig
+
+
 def cancellation_figure(result, *, path=None):
     """Waveform and spectrum before (the uncancelled run) and after cancellation, and the harmonics over time."""
     from matplotlib.figure import Figure

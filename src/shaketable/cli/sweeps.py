@@ -1,0 +1,100 @@
+"""The ``sweep`` command: the harmonics through a swept-sine record."""
+
+from __future__ import annotations
+
+import math
+
+from ._common import _UsageError, _check_output_parent, _check_plot_path, _print_json, print_warnings, read_input
+
+
+def add_sweep_parser(commands, add_input_arguments) -> None:
+    p = commands.add_parser(
+        "sweep",
+        help="amplitude and phase of every harmonic through a swept sine",
+        description="Estimate harmonics 1..N point by point through a swept-sine record, the fundamental's phase "
+                    "from a drive channel or from the sweep law (start and end frequency, rate).",
+    )
+    add_input_arguments(p)
+    p.add_argument("--drive", metavar="NAME|INDEX", help="the drive channel of the same file: the sweep's phase, "
+                                                          "and the gain and phase of A1 against it")
+    p.add_argument("--from", dest="f_start", type=float, metavar="HZ", help="sweep law: start frequency [Hz]")
+    p.add_argument("--to", dest="f_end", type=float, metavar="HZ", help="sweep law: end frequency [Hz]")
+    p.add_argument("--rate", type=float, metavar="R", help="sweep law: octaves/min (log) or Hz/s (linear)")
+    p.add_argument("--law", choices=("log", "linear"), default="log", help="sweep law (default log)")
+    p.add_argument("--sweep-start", type=float, metavar="S",
+                   help="when the sweep law starts [s from the first sample] (default: found from the record)")
+    p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    p.add_argument("--points", type=int, metavar="N", help="output points (default 50, spaced as the law)")
+    p.add_argument("--step", type=float, metavar="HZ", help="one output point every HZ instead of --points")
+    p.add_argument("--periods", type=float, default=8.0, metavar="P",
+                   help="window length in periods of the local fundamental (default 8, at least 2)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("-o", "--output", metavar="FILE", help="write the point table (.csv or .parquet)")
+    p.add_argument("--plot", metavar="FILE.png", help="amplitudes and THD against frequency")
+    p.set_defaults(handler=_cmd_sweep)
+
+
+def _cmd_sweep(args) -> int:
+    from ..io import read_signal
+    from ..sweeps import sweep
+
+    law_given = [v is not None for v in (args.f_start, args.f_end, args.rate)]
+    if args.drive is not None and any(law_given):
+        raise _UsageError("shaketable sweep: --drive gives the sweep's phase; leave out --from/--to/--rate")
+    if args.drive is None and not all(law_given):
+        raise _UsageError("shaketable sweep: give --drive CH, or the sweep law --from HZ --to HZ --rate R")
+    if args.points is not None and args.step is not None:
+        raise _UsageError("shaketable sweep: give --points or --step, not both")
+    if args.drive is not None and args.sweep_start is not None:
+        raise _UsageError("shaketable sweep: --sweep-start is for a sweep law, not --drive")
+    if args.output is not None:
+        from pathlib import Path
+
+        if Path(args.output).suffix.lower() not in (".csv", ".parquet"):
+            raise _UsageError(f"shaketable sweep: output {args.output}: give a .csv or .parquet file name")
+        _check_output_parent(args.output, inputs=[args.input])
+    _check_plot_path(args.plot, inputs=[args.input, args.output] if args.output else [args.input])
+    channel, part = read_input(args)
+    drive = None
+    if args.drive is not None:
+        whole = read_signal(args.input, column=args.drive, fs=args.fs, scale=args.scale, time_column=args.time_column,
+                            skip_rows=args.skip_rows)
+        drive = whole.segment(args.start, args.end)
+        if drive.name == part.name:
+            raise _UsageError(f"shaketable sweep: --drive names the analysed channel itself ({drive.name!r})")
+    result = sweep(part, drive=drive, f_start=args.f_start, f_end=args.f_end, rate=args.rate, law=args.law,
+                   harmonics=args.harmonics, points=args.points, step=args.step, periods=args.periods,
+                   start_time=args.sweep_start)
+    if args.output is not None:
+        result.write(args.output)
+    if args.json:
+        _print_json(result.to_dict())
+    else:
+        unit = result.unit or ""
+        how = (f"phase from the drive '{result.drive_channel}'" if result.source == "drive" else
+               f"{result.law} sweep {result.f_start:g} -> {result.f_end:g} Hz at {result.rate:g} "
+               f"{'oct/min' if result.law == 'log' else 'Hz/s'}, starting at {result.start_time:.6g} s")
+        print(f"{channel.source}, channel '{channel.name}': {len(result.points)} points, {how}")
+        shown = min(result.harmonics, 6)
+        head = f"{'time [s]':>9}  {'f0 [Hz]':>8}  " + "  ".join(f"{f'A{n + 1}':>9}" for n in range(shown))
+        head += f"  {'THD_F':>8}  {'distortion':>10}"
+        if result.source == "drive":
+            head += f"  {'gain':>8}  {'lag [deg]':>9}"
+        print(head + (f"   (amplitudes in {unit})" if unit else ""))
+        for p in result.points:
+            row = f"{p.time:>9.3f}  {p.f0:>8.3f}  " + "  ".join(
+                f"{a:>9.4g}" if math.isfinite(a) else f"{'-':>9}" for a in p.amplitudes[:shown])
+            row += f"  {_pct(p.thd):>8}  {_pct(p.distortion):>10}"
+            if result.source == "drive":
+                row += f"  {p.gain:>8.4g}  {math.degrees(p.phase_lag):>9.2f}"
+            print(row)
+        if args.output is not None:
+            print(f"point table written to {args.output}")
+    print_warnings(result.warnings)
+    if args.plot:
+        result.plot(path=args.plot)
+    return 0
+
+
+def _pct(v) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.3f} %"
