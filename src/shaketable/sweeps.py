@@ -31,6 +31,7 @@ __all__ = ["sweep", "SweepResult", "SweepPoint", "sweep_phase"]
 LAWS = ("log", "linear")
 MIN_PERIODS = 2.0  # a window holds at least two periods of the local fundamental
 DEFAULT_POINTS = 50
+BLOCKS = 16  # blocks through the sweep that find its start time
 DRIVE_ORDER = 5  # the drive's phase over a window: a polynomial of this degree, fitted to the drive
 
 
@@ -183,11 +184,17 @@ def _harmonic_columns(theta, harmonics):
     return cols
 
 
-def _fit_window(x, theta, tau, harmonics):
-    """Least squares of one window; returns (weights at the centre (2N,), fitted fundamental's residual RMS)."""
+def _fit_window(x, theta, tau, harmonics, *, order=2):
+    """Least squares of one window, the offset and each harmonic's sine and cosine parts polynomials of degree
+    ``order`` (0 or 2) in time; returns (weights at the centre (2N,), the RMS of all but the fundamental)."""
     cols = _harmonic_columns(theta, harmonics)
-    u = tau / (tau[-1] - tau[0]) if tau.size > 1 else tau  # in window lengths: a well-conditioned basis
     m = 2 * harmonics
+    if order == 0:
+        h = np.column_stack([np.ones_like(tau), cols])
+        coef = np.linalg.solve(h.T @ h, h.T @ x)
+        rest = x - h[:, :3] @ coef[:3]
+        return coef[1: 1 + m], float(np.sqrt(np.mean(rest * rest)))
+    u = tau / (tau[-1] - tau[0]) if tau.size > 1 else tau  # in window lengths: a well-conditioned basis
     h = np.column_stack([np.ones_like(u), u, u * u, cols, cols * u[:, None], cols * (u * u)[:, None]])
     try:  # the normal equations (the basis is scaled to the window, so they are well conditioned)
         coef = np.linalg.solve(h.T @ h, h.T @ x)
@@ -244,7 +251,7 @@ def _fit_drive_phase(d, theta0, u):
 def _find_start(x, fs, f_start, f_end, rate, law, periods):
     """The time the sweep law starts, from the record: short-time spectra give the frequency of the strongest
     line through the record and the law's inverse a start time per segment (their median); then the
-    fundamental's demodulated energy over 32 blocks of ``periods`` local periods (at most 2 s) spread through
+    fundamental's demodulated energy over BLOCKS blocks of ``periods`` local periods (at most 2 s) spread through
     the sweep is maximised around it (a coarse scan, then Brent's method), and the blocks' fundamental phases
     correct it (Gauss-Newton)."""
     from numpy.lib.stride_tricks import sliding_window_view
@@ -276,7 +283,7 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
     spread = max(2.0 * seg / fs, 2.0 * float(np.percentile(np.abs(guesses - t0), 75)))
     # 32 blocks of `periods` local periods, spread through the part of the sweep inside the record.
     duration = sweep_duration(f_start, f_end, rate, law)
-    times = np.linspace(max(t0, 0.0) + 0.05 * duration, min(t0 + duration, n / fs) - 0.05 * duration, 32)
+    times = np.linspace(max(t0, 0.0) + 0.05 * duration, min(t0 + duration, n / fs) - 0.05 * duration, BLOCKS)
     times = times[(times > 0) & (times < n / fs)]
     _, f_local = sweep_phase(times, f_start=f_start, f_end=f_end, rate=rate, law=law, start_time=t0)
     # `periods` local periods each, at most 2 s
@@ -294,7 +301,7 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
         im = np.bincount(owner, xs * np.sin(theta), minlength=len(blocks))
         return -float(np.sum((re * re + im * im) / sizes))
 
-    grid = np.linspace(t0 - spread, t0 + spread, 21)
+    grid = np.linspace(t0 - spread, t0 + spread, 11)
     best = int(np.argmin([energy(g) for g in grid]))
     step = grid[1] - grid[0]
     found = minimize_scalar(energy, bounds=(grid[best] - step, grid[best] + step), method="bounded",
@@ -310,7 +317,7 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
             centre_f = float(f_b[f_b.size // 2])
             n_h = max(1, min(6, int(0.98 * fs / 2 // centre_f)))
             u = (block - block[block.size // 2]) / max(block.size, 1)
-            w, _ = _fit_window(x[block], theta, u, n_h)
+            w, _ = _fit_window(x[block], theta, u, n_h, order=0)
             phases.append(math.atan2(w[1], w[0]))
             freqs_b.append(centre_f)
         order = np.argsort(freqs_b)
@@ -318,7 +325,7 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
         omega = 2.0 * math.pi * np.array(freqs_b)[order]
         slope = np.polyfit(omega, psi, 1)[0]
         t0 -= float(slope)
-        if abs(slope) < 1e-9:
+        if abs(slope) < 1e-8:
             break
     return t0
 
