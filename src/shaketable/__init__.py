@@ -37,6 +37,7 @@ from .harmonics import (
 from .diagnostics import Diagnostic, WarningCode
 from .plant import SimulationResult, Sine, simulate
 from .sweeps import SweepResult, sweep
+from .stepped import DwellResult, dwells
 from .tracking import Track, track, tracker
 
 __version__ = "0.1.0"
@@ -44,7 +45,7 @@ __version__ = "0.1.0"
 # Sub-packages a notebook reaches as attributes (shaketable.io.read_signal, shaketable.batch.batch, ...),
 # imported on first use so that ``import shaketable`` stays light (numba loads only when a kernel runs).
 _SUBMODULES = ("accuracy", "batch", "checks", "diagnostics", "distortion", "estimators", "frequency", "harmonics",
-               "io", "plant", "plotting", "records", "report", "reproduce", "signals", "sweeps", "tracking", "units")
+               "io", "plant", "plotting", "records", "report", "reproduce", "signals", "stepped", "sweeps", "tracking", "units")
 
 
 def __getattr__(name):
@@ -74,6 +75,8 @@ __all__ = [
     "CancellationResult",
     "sweep",
     "SweepResult",
+    "dwells",
+    "DwellResult",
     "read_signal",
     "Diagnostic",
     "WarningCode",

@@ -1,4 +1,4 @@
-"""Command line: ``shaketable estimate | sweep | batch | track | compare | simulate | map | calibrate | cancel | generate | reproduce``.
+"""Command line: ``shaketable estimate | sweep | dwells | batch | track | compare | simulate | map | calibrate | cancel | generate | reproduce``.
 
 A thin layer over the public API: parse, call, print. ``main(argv) -> int``;
 errors are one line on stderr and exit status 2. Heavy modules (numba, the
@@ -18,7 +18,7 @@ from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, 
 from .campaign import _cmd_batch, _cmd_map, add_execution_arguments
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
 from .simulator import _cmd_calibrate, _cmd_cancel, _cmd_simulate
-from .sweeps import add_sweep_parser
+from .sweeps import add_dwells_parser, add_sweep_parser
 
 __all__ = ["main", "main_entry"]
 
@@ -63,6 +63,7 @@ def _build_parser() -> argparse.ArgumentParser:
     est.set_defaults(handler=_cmd_estimate)
 
     add_sweep_parser(commands, add_input_arguments)
+    add_dwells_parser(commands, add_input_arguments)
 
     bat = commands.add_parser(
         "batch",

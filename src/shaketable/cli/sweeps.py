@@ -1,4 +1,4 @@
-"""The ``sweep`` command: the harmonics through a swept-sine record."""
+"""The ``sweep`` and ``dwells`` commands: the harmonics through a swept sine, and those of each dwell of a stepped one."""
 
 from __future__ import annotations
 
@@ -98,3 +98,62 @@ def _cmd_sweep(args) -> int:
 
 def _pct(v) -> str:
     return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.3f} %"
+
+
+def add_dwells_parser(commands, add_input_arguments) -> None:
+    p = commands.add_parser(
+        "dwells",
+        help="find the dwells of a stepped-sine record and estimate each one",
+        description="Find the dwells (frequency steps) of a record from its frequency track, skip the settling "
+                    "after each step, and estimate each dwell's harmonics as 'estimate --refine' does.",
+    )
+    add_input_arguments(p)
+    p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    p.add_argument("--method", default="ls", metavar="NAME", help="estimator: ls (default), sa or fft")
+    p.add_argument("--frame", type=float, metavar="S", help="seconds per frame of the frequency track (default 1)")
+    p.add_argument("--tolerance", type=float, default=1.0, metavar="PCT",
+                   help="frequency change that starts a new dwell, in %% (default 1)")
+    p.add_argument("--settle", type=float, metavar="S",
+                   help="seconds skipped after each step (default: the larger of 0.5 s and 5 periods)")
+    p.add_argument("--min-dwell", type=float, metavar="S",
+                   help="shortest dwell kept after settling (default: the larger of 0.5 s and 5 periods)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of a stochastic method (default 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("-o", "--output", metavar="FILE", help="write the dwell table (.csv or .parquet)")
+    p.set_defaults(handler=_cmd_dwells)
+
+
+def _cmd_dwells(args) -> int:
+    from ..stepped import dwells
+
+    if args.output is not None:
+        from pathlib import Path
+
+        if Path(args.output).suffix.lower() not in (".csv", ".parquet"):
+            raise _UsageError(f"shaketable dwells: output {args.output}: give a .csv or .parquet file name")
+        _check_output_parent(args.output, inputs=[args.input])
+    if not (math.isfinite(args.tolerance) and 0 < args.tolerance < 50):
+        raise _UsageError(f"shaketable dwells: --tolerance {args.tolerance:g} must be a percentage in (0, 50)")
+    channel, part = read_input(args)
+    result = dwells(part, harmonics=args.harmonics, method=args.method, frame=args.frame,
+                    tolerance=args.tolerance / 100.0, settle=args.settle, min_dwell=args.min_dwell, seed=args.seed)
+    if args.output is not None:
+        result.write(args.output)
+    if args.json:
+        _print_json(result.to_dict())
+    else:
+        unit = result.unit or ""
+        print(f"{channel.source}, channel '{channel.name}': {len(result.dwells)} dwells")
+        shown = min(result.harmonics, 6)
+        print(f"{'start [s]':>9}  {'end [s]':>8}  {'f0 [Hz]':>10}  " + "  ".join(f"{f'A{n + 1}':>9}" for n in range(shown))
+              + f"  {'THD_F':>8}  {'distortion':>10}" + (f"   (amplitudes in {unit})" if unit else ""))
+        for d in result.dwells:
+            e = d.estimate
+            print(f"{d.start:>9.3f}  {d.end:>8.3f}  {e.f0:>10.5f}  " + "  ".join(f"{a:>9.4g}" for a in e.amplitudes[:shown])
+                  + f"  {_pct(e.thd):>8}  {_pct(e.distortion):>10}")
+        if args.output is not None:
+            print(f"dwell table written to {args.output}")
+    print_warnings(result.warnings)
+    for d in result.dwells:
+        print_warnings(d.estimate.warnings)
+    return 0
