@@ -35,7 +35,7 @@ def test_estimate_json(capsys, record):
     assert d["method"] == "sa" and d["n_samples"] == 1000 and d["fs"] == pytest.approx(1000.0)
     assert d["offset"] == pytest.approx(0.25, abs=1e-8)
     assert [h["order"] for h in d["harmonics"]] == [1, 2, 3, 4, 5, 6]
-    assert set(d["harmonics"][0]) == {"order", "frequency", "amplitude", "phase"}
+    assert set(d["harmonics"][0]) == {"order", "frequency", "amplitude", "phase", "relative_phase"}
     np.testing.assert_allclose([h["amplitude"] for h in d["harmonics"]], paper.TABLE3_AMPLITUDES, atol=1e-8)
     assert d["thd"] == pytest.approx(0.22227, abs=1e-5)  # a fraction, not percent
 

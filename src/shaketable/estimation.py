@@ -50,7 +50,7 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> 
 
 
 def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
-             band=None, channel=None) -> HarmonicEstimate:
+             band=None, channel=None, reference=None) -> HarmonicEstimate:
     """Estimate amplitude and phase of every harmonic of ``f0`` in a record.
 
     Parameters
@@ -83,6 +83,10 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
         record up to the frequency whose N-th harmonic reaches Nyquist.
     channel : str or int, optional
         With a path: the channel or column to read (default the first).
+    reference : array_like or Channel, optional
+        A reference channel sampled with the signal (the drive, or a second accelerometer): the
+        result's ``reference`` gives the fundamental's gain and phase [rad] against the
+        reference's fundamental at the same f0 (least squares over the same samples).
 
     Returns
     -------
@@ -102,7 +106,36 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
     if record is not None:
         est = replace(est, unit=record.unit, file=record.source, channel=record.name,
                       warnings=merge(record.warnings, est.warnings))
+    if reference is not None:
+        est = replace(est, reference=against_reference(est, reference, n_samples=len(values)))
     return est
+
+
+def against_reference(est, reference, *, n_samples=None) -> dict:
+    """``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
+    same f0 over the same samples (least squares, offset included)."""
+    from .io import Channel
+
+    name = None
+    if isinstance(reference, Channel):
+        if not math.isclose(reference.fs, est.fs, rel_tol=1e-9):
+            raise InvalidParameterError(f"the reference is sampled at {reference.fs:g} Hz, the signal at {est.fs:g} Hz; "
+                                        "they must be sampled together")
+        name, reference = reference.name, reference.values
+    r = _validate.signal_array(reference)
+    n = est.n_samples if n_samples is None else n_samples
+    if r.size != n:
+        raise InvalidParameterError(f"the reference has {r.size} samples, the signal {n}; they must be sampled together")
+    problem = make_problem(r, est.fs, f0=est.f0, harmonics=1, offset=True)
+    fit = get_estimator("ls").fit(problem, None)
+    ref, _ = _to_estimate(problem, "ls", fit, None)
+    a_ref = float(ref.amplitudes[0])
+    if not a_ref > 0:
+        raise InvalidSignalError("the reference channel has no fundamental at f0: nothing to measure against")
+    from .harmonics import wrap_phase
+
+    return {"channel": name, "gain": float(est.amplitudes[0] / a_ref),
+            "phase": float(wrap_phase(est.phases[0] - ref.phases[0]))}
 
 
 def _record(signal, fs, channel):

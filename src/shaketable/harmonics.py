@@ -232,6 +232,7 @@ class HarmonicEstimate:
     unit: str = ""
     file: str = ""
     channel: str = ""
+    reference: dict | None = None  # {"channel", "gain", "phase"}: the fundamental against a reference channel's
 
     def __post_init__(self):
         if self.f0_source not in ("given", "refined", "found"):
@@ -330,6 +331,12 @@ class HarmonicEstimate:
         t_mid = (self.n_samples - 1) / (2.0 * self.fs)
         return synthesize(t, self.weights, self.f0, offset=self.offset, trend=self.trend, t_mid=t_mid, order=order)
 
+    @property
+    def relative_phases(self) -> np.ndarray:
+        """phi_n - n phi_1 wrapped to (-pi, pi]: each harmonic's phase against the fundamental, the waveform's
+        shape whatever the record's start."""
+        return np.asarray(wrap_phase(self.phases - self.orders * self.phases[0]), dtype=np.float64)
+
     def to_dict(self) -> dict:
         """A JSON-ready dictionary (fractions, not percent; NaN/inf as ``None``)."""
         return {
@@ -346,9 +353,13 @@ class HarmonicEstimate:
             "offset": self.offset,
             "trend": self.trend,
             "harmonics": [
-                {"order": int(n), "frequency": float(f), "amplitude": float(a), "phase": float(p)}
-                for n, f, a, p in zip(self.orders, self.frequencies, self.amplitudes, self.phases)
+                {"order": int(n), "frequency": float(f), "amplitude": float(a), "phase": float(p),
+                 "relative_phase": float(r)}
+                for n, f, a, p, r in zip(self.orders, self.frequencies, self.amplitudes, self.phases,
+                                         self.relative_phases)
             ],
+            "reference": None if self.reference is None else {
+                k: (_json_float(v) if isinstance(v, float) else v) for k, v in self.reference.items()},
             "thd": _json_float(self.thd),
             "thd_r": _json_float(self.thd_r),
             "distortion": _json_float(self.distortion),

@@ -58,6 +58,8 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
     est.add_argument("--seed", type=int, metavar="S", help="seed of a stochastic method (default: fresh entropy)")
     est.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
+    est.add_argument("--reference", metavar="NAME|INDEX",
+                     help="a reference channel of the same file: the fundamental's gain and phase against its own")
     est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
     est.set_defaults(handler=_cmd_estimate)

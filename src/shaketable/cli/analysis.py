@@ -36,10 +36,10 @@ def _estimate_table(est, source: str) -> str:
         f"{'offset' + unit:<14}{' ' if unit else ''}{est.offset:.6g}"
         + (f"   trend {est.trend:.6g}{per_second}" if est.trend else ""),
         "",
-        f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude' + unit:>18}  {'phase [rad]':>11}",
+        f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude' + unit:>18}  {'phase [rad]':>11}  {'phi_n - n phi_1':>15}",
     ]
-    for n, f, a, p in zip(est.orders, est.frequencies, est.amplitudes, est.phases):
-        lines.append(f"{n:>5}  {f:>14.6g}  {a:>18.6g}  {p:>11.6f}")
+    for n, f, a, p, r in zip(est.orders, est.frequencies, est.amplitudes, est.phases, est.relative_phases):
+        lines.append(f"{n:>5}  {f:>14.6g}  {a:>18.6g}  {p:>11.6f}  {r:>15.6f}")
     missing = " (undefined: no fundamental)" if est.fundamental_missing else ""
     lines += [
         "",
@@ -48,6 +48,10 @@ def _estimate_table(est, source: str) -> str:
         f"distortion      {_percent(est.distortion)}  (incl. noise)",
         f"residual RMS    {est.residual_rms:.6g}{unit}",
     ]
+    if est.reference is not None:
+        ref = est.reference
+        lines.append(f"reference       '{ref['channel']}': gain {ref['gain']:.6g}, phase {math.degrees(ref['phase']):+.4f} deg "
+                     "(the fundamental against the reference's)")
     return "\n".join(lines)
 
 
@@ -60,9 +64,17 @@ def _cmd_estimate(args) -> int:
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     _check_plot_path(args.plot, inputs=[args.input])
     channel, part = read_input(args)
+    reference = None
+    if args.reference is not None:
+        from ..io import read_signal
+
+        reference = read_signal(args.input, column=args.reference, fs=args.fs, scale=args.scale,
+                                time_column=args.time_column, skip_rows=args.skip_rows).segment(args.start, args.end)
+        if reference.name == part.name:
+            raise _UsageError(f"shaketable estimate: --reference names the analysed channel itself ({part.name!r})")
     est = estimate(
         part, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
-        offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band,
+        offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band, reference=reference,
     )
     if args.json:
         _print_json(est.to_dict())
