@@ -97,3 +97,26 @@ def test_cli_dwells(tmp_path, capsys):
     assert main(["dwells", str(path), "-o", str(tmp_path / "d.txt")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "tolerance" in err[0] and ".csv or .parquet" in err[1]
+
+
+def test_each_dwell_against_a_reference():
+    x = _stepped(ring=0.0)
+    parts, phase = [], 0.0
+    for f, a, d in STEPS:  # the drive: the same phase, amplitude 1, 0.25 rad ahead
+        t = np.arange(int(d * FS)) / FS
+        th = phase + 2 * np.pi * f * t
+        parts.append(np.sin(th + 0.25))
+        phase = th[-1] + 2 * np.pi * f / FS
+    r = dwells(x, FS, harmonics=3, reference=np.concatenate(parts))
+    for d, (_, a, _) in zip(r.dwells, STEPS):
+        assert abs(d.estimate.reference["gain"] - a) < 1e-6 and abs(d.estimate.reference["phase"] + 0.25) < 1e-6
+    with pytest.raises(InvalidParameterError, match="samples"):
+        dwells(x, FS, reference=x[:-3])
+
+
+def test_a_reference_without_the_dwells_tone_is_said_not_measured():
+    t = np.arange(int(sum(d for _, _, d in STEPS) * FS)) / FS
+    r = dwells(_stepped(), FS, harmonics=3, reference=np.sin(2 * np.pi * 5.0 * t))
+    assert r.dwells[0].estimate.reference is not None  # 5 Hz: the reference has it
+    later = r.dwells[1].estimate
+    assert later.reference is None and WarningCode.FUNDAMENTAL_MISSING in codes(later.warnings)

@@ -130,8 +130,11 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
     fit = get_estimator("ls").fit(problem, None)
     ref, _ = _to_estimate(problem, "ls", fit, None)
     a_ref = float(ref.amplitudes[0])
-    if not a_ref > 0:
-        raise InvalidSignalError("the reference channel has no fundamental at f0: nothing to measure against")
+    rms = float(np.sqrt(np.mean((r - r.mean()) ** 2)))
+    if not a_ref > 0.1 * math.sqrt(2.0) * rms:  # its fundamental under a tenth of its content
+        raise InvalidSignalError(
+            f"the reference channel has no fundamental at f0={est.f0:.6g} Hz (its A1 {a_ref:.3g} against an RMS of "
+            f"{rms:.3g}): nothing to measure against")
     from .harmonics import wrap_phase
 
     return {"channel": name, "gain": float(est.amplitudes[0] / a_ref),

@@ -48,7 +48,7 @@ class Dwell:
         d = self.estimate.to_dict()
         out = {"start": self.start, "end": self.end}
         out.update({k: d[k] for k in ("f0", "f0_std", "harmonics", "thd", "thd_r", "distortion", "offset",
-                                      "residual_rms", "warnings")})
+                                      "residual_rms", "reference", "warnings")})
         return out
 
 
@@ -126,7 +126,7 @@ def frequency_track(x, fs, frame):
 
 
 def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0.01, settle=None, min_dwell=None,
-           seed=0, channel=None) -> DwellResult:
+           seed=0, channel=None, reference=None) -> DwellResult:
     """The dwells of a stepped-sine record, each estimated (``refine=True`` around its track frequency).
 
     Parameters
@@ -139,6 +139,9 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
         Seconds skipped after each step (default: the larger of 0.5 s and 5 periods).
     min_dwell : float, optional
         Shortest dwell kept after settling [s] (default: the larger of 0.5 s and 5 periods).
+    reference : array_like or Channel, optional
+        A reference channel sampled with the signal: each dwell's ``estimate.reference`` gives the
+        fundamental's gain and phase against it over the dwell.
     """
     from .estimation import _record, estimate
 
@@ -158,6 +161,19 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
     for name, value in (("settle", settle), ("min_dwell", min_dwell)):
         if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
             raise InvalidParameterError(f"{name}={value!r} must be a finite number of seconds >= 0")
+    ref_name, ref_values = None, None
+    if reference is not None:
+        from .io import Channel
+
+        if isinstance(reference, Channel):
+            if not math.isclose(reference.fs, fs, rel_tol=1e-9):
+                raise InvalidParameterError(f"the reference is sampled at {reference.fs:g} Hz, the signal at {fs:g} Hz; "
+                                            "they must be sampled together")
+            ref_name, reference = reference.name, reference.values
+        ref_values = _validate.signal_array(reference)
+        if ref_values.size != x.size:
+            raise InvalidParameterError(f"the reference has {ref_values.size} samples, the signal {x.size}; they must "
+                                        "be sampled together")
     centres, freqs, level = frequency_track(x, fs, frame)
     strong = level > 0.05 * float(np.max(level)) if level.size else np.zeros(0, bool)
     # Group the frames: a new dwell when the frequency leaves the current one's median by more than tolerance.
@@ -191,6 +207,16 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
             continue
         part = x[int(round(start * fs)): int(round(end * fs))]
         est = estimate(part, fs, f0=f_track, harmonics=harmonics, method=method, refine=True, seed=seed)
+        if ref_values is not None:
+            from dataclasses import replace
+
+            from .estimation import against_reference
+
+            try:
+                against = against_reference(est, ref_values[int(round(start * fs)): int(round(end * fs))])
+                est = replace(est, reference={**against, "channel": ref_name})
+            except InvalidSignalError as exc:  # this dwell's reference holds no tone at its f0: said, not fatal
+                est = replace(est, warnings=est.warnings + (Diagnostic(WarningCode.FUNDAMENTAL_MISSING, str(exc)),))
         if record is not None:
             from dataclasses import replace
 

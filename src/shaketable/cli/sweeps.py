@@ -117,6 +117,8 @@ def add_dwells_parser(commands, add_input_arguments) -> None:
                    help="seconds skipped after each step (default: the larger of 0.5 s and 5 periods)")
     p.add_argument("--min-dwell", type=float, metavar="S",
                    help="shortest dwell kept after settling (default: the larger of 0.5 s and 5 periods)")
+    p.add_argument("--reference", metavar="NAME|INDEX",
+                   help="a reference channel of the same file: each dwell's gain and phase against it")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of a stochastic method (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("-o", "--output", metavar="FILE", help="write the dwell table (.csv or .parquet)")
@@ -135,8 +137,17 @@ def _cmd_dwells(args) -> int:
     if not (math.isfinite(args.tolerance) and 0 < args.tolerance < 50):
         raise _UsageError(f"shaketable dwells: --tolerance {args.tolerance:g} must be a percentage in (0, 50)")
     channel, part = read_input(args)
+    reference = None
+    if args.reference is not None:
+        from ..io import read_signal
+
+        reference = read_signal(args.input, column=args.reference, fs=args.fs, scale=args.scale,
+                                time_column=args.time_column, skip_rows=args.skip_rows).segment(args.start, args.end)
+        if reference.name == part.name:
+            raise _UsageError(f"shaketable dwells: --reference names the analysed channel itself ({part.name!r})")
     result = dwells(part, harmonics=args.harmonics, method=args.method, frame=args.frame,
-                    tolerance=args.tolerance / 100.0, settle=args.settle, min_dwell=args.min_dwell, seed=args.seed)
+                    tolerance=args.tolerance / 100.0, settle=args.settle, min_dwell=args.min_dwell, seed=args.seed,
+                    reference=reference)
     if args.output is not None:
         result.write(args.output)
     if args.json:
@@ -146,11 +157,14 @@ def _cmd_dwells(args) -> int:
         print(f"{channel.source}, channel '{channel.name}': {len(result.dwells)} dwells")
         shown = min(result.harmonics, 6)
         print(f"{'start [s]':>9}  {'end [s]':>8}  {'f0 [Hz]':>10}  " + "  ".join(f"{f'A{n + 1}':>9}" for n in range(shown))
-              + f"  {'THD_F':>8}  {'distortion':>10}" + (f"   (amplitudes in {unit})" if unit else ""))
+              + f"  {'THD_F':>8}  {'distortion':>10}" + (f"  {'gain':>8}  {'phase [deg]':>11}" if reference else "")
+              + (f"   (amplitudes in {unit})" if unit else ""))
         for d in result.dwells:
             e = d.estimate
+            ref = (f"  {e.reference['gain']:>8.4g}  {math.degrees(e.reference['phase']):>11.3f}" if e.reference
+                   else (f"  {'-':>8}  {'-':>11}" if reference else ""))
             print(f"{d.start:>9.3f}  {d.end:>8.3f}  {e.f0:>10.5f}  " + "  ".join(f"{a:>9.4g}" for a in e.amplitudes[:shown])
-                  + f"  {_pct(e.thd):>8}  {_pct(e.distortion):>10}")
+                  + f"  {_pct(e.thd):>8}  {_pct(e.distortion):>10}" + ref)
         if args.output is not None:
             print(f"dwell table written to {args.output}")
     print_warnings(result.warnings)
