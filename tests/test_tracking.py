@@ -248,3 +248,15 @@ def test_tracker_limits():
         tracker("rls", fs=1e9, f0=1.0, harmonics=100_000)
     with pytest.raises(InvalidParameterError, match="prior"):
         tracker("sa", fs=FS, f0=F0, prior=1e300)
+
+
+def test_the_trackers_harmonics_check_costs_an_fft_at_any_sampling_rate():
+    # 20 kHz, 5 Hz: 1,960 harmonics below Nyquist; the check must not build (or refuse) a model of all of them.
+    from shaketable.diagnostics import WarningCode, codes
+    from shaketable.tracking import track
+
+    fs = 20000.0
+    t = np.arange(40000) / fs
+    x = 4 * np.sin(2 * np.pi * 5 * t) + 0.5 * np.sign(np.sin(2 * np.pi * 5 * t))  # a square wave's odd lines
+    tr = track(x, fs, f0=5.0, method="rls")
+    assert WarningCode.HARMONICS_BEYOND_N in codes(tr.warnings)

@@ -24,6 +24,7 @@ the same window, in steady state. ``docs/cancellation.md`` has the details and t
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -32,7 +33,8 @@ import numpy as np
 from . import _validate
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError
-from .harmonics import weights_to_amplitude_phase, wrap_phase
+from .distortion import WINDOW, Waveform, waveform
+from .harmonics import weights_to_amplitude_phase
 
 __all__ = ["cancel", "CancellationResult", "Waveform", "drive_limit", "waveform", "MU_MAX"]
 
@@ -47,9 +49,10 @@ MAX_TRACKED = 500
 # The drive and response phasors are kept at this rate [Hz] (they change over periods, not samples).
 HISTORY_RATE = 200.0
 # The settling time is measured on total distortion over windows of this length every STEP.
-WINDOW, STEP = 1.0, 0.1
+STEP = 0.1  # (WINDOW, one second, is distortion.WINDOW)
 
 
+@functools.lru_cache(maxsize=32)  # every cancel() asks; the parameters are frozen (hashable) dataclasses
 def drive_limit(plant, controller) -> float:
     """The highest frequency the canceller drives [Hz]: the table's own closed loop (the specimen's
     mode is in the model, so its notch is no limit) up to its -3 dB bandwidth, at most 0.45 of the
@@ -63,66 +66,6 @@ def drive_limit(plant, controller) -> float:
     t = closed_loop_response(f, replace(plant, specimen_mass=0.0), controller, channel="control")
     beyond = np.flatnonzero(np.abs(t) < 1.0 / math.sqrt(2.0))
     return float(f[beyond[0]]) if beyond.size else float(top)
-
-
-@dataclass(frozen=True)
-class Waveform:
-    """Measures of one window of the acceleration, over every harmonic below Nyquist.
-
-    ``amplitudes`` A_1..A_M (M: the last harmonic below Nyquist, at most 200); ``phase`` the
-    fundamental's phase on the command's clock [rad]; ``total_distortion`` sqrt(a_rms^2 - a1_rms^2)
-    / a1_rms with a_rms the window's RMS (offset removed): all harmonics and the noise.
-    """
-
-    start: float
-    amplitudes: np.ndarray
-    phase: float
-    total_distortion: float
-    peak: float
-    rms: float
-
-    @property
-    def crest_factor(self) -> float:
-        return self.peak / self.rms if self.rms > 0 else math.nan
-
-    def thd(self, harmonics: int) -> float:
-        """THD_F (eq. 14) over harmonics 2..``harmonics``."""
-        from .distortion import thd_f
-
-        return thd_f(self.amplitudes[:harmonics])
-
-    def to_dict(self) -> dict:
-        return {"start": self.start, "amplitudes": self.amplitudes.tolist(), "phase": self.phase,
-                "total_distortion": _finite(self.total_distortion), "peak": self.peak, "rms": self.rms,
-                "crest_factor": _finite(self.crest_factor)}
-
-
-def waveform(acceleration, rate: float, f0: float, start: float, duration: float = WINDOW) -> Waveform:
-    """:class:`Waveform` of ``acceleration`` from ``start`` [s] over ``duration`` (least squares, all harmonics)."""
-    from .estimation import estimate
-
-    first = int(round(start * rate))
-    x = np.asarray(acceleration[first: first + int(round(duration * rate))], dtype=np.float64)
-    harmonics = min(200, max(1, int((rate / 2.0 - 1e-9) // f0)))
-    est = estimate(x, rate, f0=f0, harmonics=harmonics, method="ls")
-    ac = x - est.offset
-    rms = float(np.sqrt(np.mean(ac * ac)))
-    a1 = est.amplitudes[0]
-    total = _total_distortion(ac, est.weights[:2], rate, f0, a1)
-    phase = wrap_phase(est.phases[0] - 2.0 * math.pi * f0 * first / rate)  # on the command's clock
-    return Waveform(start=first / rate, amplitudes=est.amplitudes, phase=float(phase), total_distortion=total,
-                    peak=float(np.abs(x).max()), rms=rms)
-
-
-def _total_distortion(ac, fundamental_weights, rate, f0, a1):
-    """RMS of everything but the fitted fundamental (every harmonic and the noise) over the fundamental's RMS.
-    (Not sqrt(rms^2 - A1^2 / 2): over a window of a non-whole number of periods the fundamental's mean square
-    is not A1^2 / 2, and that difference would be counted as distortion.)"""
-    if not a1 > 0:
-        return math.inf
-    phase = 2.0 * math.pi * f0 * np.arange(ac.size) / rate
-    rest = ac - (fundamental_weights[0] * np.sin(phase) + fundamental_weights[1] * np.cos(phase))
-    return float(np.sqrt(np.mean(rest * rest))) / (a1 / math.sqrt(2.0))
 
 
 def _finite(v):

@@ -208,21 +208,30 @@ def drift_check(signal, est, *, residual=None) -> Diagnostic | None:
     )
 
 
+def _padded_spectrum(x: np.ndarray):
+    """(|X|, FFT size, window) of ``x`` less its mean, Hann-windowed and zero-padded to at least twice its length."""
+    n = x.size
+    window = _hann(n)
+    size = 1 << int(math.ceil(math.log2(2 * n)))
+    return np.abs(np.fft.rfft((x - x.mean()) * window, size)), size, window
+
+
+def _peaks_at(spectrum, size, fs, frequencies) -> np.ndarray:
+    """The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
+    quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB)."""
+    bins = np.rint(np.asarray(frequencies) * size / fs).astype(np.int64)
+    bins = np.minimum(np.maximum(bins, 1), spectrum.size - 2)  # the neighbours stay inside the spectrum
+    return np.maximum(np.maximum(spectrum[bins - 1], spectrum[bins]), spectrum[bins + 1])
+
+
 def _line_amplitudes(residual: np.ndarray, fs: float, f0: float, orders: np.ndarray) -> tuple[np.ndarray, float]:
     """Peak amplitudes of ``residual`` at ``orders * f0`` (Hann window, 2x zero padding) and the
     expected squared amplitude of one order from white noise of the residual's power."""
     n = residual.size
-    window = _hann(n)
-    size = 1 << int(math.ceil(math.log2(2 * n)))
-    centred = residual - residual.mean()
-    spectrum = np.abs(np.fft.rfft(centred * window, size))
-    bins = np.rint(orders * f0 * size / fs).astype(np.int64)
-    # 2x padding puts a bin within a quarter of the record's resolution of every harmonic: Hann's
-    # scalloping there is under 0.5 dB (the largest of the neighbouring bins is taken)
-    bins = np.minimum(np.maximum(bins, 1), spectrum.size - 2)  # the neighbours below stay inside the spectrum
-    lines = np.maximum(np.maximum(spectrum[bins - 1], spectrum[bins]), spectrum[bins + 1])
-    amplitudes = 2.0 * lines / window.sum()
+    spectrum, size, window = _padded_spectrum(residual)
+    amplitudes = 2.0 * _peaks_at(spectrum, size, fs, orders * f0) / window.sum()
     # E|X|^2 = sigma^2 sum w^2 for white noise: E[A^2] = 4 sigma^2 sum w^2 / (sum w)^2
+    centred = residual - residual.mean()
     noise = 4.0 * float(centred @ centred) / n * float(window @ window) / window.sum() ** 2
     return amplitudes, noise
 
@@ -255,23 +264,20 @@ def beyond_n(signal, est, *, residual=None) -> tuple[np.ndarray, np.ndarray]:
     return orders[strong], amplitudes[strong]
 
 
-def _hold(est, orders, amplitudes) -> int:
-    """The harmonic count that holds HOLD_FRACTION of the distortion (RSS of harmonics 2..)."""
-    every = np.zeros(max(int(orders.max()) if orders.size else 0, est.harmonics))
-    every[: est.harmonics] = est.amplitudes
-    every[orders - 1] = amplitudes
-    rss = np.sqrt(np.cumsum(every[1:] ** 2))  # RSS of harmonics 2..k, k = 2, 3, ...
-    return int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2
+def _holding(power: np.ndarray) -> tuple[int, float]:
+    """(the harmonic count whose harmonics 2..k hold HOLD_FRACTION of the distortion, the RSS of harmonics
+    2..M) from ``power`` = A_n^2, n = 1..M."""
+    rss = np.sqrt(np.cumsum(power[1:]))  # RSS of harmonics 2..k, k = 2, 3, ...
+    return int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2, float(rss[-1])
 
 
 def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
     """For a tracker: HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
     (RSS) and those above N exceed TRACKING_FLOOR of A1: they stay in its error and keep its estimates
-    rippling. Every harmonic is measured once by least squares up to 0.98 Nyquist (on the central
-    SPECTRUM_SAMPLES), each amplitude's noise expectation taken off, so the count it names, the one that
-    holds HOLD_FRACTION, is the same whatever N was given (and there the check is silent)."""
-    from .estimation import _to_estimate, get_estimator, make_problem
-
+    rippling. Every harmonic up to 0.98 Nyquist is measured once from the spectrum of the record itself (its
+    central SPECTRUM_SAMPLES), each line's noise expectation (from the bins between the harmonics) taken off,
+    so the count it names, the one that holds HOLD_FRACTION, is the same whatever N was given (and there the
+    check is silent); its cost is an FFT whatever the sampling rate."""
     if est.fundamental_missing or est.duration * est.f0 < 3:
         return None
     a = np.asarray(signal, dtype=np.float64)
@@ -279,23 +285,22 @@ def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
     if top <= est.harmonics:
         return None
     start = max(0, (a.size - SPECTRUM_SAMPLES) // 2)
-    segment = a[start: start + SPECTRUM_SAMPLES]
-    if segment.size < 2 * (2 * top + 1):
-        return None
-    problem = make_problem(segment, est.fs, f0=est.f0, harmonics=top, offset=True)
-    full, _ = _to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)  # no checks of its own
-    noise = 4.0 * full.residual_rms**2 / segment.size  # E[A^2] of a line that is not there
-    power = np.maximum(full.amplitudes**2 - noise, 0.0)
+    spectrum, size, window = _padded_spectrum(a[start: start + SPECTRUM_SAMPLES])
+    orders = np.arange(1, top + 1)
+    scale = 2.0 / window.sum()
+    lines = scale * _peaks_at(spectrum, size, est.fs, orders * est.f0)
+    between = scale * spectrum[np.rint((orders[:-1] + 0.5) * est.f0 * size / est.fs).astype(np.int64)]
+    noise = float(np.median(between**2)) / math.log(2.0)  # E[A^2] of a line that is not there
+    power = np.maximum(lines**2 - noise, 0.0)
     within = float(np.sqrt(np.sum(power[1:est.harmonics])))
     beyond = float(np.sqrt(np.sum(power[est.harmonics:])))
-    if not (beyond > TRACKING_FLOOR * full.amplitudes[0] and within < HOLD_FRACTION * math.hypot(within, beyond)):
+    if not (beyond > TRACKING_FLOOR * lines[0] and within < HOLD_FRACTION * math.hypot(within, beyond)):
         return None
-    rss = np.sqrt(np.cumsum(power[1:]))
-    hold = int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2
+    hold, _ = _holding(power)
     strongest = est.harmonics + 1 + int(np.argmax(power[est.harmonics:]))
     return Diagnostic(
         WarningCode.HARMONICS_BEYOND_N,
-        f"harmonics above N={est.harmonics} (strongest: {strongest}, RSS {100 * beyond / full.amplitudes[0]:.3g} % "
+        f"harmonics above N={est.harmonics} (strongest: {strongest}, RSS {100 * beyond / lines[0]:.3g} % "
         f"of the fundamental) stay in the tracker's error and keep its estimates rippling; use --harmonics {hold} "
         f"(harmonics={hold}), which holds {100 * HOLD_FRACTION:g} % of the distortion",
     )
@@ -311,16 +316,15 @@ def beyond_n_check(signal, est, *, residual=None) -> Diagnostic | None:
     beyond = float(np.sqrt(np.sum(amplitudes**2)))
     if not (beyond > within and beyond > BEYOND_FLOOR * a[0]):
         return None
-    every = np.zeros(int(orders.max()) if orders.size else est.harmonics)
-    every[: est.harmonics] = a
-    every[orders - 1] = amplitudes
-    rss = np.sqrt(np.cumsum(every[1:] ** 2))  # RSS of harmonics 2..k, k = 2, 3, ...
-    hold = _hold(est, orders, amplitudes)
+    power = np.zeros(max(int(orders.max()), est.harmonics))
+    power[: est.harmonics] = a**2
+    power[orders - 1] = amplitudes**2
+    hold, total = _holding(power)
     unit = f" {est.unit}" if est.unit else ""
     return Diagnostic(
         WarningCode.HARMONICS_BEYOND_N,
         f"harmonics above N={est.harmonics} (strongest: {int(orders[np.argmax(amplitudes)])}) hold more distortion "
         f"than harmonics 2..{est.harmonics} (RSS {beyond:.3g} against {within:.3g}{unit}): THD over "
-        f"{est.harmonics} harmonics is {100 * within / a[0]:.3g} %, over all {100 * rss[-1] / a[0]:.3g} %; "
+        f"{est.harmonics} harmonics is {100 * within / a[0]:.3g} %, over all {100 * total / a[0]:.3g} %; "
         f"use --harmonics {hold} (harmonics={hold}), which holds {100 * HOLD_FRACTION:g} % of it",
     )

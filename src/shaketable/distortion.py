@@ -4,6 +4,9 @@
 * ``thd_r``: harmonics relative to the RMS of fundamental and harmonics together.
 * ``sine_distortion``: the sine-test distortion that includes noise,
   ``sqrt(a_rms_total^2 - a1_rms^2) / a1_rms``.
+* ``waveform``: the measures of one window of a record over every harmonic below Nyquist
+  (total distortion, THD, peak, crest factor, the fundamental's phase on the record's clock),
+  as cancellation and calibration judge a run.
 
 All return fractions (0.2222, not 22.22).
 """
@@ -11,6 +14,7 @@ All return fractions (0.2222, not 22.22).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -80,3 +84,70 @@ def sine_distortion(total_rms: float, fundamental_amplitude: float) -> float:
     a1_rms = a1 / math.sqrt(2.0)
     # The fundamental's RMS can exceed the record's RMS by rounding; clip at zero.
     return _ratio(math.sqrt(max(total_rms**2 - a1_rms**2, 0.0)), a1_rms)
+
+
+# The whole waveform of one window, as cancellation and calibration judge a run (every harmonic below Nyquist).
+WINDOW = 1.0  # s
+
+
+def _finite_or_none(v):
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+@dataclass(frozen=True)
+class Waveform:
+    """Measures of one window of the acceleration, over every harmonic below Nyquist.
+
+    ``amplitudes`` A_1..A_M (M: the last harmonic below Nyquist, at most 200); ``phase`` the
+    fundamental's phase on the command's clock [rad]; ``total_distortion`` sqrt(a_rms^2 - a1_rms^2)
+    / a1_rms with a_rms the window's RMS (offset removed): all harmonics and the noise.
+    """
+
+    start: float
+    amplitudes: np.ndarray
+    phase: float
+    total_distortion: float
+    peak: float
+    rms: float
+
+    @property
+    def crest_factor(self) -> float:
+        return self.peak / self.rms if self.rms > 0 else math.nan
+
+    def thd(self, harmonics: int) -> float:
+        """THD_F (eq. 14) over harmonics 2..``harmonics``."""
+        return thd_f(self.amplitudes[:harmonics])
+
+    def to_dict(self) -> dict:
+        return {"start": self.start, "amplitudes": self.amplitudes.tolist(), "phase": self.phase,
+                "total_distortion": _finite_or_none(self.total_distortion), "peak": self.peak, "rms": self.rms,
+                "crest_factor": _finite_or_none(self.crest_factor)}
+
+
+def waveform(acceleration, rate: float, f0: float, start: float, duration: float = WINDOW) -> Waveform:
+    """:class:`Waveform` of ``acceleration`` from ``start`` [s] over ``duration`` (least squares, all harmonics)."""
+    from .estimation import least_squares
+    from .harmonics import wrap_phase  # harmonics imports this module
+
+    first = int(round(start * rate))
+    x = np.asarray(acceleration[first: first + int(round(duration * rate))], dtype=np.float64)
+    harmonics = min(200, max(1, int((rate / 2.0 - 1e-9) // f0)))
+    est = least_squares(x, rate, f0=f0, harmonics=harmonics)  # a simulated window: no checks needed
+    ac = x - est.offset
+    rms = float(np.sqrt(np.mean(ac * ac)))
+    a1 = est.amplitudes[0]
+    total = _total_distortion(ac, est.weights[:2], rate, f0, a1)
+    phase = wrap_phase(est.phases[0] - 2.0 * math.pi * f0 * first / rate)  # on the command's clock
+    return Waveform(start=first / rate, amplitudes=est.amplitudes, phase=float(phase), total_distortion=total,
+                    peak=float(np.abs(x).max()), rms=rms)
+
+
+def _total_distortion(ac, fundamental_weights, rate, f0, a1):
+    """RMS of everything but the fitted fundamental (every harmonic and the noise) over the fundamental's RMS.
+    (Not sqrt(rms^2 - A1^2 / 2): over a window of a non-whole number of periods the fundamental's mean square
+    is not A1^2 / 2, and that difference would be counted as distortion.)"""
+    if not a1 > 0:
+        return math.inf
+    phase = 2.0 * math.pi * f0 * np.arange(ac.size) / rate
+    rest = ac - (fundamental_weights[0] * np.sin(phase) + fundamental_weights[1] * np.cos(phase))
+    return float(np.sqrt(np.mean(rest * rest))) / (a1 / math.sqrt(2.0))

@@ -13,7 +13,7 @@ from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 from .estimators import Problem, get_estimator
 from .harmonics import HarmonicEstimate, trend_column
 
-__all__ = ["estimate", "make_problem"]
+__all__ = ["estimate", "make_problem", "least_squares"]
 
 # More harmonics than this is never a shaking-table question and only exhausts memory.
 MAX_HARMONICS = 10_000
@@ -111,6 +111,13 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
     return est
 
 
+def least_squares(signal, fs, *, f0, harmonics, offset=True) -> HarmonicEstimate:
+    """The least-squares fit alone, at a known f0, without the checks ``estimate`` runs on it: for the
+    measures built on many fits of records the code made itself (a waveform's window, a reference)."""
+    problem = make_problem(signal, fs, f0=f0, harmonics=harmonics, offset=offset)
+    return _to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)[0]
+
+
 def against_reference(est, reference, *, n_samples=None) -> dict:
     """``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
     same f0 over the same samples (least squares, offset included)."""
@@ -126,9 +133,7 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
     n = est.n_samples if n_samples is None else n_samples
     if r.size != n:
         raise InvalidParameterError(f"the reference has {r.size} samples, the signal {n}; they must be sampled together")
-    problem = make_problem(r, est.fs, f0=est.f0, harmonics=1, offset=True)
-    fit = get_estimator("ls").fit(problem, None)
-    ref, _ = _to_estimate(problem, "ls", fit, None)
+    ref = least_squares(r, est.fs, f0=est.f0, harmonics=1)
     a_ref = float(ref.amplitudes[0])
     rms = float(np.sqrt(np.mean((r - r.mean()) ** 2)))
     if not a_ref > 0.1 * math.sqrt(2.0) * rms:  # its fundamental under a tenth of its content

@@ -66,13 +66,19 @@ def regressor(t, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarr
         (Fortran-ordered).
     """
     f0 = _validate.positive_float(f0, "f0", "Hz")
-    harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
     t = np.asarray(t, dtype=np.float64).reshape(-1)
-    theta = (2.0 * math.pi * f0) * t
+    return phase_regressor((2.0 * math.pi * f0) * t, harmonics, offset=offset)
+
+
+def phase_regressor(theta, harmonics: int, *, offset: bool = False) -> np.ndarray:
+    """:func:`regressor` for any phase of the fundamental, ``theta(k)`` [rad] (a swept sine's, say):
+    columns ``[sin theta, cos theta, ..., sin N theta, cos N theta]`` (and ones with ``offset``)."""
+    harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
+    theta = np.asarray(theta, dtype=np.float64).reshape(-1)
     # Harmonic n+1 from harmonic n by the angle-addition formulas: one sin/cos per
     # sample, each further order adds about one rounding error (|err| <= N eps).
     s1, c1 = np.sin(theta), np.cos(theta)
-    rows = np.empty((2 * harmonics + int(bool(offset)), t.size))  # one row per column of h
+    rows = np.empty((2 * harmonics + int(bool(offset)), theta.size))  # one row per column of h
     rows[0], rows[1] = s1, c1
     for n in range(1, harmonics):
         s_prev, c_prev = rows[2 * n - 2], rows[2 * n - 1]

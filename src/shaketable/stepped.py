@@ -17,11 +17,12 @@ its f0 is the record's, not the frame's.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import _validate
+from ._tables import harmonic_columns, write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError, InvalidSignalError
 
@@ -78,22 +79,13 @@ class DwellResult:
         for d in self.dwells:
             e = d.estimate
             row = {"start": d.start, "end": d.end, "f0": e.f0, "thd": e.thd, "distortion": e.distortion}
-            row.update({f"A{n + 1}": float(a) for n, a in enumerate(e.amplitudes)})
-            row.update({f"phi{n + 1}": float(p) for n, p in enumerate(e.phases)})
+            row.update(harmonic_columns(e.amplitudes, e.phases))
             rows.append(row)
         return pd.DataFrame(rows)
 
     def write(self, path) -> None:
-        from pathlib import Path
-
-        path = Path(path)
-        frame = self.to_dataframe()
-        if path.suffix.lower() == ".parquet":
-            frame.to_parquet(path, index=False)
-        elif path.suffix.lower() == ".csv":
-            frame.to_csv(path, index=False)
-        else:
-            raise InvalidParameterError(f"output {path}: give a .csv or .parquet file name")
+        """The table (:meth:`to_dataframe`) as CSV or Parquet, by the file's suffix."""
+        write_table(self.to_dataframe(), path)
 
     def __repr__(self) -> str:
         freqs = ", ".join(f"{d.f0:.4g}" for d in self.dwells[:8]) + (", ..." if len(self.dwells) > 8 else "")
@@ -208,8 +200,6 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
         part = x[int(round(start * fs)): int(round(end * fs))]
         est = estimate(part, fs, f0=f_track, harmonics=harmonics, method=method, refine=True, seed=seed)
         if ref_values is not None:
-            from dataclasses import replace
-
             from .estimation import against_reference
 
             try:
@@ -218,8 +208,6 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
             except InvalidSignalError as exc:  # this dwell's reference holds no tone at its f0: said, not fatal
                 est = replace(est, warnings=est.warnings + (Diagnostic(WarningCode.FUNDAMENTAL_MISSING, str(exc)),))
         if record is not None:
-            from dataclasses import replace
-
             est = replace(est, unit=record.unit, file=record.source, channel=record.name)
         found.append(Dwell(start=float(start), end=float(end), estimate=est))
     if left_out:

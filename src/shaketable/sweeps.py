@@ -23,8 +23,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validate
+from ._tables import harmonic_columns, write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError, InvalidSignalError
+from .harmonics import phase_regressor
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "sweep_phase"]
 
@@ -142,23 +144,13 @@ class SweepResult:
         for p in self.points:
             row = {"time": p.time, "f0": p.f0, "thd": p.thd, "distortion": p.distortion, "gain": p.gain,
                    "phase_lag": p.phase_lag}
-            row.update({f"A{n + 1}": float(a) for n, a in enumerate(p.amplitudes)})
-            row.update({f"phi{n + 1}": float(v) for n, v in enumerate(p.phases)})
+            row.update(harmonic_columns(p.amplitudes, p.phases))
             rows.append(row)
         return pd.DataFrame(rows)
 
     def write(self, path) -> None:
-        """The point table as CSV or Parquet (by the file's suffix)."""
-        from pathlib import Path
-
-        path = Path(path)
-        frame = self.to_dataframe()
-        if path.suffix.lower() == ".parquet":
-            frame.to_parquet(path, index=False)
-        elif path.suffix.lower() == ".csv":
-            frame.to_csv(path, index=False)
-        else:
-            raise InvalidParameterError(f"output {path}: give a .csv or .parquet file name")
+        """The table (:meth:`to_dataframe`) as CSV or Parquet, by the file's suffix."""
+        write_table(self.to_dataframe(), path)
 
     def plot(self, *, path=None):
         """Amplitude of each harmonic and THD against frequency (log axis)."""
@@ -173,21 +165,10 @@ class SweepResult:
                 f"{self.source}, {len(self.warnings)} warning(s)")
 
 
-def _harmonic_columns(theta, harmonics):
-    """sin(n theta), cos(n theta) for n = 1..N by the angle-addition recurrence."""
-    s1, c1 = np.sin(theta), np.cos(theta)
-    cols = np.empty((theta.size, 2 * harmonics))
-    s, c = s1, c1
-    for n in range(harmonics):
-        cols[:, 2 * n], cols[:, 2 * n + 1] = s, c
-        s, c = s * c1 + c * s1, c * c1 - s * s1
-    return cols
-
-
 def _fit_window(x, theta, tau, harmonics, *, order=2):
     """Least squares of one window, the offset and each harmonic's sine and cosine parts polynomials of degree
     ``order`` (0 or 2) in time; returns (weights at the centre (2N,), the RMS of all but the fundamental)."""
-    cols = _harmonic_columns(theta, harmonics)
+    cols = phase_regressor(theta, harmonics)
     m = 2 * harmonics
     if order == 0:
         h = np.column_stack([np.ones_like(tau), cols])

@@ -224,9 +224,10 @@ def cancel_hook(k, a_meas, state):
     else:
         for j in range(2 * nh):
             command += drive[j] * row[j]
-    # Normalised LMS on the measured acceleration.
+    # Normalised LMS on the measured acceleration; the row's squared norm is nt + 1 (sin^2 + cos^2 of each
+    # harmonic, and the offset's 1).
     e_k = a_meas - dot(row, w)
-    g = c.step * e_k / dot(row, row)
+    g = c.step * e_k / (nt + 1.0)
     for q in range(w.shape[0]):
         w[q] += g * row[q]
     if k >= c.adapt_from:

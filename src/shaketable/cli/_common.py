@@ -54,6 +54,30 @@ def read_input(args):
     return channel, part
 
 
+def read_companion(args, name, part, option):
+    """Another channel of INPUT (a drive or a reference, named by ``option``), read with the same options and
+    segment as the analysed channel ``part``; refused when it names ``part`` itself."""
+    from ..io import read_signal
+
+    other = read_signal(args.input, column=name, fs=args.fs, scale=args.scale, time_column=args.time_column,
+                        skip_rows=args.skip_rows).segment(args.start, args.end)
+    if other.name == part.name:
+        raise _UsageError(f"shaketable {args.command}: {option} names the analysed channel itself ({part.name!r})")
+    return other
+
+
+def check_table_output(args) -> None:
+    """Fail before any work unless ``args.output`` (if given) is a .csv or .parquet file that can be written."""
+    if args.output is None:
+        return
+    from .._tables import SUFFIXES
+    from pathlib import Path
+
+    if Path(args.output).suffix.lower() not in SUFFIXES:
+        raise _UsageError(f"shaketable {args.command}: output {args.output}: give a .csv or .parquet file name")
+    _check_output_parent(args.output, inputs=[args.input])
+
+
 def print_warnings(warnings) -> None:
     """Each warning on stderr as one line: its message and its code."""
     for w in warnings:

@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 import math
 
-from ._common import print_warnings, _UsageError, _check_plot_path, _percent, _plant_file, _print_json, read_input
+from ._common import (
+    _UsageError,
+    _check_plot_path,
+    _percent,
+    _plant_file,
+    _print_json,
+    print_warnings,
+    read_companion,
+    read_input,
+)
 
 
 def _f0_value(text: str):
@@ -64,14 +73,7 @@ def _cmd_estimate(args) -> int:
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     _check_plot_path(args.plot, inputs=[args.input])
     channel, part = read_input(args)
-    reference = None
-    if args.reference is not None:
-        from ..io import read_signal
-
-        reference = read_signal(args.input, column=args.reference, fs=args.fs, scale=args.scale,
-                                time_column=args.time_column, skip_rows=args.skip_rows).segment(args.start, args.end)
-        if reference.name == part.name:
-            raise _UsageError(f"shaketable estimate: --reference names the analysed channel itself ({part.name!r})")
+    reference = None if args.reference is None else read_companion(args, args.reference, part, "--reference")
     est = estimate(
         part, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
         offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band, reference=reference,

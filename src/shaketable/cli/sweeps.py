@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import math
 
-from ._common import _UsageError, _check_output_parent, _check_plot_path, _print_json, print_warnings, read_input
+from ._common import (
+    _UsageError,
+    _check_plot_path,
+    _print_json,
+    check_table_output,
+    print_warnings,
+    read_companion,
+    read_input,
+)
 
 
 def add_sweep_parser(commands, add_input_arguments) -> None:
@@ -35,7 +43,6 @@ def add_sweep_parser(commands, add_input_arguments) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from ..io import read_signal
     from ..sweeps import sweep
 
     law_given = [v is not None for v in (args.f_start, args.f_end, args.rate)]
@@ -47,21 +54,10 @@ def _cmd_sweep(args) -> int:
         raise _UsageError("shaketable sweep: give --points or --step, not both")
     if args.drive is not None and args.sweep_start is not None:
         raise _UsageError("shaketable sweep: --sweep-start is for a sweep law, not --drive")
-    if args.output is not None:
-        from pathlib import Path
-
-        if Path(args.output).suffix.lower() not in (".csv", ".parquet"):
-            raise _UsageError(f"shaketable sweep: output {args.output}: give a .csv or .parquet file name")
-        _check_output_parent(args.output, inputs=[args.input])
+    check_table_output(args)
     _check_plot_path(args.plot, inputs=[args.input, args.output] if args.output else [args.input])
     channel, part = read_input(args)
-    drive = None
-    if args.drive is not None:
-        whole = read_signal(args.input, column=args.drive, fs=args.fs, scale=args.scale, time_column=args.time_column,
-                            skip_rows=args.skip_rows)
-        drive = whole.segment(args.start, args.end)
-        if drive.name == part.name:
-            raise _UsageError(f"shaketable sweep: --drive names the analysed channel itself ({drive.name!r})")
+    drive = None if args.drive is None else read_companion(args, args.drive, part, "--drive")
     result = sweep(part, drive=drive, f_start=args.f_start, f_end=args.f_end, rate=args.rate, law=args.law,
                    harmonics=args.harmonics, points=args.points, step=args.step, periods=args.periods,
                    start_time=args.sweep_start)
@@ -128,23 +124,11 @@ def add_dwells_parser(commands, add_input_arguments) -> None:
 def _cmd_dwells(args) -> int:
     from ..stepped import dwells
 
-    if args.output is not None:
-        from pathlib import Path
-
-        if Path(args.output).suffix.lower() not in (".csv", ".parquet"):
-            raise _UsageError(f"shaketable dwells: output {args.output}: give a .csv or .parquet file name")
-        _check_output_parent(args.output, inputs=[args.input])
+    check_table_output(args)
     if not (math.isfinite(args.tolerance) and 0 < args.tolerance < 50):
         raise _UsageError(f"shaketable dwells: --tolerance {args.tolerance:g} must be a percentage in (0, 50)")
     channel, part = read_input(args)
-    reference = None
-    if args.reference is not None:
-        from ..io import read_signal
-
-        reference = read_signal(args.input, column=args.reference, fs=args.fs, scale=args.scale,
-                                time_column=args.time_column, skip_rows=args.skip_rows).segment(args.start, args.end)
-        if reference.name == part.name:
-            raise _UsageError(f"shaketable dwells: --reference names the analysed channel itself ({part.name!r})")
+    reference = None if args.reference is None else read_companion(args, args.reference, part, "--reference")
     result = dwells(part, harmonics=args.harmonics, method=args.method, frame=args.frame,
                     tolerance=args.tolerance / 100.0, settle=args.settle, min_dwell=args.min_dwell, seed=args.seed,
                     reference=reference)

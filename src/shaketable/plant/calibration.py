@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import paper
+from ..distortion import thd_f, waveform
 from ..errors import InputFileError, InvalidParameterError
 from .nonlinearities import RANGES, Nonlinearities
 from .parameters import PlantParameters
@@ -76,15 +77,11 @@ class Spectrum:
     peak: float
 
     def thd(self, harmonics: int) -> float:
-        from ..distortion import thd_f
-
         return thd_f(self.amplitudes[:harmonics])
 
 
 def response_spectrum(nonlinearities, *, f0=5.0, amplitude=4.0, plant=None, controller=None, seed=0) -> Spectrum:
     """The spectrum of the simulated acceleration over the settled window (least squares, all harmonics)."""
-    from ..cancellation import waveform
-
     r = simulate(Sine(amplitude, f0), SETTLE + WINDOW, plant=plant, controller=controller,
                  nonlinearities=nonlinearities, seed=seed, allow_out_of_range=True)
     w = waveform(r.acceleration, r.fs, f0, SETTLE, WINDOW)
@@ -113,14 +110,10 @@ class Calibration:
 
     @property
     def thd(self) -> float:
-        from ..distortion import thd_f
-
         return thd_f(self.amplitudes)
 
     @property
     def target_thd(self) -> float:
-        from ..distortion import thd_f
-
         return thd_f(self.target_amplitudes)
 
     def to_dict(self) -> dict:
@@ -142,8 +135,6 @@ class Calibration:
 def misfit(spectrum: Spectrum, target, amplitude: float) -> float:
     """The calibration's objective: the fourth powers of the scaled errors of A1..AN and THD, and
     penalties when the higher harmonics, the total distortion or the peak leave their bounds."""
-    from ..distortion import thd_f
-
     target = np.asarray(target, dtype=np.float64)
     a = spectrum.amplitudes
     if not np.all(np.isfinite(a)) or a.size < target.size:

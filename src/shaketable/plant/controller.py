@@ -164,9 +164,10 @@ def _mechanics(plant: PlantParameters):
 
 
 def _response(Ad, Bd, C, z):
-    """C (z I - Ad)^-1 Bd for each z, shape (len(z), outputs)."""
-    eye = np.eye(Ad.shape[0])
-    return np.array([C @ np.linalg.solve(zk * eye - Ad, Bd)[:, 0] for zk in z])
+    """C (z I - Ad)^-1 Bd for each z, shape (len(z), outputs): one batched solve."""
+    z = np.atleast_1d(z)
+    systems = z[:, None, None] * np.eye(Ad.shape[0]) - Ad
+    return (np.linalg.solve(systems, np.broadcast_to(Bd, (z.size,) + Bd.shape))[..., 0]) @ C.T
 
 
 def closed_loop_response(frequencies, plant: PlantParameters | None = None,
