@@ -35,7 +35,8 @@ def test_estimate_json(capsys, record):
     assert d["method"] == "sa" and d["n_samples"] == 1000 and d["fs"] == pytest.approx(1000.0)
     assert d["offset"] == pytest.approx(0.25, abs=1e-8)
     assert [h["order"] for h in d["harmonics"]] == [1, 2, 3, 4, 5, 6]
-    assert set(d["harmonics"][0]) == {"order", "frequency", "amplitude", "phase", "relative_phase"}
+    assert set(d["harmonics"][0]) == {"order", "frequency", "amplitude", "phase", "relative_phase", "dbc",
+                                      "amplitude_u", "phase_u", "relative_phase_u"}
     np.testing.assert_allclose([h["amplitude"] for h in d["harmonics"]], paper.TABLE3_AMPLITUDES, atol=1e-8)
     assert d["thd"] == pytest.approx(0.22227, abs=1e-5)  # a fraction, not percent
 
@@ -44,7 +45,7 @@ def test_estimate_json(capsys, record):
 def test_estimate_table(capsys, record, method):
     code, out, err = run(capsys, "estimate", str(record), "--f0", "5", "--method", method)
     assert code == 0
-    assert "order" in out and "phase [rad]" in out and "THD_F (eq. 14)  22.23 %" in out
+    assert "order" in out and "phase +- u [rad]" in out and "THD_F (eq. 14)  22.23 %" in out
     assert len([line for line in out.splitlines() if line.strip()[:1].isdigit()]) == 6
 
 

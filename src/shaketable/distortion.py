@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["thd_f", "thd_r", "sine_distortion"]
+__all__ = ["thd_f", "thd_r", "sine_distortion", "decibels", "sinad_db", "snr_db", "sfdr_db", "enob"]
 
 
 def _amplitudes(amplitudes) -> np.ndarray:
@@ -84,6 +84,45 @@ def sine_distortion(total_rms: float, fundamental_amplitude: float) -> float:
     a1_rms = a1 / math.sqrt(2.0)
     # The fundamental's RMS can exceed the record's RMS by rounding; clip at zero.
     return _ratio(math.sqrt(max(total_rms**2 - a1_rms**2, 0.0)), a1_rms)
+
+
+def decibels(ratio: float, *, power: bool = False) -> float:
+    """``20 log10(ratio)`` (``10 log10`` for a power ratio); -inf for 0, NaN for NaN or a negative ratio."""
+    ratio = float(ratio)
+    if not ratio >= 0.0:
+        return math.nan
+    if ratio == 0.0:
+        return -math.inf
+    return (10.0 if power else 20.0) * math.log10(ratio)
+
+
+def sinad_db(amplitudes, noise_power: float) -> float:
+    """SINAD [dB] (IEEE 1241, MATLAB ``sinad``): the fundamental's power over the power of everything else
+    but DC, ``10 log10((A_1^2 / 2) / (sum_{n>=2} A_n^2 / 2 + noise_power))``; ``noise_power`` is the mean
+    square of what the harmonics do not explain."""
+    a = _amplitudes(amplitudes)
+    return decibels(_ratio(a[0] ** 2 / 2.0, float(np.sum(a[1:] ** 2)) / 2.0 + float(noise_power)), power=True)
+
+
+def snr_db(amplitudes, noise_power: float) -> float:
+    """SNR [dB] with the harmonics excluded (IEEE 1241, MATLAB ``snr``): ``10 log10((A_1^2 / 2) / noise_power)``,
+    the noise being what harmonics 1..N and DC do not explain."""
+    a = _amplitudes(amplitudes)
+    return decibels(_ratio(a[0] ** 2 / 2.0, float(noise_power)), power=True)
+
+
+def sfdr_db(amplitudes, spur_amplitude: float | None = None) -> float:
+    """SFDR [dB] (MATLAB ``sfdr``): the fundamental over the largest other component, a harmonic 2..N or a
+    line of the residual (``spur_amplitude``, peak), ``20 log10(A_1 / max(A_2..A_N, spur))``."""
+    a = _amplitudes(amplitudes)
+    spurs = list(a[1:]) + ([] if spur_amplitude is None else [float(spur_amplitude)])
+    return decibels(_ratio(float(a[0]), max(spurs))) if spurs else math.inf
+
+
+def enob(sinad: float) -> float:
+    """Effective number of bits from SINAD [dB] (IEEE 1241 for a full-scale sine, MATLAB's convention):
+    ``(SINAD - 1.76) / 6.02``."""
+    return (float(sinad) - 1.76) / 6.02
 
 
 # The whole waveform of one window, as cancellation and calibration judge a run (every harmonic below Nyquist).

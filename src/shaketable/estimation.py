@@ -111,11 +111,13 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
     return est
 
 
-def least_squares(signal, fs, *, f0, harmonics, offset=True) -> HarmonicEstimate:
+def least_squares(signal, fs, *, f0, harmonics, offset=True, uncertainty=False) -> HarmonicEstimate:
     """The least-squares fit alone, at a known f0, without the checks ``estimate`` runs on it: for the
-    measures built on many fits of records the code made itself (a waveform's window, a reference)."""
+    measures built on many fits of records the code made itself (a waveform's window, a reference).
+    ``uncertainty=True`` adds the standard uncertainties (as ``estimate`` gives them)."""
     problem = make_problem(signal, fs, f0=f0, harmonics=harmonics, offset=offset)
-    return _to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)[0]
+    est, residual = _to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)
+    return _with_uncertainty(problem, est, residual, f0_estimated=False) if uncertainty else est
 
 
 def against_reference(est, reference, *, n_samples=None) -> dict:
@@ -133,7 +135,7 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
     n = est.n_samples if n_samples is None else n_samples
     if r.size != n:
         raise InvalidParameterError(f"the reference has {r.size} samples, the signal {n}; they must be sampled together")
-    ref = least_squares(r, est.fs, f0=est.f0, harmonics=1)
+    ref = least_squares(r, est.fs, f0=est.f0, harmonics=1, uncertainty=True)
     a_ref = float(ref.amplitudes[0])
     rms = float(np.sqrt(np.mean((r - r.mean()) ** 2)))
     if not a_ref > 0.1 * math.sqrt(2.0) * rms:  # its fundamental under a tenth of its content
@@ -142,8 +144,13 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
             f"{rms:.3g}): nothing to measure against")
     from .harmonics import wrap_phase
 
-    return {"channel": name, "gain": float(est.amplitudes[0] / a_ref),
-            "phase": float(wrap_phase(est.phases[0] - ref.phases[0]))}
+    gain = float(est.amplitudes[0] / a_ref)
+    out = {"channel": name, "gain": gain, "phase": float(wrap_phase(est.phases[0] - ref.phases[0]))}
+    if est.uncertainty is not None:  # the two channels' noises taken as independent
+        u, ur = est.uncertainty, ref.uncertainty
+        out["gain_u"] = gain * math.hypot(u.amplitude[0] / est.amplitudes[0], ur.amplitude[0] / a_ref)
+        out["phase_u"] = math.hypot(u.phase[0], ur.phase[0])
+    return out
 
 
 def _record(signal, fs, channel):
@@ -199,8 +206,9 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
         )
     fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
     est, residual = _to_estimate(problem, estimator.name, fit, seed_used)
+    est = _with_uncertainty(problem, est, residual, f0_estimated=found is not None)
     if found is not None:
-        est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=found.f0_std)
+        est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
     notes = list(_checks(a, est, seed_used, None if residual is None else problem, residual))
     if problem.cycles < SHORT_RECORD_PERIODS:
         notes.append(Diagnostic(
@@ -219,6 +227,35 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
                 f"the {est.f0:.6g} Hz found, or more harmonics are needed"
             ))
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
+
+
+def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_estimated: bool,
+                      scale: float = 1.0, how: str = "least squares") -> HarmonicEstimate:
+    """``est`` with its standard uncertainties (:mod:`shaketable.uncertainty`) and the residual's largest line.
+
+    J is the fit's design, with the column d a_hat / d f0 when f0 was estimated from the record; a record
+    held only as sums (``problem.large``) has no residual to widen the white-noise covariance by."""
+    from .uncertainty import fit_uncertainty, residual_spectrum
+
+    if problem.large:
+        gram, spectrum = problem.normal_equations[0], None
+    else:
+        gram = problem.gram
+        spectrum = residual_spectrum(residual, problem.fs, problem.f0, problem.harmonics)
+    if f0_estimated:
+        from .frequency import _f0_jacobian
+
+        column = _f0_jacobian(problem.design, est.weights, problem.t, problem.harmonics)
+        cross = problem.design.T @ column
+        gram = np.block([[gram, cross[:, None]], [cross[None, :], np.array([[column @ column]])]])
+    dof = max(problem.n_samples - gram.shape[0], 1)
+    sigma2 = est.residual_rms**2 * problem.n_samples / dof
+    u = fit_uncertainty(gram, sigma2, est.weights, harmonics=problem.harmonics, offset=problem.offset,
+                        f0_column=f0_estimated, spectrum=spectrum, dof=dof, scale=scale, how=how)
+    spur = None
+    if spectrum is not None and spectrum.spur_frequency is not None:
+        spur = (spectrum.spur_frequency, spectrum.spur_amplitude)
+    return replace(est, uncertainty=u, spur=spur)
 
 
 def _checks(a, est, seed, problem, residual):

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _validate
 from .diagnostics import as_json
-from .distortion import thd_f, thd_r
+from .distortion import decibels, enob, sfdr_db, sinad_db, snr_db, thd_f, thd_r
 from .errors import InvalidParameterError
 
 __all__ = [
@@ -219,6 +219,15 @@ class HarmonicEstimate:
         Unit of the amplitudes, offset and residual (the channel's; ``""`` when not known).
     file, channel : str
         The file and channel the record came from (``""`` for an array).
+    reference : dict or None
+        ``{"channel", "gain", "phase", "gain_u", "phase_u"}``: the fundamental against a reference channel's.
+    uncertainty : Uncertainty or None
+        Standard uncertainties (GUM, k = 1) of every amplitude, phase, THD and f0
+        (:mod:`shaketable.uncertainty`); ``None`` when not computed (:func:`least_squares`).
+    spur : (float, float) or None
+        Frequency [Hz] and peak amplitude of the largest line of the residual (for SFDR).
+    robust : dict or None
+        What the M-estimator did with ``robust=`` (its name, scale, samples down-weighted).
     """
 
     weights: np.ndarray
@@ -239,6 +248,9 @@ class HarmonicEstimate:
     file: str = ""
     channel: str = ""
     reference: dict | None = None  # {"channel", "gain", "phase"}: the fundamental against a reference channel's
+    uncertainty: object | None = None  # shaketable.uncertainty.Uncertainty (None: not computed)
+    spur: tuple[float, float] | None = None  # (frequency, peak amplitude) of the residual's largest line
+    robust: dict | None = None  # what an M-estimator did (None: plain least squares)
 
     def __post_init__(self):
         if self.f0_source not in ("given", "refined", "found"):
@@ -321,6 +333,72 @@ class HarmonicEstimate:
         return float(math.sqrt(float(ratios @ ratios) + noise * noise))
 
     @property
+    def noise_power(self) -> float:
+        """Mean square of what the model does not explain, ``RSS / (n - p)`` (``residual_rms^2`` when the
+        model's size is not known)."""
+        if not math.isfinite(self.residual_rms):
+            return math.nan
+        rss = self.residual_rms**2 * self.n_samples
+        dof = self.uncertainty.dof if self.uncertainty is not None else self.n_samples
+        return rss / max(dof, 1)
+
+    @property
+    def thd_dbc(self) -> float:
+        """THD_F in dB relative to the fundamental, ``20 log10(THD_F)``."""
+        return decibels(self.thd)
+
+    @property
+    def amplitudes_dbc(self) -> np.ndarray:
+        """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)`` (0 for the fundamental)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return 20.0 * np.log10(self.amplitudes / self.amplitudes[0])
+
+    @property
+    def sinad_db(self) -> float:
+        """SINAD [dB], IEEE 1241: the fundamental against harmonics 2..N and noise (docs/conventions.md)."""
+        return math.nan if self.fundamental_missing else sinad_db(self.amplitudes, self.noise_power)
+
+    @property
+    def snr_db(self) -> float:
+        """SNR [dB] with harmonics 1..N excluded from the noise, IEEE 1241 / MATLAB ``snr``."""
+        return math.nan if self.fundamental_missing else snr_db(self.amplitudes, self.noise_power)
+
+    @property
+    def sfdr_db(self) -> float:
+        """SFDR [dB]: the fundamental over the largest harmonic or residual line."""
+        if self.fundamental_missing:
+            return math.nan
+        return sfdr_db(self.amplitudes, None if self.spur is None else self.spur[1])
+
+    @property
+    def enob(self) -> float:
+        """Effective number of bits, ``(SINAD - 1.76) / 6.02``."""
+        return enob(self.sinad_db)
+
+    def _u(self, name):
+        return None if self.uncertainty is None else getattr(self.uncertainty, name)
+
+    @property
+    def amplitude_u(self) -> np.ndarray | None:
+        """Standard uncertainty of each A_n (signal units), or None."""
+        return self._u("amplitude")
+
+    @property
+    def phase_u(self) -> np.ndarray | None:
+        """Standard uncertainty of each phi_n [rad], or None."""
+        return self._u("phase")
+
+    @property
+    def thd_u(self) -> float | None:
+        """Standard uncertainty of THD_F (fraction), or None."""
+        return self._u("thd")
+
+    @property
+    def f0_u(self) -> float | None:
+        """Standard uncertainty of f0 [Hz] (0 when f0 was given: taken as exact), or None."""
+        return self._u("f0")
+
+    @property
     def duration(self) -> float:
         """Length of the record [s], ``n_samples / fs``."""
         return self.n_samples / self.fs
@@ -358,21 +436,39 @@ class HarmonicEstimate:
             "n_samples": self.n_samples,
             "offset": self.offset,
             "trend": self.trend,
-            "harmonics": [
-                {"order": int(n), "frequency": float(f), "amplitude": float(a), "phase": float(p),
-                 "relative_phase": float(r)}
-                for n, f, a, p, r in zip(self.orders, self.frequencies, self.amplitudes, self.phases,
-                                         self.relative_phases)
-            ],
+            "f0_u": None if self.f0_u is None else _json_float(self.f0_u),
+            "harmonics": self._harmonic_dicts(),
             "reference": None if self.reference is None else {
                 k: (_json_float(v) if isinstance(v, float) else v) for k, v in self.reference.items()},
             "thd": _json_float(self.thd),
+            "thd_u": None if self.thd_u is None else _json_float(self.thd_u),
+            "thd_dbc": _json_float(self.thd_dbc),
             "thd_r": _json_float(self.thd_r),
             "distortion": _json_float(self.distortion),
+            "sinad_db": _json_float(self.sinad_db),
+            "snr_db": _json_float(self.snr_db),
+            "sfdr_db": _json_float(self.sfdr_db),
+            "enob": _json_float(self.enob),
+            "spur": None if self.spur is None else {"frequency": self.spur[0], "amplitude": self.spur[1]},
             "residual_rms": _json_float(self.residual_rms),
+            "uncertainty": None if self.uncertainty is None else self.uncertainty.to_dict(),
+            "robust": self.robust,
             "seed": self.seed,
             "warnings": as_json(self.warnings),
         }
+
+    def _harmonic_dicts(self) -> list[dict]:
+        rows = []
+        u = self.uncertainty
+        for i, (n, f, a, p, r, db) in enumerate(zip(self.orders, self.frequencies, self.amplitudes, self.phases,
+                                                    self.relative_phases, self.amplitudes_dbc)):
+            row = {"order": int(n), "frequency": float(f), "amplitude": float(a), "phase": float(p),
+                   "relative_phase": float(r), "dbc": _json_float(db)}
+            if u is not None:
+                row.update(amplitude_u=_json_float(u.amplitude[i]), phase_u=_json_float(u.phase[i]),
+                           relative_phase_u=_json_float(u.relative_phase[i]))
+            rows.append(row)
+        return rows
 
     def to_dataframe(self):
         """One row per harmonic: ``order, frequency, amplitude, phase`` (a pandas DataFrame, ``attrs``

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from .._numbers import with_uncertainty
+
 from ._common import (
     _UsageError,
     _check_plot_path,
@@ -30,7 +32,7 @@ def _f0_line(est) -> str:
     if est.f0_source == "given":
         return f"{est.f0:.10g} Hz (given)"
     how = f"refined from nominal {est.f0_nominal:g} Hz" if est.f0_source == "refined" else "found"
-    return f"{est.f0:.9g} Hz ({how}, std {est.f0_std:.2g} Hz)"
+    return f"{with_uncertainty(est.f0, est.f0_std)} Hz ({how})"
 
 
 def _estimate_table(est, source: str) -> str:
@@ -45,21 +47,32 @@ def _estimate_table(est, source: str) -> str:
         f"{'offset' + unit:<14}{' ' if unit else ''}{est.offset:.6g}"
         + (f"   trend {est.trend:.6g}{per_second}" if est.trend else ""),
         "",
-        f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude' + unit:>18}  {'phase [rad]':>11}  {'phi_n - n phi_1':>15}",
+        f"{'order':>5}  {'frequency [Hz]':>14}  {'amplitude +- u' + unit:>26}  {'dBc':>7}  {'phase +- u [rad]':>22}  "
+        f"{'phi_n - n phi_1':>15}",
     ]
-    for n, f, a, p, r in zip(est.orders, est.frequencies, est.amplitudes, est.phases, est.relative_phases):
-        lines.append(f"{n:>5}  {f:>14.6g}  {a:>18.6g}  {p:>11.6f}  {r:>15.6f}")
+    u = est.uncertainty
+    for i, (n, f, a, p, r, db) in enumerate(zip(est.orders, est.frequencies, est.amplitudes, est.phases,
+                                               est.relative_phases, est.amplitudes_dbc)):
+        ua, up = (None, None) if u is None else (u.amplitude[i], u.phase[i])
+        lines.append(f"{n:>5}  {f:>14.6g}  {with_uncertainty(a, ua):>26}  {db:>7.2f}  {with_uncertainty(p, up):>22}  "
+                     f"{r:>15.6f}")
     missing = " (undefined: no fundamental)" if est.fundamental_missing else ""
+    thd_u = "" if est.thd_u is None or not math.isfinite(est.thd) else f" +- {_percent(est.thd_u)}"
     lines += [
         "",
-        f"THD_F (eq. 14)  {_percent(est.thd)}{missing}",
+        f"THD_F (eq. 14)  {_percent(est.thd)}{thd_u}{missing}   {est.thd_dbc:.2f} dBc",
         f"THD_R           {_percent(est.thd_r)}",
         f"distortion      {_percent(est.distortion)}  (incl. noise)",
+        f"SINAD {est.sinad_db:.2f} dB   SNR {est.snr_db:.2f} dB   SFDR {est.sfdr_db:.2f} dB   ENOB {est.enob:.2f} bits",
         f"residual RMS    {est.residual_rms:.6g}{unit}",
     ]
+    if u is not None:
+        lines.append("uncertainties   standard (k = 1), GUM first order; see docs/conventions.md")
     if est.reference is not None:
         ref = est.reference
-        lines.append(f"reference       '{ref['channel']}': gain {ref['gain']:.6g}, phase {math.degrees(ref['phase']):+.4f} deg "
+        gain = with_uncertainty(ref["gain"], ref.get("gain_u"))
+        phase = with_uncertainty(math.degrees(ref["phase"]), None if "phase_u" not in ref else math.degrees(ref["phase_u"]))
+        lines.append(f"reference       '{ref['channel']}': gain {gain}, phase {phase} deg "
                      "(the fundamental against the reference's)")
     return "\n".join(lines)
 

@@ -1,0 +1,228 @@
+"""Standard uncertainties of an estimate (GUM, first order), and what the residual's spectrum says.
+
+The fit is linear least squares in the weights (and, when f0 was estimated, Gauss-Newton
+in f0 with them), so its covariance is the textbook one:
+
+    C = sigma^2 (J'J)^-1,   sigma^2 = RSS / (n - p)
+
+with ``J`` the regressor of eq. (9) with its offset and trend columns, and, when f0 was
+estimated from the record, the column ``d a_hat / d f0`` (the phases then carry the
+uncertainty of the frequency they are measured at). ``p`` counts J's columns.
+
+**Correlated residuals.** ``sigma^2 (J'J)^-1`` assumes white noise. A sine or cosine column
+at ``n f0`` sees only the noise near ``n f0``: its variance is ``2 S(n f0) / n`` where ``S`` is
+the residual's power spectral density (white noise: ``S = sigma^2``). The residual's Hann-
+windowed periodogram, averaged over the bins within ``f0 / 2`` of ``n f0`` that are clear of
+every fitted line, estimates ``S(n f0)``; where it exceeds ``sigma^2`` by more than chance
+would (``1 + 3.5 sqrt(1.8 / K)`` over ``K`` correlated bins), the rows and columns of C that belong to harmonic
+``n`` are scaled by ``sqrt(S / sigma^2)``. The offset takes the factor of the bins near DC,
+the f0 column the average over harmonics weighted by ``(n A_n)^2``. Uncertainties are only
+ever widened, never narrowed. With fewer than 4 clear bins (a record of few periods) no
+widening is possible and ``widening`` says so with NaN.
+
+Propagation to ``A_n = hypot(x_n1, x_n2)``, ``phi_n = atan2(x_n2, x_n1)``, ``phi_n - n phi_1``
+and THD_F uses their gradients (first order, GUM section 5.1). It is exact enough while every
+amplitude is well above its u; an amplitude within a few u of zero is biased upwards (Rice)
+and its interval is not symmetric: see docs/conventions.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Uncertainty", "ResidualSpectrum", "residual_spectrum", "fit_uncertainty"]
+
+# Bins of the Hann window's main lobe (+-2) and one more on each side are not clear of a line.
+_LINE_GUARD = 3
+_MIN_CLEAR_BINS = 4
+# Widen only when S / sigma^2 exceeds 1 + 3.5 sqrt(1.8 / K): adjacent bins of a Hann-windowed periodogram are
+# correlated, so the mean of K of them varies as about K / 1.8 independent ones would (measured on white noise:
+# 0.20 at K = 44); 3.5 of those standard deviations, for the chi-square's long right tail.
+_SIGNIFICANCE = 3.5
+_BINS_PER_DOF = 1.8
+
+
+@dataclass(frozen=True, eq=False)
+class ResidualSpectrum:
+    """What the residual's Hann-windowed spectrum shows.
+
+    ``local_psd[n-1]``: the residual's power density near ``n f0`` relative to its mean
+    (white noise: 1), NaN when fewer than 4 bins there are clear of fitted lines; ``dc_psd``
+    the same near 0 Hz; ``spur_frequency`` and ``spur_amplitude`` [signal units, peak]: the
+    largest line of the residual clear of the fitted harmonics and DC (None for a record too
+    short to have one).
+    """
+
+    local_psd: np.ndarray
+    clear_bins: np.ndarray
+    dc_psd: float
+    spur_frequency: float | None
+    spur_amplitude: float | None
+
+
+def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int) -> ResidualSpectrum:
+    n = residual.size
+    window = np.hanning(n + 2)[1:-1]  # no zero end points: every sample counts
+    spectrum = np.fft.rfft(residual * window)
+    power = np.abs(spectrum) ** 2 / float(window @ window)  # E = sigma^2 for white noise
+    mean_power = float(power[1:].mean()) if power.size > 1 else 0.0
+    bin_hz = fs / n
+    k = np.arange(power.size)
+    line_bins = np.arange(0, harmonics + 1) * f0 / bin_hz  # DC and every fitted harmonic
+    nearest = np.abs(k[:, None] - line_bins[None, :]).min(axis=1)
+    clear = nearest > _LINE_GUARD
+    local = np.full(harmonics, np.nan)
+    counts = np.zeros(harmonics, dtype=int)
+    half = 0.5 * f0 / bin_hz
+    for order in range(1, harmonics + 1):
+        near = clear & (np.abs(k - order * f0 / bin_hz) <= half)
+        counts[order - 1] = int(near.sum())
+        if counts[order - 1] >= _MIN_CLEAR_BINS and mean_power > 0:
+            local[order - 1] = float(power[near].mean()) / mean_power
+    dc = clear & (k <= half)
+    dc_psd = float(power[dc].mean()) / mean_power if dc.sum() >= _MIN_CLEAR_BINS and mean_power > 0 else math.nan
+    spur_f = spur_a = None
+    if clear.any():
+        i = int(np.argmax(np.where(clear, power, -1.0)))
+        spur_f, spur_a = _line(residual * window, window.sum(), spectrum, i, bin_hz)
+    return ResidualSpectrum(local_psd=local, clear_bins=counts, dc_psd=dc_psd, spur_frequency=spur_f,
+                            spur_amplitude=spur_a)
+
+
+def _line(windowed, gain, spectrum, i, bin_hz):
+    """Frequency and peak amplitude of the line at bin ``i``: the peak of the magnitudes interpolated by a
+    parabola through three bins (Hann: within a few 1e-3 of a bin), then the windowed DTFT there, which for a
+    tone is free of the up-to-1.4 dB scalloping of the bin itself."""
+    delta = 0.0
+    if 0 < i < spectrum.size - 1:
+        left, mid, right = np.abs(spectrum[i - 1: i + 2])
+        denom = left - 2.0 * mid + right
+        if denom < 0:
+            delta = float(np.clip(0.5 * (left - right) / denom, -0.5, 0.5))
+    k = i + delta
+    omega = 2.0 * math.pi * k / windowed.size
+    value = windowed @ np.exp(-1j * omega * np.arange(windowed.size))
+    return float(k * bin_hz), float(2.0 * abs(value) / gain)
+
+
+@dataclass(frozen=True, eq=False)
+class Uncertainty:
+    """Standard uncertainties (k = 1) of one estimate.
+
+    ``amplitude``, ``phase`` [rad], ``relative_phase`` [rad]: one per harmonic; ``thd``
+    (fraction), ``f0`` [Hz] (0 when f0 was given: taken as exact), ``offset``;
+    ``widening``: the factor each harmonic's u was multiplied by for correlated residuals
+    (1: white; NaN: too few clear bins to tell); ``dof``: n - p; ``method``: how it was made.
+    """
+
+    amplitude: np.ndarray
+    phase: np.ndarray
+    relative_phase: np.ndarray
+    thd: float
+    f0: float
+    offset: float
+    widening: np.ndarray
+    dof: int
+    method: str
+
+    def to_dict(self) -> dict:
+        def clean(values):
+            return [float(v) if math.isfinite(v) else None for v in values]
+
+        return {"method": self.method, "coverage": "standard uncertainty, k = 1", "dof": self.dof,
+                "widening": clean(self.widening)}
+
+
+def _widening(spectrum: ResidualSpectrum | None, harmonics: int) -> tuple[np.ndarray, float]:
+    """Per-harmonic factors on u (>= 1; NaN where unknown) and the offset's."""
+    if spectrum is None:
+        return np.full(harmonics, np.nan), math.nan
+
+    def factor(ratio, bins):
+        if not math.isfinite(ratio):
+            return math.nan
+        return math.sqrt(ratio) if ratio > 1.0 + _SIGNIFICANCE * math.sqrt(_BINS_PER_DOF / max(bins, 1)) else 1.0
+
+    per = np.array([factor(r, b) for r, b in zip(spectrum.local_psd, spectrum.clear_bins)])
+    dc_bins = _MIN_CLEAR_BINS if math.isfinite(spectrum.dc_psd) else 0
+    return per, factor(spectrum.dc_psd, dc_bins)
+
+
+def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarray, *, harmonics: int,
+                    offset: bool, f0_column: bool, spectrum: ResidualSpectrum | None, dof: int,
+                    scale: float = 1.0, how: str = "least squares") -> Uncertainty:
+    """Propagate ``C = sigma2 scale (J'J)^-1`` (widened by the residual's spectrum) to A_n, phi_n, THD and f0.
+
+    ``jacobian_gram`` is ``J'J`` over the columns [weights (2N), offset?, trend?, f0?]; ``scale``
+    multiplies the covariance (an M-estimator's correction; 1 for least squares).
+    """
+    m = 2 * harmonics
+    p = jacobian_gram.shape[0]
+    d = np.sqrt(np.diag(jacobian_gram))
+    d[d == 0] = 1.0
+    equilibrated = jacobian_gram / np.outer(d, d)
+    cov = np.linalg.pinv(equilibrated, hermitian=True) / np.outer(d, d) * (sigma2 * scale)
+    per, dc = _widening(spectrum, harmonics)
+    factors = np.ones(p)
+    factors[:m] = np.repeat(np.where(np.isfinite(per), per, 1.0), 2)
+    if offset:
+        factors[m] = dc if math.isfinite(dc) else 1.0
+    a, phi = _amplitude_phase(weights)
+    if f0_column:
+        w = (np.arange(1, harmonics + 1) * a) ** 2
+        known = np.isfinite(per)
+        if w[known].sum() > 0:
+            factors[-1] = float(np.sqrt(np.sum(w[known] * per[known] ** 2) / w[known].sum()))
+    cov = cov * np.outer(factors, factors)
+    x1, x2 = weights[0::2], weights[1::2]
+    safe = np.where(a > 0, a, 1.0)
+    # Gradients of A_n and phi_n over the weights of harmonic n (zero elsewhere).
+    grad_a = np.zeros((harmonics, p))
+    grad_p = np.zeros((harmonics, p))
+    idx = np.arange(harmonics)
+    grad_a[idx, 2 * idx], grad_a[idx, 2 * idx + 1] = x1 / safe, x2 / safe
+    grad_p[idx, 2 * idx], grad_p[idx, 2 * idx + 1] = -x2 / safe**2, x1 / safe**2
+    grad_r = grad_p - np.arange(1, harmonics + 1)[:, None] * grad_p[0]
+    grad_r[0] = 0.0  # phi_1 - phi_1 is 0 exactly
+
+    def u_of(grad):
+        return np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", grad, cov, grad), 0.0))
+
+    thd_u = math.nan
+    if harmonics > 1 and a[0] > 0:
+        s2 = float(np.sqrt(np.sum(a[1:] ** 2)))
+        thd = s2 / a[0]
+        g = np.zeros(p)
+        if s2 > 0:
+            g += (a[1:, None] * grad_a[1:]).sum(axis=0) / (a[0] * s2)
+        g -= thd / a[0] * grad_a[0]
+        thd_u = float(math.sqrt(max(g @ cov @ g, 0.0)))
+        if s2 == 0:  # THD 0 exactly: first order says nothing; the harmonics' own u does
+            thd_u = float(np.sqrt(np.sum(u_of(grad_a[1:]) ** 2)) / a[0])
+    method = (f"GUM first order: {how}, C = sigma^2 (J'J)^-1, sigma^2 = RSS/(n - p), "
+              + ("f0 estimated jointly (its column in J); " if f0_column else "f0 taken as exact; ")
+              + _widening_note(spectrum, per))
+    return Uncertainty(
+        amplitude=u_of(grad_a), phase=u_of(grad_p), relative_phase=u_of(grad_r), thd=thd_u,
+        f0=float(math.sqrt(max(cov[-1, -1], 0.0))) if f0_column else 0.0,
+        offset=float(math.sqrt(max(cov[m, m], 0.0))) if offset else 0.0,
+        widening=per, dof=int(dof), method=method,
+    )
+
+
+def _widening_note(spectrum, per) -> str:
+    if spectrum is None:
+        return "not widened for correlated residuals (a record this long is held as sums only)"
+    if not np.isfinite(per).any():
+        return ("not widened for correlated residuals: fewer than 4 residual bins clear of the lines near each "
+                "harmonic (a record of more periods allows it)")
+    return "widened per harmonic by the residual's spectral density near n f0"
+
+
+def _amplitude_phase(weights):
+    from .harmonics import weights_to_amplitude_phase
+
+    return weights_to_amplitude_phase(weights)
