@@ -328,3 +328,30 @@ def beyond_n_check(signal, est, *, residual=None) -> Diagnostic | None:
         f"{est.harmonics} harmonics is {100 * within / a[0]:.3g} %, over all {100 * total / a[0]:.3g} %; "
         f"use --harmonics {hold} (harmonics={hold}), which holds {100 * HOLD_FRACTION:g} % of it",
     )
+
+
+# A residual farther than this many robust standard deviations (MAD / 0.6745) is an outlier: Gaussian noise
+# puts one sample in 1e23 there.
+OUTLIER_SIGMAS = 10.0
+# Outliers are said when they hold at least this share of the residual's power.
+OUTLIER_SHARE = 0.1
+
+
+def outlier_check(residual: np.ndarray, level: float) -> Diagnostic | None:
+    """Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
+    power (a noiseless record's rounding, below 1e-9 of ``level``, is never one)."""
+    mad = float(np.median(np.abs(residual - np.median(residual))))
+    sigma = mad / 0.6744897501960817
+    threshold = max(OUTLIER_SIGMAS * sigma, 1e-9 * level)
+    far = np.abs(residual) > threshold
+    count = int(np.count_nonzero(far))
+    if count == 0:
+        return None
+    share = float(residual[far] @ residual[far]) / float(residual @ residual)
+    if share < OUTLIER_SHARE:
+        return None
+    return Diagnostic(
+        WarningCode.OUTLIERS,
+        f"{count} samples ({100 * count / residual.size:.2g} %) lie more than {OUTLIER_SIGMAS:g} robust standard "
+        f"deviations from the fit and hold {100 * share:.0f} % of the residual's power (spikes?): least squares "
+        "gives them full weight; robust='hampel' (--robust) gives them none")

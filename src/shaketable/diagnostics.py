@@ -36,6 +36,7 @@ class WarningCode(enum.StrEnum):
     FFT_TREND = "fft_trend"  # fft removed a trend by a line fit first
     NOT_CONVERGED = "not_converged"  # an iterative method stopped on its budget
     CLIPPED = "clipped"  # the record looks clipped and was analysed anyway
+    OUTLIERS = "outliers"  # samples far outside the fit (spikes) hold much of the residual: try robust=
     # tracking
     TRACK_NOT_CONVERGED = "track_not_converged"  # the tracker never came within 1 % TVE
     # simulating the table

@@ -50,7 +50,7 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> 
 
 
 def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
-             band=None, channel=None, reference=None) -> HarmonicEstimate:
+             band=None, channel=None, reference=None, robust=None) -> HarmonicEstimate:
     """Estimate amplitude and phase of every harmonic of ``f0`` in a record.
 
     Parameters
@@ -87,6 +87,12 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
         A reference channel sampled with the signal (the drive, or a second accelerometer): the
         result's ``reference`` gives the fundamental's gain and phase [rad] against the
         reference's fundamental at the same f0 (least squares over the same samples).
+    robust : None, "huber" or "hampel", optional
+        Fit by an M-estimator (iteratively reweighted least squares, :mod:`shaketable.robust`) instead of
+        least squares, for records with spikes; the estimator's own fit is the start. The result's
+        ``robust`` says how many samples were down-weighted and rejected; ``method`` is then
+        ``"<method>+<robust>"``. With ``refine``/``"auto"`` the frequency is searched again on the record
+        with the rejected samples replaced by the robust fit.
 
     Returns
     -------
@@ -102,7 +108,7 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
     values, rate = (signal, fs) if record is None else (record.values, record.fs)
     with single_thread():
         est = _estimate(values, rate, f0=f0, harmonics=harmonics, method=method, seed=seed,
-                        offset=offset, refine=refine, detrend=detrend, band=band)
+                        offset=offset, refine=refine, detrend=detrend, band=band, robust=robust)
     if record is not None:
         est = replace(est, unit=record.unit, file=record.source, channel=record.name,
                       warnings=merge(record.warnings, est.warnings))
@@ -172,7 +178,11 @@ def _record(signal, fs, channel):
     return None
 
 
-def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detrend, band) -> HarmonicEstimate:
+def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detrend, band, robust=None) -> HarmonicEstimate:
+    if robust is not None:
+        from .robust import check_estimator
+
+        robust = check_estimator(robust)
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
@@ -205,11 +215,27 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
             f"at least {MIN_RECORD_PERIODS:g} of a period is needed (check fs and f0)"
         )
     fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
-    est, residual = _to_estimate(problem, estimator.name, fit, seed_used)
-    est = _with_uncertainty(problem, est, residual, f0_estimated=found is not None)
+    robust_fit = None
+    if robust is not None:
+        problem, fit, robust_fit, found = _robust_fit(problem, fit, robust, found=found, nominal_f0=f0,
+                                                      search=search, band=band, seed=seed_used)
+    name = estimator.name if robust is None else f"{estimator.name}+{robust}"
+    est, residual = _to_estimate(problem, name, fit, seed_used)
+    if robust_fit is None:
+        est = _with_uncertainty(problem, est, residual, f0_estimated=found is not None)
+    else:
+        est = _with_uncertainty(problem, est, residual * np.sqrt(robust_fit.weights), f0_estimated=found is not None,
+                                sigma2=robust_fit.scale**2, scale=robust_fit.covariance_scale,
+                                how=f"{robust} M-estimate (Huber's covariance)")
+        est = replace(est, robust=robust_fit.summary(estimator.name))
     if found is not None:
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
-    notes = list(_checks(a, est, seed_used, None if residual is None else problem, residual))
+    if robust_fit is None:
+        notes = list(_checks(a, est, seed_used, None if residual is None else problem, residual))
+    else:  # the checks see the record as the M-estimate does: each sample moved towards the fit by its lost weight
+        w = robust_fit.weights
+        notes = list(_checks(problem.signal - (1.0 - w) * residual, est, seed_used, problem, w * residual,
+                             robust=robust_fit))
     if problem.cycles < SHORT_RECORD_PERIODS:
         notes.append(Diagnostic(
             WarningCode.SHORT_RECORD,
@@ -229,8 +255,60 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
 
 
+def _robust_fit(problem: Problem, fit, robust: str, *, found, nominal_f0, search, band, seed):
+    """The M-estimate at the problem's f0; with f0 searched, the search again on the record with each sample
+    moved towards the robust fit by its lost weight (a rejected spike becomes the fit's value), then the
+    M-estimate at the f0 found there. Returns (problem, fit, robust fit, f0 found)."""
+    from .estimators import Fit
+    from .robust import irls
+
+    if problem.large:
+        raise InvalidParameterError(
+            f"robust= needs the record's whole regressor; {problem.n_samples} samples x {problem.unknowns} unknowns "
+            f"is beyond {LARGE_ROBUST:g} elements: analyse a shorter segment")
+
+    def once(prob, start_fit):
+        start = np.concatenate([start_fit.weights, [start_fit.offset] if prob.offset else [],
+                                [start_fit.trend] if prob.detrend else []])
+        rf = irls(prob.design, prob.signal, start, robust)
+        weights, off, trend = prob.split(rf.solution)
+        return rf, Fit(weights=weights, offset=off, trend=trend, warnings=_robust_notes(start_fit, rf, robust))
+
+    if found is None:
+        rf, new_fit = once(problem, fit)
+        return problem, new_fit, rf, found
+    from .robust import irls_f0
+
+    def problem_at(f):
+        return make_problem(problem.signal, problem.fs, f0=f, harmonics=problem.harmonics, offset=problem.offset,
+                            detrend=problem.detrend)
+
+    start = np.concatenate([fit.weights, [fit.offset] if problem.offset else [], [fit.trend] if problem.detrend else []])
+    rf, f0 = irls_f0(problem_at, problem.signal, problem.f0, start, robust)
+    lo, hi = found.band
+    if not (math.isfinite(f0) and lo <= f0 <= hi):
+        raise InvalidSignalError(f"the {robust} fit of f0 left the searched band {lo:g}..{hi:g} Hz (reached {f0:g} Hz): "
+                                 "no fundamental the M-estimate can follow")
+    problem = problem_at(f0)
+    weights, off, trend = problem.split(rf.solution)
+    return (problem, Fit(weights=weights, offset=off, trend=trend, warnings=_robust_notes(fit, rf, robust)), rf,
+            replace(found, f0=f0))
+
+
+def _robust_notes(start_fit, rf, robust: str) -> tuple:
+    if rf.converged:
+        return tuple(start_fit.warnings)
+    return tuple(start_fit.warnings) + (Diagnostic(
+        WarningCode.NOT_CONVERGED, f"the {robust} iteration stopped after {rf.iterations} iterations without "
+        "converging: the robust fit may not be the M-estimate"),)
+
+
+# The M-estimate solves weighted least squares on the whole regressor at each iteration.
+LARGE_ROBUST = 20_000_000
+
+
 def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_estimated: bool,
-                      scale: float = 1.0, how: str = "least squares") -> HarmonicEstimate:
+                      sigma2: float | None = None, scale: float = 1.0, how: str = "least squares") -> HarmonicEstimate:
     """``est`` with its standard uncertainties (:mod:`shaketable.uncertainty`) and the residual's largest line.
 
     J is the fit's design, with the column d a_hat / d f0 when f0 was estimated from the record; a record
@@ -249,7 +327,8 @@ def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_e
         cross = problem.design.T @ column
         gram = np.block([[gram, cross[:, None]], [cross[None, :], np.array([[column @ column]])]])
     dof = max(problem.n_samples - gram.shape[0], 1)
-    sigma2 = est.residual_rms**2 * problem.n_samples / dof
+    if sigma2 is None:
+        sigma2 = est.residual_rms**2 * problem.n_samples / dof
     u = fit_uncertainty(gram, sigma2, est.weights, harmonics=problem.harmonics, offset=problem.offset,
                         f0_column=f0_estimated, spectrum=spectrum, dof=dof, scale=scale, how=how)
     spur = None
@@ -258,9 +337,15 @@ def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_e
     return replace(est, uncertainty=u, spur=spur)
 
 
-def _checks(a, est, seed, problem, residual):
+def _checks(a, est, seed, problem, residual, robust=None):
     """What the tests on the residual find (``shaketable.checks``), as warnings; ``problem`` (its design
     and Gram matrix) and ``residual`` are the fit's own (None for a record too long to hold them)."""
+    if robust is None and residual is not None:
+        from .checks import outlier_check
+
+        found = outlier_check(residual, est.total_rms)
+        if found is not None:
+            yield found
     design = None if problem is None else problem.design
     gram = None if problem is None or "gram" not in problem.__dict__ else problem.gram  # built by the fit
     from . import checks

@@ -60,6 +60,8 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--no-offset", dest="offset", action="store_false", help="do not estimate an offset (DC) term")
     est.add_argument("--reference", metavar="NAME|INDEX",
                      help="a reference channel of the same file: the fundamental's gain and phase against its own")
+    est.add_argument("--robust", nargs="?", const="hampel", choices=("huber", "hampel"), metavar="huber|hampel",
+                     help="an M-estimator for records with spikes (default with the flag: hampel)")
     est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
     est.set_defaults(handler=_cmd_estimate)

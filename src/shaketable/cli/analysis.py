@@ -66,6 +66,10 @@ def _estimate_table(est, source: str) -> str:
         f"SINAD {est.sinad_db:.2f} dB   SNR {est.snr_db:.2f} dB   SFDR {est.sfdr_db:.2f} dB   ENOB {est.enob:.2f} bits",
         f"residual RMS    {est.residual_rms:.6g}{unit}",
     ]
+    if est.robust is not None:
+        r = est.robust
+        lines.append(f"robust          {r['estimator']} M-estimate from {r['start']}: {r['downweighted']} samples "
+                     f"down-weighted, {r['rejected']} rejected, scale {r['scale']:.4g}{unit}, {r['iterations']} iterations")
     if u is not None:
         lines.append("uncertainties   standard (k = 1), GUM first order; see docs/conventions.md")
     if est.reference is not None:
@@ -90,6 +94,7 @@ def _cmd_estimate(args) -> int:
     est = estimate(
         part, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
         offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band, reference=reference,
+        robust=args.robust,
     )
     if args.json:
         _print_json(est.to_dict())

@@ -1,0 +1,177 @@
+"""Robust estimation for records with sensor glitches: M-estimators by iteratively reweighted least squares.
+
+A spike of 20 x the fundamental in 1 % of the samples moves a least-squares fit by several percent:
+every sample counts with the square of its residual. An M-estimator counts it with a bounded
+influence ``psi(u)`` of its scaled residual ``u = r / s``:
+
+* **Huber** (c = 1.345): ``psi(u) = u`` for ``|u| <= c``, ``c sign(u)`` beyond: 95 % efficient on
+  Gaussian noise, but a spike still pulls with ``c s``.
+* **Hampel** three-part (a, b, c = 2, 4, 8), as the authors' own follow-up (ADALINE-LMM, Appl. Sci. 2018,
+  8(8), 1332) uses against impulse noise: linear to a, flat to b, falling to zero at c, so a sample beyond
+  ``c s`` has no influence at all.
+
+The scale ``s`` is the residuals' median absolute deviation / 0.6745 (a standard deviation on Gaussian
+noise), re-taken at each iteration. Hampel's psi redescends, so it starts from Huber's solution (itself
+started from the plain fit). The iteration stops when no weight moves the solution by more than 1e-10 of
+its size, or after 100 iterations (then the result says so).
+
+Its covariance is Huber's (1981, eq. 7.6.5): ``K^2 [sum psi^2 / (n - p)] / [mean psi']^2 s^2 (H'H)^-1``,
+``K = 1 + (p / n) var(psi') / mean(psi')^2``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InvalidParameterError
+
+__all__ = ["ESTIMATORS", "RobustFit", "irls"]
+
+HUBER_C = 1.345
+HAMPEL = (2.0, 4.0, 8.0)
+MAX_ITERATIONS = 100
+TOLERANCE = 1e-10
+ESTIMATORS = ("huber", "hampel")
+_MAD_TO_SIGMA = 1.0 / 0.6744897501960817
+
+
+@dataclass(frozen=True, eq=False)
+class RobustFit:
+    """The solution over the design's columns, the final weights and scale, and what the iteration did."""
+
+    solution: np.ndarray
+    weights: np.ndarray
+    scale: float
+    iterations: int
+    converged: bool
+    covariance_scale: float  # multiplies s^2 (H'H)^-1
+    estimator: str
+
+    def summary(self, start: str) -> dict:
+        return {"estimator": self.estimator, "start": start, "scale": self.scale,
+                "downweighted": int(np.count_nonzero(self.weights < 1.0)),
+                "rejected": int(np.count_nonzero(self.weights == 0.0)),
+                "iterations": self.iterations, "converged": self.converged,
+                "tuning": {"c": HUBER_C} if self.estimator == "huber" else dict(zip("abc", HAMPEL))}
+
+
+def check_estimator(name) -> str:
+    if name not in ESTIMATORS:
+        raise InvalidParameterError(f"robust={name!r} is not an M-estimator shaketable has; choose one of "
+                                    f"{', '.join(ESTIMATORS)} (or None for least squares)")
+    return name
+
+
+def _psi(u: np.ndarray, estimator: str) -> np.ndarray:
+    if estimator == "huber":
+        return np.clip(u, -HUBER_C, HUBER_C)
+    a, b, c = HAMPEL
+    x = np.abs(u)
+    out = np.where(x <= a, x, np.where(x <= b, a, np.where(x <= c, a * (c - x) / (c - b), 0.0)))
+    return np.sign(u) * out
+
+
+def _psi_prime(u: np.ndarray, estimator: str) -> np.ndarray:
+    x = np.abs(u)
+    if estimator == "huber":
+        return (x <= HUBER_C).astype(float)
+    a, b, c = HAMPEL
+    return np.where(x <= a, 1.0, np.where(x <= b, 0.0, np.where(x <= c, -a / (c - b), 0.0)))
+
+
+def _weights(u: np.ndarray, estimator: str) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = _psi(u, estimator) / u
+    return np.where(u == 0.0, 1.0, w)
+
+
+def _scale(residual: np.ndarray, floor: float) -> float:
+    mad = float(np.median(np.abs(residual - np.median(residual))))
+    return max(mad * _MAD_TO_SIGMA, floor)
+
+
+def _run(design, a, solution, estimator, floor):
+    weights = np.ones(a.size)
+    scale = floor
+    for iteration in range(1, MAX_ITERATIONS + 1):
+        residual = a - design @ solution
+        scale = _scale(residual, floor)
+        weights = _weights(residual / scale, estimator)
+        root = np.sqrt(weights)
+        new = np.linalg.lstsq(design * root[:, None], a * root, rcond=None)[0]
+        step = float(np.max(np.abs(new - solution)))
+        solution = new
+        if step <= TOLERANCE * max(float(np.max(np.abs(solution))), floor):
+            return solution, weights, scale, iteration, True
+    return solution, weights, scale, MAX_ITERATIONS, False
+
+
+def _run_f0(problem_at, a, f0, solution, estimator, floor):
+    """IRLS of the joint fit: each iteration a weighted Gauss-Newton step in the linear terms and f0 together."""
+    from .frequency import _f0_jacobian
+
+    weights = np.ones(a.size)
+    scale = floor
+    for iteration in range(1, MAX_ITERATIONS + 1):
+        prob = problem_at(f0)
+        design = prob.design
+        residual = a - design @ solution
+        scale = _scale(residual, floor)
+        weights = _weights(residual / scale, estimator)
+        root = np.sqrt(weights)
+        column = _f0_jacobian(design, solution[: 2 * prob.harmonics], prob.t, prob.harmonics)
+        full = np.column_stack([design, column]) * root[:, None]
+        norms = np.sqrt(np.einsum("ij,ij->j", full, full))
+        norms[norms == 0] = 1.0
+        step_all = np.linalg.lstsq(full / norms, (residual + design @ solution) * root, rcond=None)[0] / norms
+        new, step_f = step_all[:-1], float(step_all[-1])
+        moved = float(np.max(np.abs(new - solution)))
+        solution = new
+        f0 += step_f
+        if moved <= TOLERANCE * max(float(np.max(np.abs(solution))), floor) and abs(step_f) <= 1e-13 * f0:
+            return solution, f0, weights, scale, iteration, True
+    return solution, f0, weights, scale, MAX_ITERATIONS, False
+
+
+def irls_f0(problem_at, a: np.ndarray, f0: float, start: np.ndarray, estimator: str) -> tuple[RobustFit, float]:
+    """The M-estimate of the linear terms and f0 together, from ``f0`` and ``start``; ``problem_at(f)`` gives the
+    problem (its design) at frequency f. Returns the fit at the final f0, and that f0."""
+    estimator = check_estimator(estimator)
+    floor = max(float(np.sqrt(np.mean(a * a))), 1e-300) * 1e-13
+    solution, f0, weights, scale, iterations, converged = _run_f0(problem_at, a, f0, np.asarray(start, float),
+                                                                  "huber", floor)
+    if estimator == "hampel":
+        solution, f0, weights, scale, more, converged = _run_f0(problem_at, a, f0, solution, "hampel", floor)
+        iterations += more
+    fit = _finish(problem_at(f0).design, a, solution, weights, scale, iterations, converged, estimator)
+    return fit, f0
+
+
+def irls(design: np.ndarray, a: np.ndarray, start: np.ndarray, estimator: str) -> RobustFit:
+    """The M-estimate of ``a ~ design @ x`` by IRLS from ``start`` (Hampel after Huber)."""
+    estimator = check_estimator(estimator)
+    rms = float(np.sqrt(np.mean(a * a)))
+    floor = max(rms, 1e-300) * 1e-13  # a noiseless record's scale: its residuals are rounding
+    solution, weights, scale, iterations, converged = _run(design, a, np.asarray(start, float), "huber", floor)
+    if estimator == "hampel":
+        solution, weights, scale, more, converged = _run(design, a, solution, "hampel", floor)
+        iterations += more
+    return _finish(design, a, solution, weights, scale, iterations, converged, estimator)
+
+
+def _finish(design, a, solution, weights, scale, iterations, converged, estimator) -> RobustFit:
+    """The fit with Huber's covariance factor."""
+    u = (a - design @ solution) / scale
+    n, p = design.shape
+    psi, dpsi = _psi(u, estimator), _psi_prime(u, estimator)
+    mean_d = float(dpsi.mean())
+    if not mean_d > 0:  # every sample beyond the redescending part: nothing to scale by
+        covariance_scale = math.inf
+    else:
+        k = 1.0 + (p / n) * float(dpsi.var()) / mean_d**2
+        covariance_scale = k * k * float(psi @ psi) / max(n - p, 1) / mean_d**2
+    return RobustFit(solution=solution, weights=weights, scale=scale, iterations=iterations, converged=converged,
+                     covariance_scale=covariance_scale, estimator=estimator)
