@@ -178,3 +178,24 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, extra, match):
     assert main(["sweep", str(path), "--channel", "accel"] + extra) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and match in err[0]
+
+
+def test_each_point_carries_its_standard_uncertainty():
+    """Over 16 noisy sweeps (40 dB, 4 octave/min), the truth of every harmonic's amplitude lies within +-2u at
+    92-98 % of the points (the window's least-squares covariance; the phase law is found from the record)."""
+    hits = total = 0
+    thd_hits = 0
+    for seed in range(16):
+        x, _, amps = _record(4.0, noise=4.0 / math.sqrt(2) / 100, seed=100 + seed)
+        r = sweep(x, FS, f_start=2.0, f_end=50.0, rate=4.0, points=20)
+        for p in r.points:
+            true = amps[:, int(round(p.time * FS))]
+            ok = np.isfinite(p.amplitude_u)
+            hits += int(np.sum(np.abs(p.amplitudes[ok] - true[ok]) <= 2 * p.amplitude_u[ok]))
+            total += int(ok.sum())
+            thd_hits += abs(p.thd - math.sqrt(np.sum(true[1:] ** 2)) / true[0]) <= 2 * p.thd_u
+    assert 0.92 <= hits / total <= 0.98, hits / total
+    assert 0.90 <= thd_hits / (16 * len(r.points)) <= 0.99
+    d = r.to_dict()["points"][0]
+    assert d["harmonics"][0]["amplitude_u"] == pytest.approx(r.points[0].amplitude_u[0]) and d["thd_u"] > 0
+    assert {"A1_u", "phi6_u", "thd_u"} <= set(r.to_dataframe().columns)

@@ -27,6 +27,7 @@ from ._tables import harmonic_columns, write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError, InvalidSignalError
 from .harmonics import phase_regressor
+from .uncertainty import propagate
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "sweep_phase"]
 
@@ -87,13 +88,21 @@ class SweepPoint:
     distortion: float
     gain: float | None = None  # A_1 over the drive's fundamental
     phase_lag: float | None = None  # phi_1 minus the drive's fundamental phase [rad]
+    # Standard uncertainties from the window's fit (the phase law taken as exact); NaN above Nyquist.
+    amplitude_u: np.ndarray | None = None
+    phase_u: np.ndarray | None = None
+    thd_u: float | None = None
 
     def to_dict(self, unit: str | None = None) -> dict:
+        n_h = len(self.amplitudes)
+        au = [None] * n_h if self.amplitude_u is None else self.amplitude_u
+        pu = [None] * n_h if self.phase_u is None else self.phase_u
         harmonics = [{"order": n + 1, "frequency": (n + 1) * self.f0, "amplitude": _finite(float(a)),
-                      "phase": _finite(float(p))} for n, (a, p) in enumerate(zip(self.amplitudes, self.phases))]
+                      "amplitude_u": _finite(ua), "phase": _finite(float(p)), "phase_u": _finite(up)}
+                     for n, (a, p, ua, up) in enumerate(zip(self.amplitudes, self.phases, au, pu))]
         return {"time": self.time, "start": self.start, "end": self.end, "f0": self.f0, "harmonics": harmonics,
-                "thd": _finite(self.thd), "distortion": _finite(self.distortion), "gain": _finite(self.gain),
-                "phase_lag": _finite(self.phase_lag)}
+                "thd": _finite(self.thd), "thd_u": _finite(self.thd_u), "distortion": _finite(self.distortion),
+                "gain": _finite(self.gain), "phase_lag": _finite(self.phase_lag)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,9 +151,12 @@ class SweepResult:
 
         rows = []
         for p in self.points:
-            row = {"time": p.time, "f0": p.f0, "thd": p.thd, "distortion": p.distortion, "gain": p.gain,
-                   "phase_lag": p.phase_lag}
+            row = {"time": p.time, "f0": p.f0, "thd": p.thd, "thd_u": p.thd_u, "distortion": p.distortion,
+                   "gain": p.gain, "phase_lag": p.phase_lag}
             row.update(harmonic_columns(p.amplitudes, p.phases))
+            if p.amplitude_u is not None:
+                row.update({f"A{n + 1}_u": float(v) for n, v in enumerate(p.amplitude_u)})
+                row.update({f"phi{n + 1}_u": float(v) for n, v in enumerate(p.phase_u)})
             rows.append(row)
         return pd.DataFrame(rows)
 
@@ -165,9 +177,10 @@ class SweepResult:
                 f"{self.source}, {len(self.warnings)} warning(s)")
 
 
-def _fit_window(x, theta, tau, harmonics, *, order=2):
+def _fit_window(x, theta, tau, harmonics, *, order=2, covariance=False):
     """Least squares of one window, the offset and each harmonic's sine and cosine parts polynomials of degree
-    ``order`` (0 or 2) in time; returns (weights at the centre (2N,), the RMS of all but the fundamental)."""
+    ``order`` (0 or 2) in time; returns (weights at the centre (2N,), the RMS of all but the fundamental), and
+    with ``covariance`` (order 2) the centre weights' covariance ``sigma^2 [(H'H)^-1]``, sigma^2 = RSS / (n - p)."""
     cols = phase_regressor(theta, harmonics)
     m = 2 * harmonics
     if order == 0:
@@ -177,15 +190,21 @@ def _fit_window(x, theta, tau, harmonics, *, order=2):
         return coef[1: 1 + m], float(np.sqrt(np.mean(rest * rest)))
     u = tau / (tau[-1] - tau[0]) if tau.size > 1 else tau  # in window lengths: a well-conditioned basis
     h = np.column_stack([np.ones_like(u), u, u * u, cols, cols * u[:, None], cols * (u * u)[:, None]])
+    gram = h.T @ h
     try:  # the normal equations (the basis is scaled to the window, so they are well conditioned)
-        coef = np.linalg.solve(h.T @ h, h.T @ x)
+        coef = np.linalg.solve(gram, h.T @ x)
     except np.linalg.LinAlgError:
         coef, *_ = np.linalg.lstsq(h, x, rcond=None)
     weights = coef[3: 3 + m]
     # Everything but the fundamental (its offset, trend and amplitude terms): harmonics and noise.
     keep = [0, 1, 2, 3, 4, 3 + m, 4 + m, 3 + 2 * m, 4 + 2 * m]
     rest = x - h[:, keep] @ coef[keep]
-    return weights, float(np.sqrt(np.mean(rest * rest)))
+    if not covariance:
+        return weights, float(np.sqrt(np.mean(rest * rest)))
+    residual = x - h @ coef
+    sigma2 = float(residual @ residual) / max(x.size - h.shape[1], 1)
+    cov = sigma2 * np.linalg.pinv(gram, hermitian=True)[3: 3 + m, 3: 3 + m]
+    return weights, float(np.sqrt(np.mean(rest * rest))), cov
 
 
 def _drive_phase(drive, fs):
@@ -453,11 +472,14 @@ def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, l
         while n_here > 1 and n_here * f_k >= 0.98 * fs / 2:
             n_here -= 1
         tau = (np.arange(a, b) - k) / fs
-        weights, rest = _fit_window(x[a:b], theta, tau, n_here)
+        weights, rest, cov = _fit_window(x[a:b], theta, tau, n_here, covariance=True)
+        amp_u, phase_u, _, thd_u = propagate(cov, weights, n_here)
         amps = np.hypot(weights[0::2], weights[1::2])
         phases = np.arctan2(weights[1::2], weights[0::2])
         amps_full, phases_full = np.full(harmonics, np.nan), np.full(harmonics, np.nan)
         amps_full[:n_here], phases_full[:n_here] = amps, phases
+        amp_u_full, phase_u_full = np.full(harmonics, np.nan), np.full(harmonics, np.nan)
+        amp_u_full[:n_here], phase_u_full[:n_here] = amp_u, phase_u
         thd = float(np.sqrt(np.sum(amps[1:] ** 2)) / amps[0]) if amps[0] > 0 else math.nan
         distortion = rest / (amps[0] / math.sqrt(2.0)) if amps[0] > 0 else math.nan
         gain = lag = None
@@ -467,7 +489,8 @@ def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, l
             gain = float(amps[0] / ad) if ad > 0 else math.nan
             lag = float(math.remainder(phases[0] - math.atan2(wd[1], wd[0]), 2.0 * math.pi))
         out.append(SweepPoint(time=k / fs, f0=f_k, start=a / fs, end=b / fs, amplitudes=amps_full,
-                              phases=phases_full, thd=thd, distortion=float(distortion), gain=gain, phase_lag=lag))
+                              phases=phases_full, thd=thd, distortion=float(distortion), gain=gain, phase_lag=lag,
+                              amplitude_u=amp_u_full, phase_u=phase_u_full, thd_u=thd_u))
     if skipped:
         warnings.append(Diagnostic(
             WarningCode.POINTS_LEFT_OUT,

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Uncertainty", "ResidualSpectrum", "residual_spectrum", "fit_uncertainty"]
+__all__ = ["Uncertainty", "ResidualSpectrum", "residual_spectrum", "fit_uncertainty", "propagate"]
 
 # Bins of the Hann window's main lobe (+-2) and one more on each side are not clear of a line.
 _LINE_GUARD = 3
@@ -170,13 +170,30 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
     factors[:m] = np.repeat(np.where(np.isfinite(per), per, 1.0), 2)
     if offset:
         factors[m] = dc if math.isfinite(dc) else 1.0
-    a, phi = _amplitude_phase(weights)
+    a, _ = _amplitude_phase(weights)
     if f0_column:
         w = (np.arange(1, harmonics + 1) * a) ** 2
         known = np.isfinite(per)
         if w[known].sum() > 0:
             factors[-1] = float(np.sqrt(np.sum(w[known] * per[known] ** 2) / w[known].sum()))
     cov = cov * np.outer(factors, factors)
+    amplitude_u, phase_u, relative_u, thd_u = propagate(cov, weights, harmonics)
+    method = (f"GUM first order: {how}, C = sigma^2 (J'J)^-1, sigma^2 = RSS/(n - p), "
+              + ("f0 estimated jointly (its column in J); " if f0_column else "f0 taken as exact; ")
+              + _widening_note(spectrum, per))
+    return Uncertainty(
+        amplitude=amplitude_u, phase=phase_u, relative_phase=relative_u, thd=thd_u,
+        f0=float(math.sqrt(max(cov[-1, -1], 0.0))) if f0_column else 0.0,
+        offset=float(math.sqrt(max(cov[m, m], 0.0))) if offset else 0.0,
+        widening=per, dof=int(dof), method=method,
+    )
+
+
+def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
+    """(u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
+    entries are the weights (GUM first order)."""
+    p = cov.shape[0]
+    a, _ = _amplitude_phase(weights)
     x1, x2 = weights[0::2], weights[1::2]
     safe = np.where(a > 0, a, 1.0)
     # Gradients of A_n and phi_n over the weights of harmonic n (zero elsewhere).
@@ -202,15 +219,7 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
         thd_u = float(math.sqrt(max(g @ cov @ g, 0.0)))
         if s2 == 0:  # THD 0 exactly: first order says nothing; the harmonics' own u does
             thd_u = float(np.sqrt(np.sum(u_of(grad_a[1:]) ** 2)) / a[0])
-    method = (f"GUM first order: {how}, C = sigma^2 (J'J)^-1, sigma^2 = RSS/(n - p), "
-              + ("f0 estimated jointly (its column in J); " if f0_column else "f0 taken as exact; ")
-              + _widening_note(spectrum, per))
-    return Uncertainty(
-        amplitude=u_of(grad_a), phase=u_of(grad_p), relative_phase=u_of(grad_r), thd=thd_u,
-        f0=float(math.sqrt(max(cov[-1, -1], 0.0))) if f0_column else 0.0,
-        offset=float(math.sqrt(max(cov[m, m], 0.0))) if offset else 0.0,
-        widening=per, dof=int(dof), method=method,
-    )
+    return u_of(grad_a), u_of(grad_p), u_of(grad_r), thd_u
 
 
 def _widening_note(spectrum, per) -> str:
