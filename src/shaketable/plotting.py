@@ -40,6 +40,32 @@ def _thd_text(estimate) -> str:
     return "undefined (no fundamental)" if estimate.fundamental_missing else f"{100 * estimate.thd:.2f} %"
 
 
+DPI = 150  # every figure written to a file
+
+
+def _legend(ax, **options):
+    """A legend beside the axes, outside the data (constrained layout makes room for it)."""
+    options.setdefault("fontsize", "small")
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **options)
+
+
+def _grid(ax):
+    ax.grid(True, which="major", alpha=0.35)
+    return ax
+
+
+def _finish(fig):
+    """A grid on every axes of ``fig``; returns it."""
+    for ax in fig.axes:
+        _grid(ax)
+    return fig
+
+
+def _spectrum_right(estimate) -> float:
+    """The spectrum's axis drawn past the N-th harmonic (at least N f0, and 1.5 f0 beyond it)."""
+    return (estimate.harmonics + 1.5) * estimate.f0
+
+
 def plot_estimate(estimate, signal=None, *, ax=None):
     """Time-domain plot of the reconstruction (and the record) on ``ax``.
 
@@ -53,7 +79,8 @@ def plot_estimate(estimate, signal=None, *, ax=None):
     ax.plot(t, estimate.reconstruct(), color="C0", lw=1.2, label="reconstruction (eq. 10)")
     ax.set_xlabel("time from first sample [s]")
     ax.set_ylabel(_quantity(estimate))
-    ax.legend(loc="upper right", fontsize="small")
+    _legend(ax)
+    _grid(ax)
     return ax.figure
 
 
@@ -75,22 +102,23 @@ def estimate_figure(estimate, signal=None):
         f"residual RMS = {estimate.residual_rms:.3g}{_unit(estimate)}"
     )
     ax_time.set_ylabel(_quantity(estimate))
-    ax_time.legend(loc="upper right", fontsize="small")
+    ax_time.set_xlabel("time from first sample [s]")
+    _legend(ax_time)
     for n in estimate.orders:
         ax_harm.plot(t, estimate.reconstruct(t, order=int(n)), lw=1.0, label=f"n = {n}")
     ax_harm.set_ylabel("harmonic (eq. 13)" + _unit(estimate))
     ax_harm.set_xlabel("time from first sample [s]")
-    ax_harm.legend(loc="upper right", fontsize="x-small", ncol=min(6, estimate.harmonics))
+    _legend(ax_harm, fontsize="x-small", ncol=1 if estimate.harmonics <= 8 else 2)
     if signal is not None:
         freqs, amps = _spectrum(signal, estimate.fs)
         ax_spec.semilogy(freqs, np.maximum(amps, 1e-12), color="0.55", lw=1.0, label="spectrum (Hann)")
     ax_spec.semilogy(estimate.frequencies, np.maximum(estimate.amplitudes, 1e-12), "o", color="C3",
                      label="estimated A_n")
-    ax_spec.set_xlim(0, (estimate.harmonics + 1.5) * estimate.f0)
+    ax_spec.set_xlim(0, _spectrum_right(estimate))
     ax_spec.set_xlabel("frequency [Hz]")
     ax_spec.set_ylabel("peak amplitude" + _unit(estimate))
-    ax_spec.legend(loc="upper right", fontsize="small")
-    return fig
+    _legend(ax_spec)
+    return _finish(fig)
 
 
 def save_estimate_figure(estimate, signal, path) -> Path:
@@ -108,7 +136,7 @@ def _save(fig, path):
     if fmt not in supported:
         raise InvalidParameterError(f"plot file {path}: format {fmt or '(none)'!r} is not one of {', '.join(sorted(supported))}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=DPI)
     return path
 
 
@@ -136,7 +164,7 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
         elif quantity == "tve":
             ax.semilogy(tr.t, np.maximum(tr.tve, 1e-16), ls, lw=1.0, label=label)
             ax.axhline(0.01, color="0.5", lw=0.8)
-            ax.set_ylabel("total vector error")
+            ax.set_ylabel("total vector error [1]")
         elif quantity == "harmonics":
             for n in range(1, tr.weights.shape[1] // 2 + 1):
                 ax.plot(tr.t, tr.harmonic(n), lw=0.9, label=f"n={n}")
@@ -160,8 +188,8 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
         if np.isfinite(level) and level > 0:
             ax.set_ylim(-2.0 * level, 2.0 * level)
     ax.set_xlabel("time [s]")
-    ax.legend(loc="upper right", fontsize="x-small", ncol=2)
-    return ax
+    _legend(ax, fontsize="x-small", ncol=1 if len(ax.get_lines()) <= 12 else 2)
+    return _grid(ax)
 
 
 def track_figure(tracks, *, path=None):
@@ -176,6 +204,7 @@ def track_figure(tracks, *, path=None):
         f"{tr.method}: {'n/a' if tr.convergence_time is None else f'{tr.convergence_time:.3f} s'}" for tr in tracks
     )
     axes[0].set_title(f"convergence (TVE <= 1 %): {names}")
+    _finish(fig)
     if path is not None:
         _save(fig, path)
     return fig
@@ -189,7 +218,7 @@ def single_panel_figure(tracks, quantity, path, *, title, given=None):
     ax = fig.subplots()
     track_panel(ax, tracks, quantity, given=given)
     ax.set_title(title)
-    return _save(fig, path)
+    return _save(_finish(fig), path)
 
 
 def _spectrum_top(result, f0=None, orders=12) -> float:
@@ -209,7 +238,7 @@ def simulation_figure(result, *, path=None, periods=None, f0=None):
     ax_t.plot(t, result.acceleration, color="C0", lw=1.0, label="acceleration response")
     ax_t.set_xlabel("time [s]")
     ax_t.set_ylabel("acceleration [m/s^2]")
-    ax_t.legend(loc="upper right", fontsize="small")
+    _legend(ax_t)
     ax_t.set_title("response in the time domain")
     freqs, amps = _spectrum(np.asarray(result.acceleration), result.fs)
     ax_f.semilogy(freqs, np.maximum(amps, 1e-6), color="C0", lw=1.0)
@@ -217,6 +246,7 @@ def simulation_figure(result, *, path=None, periods=None, f0=None):
     ax_f.set_xlabel("frequency [Hz]")
     ax_f.set_ylabel("peak amplitude [m/s^2]")
     ax_f.set_title("response in the frequency domain")
+    _finish(fig)
     if path is not None:
         _save(fig, path)
     return fig
@@ -235,8 +265,8 @@ def single_axes_time(result, path, *, title, periods=5):
     ax.set_xlabel("time [s]")
     ax.set_ylabel("acceleration [m/s^2]")
     ax.set_title(title)
-    ax.legend(loc="upper right", fontsize="small")
-    return _save(fig, path)
+    _legend(ax)
+    return _save(_finish(fig), path)
 
 
 def single_axes_spectrum(result, path, *, title, f0=5.0, orders=20):
@@ -253,14 +283,14 @@ def single_axes_spectrum(result, path, *, title, f0=5.0, orders=20):
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("peak amplitude [m/s^2]")
     ax.set_title(title)
-    return _save(fig, path)
+    return _save(_finish(fig), path)
 
 
 def sweep_figure(result, *, path=None):
     """A swept-sine analysis: each harmonic's amplitude, and THD_F and the distortion, against frequency (log)."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(9.0, 7.0), dpi=150, constrained_layout=True)
+    fig = Figure(figsize=(9.0, 7.0), dpi=DPI, constrained_layout=True)
     ax_a, ax_t = fig.subplots(2, 1, sharex=True)
     f = result.f0
     unit = result.unit or "signal units"
@@ -269,13 +299,13 @@ def sweep_figure(result, *, path=None):
         ax_a.loglog(f, amps[:, n], lw=1.2 if n == 0 else 1.0, label=f"A{n + 1}")
     ax_a.set_ylabel(f"amplitude [{unit}]")
     ax_a.grid(True, which="both", alpha=0.3)
-    ax_a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    _legend(ax_a)
     ax_t.semilogx(f, 100 * result.thd, label="THD_F (eq. 14)")
     ax_t.semilogx(f, 100 * np.array([p.distortion for p in result.points]), ls="--", label="distortion (with noise)")
     ax_t.set_ylabel("distortion [%]")
     ax_t.set_xlabel("fundamental frequency [Hz]")
     ax_t.grid(True, which="both", alpha=0.3)
-    ax_t.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    _legend(ax_t)
     source = f"{result.law} sweep law" if result.source == "law" else "drive channel"
     ax_a.set_title(f"Swept sine: {len(result.points)} points, phase from the {source}")
     if path is not None:
@@ -298,7 +328,7 @@ def cancellation_figure(result, *, path=None):
     ax_w.set_ylabel("acceleration [m/s^2]")
     ax_w.set_title(f"{result.amplitude:g} m/s^2 at {result.f0:g} Hz: total distortion "
                    f"{100 * result.total_distortion_before:.1f} % -> {100 * result.total_distortion_after:.2f} %")
-    ax_w.legend(loc="upper right", fontsize="small")
+    _legend(ax_w)
     one = int(result.fs)
     for segment, color, label in ((result.reference[-one:], "C3", "before"), (result.acceleration[-one:], "C0", "after")):
         freqs, amps = _spectrum(np.asarray(segment), result.fs)
@@ -307,7 +337,7 @@ def cancellation_figure(result, *, path=None):
     ax_s.set_xlim(0, min(result.fs / 2, max(result.limit * 1.3, 12.5 * result.f0)))
     ax_s.set_xlabel("frequency [Hz] (dotted: the highest harmonic driven)")
     ax_s.set_ylabel("peak amplitude [m/s^2]")
-    ax_s.legend(loc="upper right", fontsize="small")
+    _legend(ax_s)
     amps = result.response_amplitudes
     shown = result.phasor_t >= 0.5 * result.adapt_from  # after the fade-in: the analyser's start-up is not shown
     for n in range(min(amps.shape[1], 10)):
@@ -315,7 +345,8 @@ def cancellation_figure(result, *, path=None):
     ax_h.axvline(result.adapt_from, color="0.5", lw=0.8)
     ax_h.set_xlabel("time [s]")
     ax_h.set_ylabel("harmonic amplitude [m/s^2] (in-loop estimate)")
-    ax_h.legend(loc="upper right", fontsize="x-small", ncol=3)
+    _legend(ax_h, fontsize="x-small", ncol=1)
+    _finish(fig)
     if path is not None:
         _save(fig, path)
     return fig
@@ -341,7 +372,7 @@ def report_figures(estimate, signal, tracks) -> dict:
     ax.set_xlabel("time from first sample [s]")
     ax.set_ylabel(_quantity(estimate))
     ax.set_title("signal and reconstruction (first five periods)")
-    ax.legend(loc="upper right", fontsize="small")
+    _legend(ax)
     figs["signal"] = fig
 
     fig = Figure(figsize=(8.0, 3.6), constrained_layout=True)
@@ -349,11 +380,11 @@ def report_figures(estimate, signal, tracks) -> dict:
     freqs, amps = _spectrum(signal, estimate.fs)
     ax.semilogy(freqs, np.maximum(amps, 1e-9), color="0.5", lw=1.0, label="spectrum (Hann)")
     ax.semilogy(estimate.frequencies, np.maximum(estimate.amplitudes, 1e-9), "o", color="C3", label="harmonics A_n")
-    ax.set_xlim(0, (estimate.harmonics + 1.5) * estimate.f0)
+    ax.set_xlim(0, _spectrum_right(estimate))
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("peak amplitude" + _unit(estimate))
     ax.set_title("spectrum with the harmonics marked (paper Fig. 10)")
-    ax.legend(loc="upper right", fontsize="small")
+    _legend(ax)
     figs["spectrum"] = fig
 
     for name, quantity, title in (("amplitudes", "amplitudes", "SA (solid) against RLS (dashed): amplitudes (Fig. 11)"),
@@ -373,9 +404,9 @@ def report_figures(estimate, signal, tracks) -> dict:
     ax.plot(t, signal - estimate.reconstruct(), color="C2", lw=0.8)
     ax.set_xlabel("time from first sample [s]")
     ax.set_ylabel("residual" + _unit(estimate))
-    ax.set_title(f"residual a(k) - a_hat(k), RMS {estimate.residual_rms:.3g}")
+    ax.set_title(f"residual a(k) - a_hat(k), RMS {estimate.residual_rms:.3g}{_unit(estimate)}")
     figs["residual"] = fig
-    return figs
+    return {name: _finish(fig) for name, fig in figs.items()}
 
 
 def save_figure(fig, path) -> Path:
@@ -397,6 +428,7 @@ def batch_figure(table, *, path=None):
     ax.set_xlabel("THD_F (eq. 14) [%]")
     errors = int((table["status"] != "ok").sum())
     ax.set_title(f"{len(ok)} channels ok" + (f", {errors} not ok (see the status column)" if errors else ""))
+    _grid(ax).grid(False, axis="y")
     if path is not None:
         _save(fig, path)
     return fig
@@ -426,8 +458,8 @@ def thd_map_figure(table):
     fig.colorbar(mesh, ax=ax, label="THD_F (eq. 14) [%]")
     if saturated.any():
         i, j = np.nonzero(saturated)
-        ax.plot(f0s[j], amps[i], "x", color="white", ms=4, mew=0.8, label="saturated (stroke, valve or sensor)")
-        ax.legend(loc="upper right", fontsize="small")
+        ax.plot(f0s[j], amps[i], "x", color="0.2", ms=4, mew=0.8, label="saturated (stroke, valve or sensor)")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize="small")  # below: the colour bar is right
     ax.set_xlabel("command frequency f0 [Hz]")
     ax.set_ylabel("command amplitude [m/s^2]")
     ax.set_title("Simulated acceleration distortion over the operating envelope")
