@@ -118,21 +118,28 @@ def least_squares(signal, fs, *, f0, harmonics, offset=True) -> HarmonicEstimate
     return _to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)[0]
 
 
-def against_reference(est, reference, *, n_samples=None) -> dict:
-    """``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
-    same f0 over the same samples (least squares, offset included)."""
+def check_reference(reference, *, fs, n_samples):
+    """``(name, samples)`` of a reference channel (a Channel or an array; name None for an array), refused unless
+    it is sampled with the signal: at ``fs`` [Hz], ``n_samples`` long."""
     from .io import Channel
 
     name = None
     if isinstance(reference, Channel):
-        if not math.isclose(reference.fs, est.fs, rel_tol=1e-9):
-            raise InvalidParameterError(f"the reference is sampled at {reference.fs:g} Hz, the signal at {est.fs:g} Hz; "
+        if not math.isclose(reference.fs, fs, rel_tol=1e-9):
+            raise InvalidParameterError(f"the reference is sampled at {reference.fs:g} Hz, the signal at {fs:g} Hz; "
                                         "they must be sampled together")
         name, reference = reference.name, reference.values
     r = _validate.signal_array(reference)
-    n = est.n_samples if n_samples is None else n_samples
-    if r.size != n:
-        raise InvalidParameterError(f"the reference has {r.size} samples, the signal {n}; they must be sampled together")
+    if r.size != n_samples:
+        raise InvalidParameterError(f"the reference has {r.size} samples, the signal {n_samples}; they must be "
+                                    "sampled together")
+    return name, r
+
+
+def against_reference(est, reference, *, n_samples=None) -> dict:
+    """``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
+    same f0 over the same samples (least squares, offset included)."""
+    name, r = check_reference(reference, fs=est.fs, n_samples=est.n_samples if n_samples is None else n_samples)
     ref = least_squares(r, est.fs, f0=est.f0, harmonics=1)
     a_ref = float(ref.amplitudes[0])
     rms = float(np.sqrt(np.mean((r - r.mean()) ** 2)))
