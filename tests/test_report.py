@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from shaketable import paper
+from shaketable._tables import significant
 from shaketable.cli import main
 from shaketable.signals import harmonic_signal
 
@@ -37,7 +38,7 @@ def test_report_contents(capsys, record, tmp_path):
     thd = json.loads(capsys.readouterr().out)["thd"]
     shown = float(re.search(r'id="thd" data-value="([^"]+)"', text).group(1))
     assert shown == pytest.approx(thd, rel=1e-12)
-    assert f"{100 * thd:.2f} %" in text
+    assert f'data-value="{thd!r}">{significant(100 * thd)}<' in text  # in %, to 5 significant digits
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (.ci/run installs it)")

@@ -118,7 +118,7 @@ def test_report_and_batch_carry_the_unit(tmp_path):
 
     path = h5(tmp_path / "a.h5", "mm/s^2")
     page = build_report(read_signal(path), f0=5.0, harmonics=3)
-    assert "amplitude [mm/s^2]" in page
+    assert "Amplitude [mm/s^2]" in page
     result = batch([str(path)], tmp_path / "out.csv", f0=5.0, method="ls", workers=1)
     assert list(result.table["unit"]) == ["mm/s^2"]
     result = batch([str(path)], tmp_path / "g.csv", f0=5.0, method="ls", workers=1, output_unit="g")

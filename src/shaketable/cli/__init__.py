@@ -13,7 +13,7 @@ import csv
 import os
 import sys
 
-from ._common import EXIT_USAGE, _UsageError, add_channel_options, add_input_arguments
+from ._common import EXIT_USAGE, _UsageError, add_channel_options, add_input_arguments, add_test_arguments
 from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, _cmd_reproduce, _f0_value
 from .campaign import _cmd_batch, _cmd_map, add_execution_arguments
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
@@ -62,9 +62,11 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="a reference channel of the same file: the fundamental's gain and phase against its own")
     est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
+    est.add_argument("--table", metavar="FILE.csv", help="write the harmonic table (.csv or .parquet): order, "
+                                                         "frequency, amplitude, %% of A1, dBc, phase, relative phase")
     est.set_defaults(handler=_cmd_estimate)
 
-    add_sweep_parser(commands, add_input_arguments)
+    add_sweep_parser(commands, add_input_arguments, add_test_arguments)
     add_dwells_parser(commands, add_input_arguments)
 
     bat = commands.add_parser(
@@ -197,8 +199,13 @@ def _build_parser() -> argparse.ArgumentParser:
     rpt.add_argument("--f0", type=_f0_value, required=True, metavar="HZ|auto", help="fundamental [Hz] or 'auto'")
     rpt.add_argument("--refine", action="store_true", help="take --f0 as nominal and search within +-10 %%")
     rpt.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    rpt.add_argument("--method", default="sa", metavar="NAME", help="estimator: sa (default), ls or fft")
     rpt.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    rpt.add_argument("--reference", metavar="NAME|INDEX",
+                     help="a reference channel of the same file: the fundamental's gain and phase against its own")
+    add_test_arguments(rpt)
     rpt.add_argument("-o", "--output", default="report.html", metavar="FILE.html", help="report file (default report.html)")
+    rpt.add_argument("--table", metavar="FILE.csv", help="also write the harmonic table (.csv or .parquet)")
     rpt.add_argument("--figures", metavar="DIR", help="also write every figure as PNG into DIR")
     rpt.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     rpt.set_defaults(handler=_cmd_report)
@@ -262,7 +269,9 @@ def main(argv=None) -> int:
 
     try:
         parser = _build_parser()
+        argv = list(sys.argv[1:] if argv is None else argv)
         args = parser.parse_args(argv)
+        args.argv = argv  # the command line as given, for the reports' metadata
         return args.handler(args)
     except KeyboardInterrupt:  # Ctrl-C: what batch finished is in its journal; a rerun resumes
         print("shaketable: interrupted", file=sys.stderr)

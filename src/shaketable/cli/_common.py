@@ -38,6 +38,13 @@ def add_channel_options(p, *, column_help: str, clipped_help: str) -> None:
     p.add_argument("--allow-clipped", action="store_true", help=clipped_help)
 
 
+def add_test_arguments(p) -> None:
+    """The test's metadata a report shows."""
+    p.add_argument("--test-id", metavar="ID", help="the test's identifier, shown in the report")
+    p.add_argument("--operator", metavar="NAME", help="who ran the test, shown in the report")
+    p.add_argument("--notes", metavar="TEXT", help="free text shown in the report (newlines kept)")
+
+
 def read_input(args):
     """The channel named by ``add_input_arguments``' options, and its chosen segment (a Channel too)."""
     from ..io import read_signal
@@ -54,28 +61,60 @@ def read_input(args):
     return channel, part
 
 
-def read_companion(args, name, part, option):
+def read_companion(args, name, part, option, *, segment=True):
     """Another channel of INPUT (a drive or a reference, named by ``option``), read with the same options and
-    segment as the analysed channel ``part``; refused when it names ``part`` itself."""
+    (unless ``segment=False``: the whole record, for a caller that cuts it) segment as the analysed channel
+    ``part``; refused when it names ``part`` itself."""
     from ..io import read_signal
 
     other = read_signal(args.input, column=name, fs=args.fs, scale=args.scale, time_column=args.time_column,
-                        skip_rows=args.skip_rows).segment(args.start, args.end)
+                        skip_rows=args.skip_rows)
+    if segment:
+        other = other.segment(args.start, args.end)
     if other.name == part.name:
         raise _UsageError(f"shaketable {args.command}: {option} names the analysed channel itself ({part.name!r})")
     return other
 
 
-def check_table_output(args) -> None:
-    """Fail before any work unless ``args.output`` (if given) is a .csv or .parquet file that can be written."""
-    if args.output is None:
+def check_table_output(args, dest="output") -> None:
+    """Fail before any work unless ``args.<dest>`` (``-o``, or ``--table``; when given) is a .csv or .parquet file
+    that can be written."""
+    path = getattr(args, dest)
+    if path is None:
         return
-    from .._tables import SUFFIXES
     from pathlib import Path
 
-    if Path(args.output).suffix.lower() not in SUFFIXES:
-        raise _UsageError(f"shaketable {args.command}: output {args.output}: give a .csv or .parquet file name")
-    _check_output_parent(args.output, inputs=[args.input])
+    from .._tables import SUFFIXES
+    from ..errors import InvalidParameterError
+
+    option = "output" if dest == "output" else f"--{dest}"
+    if Path(path).suffix.lower() not in SUFFIXES:
+        raise _UsageError(f"shaketable {args.command}: {option} {path}: give a .csv or .parquet file name")
+    if Path(path).is_dir():
+        raise InvalidParameterError(f"output {path} is a directory")
+    _check_output_parent(path, inputs=[args.input])
+
+
+def check_distinct_outputs(args, outputs: dict) -> None:
+    """Fail before any work if two of the ``outputs`` (option -> path, None when not given) are one file."""
+    from pathlib import Path
+
+    seen = {}
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        key = Path(path).resolve()
+        if key in seen:
+            raise _UsageError(f"shaketable {args.command}: {seen[key]} and {option} name the same file {path}; give "
+                              "each output its own name")
+        seen[key] = option
+
+
+def command_line(args) -> str:
+    """The command line as given (``main`` keeps its argv on ``args``), quoted for a shell."""
+    import shlex
+
+    return shlex.join(["shaketable", *map(str, getattr(args, "argv", None) or [])])
 
 
 def print_warnings(warnings) -> None:

@@ -11,6 +11,9 @@ from ._common import (
     _percent,
     _plant_file,
     _print_json,
+    check_distinct_outputs,
+    check_table_output,
+    command_line,
     print_warnings,
     read_companion,
     read_input,
@@ -72,6 +75,8 @@ def _cmd_estimate(args) -> int:
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
     _check_plot_path(args.plot, inputs=[args.input])
+    check_table_output(args, "table")
+    check_distinct_outputs(args, {"--plot": args.plot, "--table": args.table})
     channel, part = read_input(args)
     reference = None if args.reference is None else read_companion(args, args.reference, part, "--reference")
     est = estimate(
@@ -91,6 +96,10 @@ def _cmd_estimate(args) -> int:
         from ..plotting import save_estimate_figure
 
         save_estimate_figure(est, part.values, args.plot)
+    if args.table:
+        from ..report import write_harmonic_table
+
+        write_harmonic_table(est, args.table)
     return 0
 
 
@@ -323,10 +332,16 @@ def _cmd_report(args) -> int:
 
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
-    _check_output_parent(args.output, inputs=[args.input])
-    if args.figures is not None:
-        from pathlib import Path
+    from pathlib import Path
 
+    from ..errors import InvalidParameterError
+
+    if Path(args.output).is_dir():  # refused now, not after the figures and the table are written
+        raise InvalidParameterError(f"output {args.output} is a directory")
+    _check_output_parent(args.output, inputs=[args.input])
+    check_table_output(args, "table")
+    check_distinct_outputs(args, {"-o": args.output, "--table": args.table})
+    if args.figures is not None:
         if Path(args.figures).exists() and not Path(args.figures).is_dir():
             raise _UsageError(f"shaketable report: --figures {args.figures} is a file, not a directory")
         from ..plotting import REPORT_FIGURES
@@ -340,8 +355,14 @@ def _cmd_report(args) -> int:
         from dataclasses import replace
 
         channel = replace(channel, warnings=part.warnings)
-    path = write_report(channel, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics, seed=args.seed,
-                        start=args.start, end=args.end, figures_dir=args.figures,
-                        progress=Progress(5, quiet=args.quiet))
+    # The whole reference channel: the report cuts it as it cuts the record.
+    reference = (None if args.reference is None
+                 else read_companion(args, args.reference, channel, "--reference", segment=False))
+    path = write_report(channel, args.output, table=args.table, f0=args.f0, refine=args.refine,
+                        harmonics=args.harmonics, method=args.method, seed=args.seed, start=args.start, end=args.end,
+                        reference=reference, test_id=args.test_id, operator=args.operator, notes=args.notes,
+                        command=command_line(args), figures_dir=args.figures, progress=Progress(5, quiet=args.quiet))
     print(f"report written to {path}")
+    if args.table:
+        print(f"harmonic table written to {args.table}")
     return 0

@@ -6,16 +6,19 @@ import math
 
 from ._common import (
     _UsageError,
+    _check_output_parent,
     _check_plot_path,
     _print_json,
+    check_distinct_outputs,
     check_table_output,
+    command_line,
     print_warnings,
     read_companion,
     read_input,
 )
 
 
-def add_sweep_parser(commands, add_input_arguments) -> None:
+def add_sweep_parser(commands, add_input_arguments, add_test_arguments) -> None:
     p = commands.add_parser(
         "sweep",
         help="amplitude and phase of every harmonic through a swept sine",
@@ -39,6 +42,9 @@ def add_sweep_parser(commands, add_input_arguments) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("-o", "--output", metavar="FILE", help="write the point table (.csv or .parquet)")
     p.add_argument("--plot", metavar="FILE.png", help="amplitudes and THD against frequency")
+    p.add_argument("--report", metavar="FILE.html", help="write a self-contained HTML lab report: metadata, the "
+                                                         "plot and the point table")
+    add_test_arguments(p)
     p.set_defaults(handler=_cmd_sweep)
 
 
@@ -56,6 +62,17 @@ def _cmd_sweep(args) -> int:
         raise _UsageError("shaketable sweep: --sweep-start is for a sweep law, not --drive")
     check_table_output(args)
     _check_plot_path(args.plot, inputs=[args.input, args.output] if args.output else [args.input])
+    if args.report is not None:
+        from pathlib import Path
+
+        from ..errors import InvalidParameterError
+
+        if Path(args.report).is_dir():
+            raise InvalidParameterError(f"output {args.report} is a directory")
+        _check_output_parent(args.report, inputs=[args.input])
+    elif any(v is not None for v in (args.test_id, args.operator, args.notes)):
+        raise _UsageError("shaketable sweep: --test-id, --operator and --notes are for --report FILE.html")
+    check_distinct_outputs(args, {"-o": args.output, "--plot": args.plot, "--report": args.report})
     channel, part = read_input(args)
     drive = None if args.drive is None else read_companion(args, args.drive, part, "--drive")
     result = sweep(part, drive=drive, f_start=args.f_start, f_end=args.f_end, rate=args.rate, law=args.law,
@@ -89,6 +106,13 @@ def _cmd_sweep(args) -> int:
     print_warnings(result.warnings)
     if args.plot:
         result.plot(path=args.plot)
+    if args.report:
+        from ..report import write_sweep_report
+
+        write_sweep_report(result, args.report, test_id=args.test_id, operator=args.operator, notes=args.notes,
+                           command=command_line(args))
+        if not args.json:
+            print(f"report written to {args.report}")
     return 0
 
 
