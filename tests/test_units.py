@@ -48,7 +48,7 @@ def test_the_file_unit_reaches_the_table_json_and_figures(tmp_path, capsys):
     assert out["unit"] == "m/s^2" and out["file"] == str(path) and out["channel"] == "table/acc"
     assert main(["estimate", str(path), "--f0", "5", "--method", "ls"]) == 0
     text = capsys.readouterr().out
-    assert "amplitude [m/s^2]" in text and "residual RMS" in text
+    assert "amplitude +- u [m/s^2]" in text and "residual RMS" in text
     est = shaketable.estimate(read_signal(path), f0=5.0, method="ls")
     fig = est.plot(read_signal(path).values)
     labels = [ax.get_ylabel() for ax in fig.axes]
@@ -118,7 +118,7 @@ def test_report_and_batch_carry_the_unit(tmp_path):
 
     path = h5(tmp_path / "a.h5", "mm/s^2")
     page = build_report(read_signal(path), f0=5.0, harmonics=3)
-    assert "amplitude [mm/s^2]" in page
+    assert "Amplitude [mm/s^2]" in page
     result = batch([str(path)], tmp_path / "out.csv", f0=5.0, method="ls", workers=1)
     assert list(result.table["unit"]) == ["mm/s^2"]
     result = batch([str(path)], tmp_path / "g.csv", f0=5.0, method="ls", workers=1, output_unit="g")
