@@ -32,8 +32,8 @@ AMPS = [4.0, 0.4, 0.3, 0.2, 0.1, 4e-5]  # a 6th harmonic a fixed-decimal table s
 PHASES = [0.1, 0.9, -2.1, 0.4, 2.6, -1.3]
 DRIVE_GAIN, DRIVE_PHASE = 2.0, 0.3  # the drive is A1 / 2 at phi_1 - 0.3
 NOTES = "Table 2, run 3 <script>alert('x')</script>\nsecond line & more"
-COLUMNS = ["order", "frequency [Hz]", "amplitude [m/s^2]", "percent_of_a1 [%]", "dbc [dB]", "phase [deg]",
-           "relative_phase [deg]"]
+COLUMNS = ["order", "frequency [Hz]", "amplitude [m/s^2]", "amplitude_u [m/s^2]", "percent_of_a1 [%]", "dbc [dB]",
+           "phase [deg]", "phase_u [deg]", "relative_phase [deg]"]
 
 
 def _record(folder):
@@ -108,7 +108,7 @@ def test_harmonic_table_headers_units_and_significant_digits(made):
     head = re.search(r'<table id="harmonics"><tr>(.*?)</tr>', made.text, re.DOTALL).group(1)
     assert [re.sub(r"<sup>.*?</sup>", "", h) for h in re.findall(r"<th>(.*?)</th>", head)] == [
         "Harmonic", "Frequency [Hz]", "Amplitude [m/s^2]", "% of A1", "dBc", "Phase [deg]",
-        "Phase re fundamental [deg]"]
+        "Phase re fundamental [deg]", "u(Amplitude) [m/s^2]", "u(Phase) [deg]"]
     rows = _cells(made.text, "harmonics")
     assert [int(r[0]) for r in rows] == [1, 2, 3, 4, 5, 6]
     a6 = rows[5][2]
@@ -156,6 +156,8 @@ def test_table_file_holds_the_estimate_with_every_digit(made, capsys):
                                atol=1e-13)
     np.testing.assert_allclose(frame["phase [deg]"], np.degrees(est.phases), rtol=1e-14)
     np.testing.assert_allclose(frame["relative_phase [deg]"], np.degrees(est.relative_phases), rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(frame["amplitude_u [m/s^2]"], est.amplitude_u, rtol=1e-14)
+    np.testing.assert_allclose(frame["phase_u [deg]"], np.degrees(est.phase_u), rtol=1e-14)
     # estimate --table writes the same table; as Parquet too.
     out = made.folder / "est.csv"
     assert main(["estimate", str(made.record), "--channel", "accel", "--f0", "5", "--method", "ls", "--table",
@@ -392,3 +394,14 @@ def test_sweep_report_renders_in_headless_chromium(sweep_record, tmp_path, capsy
     assert console == []
     assert len(re.findall(r"<tr><td>", re.search(r'<table id="points">.*?</table>', dom.stdout, re.DOTALL).group(0))) == len(
         points) >= 6
+
+
+def test_report_shows_the_measures_and_uncertainties(made):
+    est = made.est
+    for key in ("sinad_db", "snr_db", "sfdr_db", "enob"):
+        value = float(re.search(rf'id="{key}" data-value="([^"]+)"', made.text).group(1))
+        assert value == pytest.approx(getattr(est, key), rel=1e-12), key
+    assert "u(THD)" in made.text and "k = 1" in made.text
+    body = re.search(r'<table id="harmonics">.*?</tr>(.*?)</table>', made.text, re.DOTALL).group(1)
+    first = re.findall(r"<td>(.*?)</td>", body.split("</tr>")[0])
+    assert float(first[-2]) == pytest.approx(est.amplitude_u[0], rel=1e-4)  # 5 significant digits

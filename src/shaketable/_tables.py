@@ -41,7 +41,8 @@ def significant(value, digits: int = DIGITS) -> str:
 
 def harmonic_table(est):
     """One row per harmonic of a :class:`~shaketable.harmonics.HarmonicEstimate`, the headers bearing their units:
-    ``order, frequency [Hz], amplitude [UNIT], percent_of_a1 [%], dbc [dB], phase [deg], relative_phase [deg]``.
+    ``order, frequency [Hz], amplitude [UNIT], amplitude_u [UNIT], percent_of_a1 [%], dbc [dB], phase [deg],
+    phase_u [deg], relative_phase [deg]`` (``_u``: standard uncertainties, k = 1; NaN when not computed).
 
     ``percent_of_a1`` is 100 A_n / A_1 and ``dbc`` 20 log10(A_n / A_1) (NaN when the fundamental is missing);
     ``relative_phase`` is phi_n - n phi_1 (:attr:`~shaketable.harmonics.HarmonicEstimate.relative_phases`).
@@ -54,14 +55,16 @@ def harmonic_table(est):
     a = est.amplitudes
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.full(a.shape, math.nan) if est.fundamental_missing else a / a[0]
-        dbc = 20.0 * np.log10(ratio)
+    nan = np.full(a.shape, math.nan)
     frame = pd.DataFrame({
         "order": est.orders,
         "frequency [Hz]": est.frequencies,
         "amplitude" + label(est.unit): a,
+        "amplitude_u" + label(est.unit): nan if est.amplitude_u is None else est.amplitude_u,
         "percent_of_a1 [%]": 100.0 * ratio,
-        "dbc [dB]": dbc,
+        "dbc [dB]": est.amplitudes_dbc,
         "phase [deg]": np.degrees(est.phases),
+        "phase_u [deg]": nan if est.phase_u is None else np.degrees(est.phase_u),
         "relative_phase [deg]": np.degrees(est.relative_phases),
     })
     frame.attrs.update({"f0": est.f0, "unit": est.unit, "thd": est.thd, "thd_r": est.thd_r,

@@ -349,7 +349,10 @@ class HarmonicEstimate:
 
     @property
     def amplitudes_dbc(self) -> np.ndarray:
-        """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)`` (0 for the fundamental)."""
+        """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)`` (0 for the fundamental; NaN
+        when the fundamental is missing)."""
+        if self.fundamental_missing:
+            return np.full(self.harmonics, math.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
             return 20.0 * np.log10(self.amplitudes / self.amplitudes[0])
 

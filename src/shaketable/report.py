@@ -193,6 +193,12 @@ record's start.</li>
 over the RMS of all N harmonics, &radic;(&Sigma;<sub>n=2..N</sub> A<sub>n</sub>&sup2;) / &radic;(&Sigma;<sub>n=1..N</sub>
 A<sub>n</sub>&sup2;); distortion incl. noise: &radic;(a<sub>rms</sub>&sup2; &minus; a<sub>1,rms</sub>&sup2;) /
 a<sub>1,rms</sub>, the residual included. In dBc: 20 log<sub>10</sub> of the ratio.</li>
+<li>Standard uncertainty (k = 1, GUM first order) from the fit's covariance &sigma;&sup2; (J'J)<sup>&minus;1</sup>,
+with f<sub>0</sub>'s column when it was estimated, widened where the residual's spectrum shows correlated noise
+(docs/conventions.md).</li>
+<li>IEEE 1241 / MATLAB sinad, snr, sfdr: SINAD = P<sub>1</sub> / (harmonics 2..N + noise), SNR = P<sub>1</sub> /
+noise with harmonics 1..N excluded, SFDR = A<sub>1</sub> over the largest harmonic or residual line, ENOB =
+(SINAD &minus; 1.76) / 6.02.</li>
 </ol>"""
 
 
@@ -247,11 +253,14 @@ def _harmonics_html(est) -> str:
     unit = f" [{_esc(est.unit)}]" if est.unit else ""
     head = ("<tr><th>Harmonic</th><th>Frequency [Hz]</th><th>Amplitude" + unit + "<sup>1</sup></th>"
             "<th>% of A1</th><th>dBc<sup>3</sup></th><th>Phase [deg]<sup>1</sup></th>"
-            "<th>Phase re fundamental [deg]<sup>2</sup></th></tr>")
+            "<th>Phase re fundamental [deg]<sup>2</sup></th>"
+            "<th>u(Amplitude)" + unit + "<sup>5</sup></th><th>u(Phase) [deg]<sup>5</sup></th></tr>")
+    columns = list(frame.columns)
+    order = [columns[i] for i in (0, 1, 2, 4, 5, 6, 8, 3, 7)]  # the u columns last, as a certificate has them
     rows = "\n".join(
-        f"<tr><td>{int(r[0])}</td><td>{significant(r[1], 6)}</td><td>{significant(r[2])}</td><td>{significant(r[3])}</td>"
-        f"<td>{significant(r[4])}</td><td>{significant(r[5])}</td><td>{significant(r[6])}</td></tr>"
-        for r in frame.itertuples(index=False))
+        "<tr>" + f"<td>{int(r[0])}</td><td>{significant(r[1], 6)}</td>"
+        + "".join(f"<td>{significant(v)}</td>" for v in r[2:]) + "</tr>"
+        for r in frame[order].itertuples(index=False))
     return f'<table id="harmonics">{head}\n{rows}</table>'
 
 
@@ -262,7 +271,14 @@ def _distortion_html(est) -> str:
     body = "\n".join(
         f'<tr><td>{name}</td><td id="{key}" data-value="{value!r}">{_percent(value)}{missing if key != "thd_r" else ""}'
         f'</td><td id="{key}_dbc">{_dbc(value)}</td></tr>' for name, key, value in rows)
-    return f'<table id="distortion"><tr><th>Quantity</th><th>Value [%]</th><th>Value [dBc]</th></tr>\n{body}</table>'
+    table = f'<table id="distortion"><tr><th>Quantity</th><th>Value [%]</th><th>Value [dBc]</th></tr>\n{body}</table>'
+    if est.thd_u is not None and math.isfinite(est.thd):
+        table += f'<p id="thd_u">u(THD)<sup>5</sup> = {significant(100.0 * est.thd_u, 2)} % (k = 1)</p>'
+    measures = [("SINAD", "sinad_db", est.sinad_db, "dB"), ("SNR (harmonics excluded)", "snr_db", est.snr_db, "dB"),
+                ("SFDR", "sfdr_db", est.sfdr_db, "dB"), ("ENOB", "enob", est.enob, "bits")]
+    body = "\n".join(f'<tr><td>{name}<sup>6</sup></td><td id="{key}" data-value="{value!r}">{significant(value)}</td>'
+                     f"<td>{u}</td></tr>" for name, key, value, u in measures)
+    return table + f'<table id="measures"><tr><th>Measure</th><th>Value</th><th>Unit</th></tr>\n{body}</table>'
 
 
 def _fit_html(est) -> str:
