@@ -191,8 +191,9 @@ def _fit_window(x, theta, tau, harmonics, *, order=2, covariance=False):
     u = tau / (tau[-1] - tau[0]) if tau.size > 1 else tau  # in window lengths: a well-conditioned basis
     h = np.column_stack([np.ones_like(u), u, u * u, cols, cols * u[:, None], cols * (u * u)[:, None]])
     gram = h.T @ h
+    moments = h.T @ x
     try:  # the normal equations (the basis is scaled to the window, so they are well conditioned)
-        coef = np.linalg.solve(gram, h.T @ x)
+        coef = np.linalg.solve(gram, moments)
     except np.linalg.LinAlgError:
         coef, *_ = np.linalg.lstsq(h, x, rcond=None)
     weights = coef[3: 3 + m]
@@ -201,9 +202,13 @@ def _fit_window(x, theta, tau, harmonics, *, order=2, covariance=False):
     rest = x - h[:, keep] @ coef[keep]
     if not covariance:
         return weights, float(np.sqrt(np.mean(rest * rest)))
-    residual = x - h @ coef
-    sigma2 = float(residual @ residual) / max(x.size - h.shape[1], 1)
-    cov = sigma2 * np.linalg.pinv(gram, hermitian=True)[3: 3 + m, 3: 3 + m]
+    # RSS from the normal equations, x'x - coef' H'x: no second pass over the window (its rounding, ~1e-16 of
+    # x'x, is far below any recorded noise; a noiseless window's RSS is clipped at zero).
+    rss = max(float(x @ x) - float(coef @ moments), 0.0)
+    sigma2 = rss / max(x.size - h.shape[1], 1)
+    unit = np.zeros((gram.shape[0], m))
+    unit[3: 3 + m] = np.eye(m)
+    cov = sigma2 * np.linalg.solve(gram, unit)[3: 3 + m]
     return weights, float(np.sqrt(np.mean(rest * rest))), cov
 
 

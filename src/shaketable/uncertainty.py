@@ -191,35 +191,41 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
 
 def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
     """(u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
-    entries are the weights (GUM first order)."""
-    p = cov.shape[0]
-    a, _ = _amplitude_phase(weights)
-    x1, x2 = weights[0::2], weights[1::2]
+    entries are the weights (GUM first order). Each gradient touches one harmonic's two weights, so only the
+    2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2."""
+    m = 2 * harmonics
+    blocks = cov[:m, :m].reshape(harmonics, 2, harmonics, 2)
+    w = np.asarray(weights, dtype=np.float64).reshape(harmonics, 2)
+    a = np.hypot(w[:, 0], w[:, 1])
     safe = np.where(a > 0, a, 1.0)
-    # Gradients of A_n and phi_n over the weights of harmonic n (zero elsewhere).
-    grad_a = np.zeros((harmonics, p))
-    grad_p = np.zeros((harmonics, p))
+    ga = w / safe[:, None]  # (N, 2)
+    gp = np.column_stack([-w[:, 1], w[:, 0]]) / (safe * safe)[:, None]
     idx = np.arange(harmonics)
-    grad_a[idx, 2 * idx], grad_a[idx, 2 * idx + 1] = x1 / safe, x2 / safe
-    grad_p[idx, 2 * idx], grad_p[idx, 2 * idx + 1] = -x2 / safe**2, x1 / safe**2
-    grad_r = grad_p - np.arange(1, harmonics + 1)[:, None] * grad_p[0]
-    grad_r[0] = 0.0  # phi_1 - phi_1 is 0 exactly
+    diag = blocks[idx, :, idx, :]  # (N, 2, 2)
 
-    def u_of(grad):
-        return np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", grad, cov, grad), 0.0))
+    def quad(g, h, block):
+        return np.einsum("ni,nij,nj->n", g, block, h)
 
+    var_a = quad(ga, ga, diag)
+    var_p = quad(gp, gp, diag)
+    orders = np.arange(1, harmonics + 1)
+    cross = blocks[idx, :, 0, :]  # cov of harmonic n's weights with the fundamental's, (N, 2, 2)
+    var_r = var_p + orders**2 * var_p[0] - 2.0 * orders * quad(gp, np.broadcast_to(gp[0], gp.shape), cross)
+    var_r[0] = 0.0  # phi_1 - phi_1 is 0 exactly
     thd_u = math.nan
     if harmonics > 1 and a[0] > 0:
         s2 = float(np.sqrt(np.sum(a[1:] ** 2)))
         thd = s2 / a[0]
-        g = np.zeros(p)
+        g = np.zeros((harmonics, 2))  # THD's gradient over the weights
         if s2 > 0:
-            g += (a[1:, None] * grad_a[1:]).sum(axis=0) / (a[0] * s2)
-        g -= thd / a[0] * grad_a[0]
-        thd_u = float(math.sqrt(max(g @ cov @ g, 0.0)))
+            g[1:] = a[1:, None] * ga[1:] / (a[0] * s2)
+        g[0] = -thd / a[0] * ga[0]
+        flat = g.reshape(-1)
+        thd_u = float(math.sqrt(max(flat @ cov[:m, :m] @ flat, 0.0)))
         if s2 == 0:  # THD 0 exactly: first order says nothing; the harmonics' own u does
-            thd_u = float(np.sqrt(np.sum(u_of(grad_a[1:]) ** 2)) / a[0])
-    return u_of(grad_a), u_of(grad_p), u_of(grad_r), thd_u
+            thd_u = float(np.sqrt(np.sum(np.maximum(var_a[1:], 0.0))) / a[0])
+    root = np.sqrt
+    return (root(np.maximum(var_a, 0.0)), root(np.maximum(var_p, 0.0)), root(np.maximum(var_r, 0.0)), thd_u)
 
 
 def _widening_note(spectrum, per) -> str:
