@@ -39,13 +39,15 @@ from .plant import SimulationResult, Sine, simulate
 from .sweeps import SweepResult, sweep
 from .stepped import DwellResult, dwells
 from .tracking import Track, track, tracker
+from .verdict import Check, Spec, Verdict, evaluate
 
 __version__ = "0.1.0"
 
 # Sub-packages a notebook reaches as attributes (shaketable.io.read_signal, shaketable.batch.batch, ...),
 # imported on first use so that ``import shaketable`` stays light (numba loads only when a kernel runs).
 _SUBMODULES = ("accuracy", "batch", "checks", "diagnostics", "distortion", "estimators", "frequency", "harmonics",
-               "io", "plant", "plotting", "records", "report", "reproduce", "signals", "stepped", "sweeps", "tracking", "units")
+               "io", "plant", "plotting", "records", "report", "reproduce", "signals", "stepped", "sweeps", "tracking",
+               "units", "verdict")
 
 
 def __getattr__(name):
@@ -77,6 +79,10 @@ __all__ = [
     "SweepResult",
     "dwells",
     "DwellResult",
+    "Spec",
+    "Check",
+    "Verdict",
+    "evaluate",
     "read_signal",
     "Diagnostic",
     "WarningCode",
