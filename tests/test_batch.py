@@ -264,8 +264,8 @@ def test_a_file_that_changes_while_it_is_read_is_an_error_row(recordings, tmp_pa
 
     real = _jobs._analyse_channel
 
-    def touching(job, params, column):
-        row = real(job, params, column)
+    def touching(job, params, column, reference=None):
+        row = real(job, params, column, reference)
         os.utime(job["path"], ns=(time.time_ns(), time.time_ns() + 5 * 10**9))
         return row
 

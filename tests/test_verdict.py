@@ -4,9 +4,11 @@ import json
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from shaketable import HarmonicEstimate, Spec, Verdict, dwells, estimate, evaluate, sweep
+from shaketable.batch import batch
 from shaketable.errors import InvalidParameterError, InvalidTypeError, MissingFileError
 from shaketable.sweeps import sweep_phase
 
@@ -262,3 +264,62 @@ def test_sweep_points_are_checked_one_by_one():
         evaluate(law, Spec(phase_tolerance=1.0))
 
 
+# -- batch ---------------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def campaign(tmp_path):
+    """Three files: two with a drive and an accelerometer (THD 5.59 % and 11.2 %), one without a drive."""
+    folder = tmp_path / "in"
+    folder.mkdir()
+    for name, a2 in (("a.csv", 0.2), ("b.csv", 0.4)):
+        drive, accel = _record()
+        accel = accel + (a2 - 0.2) * np.sin(2 * (2 * np.pi * 5.0 * np.arange(accel.size) / FS) + 1.1)
+        _csv(folder / name, {"drive [V]": drive, "accel [m/s^2]": accel})
+    _, accel = _record()
+    _csv(folder / "c.csv", {"accel [m/s^2]": accel})
+    return folder
+
+
+def test_batch_reference_gain_and_phase_and_a_file_without_it(campaign, tmp_path):
+    r = batch(campaign, tmp_path / "r.parquet", f0=5.0, method="ls", harmonics=3, workers=1, reference="drive",
+              spec=Spec(phase_tolerance=1.0, expect_phase=math.degrees(0.3)))
+    t = r.table
+    assert list(t["channel"]) == ["accel", "accel", "accel"]  # the reference is not a row against itself
+    ok = t[t["status"] == "ok"]
+    assert len(ok) == 2 and list(ok["verdict"]) == ["pass", "pass"]
+    np.testing.assert_allclose(ok["reference_gain"], 4.0 / 1.5, rtol=1e-9)
+    np.testing.assert_allclose(ok["reference_phase"], 0.3, atol=1e-9)
+    bad = t[t["file"].str.endswith("c.csv")].iloc[0]
+    assert bad["status"].startswith("reference channel 'drive': ") and "no column named 'drive'" in bad["status"]
+    assert bad["verdict"] == "" and math.isnan(bad["reference_gain"])
+    assert r.verdict == "pass" and r.errors == 1
+    # without --reference every channel is a row and the reference columns are NaN
+    plain = batch(campaign, tmp_path / "p.parquet", f0=5.0, method="ls", harmonics=3, workers=1).table
+    assert len(plain) == 5 and plain["reference_gain"].isna().all() and (plain["verdict"] == "").all()
+
+
+def test_batch_reference_edge_cases(tmp_path):
+    drive, _ = _record()
+    only = _csv(tmp_path / "only.csv", {"drive [V]": drive})
+    t = batch([only], tmp_path / "r.csv", f0=5.0, method="ls", workers=1, reference="drive").table
+    assert len(t) == 1 and "holds only the reference channel 'drive'" in t["status"].iloc[0]
+    with pytest.raises(InvalidParameterError, match="not analysed against itself"):
+        batch([only], tmp_path / "s.csv", f0=5.0, workers=1, channel="drive", reference="drive")
+    with pytest.raises(InvalidParameterError, match="raise --harmonics"):
+        batch([only], tmp_path / "s.csv", f0=5.0, workers=1, harmonics=3, spec=Spec(max_harmonic={5: (1.0, True)}))
+    with pytest.raises(InvalidParameterError, match="needs --reference"):
+        batch([only], tmp_path / "s.csv", f0=5.0, workers=1, spec=Spec(phase_tolerance=1.0))
+    assert not (tmp_path / "s.csv").exists()
+
+
+def test_a_batch_with_limits_is_computed_again_and_without_them_keeps_its_rows(campaign, tmp_path):
+    out = tmp_path / "r.parquet"
+    first = batch(campaign, out, f0=5.0, method="ls", harmonics=3, workers=1)
+    again = batch(campaign, out, f0=5.0, method="ls", harmonics=3, workers=1)
+    assert (again.computed, again.reused) == (0, 3)
+    pd.testing.assert_frame_equal(again.table, first.table)
+    judged = batch(campaign, out, f0=5.0, method="ls", harmonics=3, workers=1, spec=Spec(max_thd=8.0))
+    assert (judged.computed, judged.reused) == (3, 0) and judged.verdict == "fail"
+    renamed = batch(campaign, out, f0=5.0, method="ls", harmonics=3, workers=1, spec=Spec(max_thd=8.0, name="x"))
+    assert (renamed.computed, renamed.reused) == (0, 3)  # the name is no limit

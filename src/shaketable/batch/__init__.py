@@ -64,10 +64,24 @@ class BatchResult:
             return plotting.save_figure(fig, path) if path is not None else fig
         return plotting.batch_figure(self.table, path=path)
 
+    @property
+    def verdict(self) -> str | None:
+        """``"fail"`` when any row's verdict fails, ``"pass"`` when some pass and none fails, None without limits
+        (error rows have none: they are counted in ``errors``)."""
+        if "verdict" not in self.table.columns:
+            return None
+        given = self.table["verdict"][self.table["verdict"] != ""]
+        return None if given.empty else ("fail" if (given == "fail").any() else "pass")
+
     def to_dict(self) -> dict:
-        return {"output": str(self.path), "rows": self.rows, "ok": self.rows - self.errors, "errors": self.errors,
-                "computed": self.computed, "reused": self.reused, "seconds": self.seconds,
-                "warnings": as_json(self.warnings)}
+        out = {"output": str(self.path), "rows": self.rows, "ok": self.rows - self.errors, "errors": self.errors,
+               "computed": self.computed, "reused": self.reused, "seconds": self.seconds,
+               "warnings": as_json(self.warnings)}
+        if self.verdict is not None:
+            v = self.table["verdict"]
+            out.update({"verdict": self.verdict, "passed": int((v == "pass").sum()),
+                        "failed": int((v == "fail").sum())})
+        return out
 
 
 # -- inputs ------------------------------------------------------------------------------------
@@ -203,7 +217,7 @@ def _check_seed(seed) -> int:
 
 
 def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, time_column, seed, offset, detrend,
-                 band, allow_clipped, output_unit=None, skip_rows=None) -> dict:
+                 band, allow_clipped, output_unit=None, skip_rows=None, reference=None, spec=None) -> dict:
     from ..estimators import get_estimator
     from ..io import UNITS
 
@@ -229,12 +243,28 @@ def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, tim
         skip_rows = _validate.integer(skip_rows, "skip_rows", minimum=0)
     if channel is not None and not isinstance(channel, (str, int)):
         raise InvalidTypeError(f"channel={channel!r} must be a name or an index")
-    params = {"f0": f0, "refine": bool(refine), "harmonics": _check_harmonics(harmonics), "method": str(method),
+    if reference is not None:
+        if isinstance(reference, bool) or not isinstance(reference, (str, int)):
+            raise InvalidTypeError(f"reference={reference!r} must be a channel's name or index")
+        if channel is not None and str(channel) == str(reference):
+            raise InvalidParameterError(f"channel and reference both name {channel!r}: a channel is not analysed "
+                                        "against itself")
+    harmonics = _check_harmonics(harmonics)
+    if spec is not None:
+        from ..verdict import Spec
+
+        if not isinstance(spec, Spec):
+            raise InvalidTypeError(f"spec={spec!r} is not a shaketable.verdict.Spec")
+        spec.require(harmonics=harmonics, reference=reference is not None)
+        # the limits only: a specification renamed gives the same rows
+        spec = None if spec.empty else {k: v for k, v in spec.to_dict().items() if k not in ("name", "description")}
+    params = {"f0": f0, "refine": bool(refine), "harmonics": harmonics, "method": str(method),
               "channel": channel, "fs": fs, "unit": unit, "scale": scale, "time_column": time_column,
               "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band,
               "allow_clipped": bool(allow_clipped)}
     # New settings enter the hash only when given, so the rows of earlier runs keep their keys.
-    params.update({k: v for k, v in (("output_unit", output_unit), ("skip_rows", skip_rows)) if v is not None})
+    params.update({k: v for k, v in (("output_unit", output_unit), ("skip_rows", skip_rows), ("reference", reference),
+                                     ("spec", spec)) if v is not None})
     params["config"] = _jobs.config_hash(params)
     return params
 
@@ -316,7 +346,7 @@ def _complete(kind, keyed, params, store, t0, **execution) -> BatchResult:
 def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
           scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, allow_clipped=False, workers=None,
           scheduler=None, timeout=10.0, security=None, progress=None, output_unit=None, skip_rows=None,
-          checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
+          reference=None, spec=None, checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
     """Estimate the harmonics of every channel of every recording named by ``inputs``.
 
     Parameters
@@ -325,8 +355,9 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
         Files, folders (searched recursively for readable types) and glob patterns.
     output : path
         ``.parquet`` or ``.csv``; one row per channel: ``file, channel, f0, fs, n_samples, thd,
-        thd_r, status, A1..AN, phi1..phiN`` and ``unit, offset, residual_rms, f0_source,
-        warnings, size, mtime_ns, config``. ``status`` is ``ok`` or the one-line error.
+        thd_r, status, verdict, A1..AN, phi1..phiN, reference_gain, reference_phase`` and ``unit,
+        offset, residual_rms, f0_source, warnings, size, mtime_ns, config``. ``status`` is ``ok`` or
+        the one-line error; ``verdict`` is ``pass``, ``fail`` or empty (no ``spec``, an error row).
     f0, refine, harmonics, method, seed, offset, detrend, band
         As :func:`shaketable.estimate`; ``f0`` defaults to ``"auto"`` and ``seed`` to 0 so that
         a rerun or another backend gives the same bits.
@@ -336,6 +367,13 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
     allow_clipped : bool
         Analyse channels that look clipped (:func:`shaketable.records.check_record`); constant
         and clipped channels are error rows otherwise.
+    reference : str or int, optional
+        Each file's channel of this name (or index) is the reference of the others analysed
+        (``reference_gain``, ``reference_phase`` [rad], as ``estimate(reference=...)``); it is
+        not a row itself, and a file without it gives error rows saying so.
+    spec : shaketable.verdict.Spec, optional
+        Limits checked on every analysed row (``verdict``); refused before any work when it
+        cannot be checked (a harmonic above ``harmonics``, a phase without ``reference``).
     workers : int, optional
         Local processes (default: the cores this process may use); 1 runs in this process.
     scheduler : str, optional
@@ -351,10 +389,11 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
     params = _file_params(f0=f0, refine=refine, harmonics=harmonics, method=method, channel=channel, fs=fs,
                           unit=unit, scale=scale, time_column=time_column, seed=seed, offset=offset,
                           detrend=detrend, band=band, allow_clipped=allow_clipped, output_unit=output_unit,
-                          skip_rows=skip_rows)
+                          skip_rows=skip_rows, reference=reference, spec=spec)
     workers, timeout = _check_workers(workers), _check_timeout(timeout)
-    store = ResultStore(output, _jobs.FILE_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.FILE_EXTRA,
-                        _jobs.FILE_KEY, kind="batch")
+    columns = (_jobs.FILE_COLUMNS + _jobs.FILE_VERDICT + _jobs.harmonic_columns(params["harmonics"])
+               + _jobs.FILE_REFERENCE + _jobs.FILE_EXTRA)
+    store = ResultStore(output, columns, _jobs.FILE_KEY, kind="batch")
     _check_not_an_input(store.path, inputs)
     _check_scheduler(scheduler)
     unreadable: list = []

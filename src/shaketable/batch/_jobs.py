@@ -35,6 +35,8 @@ TIME_SUFFIXES = TABLE_SUFFIXES + (".mat", ".lvm")  # ... and time_column
 FILE_COLUMNS = ["file", "channel", "f0", "fs", "n_samples", "thd", "thd_r", "status"]
 FILE_EXTRA = ["unit", "offset", "residual_rms", "f0_source", "warnings", "size", "mtime_ns", "config"]
 FILE_KEY = ["file", "size", "mtime_ns", "config"]
+FILE_VERDICT = ["verdict"]  # after status: "pass", "fail", or empty (no limits given, or an error row)
+FILE_REFERENCE = ["reference_gain", "reference_phase"]  # after the harmonics: A1 against --reference CH's
 
 MAP_COLUMNS = ["f0", "amplitude", "thd", "thd_r", "status"]
 MAP_EXTRA = ["saturated", "flags", "warnings", "config"]
@@ -58,8 +60,9 @@ def _harmonics(row: dict, n: int, amplitudes=None, phases=None) -> dict:
 
 def file_error_row(job: dict, params: dict, message: str, channel: str = "", warnings: str = "") -> dict:
     row = {"file": job.get("name", job["path"]), "channel": channel, "f0": NAN, "fs": NAN, "n_samples": None, "thd": NAN,
-           "thd_r": NAN, "status": message, "unit": "", "offset": NAN, "residual_rms": NAN, "f0_source": "",
-           "warnings": warnings, "size": job["size"], "mtime_ns": job["mtime_ns"], "config": params["config"]}
+           "thd_r": NAN, "status": message, "verdict": "", "reference_gain": NAN, "reference_phase": NAN, "unit": "",
+           "offset": NAN, "residual_rms": NAN, "f0_source": "", "warnings": warnings, "size": job["size"],
+           "mtime_ns": job["mtime_ns"], "config": params["config"]}
     return _harmonics(row, params["harmonics"])
 
 
@@ -95,7 +98,21 @@ def analyse_file(job: dict, params: dict) -> list[dict]:
         what = "a broken symbolic link" if os.path.islink(path) and not os.path.exists(path) else \
             f"cannot be read ({exc.strerror or type(exc).__name__})"
         return [file_error_row(job, params, f"{job.get('name', path)}: {what}")]
-    rows = [_analyse_channel(job, params, c) for c in channels]
+    reference = None
+    if params.get("reference") is not None:
+        try:
+            reference = _read(path, params["reference"], params, convert=False)
+        except (ShaketableError, ValueError, OverflowError, MemoryError, OSError) as exc:
+            # a file without the reference: each of its channels says so (nothing to measure against)
+            message = f"reference channel {params['reference']!r}: {one_line(exc)}"
+            return [file_error_row(job, params, message, channel=str(c)) for c in channels]
+        if params["channel"] is None:
+            channels = [c for c in channels if c != reference.name]  # the reference is not a row against itself
+            if not channels:
+                return [file_error_row(job, params, f"{job.get('name', path)}: the file holds only the reference "
+                                                    f"channel {reference.name!r}: nothing to analyse against it",
+                                       channel=reference.name)]
+    rows = [_analyse_channel(job, params, c, reference) for c in channels]
     try:
         st = os.stat(path)
         changed = (st.st_size, st.st_mtime_ns) != (job["size"], job["mtime_ns"])
@@ -106,31 +123,42 @@ def analyse_file(job: dict, params: dict) -> list[dict]:
     return rows
 
 
-def _analyse_channel(job: dict, params: dict, column) -> dict:
-    from ..diagnostics import WarningCode, codes
-    from ..errors import ShaketableError
-    from ..estimation import estimate
+def _read(path: str, column, params: dict, *, convert: bool = True):
+    """One channel of ``path`` as the settings say; ``convert=False`` (a reference channel, as ``--reference``
+    reads it in ``estimate``) leaves its unit alone."""
     from ..io import read_signal
+
+    is_wav = path.lower().endswith(".wav")
+    is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
+    timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES
+    # scale is for WAV files and skip_rows for tables: a batch over mixed folders applies each where it belongs
+    return read_signal(path, column=column, fs=params["fs"], unit=params["unit"] if convert else None,
+                       scale=params["scale"] if is_wav else None,
+                       time_column=params["time_column"] if timed else None,
+                       output_unit=params.get("output_unit") if convert else None,
+                       skip_rows=params.get("skip_rows") if is_table else None)
+
+
+def _analyse_channel(job: dict, params: dict, column, reference=None) -> dict:
+    from ..diagnostics import WarningCode, codes
+    from ..errors import InvalidParameterError, ShaketableError
+    from ..estimation import estimate
     from ..records import check_record
 
     name, ch = str(column), None
     path = job["path"]
-    is_wav = path.lower().endswith(".wav")
-    is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
-    timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES
     try:
-        # scale is for WAV files and skip_rows for tables: a batch over mixed folders applies each where it belongs
-        ch = read_signal(path, column=column, fs=params["fs"], unit=params["unit"],
-                         scale=params["scale"] if is_wav else None,
-                         time_column=params["time_column"] if timed else None,
-                         output_unit=params.get("output_unit"), skip_rows=params.get("skip_rows") if is_table else None)
+        ch = _read(path, column, params)
         name = ch.name
+        if reference is not None and ch.name == reference.name:
+            raise InvalidParameterError(f"channel {ch.name!r} is the reference channel: it is not analysed against "
+                                        "itself")
         found = check_record(ch.values, allow_clipped=params["allow_clipped"])
         if found:
             ch = replace(ch, warnings=ch.warnings + found)
         est = estimate(ch, f0=params["f0"], harmonics=params["harmonics"], method=params["method"],
                        seed=params["seed"], offset=params["offset"], refine=params["refine"],
-                       detrend=params["detrend"], band=params["band"])
+                       detrend=params["detrend"], band=params["band"], reference=reference)
     except (ShaketableError, ValueError, OverflowError, MemoryError, OSError) as exc:
         message, notes = one_line(exc), ""
         if ch is not None and ch.warnings:
@@ -144,7 +172,13 @@ def _analyse_channel(job: dict, params: dict, column) -> dict:
            "n_samples": int(est.n_samples), "thd": float(est.thd), "thd_r": float(est.thd_r), "status": status,
            "unit": est.unit, "offset": float(est.offset), "residual_rms": float(est.residual_rms),
            "f0_source": est.f0_source, "warnings": as_text(est.warnings), "size": job["size"],
-           "mtime_ns": job["mtime_ns"], "config": params["config"]}
+           "mtime_ns": job["mtime_ns"], "config": params["config"], "verdict": "",
+           "reference_gain": NAN if est.reference is None else float(est.reference["gain"]),
+           "reference_phase": NAN if est.reference is None else float(est.reference["phase"])}
+    if params.get("spec") is not None:
+        from ..verdict import Spec, evaluate
+
+        row["verdict"] = evaluate(est, Spec.from_dict(params["spec"])).outcome
     return _harmonics(row, params["harmonics"], est.amplitudes, est.phases)
 
 

@@ -129,8 +129,8 @@ class ResultStore:
             if self.path.suffix.lower() == ".parquet":
                 frame = pd.read_parquet(self.path)
             else:
-                frame = pd.read_csv(self.path, keep_default_na=False, na_values=[""], dtype={"channel": str, "file": str,
-                                                                                          "status": str})
+                text = {"channel": str, "file": str, "status": str, "verdict": str}
+                frame = pd.read_csv(self.path, keep_default_na=False, na_values=[""], dtype=text)
         except Exception as exc:  # pyarrow and pandas raise many types for a damaged file
             raise InputFileError(
                 f"output {self.path} exists but cannot be read ({type(exc).__name__}); move it away or choose another name"
@@ -151,7 +151,8 @@ class ResultStore:
                 v = None
             elif hasattr(v, "item"):
                 v = v.item()
-            if c in ("channel", "status", "file", "unit", "warnings", "f0_source", "config", "flags") and v is None:
+            if c in ("channel", "status", "file", "unit", "warnings", "f0_source", "config", "flags", "verdict") \
+                    and v is None:
                 v = ""
             if isinstance(v, str):
                 v = _text(v)
@@ -186,6 +187,9 @@ class ResultStore:
         for c in ("n_samples", "size", "mtime_ns"):
             if c in frame.columns:
                 frame[c] = frame[c].astype("Int64")
+        for c in ("reference_gain", "reference_phase"):  # NaN (None) in every row without a reference
+            if c in frame.columns:
+                frame[c] = frame[c].astype("float64")
         return frame
 
     def write(self, keys) -> "pandas.DataFrame":  # noqa: F821
