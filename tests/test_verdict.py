@@ -9,6 +9,7 @@ import pytest
 
 from shaketable import HarmonicEstimate, Spec, Verdict, dwells, estimate, evaluate, sweep
 from shaketable.batch import batch
+from shaketable.cli import main
 from shaketable.errors import InvalidParameterError, InvalidTypeError, MissingFileError
 from shaketable.sweeps import sweep_phase
 
@@ -44,6 +45,12 @@ def _csv(path, columns: dict):
     np.savetxt(path, np.column_stack([np.arange(n) / FS, *columns.values()]), delimiter=",", header=names,
                comments="", fmt="%.17g")
     return path
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 # -- the checks --------------------------------------------------------------------------------------------------
@@ -323,3 +330,107 @@ def test_a_batch_with_limits_is_computed_again_and_without_them_keeps_its_rows(c
     assert (judged.computed, judged.reused) == (3, 0) and judged.verdict == "fail"
     renamed = batch(campaign, out, f0=5.0, method="ls", harmonics=3, workers=1, spec=Spec(max_thd=8.0, name="x"))
     assert (renamed.computed, renamed.reused) == (0, 3)  # the name is no limit
+
+
+# -- the command line ----------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def recording(tmp_path):
+    drive, accel = _record()
+    return _csv(tmp_path / "rec.csv", {"drive [V]": drive, "accel [m/s^2]": accel})
+
+
+def test_estimate_exit_status_pass_fail_and_bad_input(recording, capsys):
+    base = ["estimate", recording, "--channel", "accel", "--f0", "5", "--method", "ls", "--harmonics", "3"]
+    code, out, _ = run(capsys, *base, "--max-thd", "6", "--max-harmonic", "2=5.5%", "--max-harmonic", "3=0.2",
+                       "--expect-amplitude", "4", "--amplitude-tolerance", "1")
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[lines.index(next(x for x in lines if x.startswith("check"))) + 1].split()[:5] == \
+        ["A1", "4", "m/s^2", "4", "+-"]
+    assert any(x.startswith("THD_F") and x.rstrip().endswith("pass") for x in lines)
+    assert sum(x.rstrip().endswith("pass") for x in lines) == 4 and "verdict   pass (4 checks)" in out
+    code, out, _ = run(capsys, *base, "--max-thd", "5")
+    assert code == 1 and "FAIL" in out and "verdict   FAIL: 1 of 1 check failed (THD_F)" in out
+    code, out, err = run(capsys, *base, "--max-thd", "-5")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "max_thd=-5" in err
+    code, _, err = run(capsys, *base, "--max-harmonic", "4=1%")
+    assert code == 2 and "raise --harmonics to 4" in err
+    code, _, err = run(capsys, *base, "--phase-tolerance", "5")
+    assert code == 2 and "--phase-tolerance needs --reference CH" in err
+
+
+def test_estimate_json_has_the_verdict_and_every_check(recording, capsys):
+    base = ["estimate", recording, "--channel", "accel", "--f0", "5", "--method", "ls", "--harmonics", "3", "--json"]
+    code, out, _ = run(capsys, *base, "--reference", "drive", "--phase-tolerance", "1", "--expect-phase", "17.19",
+                       "--max-thd", "5")
+    d = json.loads(out)
+    assert code == 1 and d["verdict"] == "fail" and [c["name"] for c in d["checks"]] == ["thd", "phase"]
+    assert [c["passed"] for c in d["checks"]] == [False, True] and all(set(c) == CHECK_KEYS for c in d["checks"])
+    assert d["checks"][1]["measured"] == pytest.approx(math.degrees(0.3), abs=1e-9) and d["checks"][1]["unit"] == "deg"
+    code, out, _ = run(capsys, *base)
+    assert code == 0 and "verdict" not in json.loads(out) and "checks" not in json.loads(out)  # no limits, no verdict
+
+
+def test_a_spec_file_on_the_command_line(recording, tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('expect_amplitude = 4.0\namplitude_tolerance = 1\nmax_harmonic = { 2 = "5.5%" }\n')
+    base = ["estimate", recording, "--channel", "accel", "--f0", "5", "--method", "ls", "--harmonics", "3"]
+    code, out, _ = run(capsys, *base, "--spec", spec, "--max-thd", "6")
+    assert code == 0 and "verdict   pass (3 checks)" in out
+    code, out, err = run(capsys, *base, "--spec", spec, "--max-harmonic", "2=9%")
+    assert code == 2 and out == "" and "set the same limit" in err and err.count("\n") == 1
+    spec.write_text("max_thd = 5\nthd_max = 3\n")
+    code, _, err = run(capsys, *base, "--spec", spec)
+    assert code == 2 and "unknown key 'thd_max'" in err
+
+
+def test_nothing_is_written_when_the_specification_is_bad(recording, tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("max_thd = -1\n")
+    plot, table, out = tmp_path / "fig.png", tmp_path / "dwells.csv", tmp_path / "batch.csv"
+    assert run(capsys, "estimate", recording, "--channel", "accel", "--f0", "5", "--plot", plot, "--spec", bad)[0] == 2
+    assert run(capsys, "dwells", recording, "--channel", "accel", "-o", table, "--max-harmonic", "9=1%")[0] == 2
+    assert run(capsys, "batch", recording, "-o", out, "--f0", "5", "--workers", "1", "--quiet", "--spec", bad)[0] == 2
+    assert run(capsys, "batch", recording, "-o", out, "--f0", "5", "--workers", "1", "--quiet",
+               "--phase-tolerance", "3")[0] == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "rec.csv"]
+    # an output that would replace the specification file
+    limits = tmp_path / "limits.csv"
+    limits.write_text("max_thd = 5\n")
+    code, _, err = run(capsys, "batch", recording, "-o", limits, "--workers", "1", "--quiet", "--spec", limits)
+    assert code == 2 and "would replace" in err and limits.read_text() == "max_thd = 5\n"
+
+
+def test_dwells_cli_checks_every_dwell(tmp_path, capsys):
+    x, d = _stepped()
+    path = _csv(tmp_path / "step.csv", {"drive [V]": d, "accel [m/s^2]": x})
+    table = tmp_path / "dw.csv"
+    base = ["dwells", path, "--channel", "accel", "--harmonics", "2", "--reference", "drive"]
+    code, out, _ = run(capsys, *base, "--expect-amplitude", "4", "--amplitude-tolerance", "5", "-o", table)
+    assert code == 1 and "dwell 1 (5 Hz): pass" in out and "dwell 2 (10 Hz): FAIL" in out
+    assert list(pd.read_csv(table)["verdict"]) == ["pass", "fail"]
+    code, out, _ = run(capsys, *base, "--max-thd", "5.01", "--phase-tolerance", "1", "--expect-phase", "17.19",
+                       "--json")
+    d = json.loads(out)
+    assert code == 0 and d["verdict"] == "pass"
+    assert [[c["name"] for c in dw["checks"]] for dw in d["dwells"]] == [["thd", "phase"]] * 2
+    assert all(dw["verdict"] == "pass" for dw in d["dwells"])
+
+
+def test_batch_verdict_column_and_exit_status(campaign, tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    common = ["batch", campaign, "-o", out, "--f0", "5", "--method", "ls", "--harmonics", "3", "--workers", "1",
+              "--quiet", "--channel", "accel"]
+    code, text, _ = run(capsys, *common, "--max-thd", "8")
+    t = pd.read_csv(out, keep_default_na=False)
+    assert code == 1 and list(t["verdict"]) == ["pass", "fail", "pass"]
+    assert "verdict fail: 2 rows pass, 1 fail" in text and f"fail   {campaign / 'b.csv'} [accel]" in text
+    assert list(t.columns[:9]) == ["file", "channel", "f0", "fs", "n_samples", "thd", "thd_r", "status", "verdict"]
+    code, text, _ = run(capsys, *common, "--max-thd", "12", "--json")
+    d = json.loads(text)
+    assert code == 0 and (d["verdict"], d["passed"], d["failed"]) == ("pass", 3, 0)
+    code, text, _ = run(capsys, *common)
+    assert code == 0 and "verdict " not in text  # no limits: no verdict line
+    assert list(pd.read_csv(out, keep_default_na=False)["verdict"]) == ["", "", ""]

@@ -13,7 +13,7 @@ import csv
 import os
 import sys
 
-from ._common import EXIT_USAGE, _UsageError, add_channel_options, add_input_arguments
+from ._common import EXIT_USAGE, _UsageError, add_channel_options, add_input_arguments, add_verdict_arguments
 from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, _cmd_reproduce, _f0_value
 from .campaign import _cmd_batch, _cmd_map, add_execution_arguments
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
@@ -62,6 +62,7 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="a reference channel of the same file: the fundamental's gain and phase against its own")
     est.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
+    add_verdict_arguments(est)
     est.set_defaults(handler=_cmd_estimate)
 
     add_sweep_parser(commands, add_input_arguments)
@@ -87,7 +88,11 @@ def _build_parser() -> argparse.ArgumentParser:
     add_channel_options(bat, column_help="analyse only this channel of each file (default: every channel)",
                         clipped_help="analyse channels that look clipped (otherwise error rows, as constant "
                                      "channels are)")
+    bat.add_argument("--reference", metavar="NAME|INDEX",
+                     help="each file's channel of this name is the reference of its other channels (reference_gain, "
+                          "reference_phase); it is not a row itself")
     add_execution_arguments(bat)
+    add_verdict_arguments(bat)
     bat.set_defaults(handler=_cmd_batch)
 
     trk = commands.add_parser(

@@ -7,6 +7,7 @@ import math
 import os
 import sys
 
+EXIT_FAIL = 1  # a limit of the verdict options (or --spec) was not met
 EXIT_USAGE = 2
 
 
@@ -36,6 +37,61 @@ def add_channel_options(p, *, column_help: str, clipped_help: str) -> None:
     p.add_argument("--skip-rows", type=int, metavar="N",
                    help="tables: lines to skip before the header (a preamble is found automatically)")
     p.add_argument("--allow-clipped", action="store_true", help=clipped_help)
+
+
+def add_verdict_arguments(p) -> None:
+    """The limits of a test (``shaketable.verdict.Spec``): each is a check, and the exit status is 1 when one fails."""
+    g = p.add_argument_group("tolerances and a verdict",
+                             "each limit given is a check (measured value, limit, pass or fail); the exit status is 0 "
+                             "when all pass, 1 when one fails, 2 on bad input (docs/verdict.md)")
+    g.add_argument("--spec", metavar="FILE.toml",
+                   help="a test specification: the keys expect_amplitude, amplitude_tolerance, max_thd, max_harmonic, "
+                        "phase_tolerance, expect_phase (an option may not set a key the file sets)")
+    g.add_argument("--expect-amplitude", type=float, metavar="A",
+                   help="expected A1, in the unit of the numbers reported (with --amplitude-tolerance)")
+    g.add_argument("--amplitude-tolerance", type=float, metavar="PCT", help="A1 within PCT %% of --expect-amplitude")
+    g.add_argument("--max-thd", type=float, metavar="PCT", help="THD_F (eq. 14) at most PCT %%")
+    g.add_argument("--max-harmonic", action="append", metavar="N=LIMIT[%]",
+                   help="harmonic N at most LIMIT (in the signal's unit) or LIMIT %% of A1; repeatable")
+    g.add_argument("--phase-tolerance", type=float, metavar="DEG",
+                   help="the fundamental's phase against --reference CH within DEG degrees of --expect-phase")
+    g.add_argument("--expect-phase", type=float, metavar="DEG",
+                   help="the expected phase against the reference [deg] (default 0)")
+
+
+def build_spec(args):
+    """The Spec of ``add_verdict_arguments``' options, or None when none is given; checked before any work (a
+    harmonic above --harmonics, a phase without --reference, a spec file that an output would replace)."""
+    from ..verdict import Spec
+
+    spec = Spec.from_options(expect_amplitude=args.expect_amplitude, amplitude_tolerance=args.amplitude_tolerance,
+                             max_thd=args.max_thd, max_harmonic=args.max_harmonic or (),
+                             phase_tolerance=args.phase_tolerance, expect_phase=args.expect_phase, spec=args.spec)
+    if spec.empty:
+        return None
+    spec.require(harmonics=args.harmonics, reference=getattr(args, "reference", None) is not None)
+    for name in ("output", "plot"):
+        check_not_input(getattr(args, name, None), [args.spec])
+    return spec
+
+
+def verdict_lines(verdict) -> list[str]:
+    """Every check (measured value, limit, outcome; a part's under its label) and the verdict line."""
+    def rows(checks, indent):
+        out = []
+        for c in checks:
+            note = f"  ({c.note})" if c.note else ""
+            out.append(f"{indent}{c.label:<8}  {c.measured_text:>20}  {c.limit_text:<30}  "
+                       f"{'pass' if c.passed else 'FAIL'}{note}")
+        return out
+
+    lines = [f"{'check':<8}  {'measured':>20}  {'limit':<30}  outcome"]
+    lines += rows(verdict.checks, "")
+    for part in verdict.parts:
+        lines.append(f"{part.label}: {part.outcome if part.passed else 'FAIL'}")
+        lines += rows(part.checks, "  ")
+    lines.append(f"verdict   {verdict.summary}")
+    return lines
 
 
 def read_input(args):

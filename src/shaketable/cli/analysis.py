@@ -6,14 +6,17 @@ import argparse
 import math
 
 from ._common import (
+    EXIT_FAIL,
     _UsageError,
     _check_plot_path,
     _percent,
     _plant_file,
     _print_json,
+    build_spec,
     print_warnings,
     read_companion,
     read_input,
+    verdict_lines,
 )
 
 
@@ -71,6 +74,7 @@ def _cmd_estimate(args) -> int:
         raise _UsageError("shaketable estimate: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
+    spec = build_spec(args)  # a bad limit is refused before anything is read or written
     _check_plot_path(args.plot, inputs=[args.input])
     channel, part = read_input(args)
     reference = None if args.reference is None else read_companion(args, args.reference, part, "--reference")
@@ -78,20 +82,30 @@ def _cmd_estimate(args) -> int:
         part, f0=args.f0, harmonics=args.harmonics, method=args.method, seed=args.seed,
         offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band, reference=reference,
     )
+    verdict = None
+    if spec is not None:
+        from ..verdict import evaluate
+
+        verdict = evaluate(est, spec)
     if args.json:
-        _print_json(est.to_dict())
+        out = est.to_dict()
+        if verdict is not None:
+            out.update(verdict.to_dict())
+        _print_json(out)
     else:
         where = ""
         if args.start is not None or args.end is not None:
             end = channel.duration if args.end is None else min(args.end, channel.duration)
             where = f", {args.start or 0:g} s to {end:g} s"
         print(_estimate_table(est, f"{channel.source}, column '{channel.name}'{where}"))
+        if verdict is not None:
+            print("\n" + "\n".join(verdict_lines(verdict)))
     print_warnings(est.warnings)
     if args.plot:
         from ..plotting import save_estimate_figure
 
         save_estimate_figure(est, part.values, args.plot)
-    return 0
+    return EXIT_FAIL if verdict is not None and not verdict.passed else 0
 
 
 def _cmd_generate(args) -> int:

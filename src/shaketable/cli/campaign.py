@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import sys
 
-from ._common import _UsageError, _check_output_parent, _check_plot_path, _percent, _plant_file, _print_json, print_warnings
+from ._common import (
+    EXIT_FAIL,
+    _UsageError,
+    _check_output_parent,
+    _check_plot_path,
+    _percent,
+    _plant_file,
+    _print_json,
+    build_spec,
+    print_warnings,
+)
 
 
 def add_execution_arguments(p) -> None:
@@ -81,11 +91,14 @@ def _cmd_batch(args) -> int:
         raise _UsageError("shaketable batch: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable batch: --band is for --f0 auto; with --refine the band is f0 +-10 %")
+    if args.reference is not None and args.column is not None and args.reference == args.column:
+        raise _UsageError(f"shaketable batch: --reference names the analysed channel itself ({args.column!r})")
+    spec = build_spec(args)  # a bad limit is refused before the table is touched
     result = batch(args.inputs, args.output, f0=args.f0, refine=args.refine, harmonics=args.harmonics,
                    method=args.method, channel=args.column, fs=args.fs, unit=args.unit, scale=args.scale,
                    time_column=args.time_column, seed=args.seed, offset=args.offset, detrend=args.detrend,
                    band=args.band, allow_clipped=args.allow_clipped, output_unit=args.output_unit,
-                   skip_rows=args.skip_rows, **_execution(args, "files"))
+                   skip_rows=args.skip_rows, reference=args.reference, spec=spec, **_execution(args, "files"))
     files = result.table["file"].nunique()
     if args.json:
         out = result.to_dict()
@@ -93,8 +106,22 @@ def _cmd_batch(args) -> int:
         _print_json(out)
     else:
         print(_summary(result, f"{files} files"))
+        if spec is not None:
+            print(_verdict_summary(result))
     _warn(result)
-    return 0
+    return EXIT_FAIL if result.verdict == "fail" else 0
+
+
+def _verdict_summary(result) -> str:
+    t = result.table
+    failed = t[t["verdict"] == "fail"]
+    passed = int((t["verdict"] == "pass").sum())
+    lines = [f"verdict {result.verdict or 'none (no row analysed)'}: {passed} rows pass, {len(failed)} fail"]
+    for _, row in failed.head(10).iterrows():
+        lines.append(f"  fail   {row['file']}" + (f" [{row['channel']}]" if row["channel"] else ""))
+    if len(failed) > 10:
+        lines.append(f"  ... and {len(failed) - 10} more failed rows (verdict column)")
+    return "\n".join(lines)
 
 
 def _cmd_map(args) -> int:

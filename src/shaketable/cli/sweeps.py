@@ -5,13 +5,17 @@ from __future__ import annotations
 import math
 
 from ._common import (
+    EXIT_FAIL,
     _UsageError,
     _check_plot_path,
     _print_json,
+    add_verdict_arguments,
+    build_spec,
     check_table_output,
     print_warnings,
     read_companion,
     read_input,
+    verdict_lines,
 )
 
 
@@ -118,6 +122,7 @@ def add_dwells_parser(commands, add_input_arguments) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of a stochastic method (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("-o", "--output", metavar="FILE", help="write the dwell table (.csv or .parquet)")
+    add_verdict_arguments(p)
     p.set_defaults(handler=_cmd_dwells)
 
 
@@ -127,15 +132,33 @@ def _cmd_dwells(args) -> int:
     check_table_output(args)
     if not (math.isfinite(args.tolerance) and 0 < args.tolerance < 50):
         raise _UsageError(f"shaketable dwells: --tolerance {args.tolerance:g} must be a percentage in (0, 50)")
+    spec = build_spec(args)  # a bad limit is refused before anything is read or written
     channel, part = read_input(args)
     reference = None if args.reference is None else read_companion(args, args.reference, part, "--reference")
     result = dwells(part, harmonics=args.harmonics, method=args.method, frame=args.frame,
                     tolerance=args.tolerance / 100.0, settle=args.settle, min_dwell=args.min_dwell, seed=args.seed,
                     reference=reference)
+    verdict = None
+    if spec is not None:
+        from ..verdict import evaluate
+
+        verdict = evaluate(result, spec)  # a part per dwell, in order
     if args.output is not None:
-        result.write(args.output)
+        frame = result.to_dataframe()
+        if verdict is not None:
+            from .._tables import write_table
+
+            frame.insert(frame.columns.get_loc("distortion") + 1, "verdict", [p.outcome for p in verdict.parts])
+            write_table(frame, args.output)
+        else:
+            result.write(args.output)
     if args.json:
-        _print_json(result.to_dict())
+        out = result.to_dict()
+        if verdict is not None:
+            out["verdict"] = verdict.outcome
+            for d, part in zip(out["dwells"], verdict.parts):
+                d.update(part.to_dict())
+        _print_json(out)
     else:
         unit = result.unit or ""
         print(f"{channel.source}, channel '{channel.name}': {len(result.dwells)} dwells")
@@ -149,9 +172,11 @@ def _cmd_dwells(args) -> int:
                    else (f"  {'-':>8}  {'-':>11}" if reference else ""))
             print(f"{d.start:>9.3f}  {d.end:>8.3f}  {e.f0:>10.5f}  " + "  ".join(f"{a:>9.4g}" for a in e.amplitudes[:shown])
                   + f"  {_pct(e.thd):>8}  {_pct(e.distortion):>10}" + ref)
+        if verdict is not None:
+            print("\n" + "\n".join(verdict_lines(verdict)))
         if args.output is not None:
             print(f"dwell table written to {args.output}")
     print_warnings(result.warnings)
     for d in result.dwells:
         print_warnings(d.estimate.warnings)
-    return 0
+    return EXIT_FAIL if verdict is not None and not verdict.passed else 0
