@@ -426,7 +426,7 @@ def test_batch_verdict_column_and_exit_status(campaign, tmp_path, capsys):
     code, text, _ = run(capsys, *common, "--max-thd", "8")
     t = pd.read_csv(out, keep_default_na=False)
     assert code == 1 and list(t["verdict"]) == ["pass", "fail", "pass"]
-    assert "verdict fail: 2 rows pass, 1 fail" in text and f"fail   {campaign / 'b.csv'} [accel]" in text
+    assert "verdict fail: 2 of 3 rows pass, 1 fail" in text and f"fail   {campaign / 'b.csv'} [accel]" in text
     assert list(t.columns[:9]) == ["file", "channel", "f0", "fs", "n_samples", "thd", "thd_r", "status", "verdict"]
     code, text, _ = run(capsys, *common, "--max-thd", "12", "--json")
     d = json.loads(text)

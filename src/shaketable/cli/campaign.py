@@ -116,7 +116,8 @@ def _verdict_summary(result) -> str:
     t = result.table
     failed = t[t["verdict"] == "fail"]
     passed = int((t["verdict"] == "pass").sum())
-    lines = [f"verdict {result.verdict or 'none (no row analysed)'}: {passed} rows pass, {len(failed)} fail"]
+    verdict = result.verdict or "none (no row analysed)"
+    lines = [f"verdict {verdict}: {passed} of {passed + len(failed)} rows pass, {len(failed)} fail"]
     for _, row in failed.head(10).iterrows():
         lines.append(f"  fail   {row['file']}" + (f" [{row['channel']}]" if row["channel"] else ""))
     if len(failed) > 10:
