@@ -15,13 +15,15 @@ import io
 import math
 import numbers
 import shlex
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
 from ._tables import harmonic_table, significant, write_table
+from .errors import InvalidParameterError
 
-__all__ = ["DPI", "build_report", "build_sweep_report", "harmonic_table", "write_harmonic_table", "write_report",
-           "write_sweep_report"]
+__all__ = ["DPI", "WrittenReport", "build_report", "build_sweep_report", "harmonic_table", "write_harmonic_table",
+           "write_lab_report", "write_report", "write_sweep_report"]
 
 DPI = 150  # the embedded figures' resolution
 
@@ -103,11 +105,16 @@ def _verdict_html(verdict) -> str:
     failed = sum(1 for c in checks if not c.passed)
     said = (f"all {len(checks)} checks within their limits" if not failed
             else f"{failed} of {len(checks)} checks outside their limits")
+    def texts(c):  # shaketable.verdict.Check has its own display texts; any object of that shape will do
+        if hasattr(c, "measured_text"):
+            return c.label, c.measured_text, c.limit_text
+        return str(c.name), _value(c.measured), _value(c.limit)
+
     rows = "\n".join(
-        f'<tr class="{"pass" if c.passed else "fail"}"><td>{_esc(str(c.name))}</td><td>{_esc(_value(c.measured))}</td>'
-        f'<td>{_esc(_value(c.limit))}</td><td>{_esc(str(c.unit or "-"))}</td>'
+        f'<tr class="{"pass" if c.passed else "fail"}"><td>{_esc(name)}</td><td>{_esc(measured)}</td>'
+        f'<td>{_esc(limit)}</td><td>{_esc(str(c.unit or "-"))}</td>'
         f'<td>{"pass" if c.passed else "FAIL"}</td></tr>'
-        for c in checks)
+        for c in checks for name, measured, limit in [texts(c)])
     return (f'<div id="verdict" class="verdict {kind}" data-outcome="{_esc(outcome)}">'
             f'<strong>{_esc(outcome.upper())}</strong> {_esc(said)}</div>\n'
             '<table id="checks"><tr><th>Check</th><th>Measured</th><th>Limit</th><th>Unit</th><th>Result</th></tr>\n'
@@ -293,9 +300,9 @@ def _fit_html(est) -> str:
 
 
 def _analyse(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, start=None, end=None, reference=None,
-             test_id=None, operator=None, notes=None, command=None, verdict=None, created=None, figures_dir=None,
-             progress=None):
-    """The report's text and the estimate it shows."""
+             test_id=None, operator=None, notes=None, command=None, verdict=None, spec=None, created=None,
+             figures_dir=None, progress=None):
+    """The report's text, the estimate it shows and its verdict (``verdict`` as given, or ``spec``'s on the estimate)."""
     from .estimation import check_reference, estimate
     from .plotting import report_figures
     from .tracking import track
@@ -315,7 +322,15 @@ def _analyse(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, sta
             ref_part = segment(reference, channel.fs, start=start, end=end)
         check_reference(ref_part, fs=part.fs, n_samples=part.n_samples)  # now, not after the estimate
     values = part.values
+    if spec is not None and verdict is not None:
+        raise InvalidParameterError("give a verdict or a spec to make one, not both")
+    if spec is not None:
+        spec.require(harmonics=harmonics, reference=ref_part is not None)
     est = estimate(part, f0=f0, refine=refine, harmonics=harmonics, method=method, seed=seed, reference=ref_part)
+    if spec is not None:
+        from .verdict import evaluate
+
+        verdict = evaluate(est, spec)
     step("estimate")
     tracks = []
     for m in ("sa", "rls"):
@@ -353,12 +368,12 @@ def _analyse(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, sta
         _warnings_html(est.warnings),
         "<h2>Figures</h2>", _figures_html(images, _CAPTIONS),
     ])
-    return _page(title, body, len(images)), est
+    return _page(title, body, len(images)), est, verdict
 
 
 def build_report(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, start=None, end=None, reference=None,
-                 test_id=None, operator=None, notes=None, command=None, verdict=None, created=None, figures_dir=None,
-                 progress=None) -> str:
+                 test_id=None, operator=None, notes=None, command=None, verdict=None, spec=None, created=None,
+                 figures_dir=None, progress=None) -> str:
     """The HTML lab report of one channel: verdict, metadata and settings, the harmonic table, THD, figures.
 
     Parameters
@@ -377,6 +392,8 @@ def build_report(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0,
     verdict : optional
         An object with ``outcome`` ("pass" or "fail") and ``checks`` (each with ``name, measured, limit,
         unit, passed``), shown as a banner at the top and a table of checks.
+    spec : shaketable.Spec, optional
+        The test's limits: the report shows their :func:`shaketable.evaluate` on its estimate (not with ``verdict``).
     created : datetime, optional
         When the test was analysed (default now; a naive time is taken as local).
     figures_dir : path, optional
@@ -386,19 +403,34 @@ def build_report(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0,
     """
     return _analyse(channel, f0=f0, refine=refine, harmonics=harmonics, method=method, seed=seed, start=start,
                     end=end, reference=reference, test_id=test_id, operator=operator, notes=notes, command=command,
-                    verdict=verdict, created=created, figures_dir=figures_dir, progress=progress)[0]
+                    verdict=verdict, spec=spec, created=created, figures_dir=figures_dir, progress=progress)[0]
 
 
-def write_report(channel, path, *, table=None, **options) -> Path:
-    """:func:`build_report` written to ``path``; ``table`` also writes the harmonic table there (.csv or .parquet).
-    Nothing is written until the analysis is done."""
-    text, est = _analyse(channel, **options)
+@dataclass(frozen=True, eq=False)
+class WrittenReport:
+    """What :func:`write_lab_report` wrote: the report's path, the estimate it shows and its verdict (or None)."""
+
+    path: Path
+    estimate: object
+    verdict: object | None
+
+
+def write_lab_report(channel, path, *, table=None, **options) -> WrittenReport:
+    """:func:`build_report` written to ``path``, with the estimate and verdict it shows; ``table`` also writes the
+    harmonic table there (.csv or .parquet). Nothing is written until the analysis is done."""
+    text, est, verdict = _analyse(channel, **options)
     if table is not None:
         write_harmonic_table(est, table)
     path = _write(path, text)
     if options.get("progress") is not None:
         options["progress"].step("written")
-    return path
+    return WrittenReport(path=path, estimate=est, verdict=verdict)
+
+
+def write_report(channel, path, *, table=None, **options) -> Path:
+    """:func:`build_report` written to ``path`` (its path returned); ``table`` also writes the harmonic table there.
+    :func:`write_lab_report` gives the estimate and the verdict too."""
+    return write_lab_report(channel, path, table=table, **options).path
 
 
 # -- a swept sine ------------------------------------------------------------------------------------------------

@@ -13,7 +13,8 @@ import csv
 import os
 import sys
 
-from ._common import EXIT_USAGE, _UsageError, add_channel_options, add_input_arguments, add_test_arguments
+from ._common import (EXIT_USAGE, _UsageError, add_channel_options, add_input_arguments, add_test_arguments,
+                      add_verdict_arguments)
 from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, _cmd_reproduce, _f0_value
 from .campaign import _cmd_batch, _cmd_map, add_execution_arguments
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
@@ -66,6 +67,7 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
     est.add_argument("--table", metavar="FILE.csv", help="write the harmonic table (.csv or .parquet): order, "
                                                          "frequency, amplitude, %% of A1, dBc, phase, relative phase")
+    add_verdict_arguments(est)
     est.set_defaults(handler=_cmd_estimate)
 
     add_sweep_parser(commands, add_input_arguments, add_test_arguments)
@@ -91,7 +93,11 @@ def _build_parser() -> argparse.ArgumentParser:
     add_channel_options(bat, column_help="analyse only this channel of each file (default: every channel)",
                         clipped_help="analyse channels that look clipped (otherwise error rows, as constant "
                                      "channels are)")
+    bat.add_argument("--reference", metavar="NAME|INDEX",
+                     help="each file's channel of this name is the reference of its other channels (reference_gain, "
+                          "reference_phase); it is not a row itself")
     add_execution_arguments(bat)
+    add_verdict_arguments(bat)
     bat.set_defaults(handler=_cmd_batch)
 
     trk = commands.add_parser(
@@ -210,6 +216,7 @@ def _build_parser() -> argparse.ArgumentParser:
     rpt.add_argument("--table", metavar="FILE.csv", help="also write the harmonic table (.csv or .parquet)")
     rpt.add_argument("--figures", metavar="DIR", help="also write every figure as PNG into DIR")
     rpt.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
+    add_verdict_arguments(rpt)
     rpt.set_defaults(handler=_cmd_report)
 
     chs = commands.add_parser(

@@ -8,6 +8,7 @@ import math
 from .._numbers import with_uncertainty
 
 from ._common import (
+    EXIT_FAIL,
     _UsageError,
     _check_plot_path,
     _percent,
@@ -16,9 +17,11 @@ from ._common import (
     check_distinct_outputs,
     check_table_output,
     command_line,
+    build_spec,
     print_warnings,
     read_companion,
     read_input,
+    verdict_lines,
 )
 
 
@@ -91,6 +94,7 @@ def _cmd_estimate(args) -> int:
         raise _UsageError("shaketable estimate: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     if args.band is not None and args.f0 != "auto":
         raise _UsageError("shaketable estimate: --band is for --f0 auto; with --refine the band is f0 +-10 %")
+    spec = build_spec(args)  # a bad limit is refused before anything is read or written
     _check_plot_path(args.plot, inputs=[args.input])
     check_table_output(args, "table")
     check_distinct_outputs(args, {"--plot": args.plot, "--table": args.table})
@@ -101,14 +105,24 @@ def _cmd_estimate(args) -> int:
         offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band, reference=reference,
         robust=args.robust,
     )
+    verdict = None
+    if spec is not None:
+        from ..verdict import evaluate
+
+        verdict = evaluate(est, spec)
     if args.json:
-        _print_json(est.to_dict())
+        out = est.to_dict()
+        if verdict is not None:
+            out.update(verdict.to_dict())
+        _print_json(out)
     else:
         where = ""
         if args.start is not None or args.end is not None:
             end = channel.duration if args.end is None else min(args.end, channel.duration)
             where = f", {args.start or 0:g} s to {end:g} s"
         print(_estimate_table(est, f"{channel.source}, column '{channel.name}'{where}"))
+        if verdict is not None:
+            print("\n" + "\n".join(verdict_lines(verdict)))
     print_warnings(est.warnings)
     if args.plot:
         from ..plotting import save_estimate_figure
@@ -118,7 +132,7 @@ def _cmd_estimate(args) -> int:
         from ..report import write_harmonic_table
 
         write_harmonic_table(est, args.table)
-    return 0
+    return EXIT_FAIL if verdict is not None and not verdict.passed else 0
 
 
 def _cmd_generate(args) -> int:
@@ -345,11 +359,12 @@ def _cmd_channels(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from ..report import write_report
+    from ..report import write_lab_report
     from ._common import _check_output_parent
 
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable report: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
+    spec = build_spec(args)  # a bad limit is refused before anything is read or written
     from pathlib import Path
 
     from ..errors import InvalidParameterError
@@ -376,11 +391,15 @@ def _cmd_report(args) -> int:
     # The whole reference channel: the report cuts it as it cuts the record.
     reference = (None if args.reference is None
                  else read_companion(args, args.reference, channel, "--reference", segment=False))
-    path = write_report(channel, args.output, table=args.table, f0=args.f0, refine=args.refine,
-                        harmonics=args.harmonics, method=args.method, seed=args.seed, start=args.start, end=args.end,
-                        reference=reference, test_id=args.test_id, operator=args.operator, notes=args.notes,
-                        command=command_line(args), figures_dir=args.figures, progress=Progress(5, quiet=args.quiet))
-    print(f"report written to {path}")
+    made = write_lab_report(channel, args.output, table=args.table, f0=args.f0, refine=args.refine,
+                            harmonics=args.harmonics, method=args.method, seed=args.seed, start=args.start,
+                            end=args.end, reference=reference, test_id=args.test_id, operator=args.operator,
+                            notes=args.notes, command=command_line(args), spec=spec, figures_dir=args.figures,
+                            progress=Progress(5, quiet=args.quiet))
+    print(f"report written to {made.path}")
     if args.table:
         print(f"harmonic table written to {args.table}")
+    if made.verdict is not None:
+        print("\n".join(verdict_lines(made.verdict)))
+        return 0 if made.verdict.passed else EXIT_FAIL
     return 0
