@@ -94,11 +94,11 @@ def test_result_table_and_plot(tmp_path):
     x, _, _ = _record(4.0)
     r = sweep(x, FS, f_start=2.0, f_end=50.0, rate=4.0, points=12)
     frame = r.to_dataframe()
-    assert list(frame.columns[:6]) == ["time", "f0", "thd", "distortion", "gain", "phase_lag"]
+    assert list(frame.columns[:7]) == ["time", "f0", "thd", "thd_u", "distortion", "gain", "phase_lag"]
     assert {"A1", "A6", "phi1", "phi6"} <= set(frame.columns) and len(frame) == len(r.points)
     d = r.to_dict()
     assert set(d["points"][0]) >= {"f0", "harmonics", "thd", "distortion", "gain", "phase_lag"}
-    assert set(d["points"][0]["harmonics"][0]) == {"order", "frequency", "amplitude", "phase"}
+    assert set(d["points"][0]["harmonics"][0]) == {"order", "frequency", "amplitude", "amplitude_u", "phase", "phase_u"}
     json.dumps(d, allow_nan=False)
     r.plot(path=tmp_path / "s.png")
     assert (tmp_path / "s.png").stat().st_size > 10_000
@@ -162,7 +162,7 @@ def test_cli_law_and_drive(tmp_path, capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["source"] == "drive" and d["drive_channel"] == "drive" and d["unit"] == "m/s^2"
     assert all(abs(p["gain"] - 2.0) < 1e-3 for p in d["points"])
-    assert (tmp_path / "t.csv").read_text().startswith("time,f0,thd,distortion,gain,phase_lag,A1")
+    assert (tmp_path / "t.csv").read_text().startswith("time,f0,thd,thd_u,distortion,gain,phase_lag,A1")
 
 
 @pytest.mark.parametrize("extra, match", [
