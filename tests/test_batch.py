@@ -57,7 +57,8 @@ def test_one_row_per_channel_with_the_columns_and_the_values_of_estimate(recordi
     t = r.table
     assert list(t.columns[:8]) == ["file", "channel", "f0", "fs", "n_samples", "thd", "thd_r", "status"]
     assert [c for c in t.columns if c[0] in "Ap" and c[1:].isdigit() or c.startswith("phi")] == \
-        ["A1", "A2", "A3", "A4", "phi1", "phi2", "phi3", "phi4"]
+        ["A1", "A2", "A3", "A4", "phi1", "phi2", "phi3", "phi4", "phi1_u", "phi2_u", "phi3_u", "phi4_u"]
+    assert {"A1_u", "A4_u", "f0_u", "thd_u", "thd_dbc", "sinad_db", "snr_db", "sfdr_db", "enob"} <= set(t.columns)
     assert len(t) == 10 and (t["status"] == "ok").all() and r.computed == 10 and r.reused == 0
     assert sorted(t["fs"].unique()) == [1000.0, 2000.0]  # mixed sampling rates are fine
     for _, row in t.iterrows():
@@ -66,6 +67,8 @@ def test_one_row_per_channel_with_the_columns_and_the_values_of_estimate(recordi
         assert row["f0"] == est.f0 and row["thd"] == est.thd and row["n_samples"] == est.n_samples
         np.testing.assert_array_equal(row[["A1", "A2", "A3", "A4"]].to_numpy(float), est.amplitudes)
         np.testing.assert_array_equal(row[["phi1", "phi2", "phi3", "phi4"]].to_numpy(float), est.phases)
+        np.testing.assert_array_equal(row[["A1_u", "A2_u", "A3_u", "A4_u"]].to_numpy(float), est.amplitude_u)
+        assert row["sinad_db"] == est.sinad_db and row["thd_u"] == est.thd_u and row["f0_u"] == est.f0_u
     on_disk = pd.read_parquet(tmp_path / "out.parquet")
     pd.testing.assert_frame_equal(on_disk, t)
     assert not (tmp_path / "out.parquet.journal").exists()

@@ -37,6 +37,30 @@ FILE_EXTRA = ["unit", "offset", "residual_rms", "f0_source", "warnings", "size",
 FILE_KEY = ["file", "size", "mtime_ns", "config"]
 FILE_VERDICT = ["verdict"]  # after status: "pass", "fail", or empty (no limits given, or an error row)
 FILE_REFERENCE = ["reference_gain", "reference_phase"]  # after the harmonics: A1 against --reference CH's
+# After the reference: the standard uncertainties (k = 1) and the IEEE 1241 measures (docs/conventions.md).
+FILE_MEASURES = ["f0_u", "thd_u", "thd_dbc", "sinad_db", "snr_db", "sfdr_db", "enob"]
+
+
+def uncertainty_columns(n: int) -> list[str]:
+    return [f"A{k}_u" for k in range(1, n + 1)] + [f"phi{k}_u" for k in range(1, n + 1)]
+
+
+def _measures(row: dict, n: int, est=None) -> dict:
+    """The measures and uncertainties of ``est`` (NaN for an error row)."""
+    for c in FILE_MEASURES:
+        row[c] = NAN
+    for c in uncertainty_columns(n):
+        row[c] = NAN
+    if est is None:
+        return row
+    for c in FILE_MEASURES[2:]:
+        row[c] = float(getattr(est, c))
+    if est.uncertainty is not None:
+        row["f0_u"], row["thd_u"] = float(est.f0_u), float(est.thd_u)
+        for k in range(n):
+            row[f"A{k + 1}_u"] = float(est.amplitude_u[k])
+            row[f"phi{k + 1}_u"] = float(est.phase_u[k])
+    return row
 
 MAP_COLUMNS = ["f0", "amplitude", "thd", "thd_r", "status"]
 MAP_EXTRA = ["saturated", "flags", "warnings", "config"]
@@ -63,7 +87,7 @@ def file_error_row(job: dict, params: dict, message: str, channel: str = "", war
            "thd_r": NAN, "status": message, "verdict": "", "reference_gain": NAN, "reference_phase": NAN, "unit": "",
            "offset": NAN, "residual_rms": NAN, "f0_source": "", "warnings": warnings, "size": job["size"],
            "mtime_ns": job["mtime_ns"], "config": params["config"]}
-    return _harmonics(row, params["harmonics"])
+    return _measures(_harmonics(row, params["harmonics"]), params["harmonics"])
 
 
 def _channels(path: str, selected, params: dict):
@@ -179,7 +203,7 @@ def _analyse_channel(job: dict, params: dict, column, reference=None) -> dict:
         from ..verdict import Spec, evaluate
 
         row["verdict"] = evaluate(est, Spec.from_dict(params["spec"])).outcome
-    return _harmonics(row, params["harmonics"], est.amplitudes, est.phases)
+    return _measures(_harmonics(row, params["harmonics"], est.amplitudes, est.phases), params["harmonics"], est)
 
 
 # -- the simulator over a grid -------------------------------------------------------------------
