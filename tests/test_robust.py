@@ -97,3 +97,33 @@ def test_bad_input():
     a, _, _ = _spiky()
     with pytest.raises(InvalidParameterError, match="robust='lad' is not an M-estimator"):
         st.estimate(a, 1000.0, f0=5.0, robust="lad")
+
+
+def test_an_offset_the_model_has_no_term_for_is_not_outliers():
+    """The scale is taken about zero (the fit is the centre): a record with a DC offset analysed without an offset
+    term is not "all outliers", and the M-estimate then agrees with least squares."""
+    t = np.arange(2000) / 1000.0
+    a = 0.2 + np.sin(2 * np.pi * 5 * t) + 0.1 * np.sin(2 * np.pi * 10 * t)
+    a = a + np.random.default_rng(0).normal(0.0, 0.01, t.size)
+    ls = st.estimate(a, 1000.0, f0=5.0, harmonics=3, method="ls", offset=False)
+    assert WarningCode.OUTLIERS not in [w.code for w in ls.warnings]
+    for robust in ("huber", "hampel"):
+        e = st.estimate(a, 1000.0, f0=5.0, harmonics=3, method="ls", offset=False, robust=robust)
+        assert e.robust["converged"] and e.robust["iterations"] < 10
+        np.testing.assert_allclose(e.amplitudes, ls.amplitudes, atol=0.02)
+        assert np.isfinite(e.amplitude_u).all()
+
+
+def test_the_noise_measures_of_a_robust_fit_leave_the_spikes_out():
+    a, _, _ = _spiky(snr=60.0)
+    e = st.estimate(a, 1000.0, f0=5.0, method="ls", robust="hampel")
+    assert e.residual_rms == pytest.approx(e.robust["scale"]) and e.robust["residual_rms_all"] > 100 * e.residual_rms
+    clean = st.estimate(_spiky(snr=60.0)[1], 1000.0, f0=5.0, method="ls")
+    assert e.snr_db == pytest.approx(clean.snr_db, abs=0.5) and e.sinad_db == pytest.approx(clean.sinad_db, abs=0.01)
+
+
+def test_too_few_samples_for_a_robust_scale_are_refused():
+    t = np.arange(20) / 1000.0
+    a = np.sin(2 * np.pi * 40 * t)
+    with pytest.raises(InvalidParameterError, match="at least twice as many samples as unknowns"):
+        st.estimate(a, 1000.0, f0=40.0, method="ls", robust="hampel")

@@ -199,3 +199,11 @@ def test_each_point_carries_its_standard_uncertainty():
     d = r.to_dict()["points"][0]
     assert d["harmonics"][0]["amplitude_u"] == pytest.approx(r.points[0].amplitude_u[0]) and d["thd_u"] > 0
     assert {"A1_u", "phi6_u", "thd_u"} <= set(r.to_dataframe().columns)
+
+
+def test_point_uncertainty_survives_a_large_offset():
+    x, _, amps = _record(4.0, noise=1e-3, seed=5)
+    plain = sweep(x, FS, f_start=2.0, f_end=50.0, rate=4.0, points=6)
+    offset = sweep(x + 1e5, FS, f_start=2.0, f_end=50.0, rate=4.0, points=6)
+    for p, q in zip(plain.points, offset.points):
+        np.testing.assert_allclose(q.amplitude_u, p.amplitude_u, rtol=0.05)

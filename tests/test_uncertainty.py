@@ -151,3 +151,28 @@ def test_json_carries_every_u(tmp_path, capsys):
 ])
 def test_value_and_u_as_a_certificate_writes_them(value, u, text):
     assert with_uncertainty(value, u) == text
+
+
+def test_no_sample_to_spare_means_no_uncertainty():
+    """13 samples for 13 unknowns: the fit is exact whatever the noise; nothing measures it, so u and SNR are NaN
+    (not the 1e-9 a residual of rounding would give)."""
+    t = np.arange(13) / 1000.0
+    a = np.sin(2 * np.pi * 40 * t) + np.random.default_rng(0).normal(0, 0.1, 13)
+    e = st.estimate(a, 1000.0, f0=40.0, method="ls")
+    assert np.isnan(e.amplitude_u).all() and math.isnan(e.snr_db) and math.isnan(e.noise_power)
+    assert with_uncertainty(e.amplitudes[0], e.amplitude_u[0]) == f"{e.amplitudes[0]:.6g}"
+
+
+def test_the_reference_phase_u_leaves_out_the_common_f0_error():
+    """Refined f0: its error shifts both channels' phases alike; the phase difference's u must not count it
+    (Monte Carlo: standard deviation of the difference over its u within 0.8-1.25)."""
+    t = np.arange(1000) / 1000.0
+    diffs, us = [], []
+    for i in range(150):
+        rng = np.random.default_rng(500 + i)
+        drive = 1.5 * np.sin(2 * np.pi * 5.01 * t + 0.2) + rng.normal(0, 0.05, t.size)
+        accel = 4.0 * np.sin(2 * np.pi * 5.01 * t + 0.5) + rng.normal(0, 0.05, t.size)
+        e = st.estimate(accel, 1000.0, f0=5.0, refine=True, harmonics=2, method="ls", seed=i, reference=drive)
+        diffs.append(e.reference["phase"] - 0.3)
+        us.append(e.reference["phase_u"])
+    assert 0.8 < np.std(diffs) / np.mean(us) < 1.25

@@ -484,3 +484,8 @@ def test_sweep_cli_checks_every_point_and_its_report_shows_it(tmp_path, capsys):
     law = ["sweep", path, "--channel", "accel", "--from", "5", "--to", "25", "--rate", "5", "--law", "linear"]
     code, _, err = run(capsys, *law, "--phase-tolerance", "1")
     assert code == 2 and ("--drive" in err or "--reference" in err)
+
+
+def test_a_thd_limit_on_the_fundamental_alone_is_refused(est):
+    with pytest.raises(InvalidParameterError, match="max_thd needs harmonics above the fundamental"):
+        Spec(max_thd=1.0).require(harmonics=1, reference=False)

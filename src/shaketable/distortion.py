@@ -101,6 +101,8 @@ def sinad_db(amplitudes, noise_power: float) -> float:
     but DC, ``10 log10((A_1^2 / 2) / (sum_{n>=2} A_n^2 / 2 + noise_power))``; ``noise_power`` is the mean
     square of what the harmonics do not explain."""
     a = _amplitudes(amplitudes)
+    if math.isnan(noise_power):  # the noise was not measured
+        return math.nan
     return decibels(_ratio(a[0] ** 2 / 2.0, float(np.sum(a[1:] ** 2)) / 2.0 + float(noise_power)), power=True)
 
 
@@ -108,6 +110,8 @@ def snr_db(amplitudes, noise_power: float) -> float:
     """SNR [dB] with the harmonics excluded (IEEE 1241, MATLAB ``snr``): ``10 log10((A_1^2 / 2) / noise_power)``,
     the noise being what harmonics 1..N and DC do not explain."""
     a = _amplitudes(amplitudes)
+    if math.isnan(noise_power):  # the noise was not measured
+        return math.nan
     return decibels(_ratio(a[0] ** 2 / 2.0, float(noise_power)), power=True)
 
 

@@ -91,8 +91,9 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
         Fit by an M-estimator (iteratively reweighted least squares, :mod:`shaketable.robust`) instead of
         least squares, for records with spikes; the estimator's own fit is the start. The result's
         ``robust`` says how many samples were down-weighted and rejected; ``method`` is then
-        ``"<method>+<robust>"``. With ``refine``/``"auto"`` the frequency is searched again on the record
-        with the rejected samples replaced by the robust fit.
+        ``"<method>+<robust>"``; ``residual_rms`` is the M-estimate's scale (the noise without the spikes;
+        ``robust["residual_rms_all"]`` with them). With ``refine``/``"auto"`` f0 is fitted with the harmonics
+        by the M-estimator, from the f0 the search found.
 
     Returns
     -------
@@ -162,7 +163,9 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
     if est.uncertainty is not None:  # the two channels' noises taken as independent
         u, ur = est.uncertainty, ref.uncertainty
         out["gain_u"] = gain * math.hypot(u.amplitude[0] / est.amplitudes[0], ur.amplitude[0] / a_ref)
-        out["phase_u"] = math.hypot(u.phase[0], ur.phase[0])
+        # Both phases are measured at the same f0: its error shifts them alike and cancels in the difference.
+        at_f0 = u.phase if u.phase_at_f0 is None else u.phase_at_f0
+        out["phase_u"] = math.hypot(at_f0[0], ur.phase[0])
     return out
 
 
@@ -224,8 +227,7 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
     robust_fit = None
     if robust is not None:
-        problem, fit, robust_fit, found = _robust_fit(problem, fit, robust, found=found, nominal_f0=f0,
-                                                      search=search, band=band, seed=seed_used)
+        problem, fit, robust_fit, found = _robust_fit(problem, fit, robust, found=found)
     name = estimator.name if robust is None else f"{estimator.name}+{robust}"
     est, residual = _to_estimate(problem, name, fit, seed_used)
     if robust_fit is None:
@@ -234,7 +236,10 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
         est = _with_uncertainty(problem, est, residual * np.sqrt(robust_fit.weights), f0_estimated=found is not None,
                                 sigma2=robust_fit.scale**2, scale=robust_fit.covariance_scale,
                                 how=f"{robust} M-estimate (Huber's covariance)")
-        est = replace(est, robust=robust_fit.summary(estimator.name))
+        # The noise is what the M-estimate measures it to be (its scale): the rejected spikes are not the
+        # record's noise, and SNR, SINAD, ENOB and the distortion would otherwise count them (robust["residual_rms_all"]).
+        est = replace(est, residual_rms=robust_fit.scale,
+                      robust={**robust_fit.summary(estimator.name), "residual_rms_all": est.residual_rms})
     if found is not None:
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
     if robust_fit is None:
@@ -262,10 +267,10 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
 
 
-def _robust_fit(problem: Problem, fit, robust: str, *, found, nominal_f0, search, band, seed):
-    """The M-estimate at the problem's f0; with f0 searched, the search again on the record with each sample
-    moved towards the robust fit by its lost weight (a rejected spike becomes the fit's value), then the
-    M-estimate at the f0 found there. Returns (problem, fit, robust fit, f0 found)."""
+def _robust_fit(problem: Problem, fit, robust: str, *, found):
+    """The M-estimate from the estimator's ``fit``: at the problem's f0, or, when f0 was searched (``found``), of f0
+    and the linear terms together (IRLS with a weighted Gauss-Newton step, from the f0 the search found: the
+    spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found)."""
     from .estimators import Fit
     from .robust import irls
 
@@ -274,32 +279,23 @@ def _robust_fit(problem: Problem, fit, robust: str, *, found, nominal_f0, search
             f"robust= needs the record's whole regressor; {problem.n_samples} samples x {problem.unknowns} unknowns "
             f"is beyond {LARGE_ROBUST:g} elements: analyse a shorter segment")
 
-    def once(prob, start_fit):
-        start = np.concatenate([start_fit.weights, [start_fit.offset] if prob.offset else [],
-                                [start_fit.trend] if prob.detrend else []])
-        rf = irls(prob.design, prob.signal, start, robust)
-        weights, off, trend = prob.split(rf.solution)
-        return rf, Fit(weights=weights, offset=off, trend=trend, warnings=_robust_notes(start_fit, rf, robust))
-
-    if found is None:
-        rf, new_fit = once(problem, fit)
-        return problem, new_fit, rf, found
-    from .robust import irls_f0
-
     def problem_at(f):
+        if f == problem.f0:
+            return problem
         return make_problem(problem.signal, problem.fs, f0=f, harmonics=problem.harmonics, offset=problem.offset,
                             detrend=problem.detrend)
 
     start = np.concatenate([fit.weights, [fit.offset] if problem.offset else [], [fit.trend] if problem.detrend else []])
-    rf, f0 = irls_f0(problem_at, problem.signal, problem.f0, start, robust)
-    lo, hi = found.band
-    if not (math.isfinite(f0) and lo <= f0 <= hi):
-        raise InvalidSignalError(f"the {robust} fit of f0 left the searched band {lo:g}..{hi:g} Hz (reached {f0:g} Hz): "
-                                 "no fundamental the M-estimate can follow")
+    rf, f0 = irls(problem_at, problem.signal, problem.f0, start, robust, fit_f0=found is not None)
+    if found is not None:
+        lo, hi = found.band
+        if not (math.isfinite(f0) and lo <= f0 <= hi):
+            raise InvalidSignalError(f"the {robust} fit of f0 left the searched band {lo:g}..{hi:g} Hz (reached "
+                                     f"{f0:g} Hz): no fundamental the M-estimate can follow")
+        found = replace(found, f0=f0)
     problem = problem_at(f0)
     weights, off, trend = problem.split(rf.solution)
-    return (problem, Fit(weights=weights, offset=off, trend=trend, warnings=_robust_notes(fit, rf, robust)), rf,
-            replace(found, f0=f0))
+    return problem, Fit(weights=weights, offset=off, trend=trend, warnings=_robust_notes(fit, rf, robust)), rf, found
 
 
 def _robust_notes(start_fit, rf, robust: str) -> tuple:
@@ -333,9 +329,9 @@ def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_e
         column = _f0_jacobian(problem.design, est.weights, problem.t, problem.harmonics)
         cross = problem.design.T @ column
         gram = np.block([[gram, cross[:, None]], [cross[None, :], np.array([[column @ column]])]])
-    dof = max(problem.n_samples - gram.shape[0], 1)
-    if sigma2 is None:
-        sigma2 = est.residual_rms**2 * problem.n_samples / dof
+    dof = problem.n_samples - gram.shape[0]
+    if sigma2 is None:  # no sample to spare: nothing measures the noise (u and SNR are NaN, not zero)
+        sigma2 = est.residual_rms**2 * problem.n_samples / dof if dof > 0 else math.nan
     u = fit_uncertainty(gram, sigma2, est.weights, harmonics=problem.harmonics, offset=problem.offset,
                         f0_column=f0_estimated, spectrum=spectrum, dof=dof, scale=scale, how=how)
     spur = None

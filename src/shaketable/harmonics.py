@@ -335,12 +335,12 @@ class HarmonicEstimate:
     @property
     def noise_power(self) -> float:
         """Mean square of what the model does not explain, ``RSS / (n - p)`` (``residual_rms^2`` when the
-        model's size is not known)."""
+        model's size is not known; NaN when n <= p). With ``robust=``, the M-estimate's scale squared."""
         if not math.isfinite(self.residual_rms):
             return math.nan
         rss = self.residual_rms**2 * self.n_samples
         dof = self.uncertainty.dof if self.uncertainty is not None else self.n_samples
-        return rss / max(dof, 1)
+        return rss / dof if dof > 0 else math.nan  # no sample to spare: the noise is not measured
 
     @property
     def thd_dbc(self) -> float:

@@ -10,8 +10,8 @@ influence ``psi(u)`` of its scaled residual ``u = r / s``:
   8(8), 1332) uses against impulse noise: linear to a, flat to b, falling to zero at c, so a sample beyond
   ``c s`` has no influence at all.
 
-The scale ``s`` is the residuals' median absolute deviation / 0.6745 (a standard deviation on Gaussian
-noise), re-taken at each iteration. Hampel's psi redescends, so it starts from Huber's solution (itself
+The scale ``s`` is the residuals' median absolute value / 0.6745 (a standard deviation on Gaussian
+noise; about zero, the fit being the centre), re-taken at each iteration. Hampel's psi redescends, so it starts from Huber's solution (itself
 started from the plain fit). The iteration stops when no weight moves the solution by more than 1e-10 of
 its size, or after 100 iterations (then the result says so).
 
@@ -89,77 +89,66 @@ def _weights(u: np.ndarray, estimator: str) -> np.ndarray:
 
 
 def _scale(residual: np.ndarray, floor: float) -> float:
-    mad = float(np.median(np.abs(residual - np.median(residual))))
-    return max(mad * _MAD_TO_SIGMA, floor)
+    """median |r| / 0.6745: about zero, not the residuals' median, since the fit is the centre (a record with an
+    offset the model has no term for is then not "all outliers")."""
+    return max(float(np.median(np.abs(residual))) * _MAD_TO_SIGMA, floor)
 
 
-def _run(design, a, solution, estimator, floor):
-    weights = np.ones(a.size)
-    scale = floor
-    for iteration in range(1, MAX_ITERATIONS + 1):
-        residual = a - design @ solution
-        scale = _scale(residual, floor)
-        weights = _weights(residual / scale, estimator)
-        root = np.sqrt(weights)
-        new = np.linalg.lstsq(design * root[:, None], a * root, rcond=None)[0]
-        step = float(np.max(np.abs(new - solution)))
-        solution = new
-        if step <= TOLERANCE * max(float(np.max(np.abs(solution))), floor):
-            return solution, weights, scale, iteration, True
-    return solution, weights, scale, MAX_ITERATIONS, False
-
-
-def _run_f0(problem_at, a, f0, solution, estimator, floor):
-    """IRLS of the joint fit: each iteration a weighted Gauss-Newton step in the linear terms and f0 together."""
+def _run(problem_at, a, f0, solution, estimator, floor, *, fit_f0):
+    """IRLS from ``solution``: each iteration the weights of the current residual, then weighted least squares
+    (with ``fit_f0``, a weighted Gauss-Newton step in the linear terms and f0 together)."""
     from .frequency import _f0_jacobian
 
     weights = np.ones(a.size)
     scale = floor
+    prob = problem_at(f0)
     for iteration in range(1, MAX_ITERATIONS + 1):
-        prob = problem_at(f0)
         design = prob.design
         residual = a - design @ solution
         scale = _scale(residual, floor)
         weights = _weights(residual / scale, estimator)
         root = np.sqrt(weights)
-        column = _f0_jacobian(design, solution[: 2 * prob.harmonics], prob.t, prob.harmonics)
-        full = np.column_stack([design, column]) * root[:, None]
+        if fit_f0:
+            design = np.column_stack([design, _f0_jacobian(design, solution[: 2 * prob.harmonics], prob.t,
+                                                           prob.harmonics)])
+            target = residual + prob.design @ solution  # the Gauss-Newton step's right-hand side
+        else:
+            target = a
+        full = design * root[:, None]
         norms = np.sqrt(np.einsum("ij,ij->j", full, full))
         norms[norms == 0] = 1.0
-        step_all = np.linalg.lstsq(full / norms, (residual + design @ solution) * root, rcond=None)[0] / norms
-        new, step_f = step_all[:-1], float(step_all[-1])
+        new = np.linalg.lstsq(full / norms, target * root, rcond=None)[0] / norms
+        step_f = 0.0
+        if fit_f0:
+            new, step_f = new[:-1], float(new[-1])
+            f0 += step_f
+            prob = problem_at(f0)
         moved = float(np.max(np.abs(new - solution)))
         solution = new
-        f0 += step_f
         if moved <= TOLERANCE * max(float(np.max(np.abs(solution))), floor) and abs(step_f) <= 1e-13 * f0:
             return solution, f0, weights, scale, iteration, True
     return solution, f0, weights, scale, MAX_ITERATIONS, False
 
 
-def irls_f0(problem_at, a: np.ndarray, f0: float, start: np.ndarray, estimator: str) -> tuple[RobustFit, float]:
-    """The M-estimate of the linear terms and f0 together, from ``f0`` and ``start``; ``problem_at(f)`` gives the
-    problem (its design) at frequency f. Returns the fit at the final f0, and that f0."""
+def irls(problem_at, a: np.ndarray, f0: float, start: np.ndarray, estimator: str, *,
+            fit_f0: bool = True) -> tuple[RobustFit, float]:
+    """The M-estimate from ``start`` (Hampel after Huber): of the linear terms at ``f0``, or with ``fit_f0`` of them
+    and f0 together; ``problem_at(f)`` gives the problem (its design) at frequency f. Returns the fit at the final
+    f0, and that f0."""
     estimator = check_estimator(estimator)
-    floor = max(float(np.sqrt(np.mean(a * a))), 1e-300) * 1e-13
-    solution, f0, weights, scale, iterations, converged = _run_f0(problem_at, a, f0, np.asarray(start, float),
-                                                                  "huber", floor)
+    n, p = a.size, problem_at(f0).unknowns + int(fit_f0)
+    if n < 2 * p:
+        raise InvalidParameterError(f"robust= needs at least twice as many samples as unknowns ({2 * p}); the record "
+                                    f"has {n}: its median residual would not measure the noise")
+    floor = max(float(np.sqrt(np.mean(a * a))), 1e-300) * 1e-13  # a noiseless record's scale: its residuals are rounding
+    solution, f0, weights, scale, iterations, converged = _run(problem_at, a, f0, np.asarray(start, float), "huber",
+                                                               floor, fit_f0=fit_f0)
     if estimator == "hampel":
-        solution, f0, weights, scale, more, converged = _run_f0(problem_at, a, f0, solution, "hampel", floor)
+        solution, f0, weights, scale, more, converged = _run(problem_at, a, f0, solution, "hampel", floor,
+                                                             fit_f0=fit_f0)
         iterations += more
     fit = _finish(problem_at(f0).design, a, solution, weights, scale, iterations, converged, estimator)
     return fit, f0
-
-
-def irls(design: np.ndarray, a: np.ndarray, start: np.ndarray, estimator: str) -> RobustFit:
-    """The M-estimate of ``a ~ design @ x`` by IRLS from ``start`` (Hampel after Huber)."""
-    estimator = check_estimator(estimator)
-    rms = float(np.sqrt(np.mean(a * a)))
-    floor = max(rms, 1e-300) * 1e-13  # a noiseless record's scale: its residuals are rounding
-    solution, weights, scale, iterations, converged = _run(design, a, np.asarray(start, float), "huber", floor)
-    if estimator == "hampel":
-        solution, weights, scale, more, converged = _run(design, a, solution, "hampel", floor)
-        iterations += more
-    return _finish(design, a, solution, weights, scale, iterations, converged, estimator)
 
 
 def _finish(design, a, solution, weights, scale, iterations, converged, estimator) -> RobustFit:

@@ -190,6 +190,7 @@ def _fit_window(x, theta, tau, harmonics, *, order=2, covariance=False):
         return coef[1: 1 + m], float(np.sqrt(np.mean(rest * rest)))
     u = tau / (tau[-1] - tau[0]) if tau.size > 1 else tau  # in window lengths: a well-conditioned basis
     h = np.column_stack([np.ones_like(u), u, u * u, cols, cols * u[:, None], cols * (u * u)[:, None]])
+    x = x - float(x.mean())  # the offset column takes it back; a large offset then costs no precision
     gram = h.T @ h
     moments = h.T @ x
     try:  # the normal equations (the basis is scaled to the window, so they are well conditioned)
@@ -202,10 +203,8 @@ def _fit_window(x, theta, tau, harmonics, *, order=2, covariance=False):
     rest = x - h[:, keep] @ coef[keep]
     if not covariance:
         return weights, float(np.sqrt(np.mean(rest * rest)))
-    # RSS from the normal equations, x'x - coef' H'x: no second pass over the window (its rounding, ~1e-16 of
-    # x'x, is far below any recorded noise; a noiseless window's RSS is clipped at zero).
-    rss = max(float(x @ x) - float(coef @ moments), 0.0)
-    sigma2 = rss / max(x.size - h.shape[1], 1)
+    residual = x - h @ coef  # directly: x'x - coef' H'x would cancel away a small noise under a large signal
+    sigma2 = float(residual @ residual) / max(x.size - h.shape[1], 1)
     unit = np.zeros((gram.shape[0], m))
     unit[3: 3 + m] = np.eye(m)
     cov = sigma2 * np.linalg.solve(gram, unit)[3: 3 + m]
@@ -299,6 +298,7 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
     owner = np.repeat(np.arange(len(blocks)), [b.size for b in blocks])
     sizes = np.array([b.size for b in blocks], dtype=np.float64)
     xs, ts = x[index], index / fs
+    xs = xs - (np.bincount(owner, xs, minlength=len(blocks)) / sizes)[owner]  # each block's mean: an offset leaks
 
     def energy(t0_):
         theta, _ = sweep_phase(ts, f_start=f_start, f_end=f_end, rate=rate, law=law, start_time=t0_)

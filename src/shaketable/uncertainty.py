@@ -87,22 +87,18 @@ def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int
     spur_f = spur_a = None
     if clear.any():
         i = int(np.argmax(np.where(clear, power, -1.0)))
-        spur_f, spur_a = _line(residual * window, window.sum(), spectrum, i, bin_hz)
+        spur_f, spur_a = _line(residual * window, window.sum(), power, i, bin_hz)
     return ResidualSpectrum(local_psd=local, clear_bins=counts, dc_psd=dc_psd, spur_frequency=spur_f,
                             spur_amplitude=spur_a)
 
 
-def _line(windowed, gain, spectrum, i, bin_hz):
-    """Frequency and peak amplitude of the line at bin ``i``: the peak of the magnitudes interpolated by a
-    parabola through three bins (Hann: within a few 1e-3 of a bin), then the windowed DTFT there, which for a
-    tone is free of the up-to-1.4 dB scalloping of the bin itself."""
-    delta = 0.0
-    if 0 < i < spectrum.size - 1:
-        left, mid, right = np.abs(spectrum[i - 1: i + 2])
-        denom = left - 2.0 * mid + right
-        if denom < 0:
-            delta = float(np.clip(0.5 * (left - right) / denom, -0.5, 0.5))
-    k = i + delta
+def _line(windowed, gain, power, i, bin_hz):
+    """Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
+    parabola through the log powers of three bins, then the windowed DTFT there, which for a tone is free of the
+    up-to-1.4 dB scalloping of the bin itself."""
+    from .frequency import _interpolated_peak
+
+    k = _interpolated_peak(power, i)
     omega = 2.0 * math.pi * k / windowed.size
     value = windowed @ np.exp(-1j * omega * np.arange(windowed.size))
     return float(k * bin_hz), float(2.0 * abs(value) / gain)
@@ -127,6 +123,9 @@ class Uncertainty:
     widening: np.ndarray
     dof: int
     method: str
+    # u(phi_n) were f0 exact (the conditional covariance given f0): what a phase difference between two channels
+    # analysed at the same f0 is uncertain by, f0's error shifting both alike. Equal to ``phase`` for a given f0.
+    phase_at_f0: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         def clean(values):
@@ -178,6 +177,10 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
             factors[-1] = float(np.sqrt(np.sum(w[known] * per[known] ** 2) / w[known].sum()))
     cov = cov * np.outer(factors, factors)
     amplitude_u, phase_u, relative_u, thd_u = propagate(cov, weights, harmonics)
+    phase_at_f0 = phase_u
+    if f0_column and cov[-1, -1] > 0:  # given f0: the conditional covariance C_xx - C_xf C_fx / C_ff
+        conditional = cov[:-1, :-1] - np.outer(cov[:-1, -1], cov[-1, :-1]) / cov[-1, -1]
+        phase_at_f0 = propagate(conditional, weights, harmonics)[1]
     method = (f"GUM first order: {how}, C = sigma^2 (J'J)^-1, sigma^2 = RSS/(n - p), "
               + ("f0 estimated jointly (its column in J); " if f0_column else "f0 taken as exact; ")
               + _widening_note(spectrum, per))
@@ -185,7 +188,7 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
         amplitude=amplitude_u, phase=phase_u, relative_phase=relative_u, thd=thd_u,
         f0=float(math.sqrt(max(cov[-1, -1], 0.0))) if f0_column else 0.0,
         offset=float(math.sqrt(max(cov[m, m], 0.0))) if offset else 0.0,
-        widening=per, dof=int(dof), method=method,
+        widening=per, dof=int(dof), method=method, phase_at_f0=phase_at_f0,
     )
 
 
@@ -224,8 +227,11 @@ def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
         thd_u = float(math.sqrt(max(flat @ cov[:m, :m] @ flat, 0.0)))
         if s2 == 0:  # THD 0 exactly: first order says nothing; the harmonics' own u does
             thd_u = float(np.sqrt(np.sum(np.maximum(var_a[1:], 0.0))) / a[0])
-    root = np.sqrt
-    return (root(np.maximum(var_a, 0.0)), root(np.maximum(var_p, 0.0)), root(np.maximum(var_r, 0.0)), thd_u)
+    u_p, u_r = np.sqrt(np.maximum(var_p, 0.0)), np.sqrt(np.maximum(var_r, 0.0))
+    u_p[a == 0] = math.nan  # a harmonic of amplitude 0 has no phase to be uncertain about
+    u_r[(a == 0) | (a[0] == 0)] = math.nan
+    u_r[0] = 0.0
+    return np.sqrt(np.maximum(var_a, 0.0)), u_p, u_r, thd_u
 
 
 def _widening_note(spectrum, per) -> str:

@@ -229,7 +229,8 @@ class Spec:
 
     def require(self, *, harmonics: int, reference: bool) -> None:
         """Refuse, before anything is estimated, a specification the analysis cannot check: a harmonic
-        above the ``harmonics`` estimated, or a phase check without a reference channel."""
+        above the ``harmonics`` estimated, a phase check without a reference channel, or a THD limit on an
+        estimate of the fundamental alone."""
         if self.max_order > harmonics:
             raise InvalidParameterError(
                 f"max_harmonic sets a limit on harmonic {self.max_order}, but only {harmonics} harmonics are "
@@ -237,6 +238,10 @@ class Spec:
         if self.needs_reference and not reference:
             raise InvalidParameterError("--phase-tolerance needs --reference CH: the phase is the fundamental's "
                                         "against a reference channel (reference= in Python)")
+        if self.max_thd is not None and harmonics < 2:
+            raise InvalidParameterError(
+                f"max_thd needs harmonics above the fundamental; only {harmonics} harmonic is estimated, whose THD "
+                "is 0 by construction: raise --harmonics (6 is the default)")
 
     def to_dict(self) -> dict:
         """The keys of a specification file that are set (``max_harmonic`` as ``{"3": "5%", "5": 0.1}``): plain data,
