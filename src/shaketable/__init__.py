@@ -39,6 +39,7 @@ from .plant import SimulationResult, Sine, simulate
 from .sweeps import SweepResult, sweep
 from .stepped import DwellResult, dwells
 from .tracking import Track, track, tracker
+from .trends import TrendResult, trend
 from .verdict import Check, Spec, Verdict, evaluate
 
 __version__ = "0.1.0"
@@ -46,8 +47,8 @@ __version__ = "0.1.0"
 # Sub-packages a notebook reaches as attributes (shaketable.io.read_signal, shaketable.batch.batch, ...),
 # imported on first use so that ``import shaketable`` stays light (numba loads only when a kernel runs).
 _SUBMODULES = ("accuracy", "batch", "checks", "diagnostics", "distortion", "estimators", "frequency", "harmonics",
-               "io", "plant", "plotting", "records", "report", "reproduce", "signals", "stepped", "sweeps", "tracking",
-               "units", "verdict")
+               "io", "plant", "plotting", "records", "report", "reproduce", "robust", "signals", "stepped", "sweeps",
+               "tracking", "trends", "uncertainty", "units", "verdict")
 
 
 def __getattr__(name):
@@ -79,6 +80,8 @@ __all__ = [
     "SweepResult",
     "dwells",
     "DwellResult",
+    "trend",
+    "TrendResult",
     "Spec",
     "Check",
     "Verdict",

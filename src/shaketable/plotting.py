@@ -313,6 +313,38 @@ def sweep_figure(result, *, path=None):
     return fig
 
 
+def plot_trend(result, *, path=None):
+    """THD over time: THD_F and the distortion, each harmonic's amplitude (log) and f0, against time."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 8.0), dpi=DPI, constrained_layout=True)
+    ax_t, ax_a, ax_f = fig.subplots(3, 1, sharex=True)
+    centre = 0.5 * (result.start + result.end)
+    span = float(result.end[-1]) if len(result) else 0.0
+    scale, label = (3600.0, "h") if span > 7200 else ((60.0, "min") if span > 600 else (1.0, "s"))
+    t = centre / scale
+    ax_t.plot(t, 100 * result.thd, lw=1.0, label="THD_F (eq. 14)")
+    ax_t.plot(t, 100 * result.distortion, lw=0.8, ls="--", label="distortion (with noise)")
+    ax_t.set_ylabel("distortion [%]")
+    _grid(ax_t)
+    _legend(ax_t)
+    unit = result.unit or "signal units"
+    for n in range(result.harmonics):
+        ax_a.semilogy(t, result.amplitudes[:, n], lw=1.0, label=f"A{n + 1}")
+    ax_a.set_ylabel(f"amplitude [{unit}]")
+    ax_a.grid(True, which="both", alpha=0.3)
+    _legend(ax_a, fontsize="x-small")
+    ax_f.plot(t, result.f0, lw=1.0, label="f0")
+    ax_f.set_ylabel("f0 [Hz]")
+    ax_f.set_xlabel(f"time from the first sample [{label}]")
+    _grid(ax_f)
+    _legend(ax_f)
+    ax_t.set_title(f"THD over time: {len(result)} windows of {result.window:g} s every {result.hop:g} s")
+    if path is not None:
+        _save(fig, path)
+    return fig
+
+
 def cancellation_figure(result, *, path=None):
     """Waveform and spectrum before (the uncancelled run) and after cancellation, and the harmonics over time."""
     from matplotlib.figure import Figure

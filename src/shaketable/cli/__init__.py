@@ -1,4 +1,4 @@
-"""Command line: ``shaketable estimate | sweep | dwells | batch | track | compare | simulate | map | calibrate | cancel | generate | reproduce``.
+"""Command line: ``shaketable estimate | sweep | dwells | trend | batch | track | compare | simulate | map | calibrate | cancel | generate | reproduce``.
 
 A thin layer over the public API: parse, call, print. ``main(argv) -> int``;
 errors are one line on stderr and exit status 2. Heavy modules (numba, the
@@ -19,6 +19,7 @@ from .analysis import _cmd_channels, _cmd_estimate, _cmd_generate, _cmd_report, 
 from .campaign import _cmd_batch, _cmd_map, add_execution_arguments
 from .online import _add_track_arguments, _cmd_compare, _cmd_track
 from .simulator import _cmd_calibrate, _cmd_cancel, _cmd_simulate
+from .long import add_trend_parser
 from .sweeps import add_dwells_parser, add_sweep_parser
 
 __all__ = ["main", "main_entry"]
@@ -72,6 +73,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     add_sweep_parser(commands, add_input_arguments, add_test_arguments)
     add_dwells_parser(commands, add_input_arguments)
+    add_trend_parser(commands, add_input_arguments, _f0_value)
 
     bat = commands.add_parser(
         "batch",

@@ -1,0 +1,101 @@
+"""The ``trend`` command: THD over time, window by window, for records of hours."""
+
+from __future__ import annotations
+
+import math
+
+from ._common import (
+    _check_plot_path,
+    _print_json,
+    check_distinct_outputs,
+    check_table_output,
+    print_warnings,
+    read_input,
+)
+
+
+def add_trend_parser(commands, add_input_arguments, f0_value) -> None:
+    p = commands.add_parser(
+        "trend",
+        help="THD and every harmonic over time, window by window (endurance runs, long dwells)",
+        description="Fit f0 and harmonics 1..N in every window of a long record (f0 followed from window to "
+                    "window) and write THD_F, the distortion and each harmonic against time. A .npy file (with "
+                    "--fs) or an HDF5 dataset (with --channel and --fs) is read a chunk at a time.",
+    )
+    add_input_arguments(p)
+    p.add_argument("--f0", type=f0_value, required=True, metavar="HZ|auto",
+                   help="the fundamental where the record starts [Hz], or 'auto' to find it in the first 10 s")
+    p.add_argument("--window", type=float, default=1.0, metavar="S", help="window length [s] (default 1)")
+    p.add_argument("--hop", type=float, metavar="S", help="step between windows [s] (default: the window)")
+    p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
+    p.add_argument("--fixed-f0", action="store_true", help="keep f0 as given instead of following it")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the f0 search of --f0 auto")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("-o", "--output", metavar="FILE", help="write the window table (.csv or .parquet)")
+    p.add_argument("--plot", metavar="FILE.png", help="THD, each harmonic and f0 against time")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
+    p.set_defaults(handler=_cmd_trend)
+
+
+def _streamable(args) -> bool:
+    """Whether the input can be read a chunk at a time (nothing asked that needs the whole record)."""
+    suffix = str(args.input).lower()
+    whole = (args.start, args.end, args.unit, args.output_unit, args.scale, args.time_column, args.skip_rows)
+    if any(v is not None for v in whole) or args.allow_clipped:
+        return False
+    if suffix.endswith(".npy"):
+        return args.fs is not None
+    return suffix.endswith((".h5", ".hdf5")) and args.fs is not None and args.column is not None
+
+
+def _cmd_trend(args) -> int:
+    from ..progress import JobProgress
+    from ..trends import trend
+
+    check_table_output(args)
+    _check_plot_path(args.plot, inputs=[args.input, args.output] if args.output else [args.input])
+    check_distinct_outputs(args, {"-o": args.output, "--plot": args.plot})
+    if _streamable(args):
+        source, fs, channel = args.input, args.fs, args.column
+    else:
+        _, source = read_input(args)
+        fs = channel = None
+    bar = JobProgress(unit="windows", quiet=args.quiet)
+
+    def progress(done, total):
+        if bar.total != total:
+            bar.start(total)
+        bar.advance(done - bar.done)
+
+    result = trend(source, fs, channel=channel, f0=args.f0, window=args.window, hop=args.hop,
+                   harmonics=args.harmonics, follow=not args.fixed_f0, seed=args.seed, progress=progress)
+    if args.output is not None:
+        result.write(args.output)
+    if args.json:
+        _print_json(result.to_dict())
+    else:
+        print(f"{result.file or 'record'}, channel '{result.channel}': {len(result)} windows of {result.window:g} s "
+              f"every {result.hop:g} s, f0 from {result.f0_nominal:g} Hz" + (" (followed)" if not args.fixed_f0 else ""))
+        shown = min(result.harmonics, 6)
+        head = f"{'start [s]':>10}  {'f0 [Hz]':>10}  " + "  ".join(f"{'A' + str(n + 1):>9}" for n in range(shown))
+        print(head + f"  {'THD_F':>8}  {'distortion':>10}" + (f"   (amplitudes in {result.unit})" if result.unit else ""))
+        rows = range(len(result))
+        if len(result) > 40:  # the first and last 20; the whole table is -o's
+            rows = list(range(20)) + [None] + list(range(len(result) - 20, len(result)))
+        for i in rows:
+            if i is None:
+                print(f"{'...':>10}")
+                continue
+            print(f"{result.start[i]:>10.6g}  {result.f0[i]:>10.6f}  "
+                  + "  ".join(f"{a:>9.4g}" for a in result.amplitudes[i, :shown])
+                  + f"  {_pct(result.thd[i]):>8}  {_pct(result.distortion[i]):>10}")
+        if args.output is not None:
+            print(f"window table written to {args.output}")
+    print_warnings(result.warnings)
+    if args.plot:
+        result.plot(path=args.plot)
+    return 0
+
+
+def _pct(v) -> str:
+    return "n/a" if not math.isfinite(v) else f"{100 * v:.3f} %"

@@ -1,0 +1,293 @@
+"""THD over time: the harmonics of every window of a long record (an endurance run, a long dwell).
+
+For each window of ``window`` seconds, every ``hop`` seconds: f0 (followed when it drifts: each window's
+Gauss-Newton fit of f0 with the harmonics starts from its neighbour's f0), A_n, phi_n (at the window's first
+sample, the sine convention of eq. 5), THD_F (eq. 14), the noise-inclusive distortion and the residual RMS.
+The windows are fitted by a compiled kernel in two runs at once (both cores), each following f0 from window
+to window; a record on disk (.npy, HDF5) is read a chunk at a time, so memory does not grow with its length.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate
+from ._tables import write_table
+from .diagnostics import Diagnostic, WarningCode, as_json
+from .errors import InvalidParameterError, InvalidSignalError
+
+__all__ = ["trend", "TrendResult"]
+
+CHUNK_SAMPLES = 1 << 22  # 32 MB of float64 read at a time
+MIN_PERIODS = 2.0  # a window holds at least two periods of f0
+
+
+def _finite(v):
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+@dataclass(frozen=True, eq=False)
+class TrendResult:
+    """The harmonics window by window: ``start``, ``end`` [s], ``f0`` [Hz], ``amplitudes`` and ``phases`` (windows x
+    N), ``thd``, ``distortion`` (fractions), ``residual_rms``."""
+
+    start: np.ndarray
+    end: np.ndarray
+    f0: np.ndarray
+    amplitudes: np.ndarray
+    phases: np.ndarray
+    thd: np.ndarray
+    distortion: np.ndarray
+    residual_rms: np.ndarray
+    fs: float
+    window: float
+    hop: float
+    harmonics: int
+    f0_nominal: float
+    unit: str = ""
+    file: str = ""
+    channel: str = ""
+    warnings: tuple = field(default=())
+
+    def __len__(self) -> int:
+        return int(self.start.size)
+
+    def to_dict(self) -> dict:
+        windows = []
+        for i in range(len(self)):
+            harmonics = [{"order": n + 1, "frequency": (n + 1) * float(self.f0[i]),
+                          "amplitude": _finite(self.amplitudes[i, n]), "phase": _finite(self.phases[i, n])}
+                         for n in range(self.harmonics)]
+            windows.append({"start": float(self.start[i]), "end": float(self.end[i]), "f0": _finite(self.f0[i]),
+                            "harmonics": harmonics, "thd": _finite(self.thd[i]),
+                            "distortion": _finite(self.distortion[i]), "residual_rms": _finite(self.residual_rms[i])})
+        return {"file": self.file, "channel": self.channel, "unit": self.unit, "fs": self.fs, "window": self.window,
+                "hop": self.hop, "harmonics": self.harmonics, "f0_nominal": self.f0_nominal, "windows": windows,
+                "warnings": as_json(self.warnings)}
+
+    def to_dataframe(self):
+        """One row per window: start, end, f0, thd, distortion, residual_rms, A1..AN, phi1..phiN."""
+        import pandas as pd
+
+        data = {"start": self.start, "end": self.end, "f0": self.f0, "thd": self.thd, "distortion": self.distortion,
+                "residual_rms": self.residual_rms}
+        data.update({f"A{n + 1}": self.amplitudes[:, n] for n in range(self.harmonics)})
+        data.update({f"phi{n + 1}": self.phases[:, n] for n in range(self.harmonics)})
+        return pd.DataFrame(data)
+
+    def write(self, path) -> None:
+        """The window table as CSV or Parquet, by the file's suffix."""
+        write_table(self.to_dataframe(), path)
+
+    def plot(self, *, path=None):
+        """THD and each harmonic's amplitude against time."""
+        from . import plotting
+
+        return plotting.plot_trend(self, path=path)
+
+    def __repr__(self) -> str:
+        span = f"{self.start[0]:g}-{self.end[-1]:g} s" if len(self) else "no windows"
+        return (f"TrendResult: {len(self)} windows of {self.window:g} s every {self.hop:g} s, {span}, "
+                f"THD {100 * np.nanmin(self.thd):.3g}-{100 * np.nanmax(self.thd):.3g} %, {len(self.warnings)} warning(s)")
+
+
+class _Source:
+    """A record to read a chunk at a time: (samples, fs, unit, file, channel, read(start, stop))."""
+
+    def __init__(self, signal, fs, channel):
+        from .io import Channel
+
+        self.unit = self.file = self.channel = ""
+        self.warnings = ()
+        if isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith(".npy"):
+            self._npy(signal, fs, channel)
+        elif isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith((".h5", ".hdf5")) \
+                and channel is not None and fs is not None:
+            self._hdf5(signal, fs, channel)
+        else:
+            if isinstance(signal, (str, os.PathLike)):
+                from .io import read_signal
+
+                signal = read_signal(signal, column=channel, fs=fs)
+            elif channel is not None:
+                raise InvalidParameterError("channel= names a channel of a file; give the file's path as the signal")
+            if isinstance(signal, Channel):
+                if fs is not None and not math.isclose(float(fs), signal.fs, rel_tol=1e-9):
+                    raise InvalidParameterError(f"fs={fs:g} Hz disagrees with the channel's {signal.fs:g} Hz")
+                self.unit, self.file, self.channel = signal.unit, signal.source, signal.name
+                self.warnings = signal.warnings
+                fs, signal = signal.fs, signal.values
+            if fs is None:
+                raise InvalidParameterError("fs is required for an array of samples (give fs=, or pass a Channel or a path)")
+            values = _validate.signal_array(signal)
+            self.fs = _validate.positive_float(fs, "fs", "Hz")
+            self.n = values.size
+            self.read = lambda a, b: values[a:b]
+
+    def _npy(self, path, fs, channel):
+        if fs is None:
+            raise InvalidParameterError(f"{path}: a .npy file holds no sampling rate; give fs= (--fs)")
+        if channel not in (None, 0, "0"):
+            raise InvalidParameterError(f"{path}: a .npy record of one channel has no channel {channel!r}")
+        self.fs = _validate.positive_float(fs, "fs", "Hz")
+        from numpy.lib import format as npy
+
+        with open(path, "rb") as f:
+            version = npy.read_magic(f)
+            read_header = npy.read_array_header_1_0 if version == (1, 0) else npy.read_array_header_2_0
+            shape, fortran, dtype = read_header(f)
+            offset = f.tell()
+        if fortran and len(shape) > 1:
+            raise InvalidParameterError(f"{path}: a Fortran-ordered array; a trend reads one channel")
+        if len(shape) != 1 or dtype.kind not in "fiu":
+            raise InvalidParameterError(f"{path}: a trend reads a one-dimensional numeric .npy (this one is {shape}, "
+                                        f"{dtype}); use estimate for other shapes")
+        size = os.path.getsize(path)
+        if offset + shape[0] * dtype.itemsize > size:
+            raise InvalidSignalError(f"{path}: the file holds fewer samples than its header's {shape[0]}: truncated")
+        self.n, self.file, self.channel = int(shape[0]), str(path), "0"
+
+        def read(a, b):
+            with open(path, "rb") as f:
+                f.seek(offset + a * dtype.itemsize)
+                out = np.fromfile(f, dtype=dtype, count=b - a).astype(np.float64)
+            return _validate.signal_array(out)
+
+        self.read = read
+
+    def _hdf5(self, path, fs, channel):
+        import h5py
+
+        self.fs = _validate.positive_float(fs, "fs", "Hz")
+        with h5py.File(path, "r") as h5:
+            if channel not in h5 or not isinstance(h5[channel], h5py.Dataset) or h5[channel].ndim != 1:
+                raise InvalidParameterError(f"{path}: no one-dimensional dataset {channel!r}")
+            self.n = int(h5[channel].shape[0])
+            self.unit = str(h5[channel].attrs.get("unit", ""))
+        self.file, self.channel = str(path), str(channel)
+
+        def read(a, b):
+            with h5py.File(path, "r") as h5:
+                return _validate.signal_array(np.asarray(h5[channel][a:b], dtype=np.float64))
+
+        self.read = read
+
+
+def _positive_seconds(value, name):
+    value = _validate.positive_float(value, name, "s")
+    return value
+
+
+def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=None, follow=True, seed=None,
+          progress=None) -> TrendResult:
+    """The harmonics of every window of a record: THD over time.
+
+    Parameters
+    ----------
+    signal : array_like, Channel or path
+        The record; a ``.npy`` file (give ``fs``) or an HDF5 dataset (give ``fs`` and ``channel``) is read
+        a chunk at a time, any other file whole (:func:`shaketable.read_signal`).
+    f0 : float or "auto"
+        The fundamental [Hz] where the record starts (``"auto"``: found in its first windows); with
+        ``follow`` each window's f0 is fitted from its neighbour's.
+    window, hop : float
+        Window length and step [s] (hop defaults to the window: windows side by side). A window holds at
+        least two periods of f0.
+    harmonics : int
+        N, the harmonics fitted in each window (N f0 below Nyquist).
+    follow : bool
+        Fit f0 in every window (default); False keeps it at ``f0``.
+    seed : optional
+        Seed of the f0 search of ``f0="auto"``.
+    progress : callable, optional
+        ``progress(done, total)`` in windows, after each chunk.
+    """
+    from ._kernels.trend import fit_windows
+
+    src = _Source(signal, fs, channel)
+    fs = src.fs
+    harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
+    window = _positive_seconds(window, "window")
+    hop = window if hop is None else _positive_seconds(hop, "hop")
+    length = int(round(window * fs))
+    step = int(round(hop * fs))
+    if step < 1:
+        raise InvalidParameterError(f"hop={hop:g} s is below one sample at fs={fs:g} Hz")
+    if length > src.n:
+        raise InvalidParameterError(f"window={window:g} s ({length} samples) is longer than the record "
+                                    f"({src.n} samples, {src.n / fs:g} s)")
+    if isinstance(f0, str):
+        if f0 != "auto":
+            raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
+        from .estimation import estimate
+
+        first = src.read(0, min(src.n, max(length, int(10 * fs))))
+        f0 = estimate(first, fs, f0="auto", harmonics=harmonics, method="ls", seed=seed).f0
+    f0 = _validate.positive_float(f0, "f0", "Hz")
+    if length < MIN_PERIODS * fs / f0:
+        raise InvalidParameterError(f"window={window:g} s holds {window * f0:.3g} periods of f0={f0:g} Hz; at least "
+                                    f"{MIN_PERIODS:g} are needed")
+    if harmonics * f0 >= fs / 2:
+        raise InvalidParameterError(f"harmonic {harmonics} of f0={f0:g} Hz is at or above Nyquist ({fs / 2:g} Hz)")
+    if length < 2 * (2 * harmonics + 2):
+        raise InvalidParameterError(f"window={window:g} s is {length} samples: fewer than twice the "
+                                    f"{2 * harmonics + 2} unknowns of a window")
+    starts = np.arange(0, src.n - length + 1, step, dtype=np.int64)
+    count = starts.size
+    out_f0 = np.empty(count)
+    out_coef = np.empty((count, 2 * harmonics + 1))
+    out_rss = np.empty(count)
+    out_tss = np.empty(count)
+    per_chunk = max(1, (CHUNK_SAMPLES - length) // step + 1)
+    f_start = f0
+    for first in range(0, count, per_chunk):
+        last = min(count, first + per_chunk)
+        a, b = int(starts[first]), int(starts[last - 1]) + length
+        x = np.ascontiguousarray(src.read(a, b), dtype=np.float64)
+        local = starts[first:last] - a
+        groups = 2 if last - first >= 64 else 1
+        fit_windows(x, local, length, fs, f_start, harmonics, bool(follow), groups, out_f0[first:last],
+                    out_coef[first:last], out_rss[first:last], out_tss[first:last])
+        if follow and math.isfinite(out_f0[last - 1]):
+            f_start = float(out_f0[last - 1])
+        if progress is not None:
+            progress(last, count)
+    return _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, out_coef, out_rss, follow)
+
+
+def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, rss, follow) -> TrendResult:
+    from .harmonics import wrap_phase
+
+    m = 2 * harmonics
+    x1, x2 = coef[:, 0:m:2], coef[:, 1:m:2]
+    amplitudes = np.hypot(x1, x2)
+    orders = np.arange(1, harmonics + 1)
+    t_mid = (length - 1) / (2.0 * fs)
+    phases = wrap_phase(np.arctan2(x2, x1) - orders[None, :] * 2.0 * math.pi * out_f0[:, None] * t_mid)
+    a1 = amplitudes[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        thd = np.sqrt(np.sum(amplitudes[:, 1:] ** 2, axis=1)) / a1
+        residual_rms = np.sqrt(rss / length)
+        distortion = np.sqrt(np.sum((amplitudes[:, 1:] / a1[:, None]) ** 2, axis=1)
+                             + (residual_rms / (a1 / math.sqrt(2.0))) ** 2)
+    notes = list(src.warnings)
+    bad = ~np.isfinite(out_f0) | ~(a1 > 0)
+    if bad.any():
+        notes.append(Diagnostic(WarningCode.NOT_CONVERGED, f"{int(bad.sum())} of {bad.size} windows could not be "
+                                "fitted (no fundamental there): their numbers are NaN"))
+        thd[bad] = distortion[bad] = np.nan
+    if follow and np.isfinite(out_f0).any():
+        drift = float(np.nanmax(np.abs(out_f0 / f0 - 1.0)))
+        if drift > 0.05:
+            notes.append(Diagnostic(WarningCode.F0_OFF, f"f0 moved {100 * drift:.3g} % from the {f0:g} Hz it started "
+                                    "at: check that the windows follow the table's fundamental, not a harmonic"))
+    start = starts / fs
+    return TrendResult(start=start, end=start + length / fs, f0=out_f0, amplitudes=amplitudes, phases=phases,
+                       thd=thd, distortion=distortion, residual_rms=residual_rms, fs=fs, window=length / fs,
+                       hop=hop, harmonics=harmonics, f0_nominal=f0, unit=src.unit, file=src.file,
+                       channel=src.channel, warnings=tuple(notes))

@@ -1,0 +1,133 @@
+"""THD over time: the windows of a long record, f0 followed, read a chunk at a time from disk."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import shaketable.trends as trend_module
+from shaketable import estimate
+from shaketable.cli import main
+from shaketable.errors import InvalidParameterError
+from shaketable.trends import trend
+
+FS = 1000.0
+SHARES = np.array([0.6, 0.5, 0.4, 0.3, 0.2]) / np.linalg.norm([0.6, 0.5, 0.4, 0.3, 0.2])
+
+
+def _record(seconds=600.0, snr=None, seed=0, drift=1e-3):
+    """4 m/s^2 at 5 Hz drifting by ``drift``, THD ramping from 5 % to 10 %, harmonics 2..6 in fixed shares."""
+    n = int(seconds * FS)
+    t = np.arange(n) / FS
+    f = 5.0 * (1.0 + drift * t / t[-1])
+    theta = 2.0 * np.pi * np.concatenate([[0.0], np.cumsum(f[:-1])]) / FS
+    thd = 0.05 + 0.05 * t / t[-1]
+    x = 4.0 * np.sin(theta)
+    for k, share in enumerate(SHARES):
+        x = x + 4.0 * thd * share * np.sin((k + 2) * theta + 0.3 * k)
+    if snr is not None:
+        x = x + np.random.default_rng(seed).normal(0.0, math.sqrt(np.mean(x * x) / 10 ** (snr / 10)), n)
+    return x, f, thd
+
+
+def _at_centres(result, values):
+    return values[np.round(0.5 * (result.start + result.end) * FS).astype(int)]
+
+
+def test_noiseless_thd_within_a_hundredth_of_a_point_and_f0_followed():
+    x, f, thd = _record()
+    r = trend(x, FS, f0=5.0, window=1.0, harmonics=6)
+    assert len(r) == 600 and not r.warnings
+    assert np.max(np.abs(r.thd - _at_centres(r, thd))) <= 1e-4  # 0.01 percentage points
+    assert np.max(np.abs(r.f0 - _at_centres(r, f))) < 2e-5
+    assert np.max(np.abs(r.amplitudes[:, 0] - 4.0)) < 1e-3
+
+
+def test_unbiased_at_40_db():
+    x, _, thd = _record(snr=40.0, seed=3)
+    r = trend(x, FS, f0=5.0, window=1.0, harmonics=6)
+    error = r.thd - _at_centres(r, thd)
+    assert abs(error.mean()) <= 0.2 * error.std()
+
+
+def test_each_window_is_the_least_squares_fit_estimate_gives():
+    x, _, _ = _record(seconds=20.0)
+    r = trend(x, FS, f0=5.0, window=2.0, hop=0.5, harmonics=6)
+    for i in (0, 7, len(r) - 1):
+        a, b = int(round(r.start[i] * FS)), int(round(r.end[i] * FS))
+        e = estimate(x[a:b], FS, f0=5.0, refine=True, harmonics=6, method="ls", seed=0)
+        assert r.f0[i] == pytest.approx(e.f0, rel=1e-9)
+        np.testing.assert_allclose(r.amplitudes[i], e.amplitudes, rtol=1e-7)
+        np.testing.assert_allclose(r.phases[i], e.phases, atol=1e-7)
+        assert r.residual_rms[i] == pytest.approx(e.residual_rms, rel=1e-4, abs=1e-9)
+    assert r.hop == 0.5 and np.allclose(np.diff(r.start), 0.5)
+    fixed = trend(x, FS, f0=5.0, window=2.0, harmonics=6, follow=False)
+    assert (fixed.f0 == 5.0).all()
+
+
+@pytest.mark.parametrize("kind", ["npy", "hdf5"])
+def test_a_file_read_a_chunk_at_a_time_gives_the_same_numbers(tmp_path, monkeypatch, kind):
+    x, _, _ = _record(seconds=60.0)
+    whole = trend(x, FS, f0=5.0, window=1.0, hop=0.7)
+    monkeypatch.setattr(trend_module, "CHUNK_SAMPLES", 5_000)  # windows across many chunk edges
+    if kind == "npy":
+        path = tmp_path / "long.npy"
+        np.save(path, x)
+        r = trend(path, FS, f0=5.0, window=1.0, hop=0.7)
+    else:
+        import h5py
+
+        path = tmp_path / "long.h5"
+        with h5py.File(path, "w") as h5:
+            h5["acc"] = x
+        r = trend(path, FS, f0=5.0, window=1.0, hop=0.7, channel="acc")
+    assert len(r) == len(whole)
+    np.testing.assert_allclose(r.thd, whole.thd, rtol=1e-9)
+    np.testing.assert_allclose(r.f0, whole.f0, rtol=1e-12)
+
+
+def test_cli_json_table_and_plot(tmp_path, capsys):
+    x, _, _ = _record(seconds=30.0)
+    path = tmp_path / "run.npy"
+    np.save(path, x)
+    out, png = tmp_path / "trend.parquet", tmp_path / "trend.png"
+    assert main(["trend", str(path), "--fs", "1000", "--f0", "5", "--json", "-o", str(out), "--plot", str(png),
+                 "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert len(d["windows"]) == 30
+    assert set(d["windows"][0]) == {"start", "end", "f0", "harmonics", "thd", "distortion", "residual_rms"}
+    assert set(d["windows"][0]["harmonics"][0]) == {"order", "frequency", "amplitude", "phase"}
+    import pandas as pd
+
+    frame = pd.read_parquet(out)
+    assert len(frame) == 30 and {"start", "f0", "thd", "A1", "phi6"} <= set(frame.columns)
+    assert png.stat().st_size > 10_000
+    assert main(["trend", str(path), "--fs", "1000", "--f0", "auto", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "30 windows of 1 s every 1 s" in text and "THD_F" in text
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--window", "0.3"], "at least 2 are needed"),
+    (["--hop", "0"], "hop=0"),
+    (["--hop", "-1"], "hop=-1"),
+    (["--window", "100"], "longer than the record"),
+    (["--harmonics", "200"], "Nyquist"),
+])
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv, message):
+    path = tmp_path / "run.npy"
+    np.save(path, _record(seconds=10.0)[0])
+    out = tmp_path / "t.csv"
+    assert main(["trend", str(path), "--fs", "1000", "--f0", "5", "-o", str(out), "--quiet", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_a_npy_without_fs_is_refused(tmp_path):
+    path = tmp_path / "run.npy"
+    np.save(path, np.zeros(100))
+    with pytest.raises(InvalidParameterError, match="give fs"):
+        trend(path, f0=5.0)
