@@ -22,7 +22,7 @@ from .errors import InvalidParameterError, InvalidSignalError
 
 __all__ = ["trend", "TrendResult"]
 
-CHUNK_SAMPLES = 1 << 22  # 32 MB of float64 read at a time
+CHUNK_SAMPLES = 1 << 21  # 16 MB of float64 read at a time
 MIN_PERIODS = 2.0  # a window holds at least two periods of f0
 
 
@@ -242,7 +242,6 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     out_f0 = np.empty(count)
     out_coef = np.empty((count, 2 * harmonics + 1))
     out_rss = np.empty(count)
-    out_tss = np.empty(count)
     per_chunk = max(1, (CHUNK_SAMPLES - length) // step + 1)
     f_start = f0
     for first in range(0, count, per_chunk):
@@ -252,7 +251,7 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         local = starts[first:last] - a
         groups = 2 if last - first >= 64 else 1
         fit_windows(x, local, length, fs, f_start, harmonics, bool(follow), groups, out_f0[first:last],
-                    out_coef[first:last], out_rss[first:last], out_tss[first:last])
+                    out_coef[first:last], out_rss[first:last])
         if follow and math.isfinite(out_f0[last - 1]):
             f_start = float(out_f0[last - 1])
         if progress is not None:
