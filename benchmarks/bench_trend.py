@@ -88,6 +88,26 @@ def main() -> int:
     report.add("trend, 24 h at 1 kHz: peak RSS", ours=rss, unit="MB", target="<= 300 MB", holds=rss <= 300)
     report.add("trend, noiseless: worst per-window THD error", ours=error, unit="pp", target="<= 0.01",
                holds=error <= 0.01)
+    # Both cores: the same two hours in memory, one run of windows against two.
+    from shaketable.trends import trend
+
+    t = np.arange(int(2 * 3600 * FS)) / FS
+    theta, thd = _truth(t, t[-1])
+    x = 4.0 * np.sin(theta) + 4.0 * thd * 0.5 * np.sin(2 * theta)
+    trend(x[:20_000], FS, f0=F0)
+    times = {}
+    for workers in (1, 2):
+        best = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            trend(x, FS, f0=F0, workers=workers)
+            best = min(best, time.perf_counter() - t0)
+        times[workers] = best
+    speedup = times[1] / times[2]
+    print(f"2 h in memory: 1 run {times[1]:.2f} s, 2 runs {times[2]:.2f} s: {speedup:.2f}x on {os.cpu_count()} CPUs")
+    report.add("trend, 2 runs of windows against 1 (2 cores)", ours=times[2], anchor=times[1],
+               anchor_name="one run", unit="s", ratio=speedup, target=">= 1.7x", holds=speedup >= 1.7,
+               note="threads of the compiled kernel, not processes")
     return report.finish() or int(rc)
 
 

@@ -24,7 +24,8 @@ from pathlib import Path
 from _report import Reporter
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ["bench_sa", "bench_f0", "bench_tracking", "bench_plant", "bench_io", "bench_batch", "bench_sweep"]
+SCRIPTS = ["bench_sa", "bench_f0", "bench_tracking", "bench_plant", "bench_io", "bench_batch", "bench_sweep",
+           "bench_trend"]
 COLUMNS = ["figure", "ours", "anchor (name: value)", "ratio", "target", "holds"]
 
 

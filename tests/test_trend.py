@@ -131,3 +131,42 @@ def test_a_npy_without_fs_is_refused(tmp_path):
     np.save(path, np.zeros(100))
     with pytest.raises(InvalidParameterError, match="give fs"):
         trend(path, f0=5.0)
+
+
+def test_an_interrupted_trend_keeps_its_windows_and_the_same_call_finishes_it(tmp_path, monkeypatch):
+    x, _, _ = _record(seconds=60.0)
+    path = tmp_path / "long.npy"
+    np.save(path, x)
+    monkeypatch.setattr(trend_module, "CHUNK_SAMPLES", 10_000)  # six chunks
+    whole = trend(path, FS, f0=5.0)
+    journal = tmp_path / "t.journal"
+    calls = []
+
+    def stop_after_two(done, total):
+        calls.append(done)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        trend(path, FS, f0=5.0, journal=journal, progress=stop_after_two)
+    assert len(journal.read_text().splitlines()) == 3  # the settings and two chunks
+    seen = []
+    again = trend(path, FS, f0=5.0, journal=journal, progress=lambda done, total: seen.append(done))
+    assert seen[0] == calls[-1]  # started where the first run stopped
+    np.testing.assert_array_equal(again.thd, whole.thd)
+    np.testing.assert_array_equal(again.f0, whole.f0)
+    with pytest.raises(InvalidParameterError, match="other settings"):
+        trend(path, FS, f0=5.0, window=2.0, journal=journal)
+
+
+def test_cli_output_journal_is_removed_when_done_and_workers(tmp_path, capsys):
+    path = tmp_path / "run.npy"
+    np.save(path, _record(seconds=40.0)[0])
+    out = tmp_path / "t.csv"
+    assert main(["trend", str(path), "--fs", "1000", "--f0", "5", "-o", str(out), "--quiet", "--workers", "1"]) == 0
+    assert out.exists() and not (tmp_path / "t.csv.journal").exists()
+    capsys.readouterr()
+    one = trend(path, FS, f0=5.0, workers=1)
+    two = trend(path, FS, f0=5.0, workers=2)
+    np.testing.assert_allclose(one.thd, two.thd, rtol=1e-9)
+    assert main(["trend", str(path), "--fs", "1000", "--f0", "5", "--workers", "0"]) == 2

@@ -104,6 +104,10 @@ class _Source:
 
         self.unit = self.file = self.channel = ""
         self.warnings = ()
+        self.stamp = None
+        if isinstance(signal, (str, os.PathLike)):
+            info = os.stat(signal) if os.path.exists(signal) else None
+            self.stamp = None if info is None else [info.st_size, info.st_mtime_ns]
         if isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith(".npy"):
             self._npy(signal, fs, channel)
         elif isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith((".h5", ".hdf5")) \
@@ -184,7 +188,7 @@ def _positive_seconds(value, name):
 
 
 def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=None, follow=True, seed=None,
-          progress=None) -> TrendResult:
+          progress=None, journal=None, workers=None) -> TrendResult:
     """The harmonics of every window of a record: THD over time.
 
     Parameters
@@ -206,9 +210,14 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         Seed of the f0 search of ``f0="auto"``.
     progress : callable, optional
         ``progress(done, total)`` in windows, after each chunk.
+    journal : path, optional
+        A file that records each chunk of windows as it is done (JSON lines). A run interrupted (Ctrl-C, a
+        killed process) keeps what it finished there, and the same call again continues from it; a journal of
+        other settings or another record is refused. The caller removes it when the result is safe.
+    workers : int, optional
+        Runs of windows fitted at once by the compiled kernel's threads (default: the CPUs, at most 2 runs a
+        chunk; 1 fits every window from its neighbour).
     """
-    from ._kernels.trend import fit_windows
-
     src = _Source(signal, fs, channel)
     fs = src.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
@@ -244,19 +253,108 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     out_rss = np.empty(count)
     per_chunk = max(1, (CHUNK_SAMPLES - length) // step + 1)
     f_start = f0
-    for first in range(0, count, per_chunk):
+    runs = _workers(workers)
+    done_upto = 0
+    log = None
+    if journal is not None:
+        key = {"file": src.file, "channel": src.channel, "n": src.n, "fs": fs, "length": length, "step": step,
+               "harmonics": harmonics, "f0": f0, "follow": bool(follow), "per_chunk": per_chunk,
+               "stamp": src.stamp}
+        done_upto = _resume(journal, key, out_f0, out_coef, out_rss)
+        if done_upto and follow and math.isfinite(out_f0[done_upto - 1]):
+            f_start = float(out_f0[done_upto - 1])
+        log = _open_journal(journal, key, fresh=done_upto == 0)
+        if progress is not None and done_upto:
+            progress(done_upto, count)
+    from ._blas import single_thread
+
+    try:
+        with single_thread():  # the kernel's threads are the parallelism: a threaded BLAS under each only contends
+            _chunks(src, starts, length, step, fs, harmonics, follow, runs, per_chunk, done_upto, count, f_start,
+                    out_f0, out_coef, out_rss, log, progress)
+    finally:  # interrupted too: what is journalled stays journalled
+        if log is not None:
+            log.close()
+    return _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, out_coef, out_rss, follow)
+
+
+def _chunks(src, starts, length, step, fs, harmonics, follow, runs, per_chunk, done_upto, count, f_start,
+            out_f0, out_coef, out_rss, log, progress):
+    """Fit the windows from ``done_upto`` on, a chunk of the record at a time."""
+    from ._kernels.trend import fit_windows
+
+    for first in range(done_upto, count, per_chunk):
         last = min(count, first + per_chunk)
         a, b = int(starts[first]), int(starts[last - 1]) + length
         x = np.ascontiguousarray(src.read(a, b), dtype=np.float64)
         local = starts[first:last] - a
-        groups = 2 if last - first >= 64 else 1
+        groups = min(runs, max(1, (last - first) // 32))
         fit_windows(x, local, length, fs, f_start, harmonics, bool(follow), groups, out_f0[first:last],
                     out_coef[first:last], out_rss[first:last])
         if follow and math.isfinite(out_f0[last - 1]):
             f_start = float(out_f0[last - 1])
+        if log is not None:
+            _record_chunk(log, first, last, out_f0, out_coef, out_rss)
         if progress is not None:
             progress(last, count)
-    return _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, out_coef, out_rss, follow)
+
+
+def _workers(workers) -> int:
+    if workers is None:
+        return min(2, os.cpu_count() or 1)
+    return _validate.integer(workers, "workers", minimum=1, maximum=256)
+
+
+def _resume(path, key, out_f0, out_coef, out_rss) -> int:
+    """Fill the windows a journal holds; returns how many from the first are done (0: none, or no journal)."""
+    import json
+
+    if not os.path.exists(path):
+        return 0
+    with open(path, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    if not lines:
+        return 0
+    try:
+        head = json.loads(lines[0])
+    except ValueError:
+        raise InvalidParameterError(f"journal {path} is not a shaketable trend journal; move it away") from None
+    if head != {"trend": key}:
+        raise InvalidParameterError(f"journal {path} is of another record or other settings; move it away or "
+                                    "repeat the run that wrote it")
+    done = 0
+    for line in lines[1:]:
+        try:
+            entry = json.loads(line)
+            first, last = int(entry["first"]), int(entry["last"])
+            if first != done:
+                break
+            out_f0[first:last] = np.array(entry["f0"], dtype=np.float64)
+            out_coef[first:last] = np.array(entry["coef"], dtype=np.float64)
+            out_rss[first:last] = np.array(entry["rss"], dtype=np.float64)
+        except (ValueError, KeyError, TypeError):  # a line cut short by the interruption: done up to before it
+            break
+        done = last
+    return done
+
+
+def _open_journal(path, key, *, fresh):
+    import json
+
+    log = open(path, "w" if fresh else "a", encoding="utf-8")
+    if fresh:
+        log.write(json.dumps({"trend": key}) + "\n")
+        log.flush()
+    return log
+
+
+def _record_chunk(log, first, last, out_f0, out_coef, out_rss) -> None:
+    import json
+
+    entry = {"first": first, "last": last, "f0": out_f0[first:last].tolist(),  # NaN as JSON's NaN: read back
+             "coef": out_coef[first:last].tolist(), "rss": out_rss[first:last].tolist()}
+    log.write(json.dumps(entry) + "\n")
+    log.flush()
 
 
 def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, rss, follow) -> TrendResult:

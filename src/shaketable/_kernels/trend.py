@@ -35,10 +35,9 @@ def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design):
     """One pass over x[start:start + length]: the normal equations (gram, rhs) of the model's columns at ``f0``
     (and, with ``with_f0``, of the d/df0 column at the coefficients ``coef``), and x'x. The columns are built
     into ``design`` (the fundamental's sine and cosine from a rotation by w / fs per sample, anchored every
-    _ANCHOR samples), then H'H and H'x by BLAS."""
+    _ANCHOR samples), then H'H and H'x."""
     m = 2 * harmonics
-    p = m + 1 + (1 if with_f0 else 0)
-    h = design[:length, :p]
+    h = design  # length x (2N + 1), or x (2N + 2) with the d/df0 column: contiguous, no copy for BLAS
     w = 2.0 * math.pi * f0
     mid = 0.5 * (length - 1)
     cd, sd = math.cos(w / fs), math.sin(w / fs)
@@ -61,11 +60,24 @@ def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design):
         h[k, m] = 1.0
         if with_f0:
             h[k, m + 1] = 2.0 * math.pi * t * deriv
-    v = np.ascontiguousarray(x[start:start + length])
-    hc = np.ascontiguousarray(h)
-    gram = hc.T @ hc
-    rhs = hc.T @ v
-    return gram, rhs, float(v @ v)
+    # H'H and H'x by hand: BLAS called from the kernel's threads contends on its own lock (measured: two runs
+    # 1.2-1.4x one with BLAS, 1.8x without), and at 14 columns it is no faster.
+    p = h.shape[1]
+    gram = np.zeros((p, p))
+    rhs = np.zeros(p)
+    xx = 0.0
+    for k in range(length):
+        v = x[start + k]
+        xx += v * v
+        for i in range(p):
+            hi = h[k, i]
+            rhs[i] += hi * v
+            for j in range(i + 1):
+                gram[i, j] += hi * h[k, j]
+    for i in range(p):
+        for j in range(i):
+            gram[j, i] = gram[i, j]
+    return gram, rhs, xx
 
 
 @njit(cache=True, nogil=True)
@@ -87,10 +99,10 @@ def _solve(gram, rhs, p):
 
 
 @njit(cache=True, nogil=True)
-def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start, design):
+def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start, design, design_f0):
     """Fit one window; returns (f0, rss, iterations). ``out_coef`` gets the 2N weights (phases at the window's
-    centre) and the offset; with ``have_start`` it holds the neighbour's, the Gauss-Newton start. ``design`` is
-    scratch space of at least length x (2N + 2)."""
+    centre) and the offset; with ``have_start`` it holds the neighbour's, the Gauss-Newton start. ``design`` and
+    ``design_f0`` are scratch space, length x (2N + 1) and length x (2N + 2)."""
     m = 2 * harmonics
     coef = np.zeros(m + 1)
     if follow and have_start:
@@ -108,7 +120,7 @@ def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start
     rss = math.nan
     for _ in range(MAX_ITER):
         iterations += 1
-        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, True, design)
+        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, True, design_f0)
         # Gauss-Newton: the linear terms and the f0 step together, from x ~ H(f0) c + J df.
         sol = _solve(gram, rhs, m + 2)
         step = sol[m + 1]
@@ -138,11 +150,13 @@ def fit_windows(x, starts, length, fs, f0_start, harmonics, follow, groups, out_
         first = g * per
         last = min(count, first + per)
         have = False
-        design = np.empty((length, 2 * harmonics + 2))
+        design = np.empty((length, 2 * harmonics + 1))
+        design_f0 = np.empty((length, 2 * harmonics + 2))
         for i in range(first, last):
             if have:
                 out_coef[i, :] = out_coef[i - 1, :]
-            f, rss, _ = fit_window(x, starts[i], length, fs, f0, harmonics, follow, out_coef[i], have, design)
+            f, rss, _ = fit_window(x, starts[i], length, fs, f0, harmonics, follow, out_coef[i], have, design,
+                                   design_f0)
             out_f0[i] = f
             out_rss[i] = rss
             have = follow and math.isfinite(f) and f > 0

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import sys
 
 from ._common import (
     _check_plot_path,
@@ -20,7 +22,8 @@ def add_trend_parser(commands, add_input_arguments, f0_value) -> None:
         help="THD and every harmonic over time, window by window (endurance runs, long dwells)",
         description="Fit f0 and harmonics 1..N in every window of a long record (f0 followed from window to "
                     "window) and write THD_F, the distortion and each harmonic against time. A .npy file (with "
-                    "--fs) or an HDF5 dataset (with --channel and --fs) is read a chunk at a time.",
+                    "--fs) or an HDF5 dataset (with --channel and --fs) is read a chunk at a time. With -o, the "
+                    "windows done are journalled: after Ctrl-C the same command continues.",
     )
     add_input_arguments(p)
     p.add_argument("--f0", type=f0_value, required=True, metavar="HZ|auto",
@@ -33,6 +36,9 @@ def add_trend_parser(commands, add_input_arguments, f0_value) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("-o", "--output", metavar="FILE", help="write the window table (.csv or .parquet)")
     p.add_argument("--plot", metavar="FILE.png", help="THD, each harmonic and f0 against time")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="runs of windows fitted at once, one a core (default: the CPUs; 1: every window from its "
+                        "neighbour)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     p.set_defaults(handler=_cmd_trend)
 
@@ -67,10 +73,19 @@ def _cmd_trend(args) -> int:
             bar.start(total)
         bar.advance(done - bar.done)
 
-    result = trend(source, fs, channel=channel, f0=args.f0, window=args.window, hop=args.hop,
-                   harmonics=args.harmonics, follow=not args.fixed_f0, seed=args.seed, progress=progress)
+    journal = None if args.output is None else f"{args.output}.journal"
+    try:
+        result = trend(source, fs, channel=channel, f0=args.f0, window=args.window, hop=args.hop,
+                       harmonics=args.harmonics, follow=not args.fixed_f0, seed=args.seed, progress=progress,
+                       journal=journal, workers=args.workers)
+    except KeyboardInterrupt:
+        if journal is not None and os.path.exists(journal):
+            print(f"shaketable: the windows done are kept in {journal}; the same command again finishes the run",
+                  file=sys.stderr)
+        raise
     if args.output is not None:
         result.write(args.output)
+        os.remove(journal)
     if args.json:
         _print_json(result.to_dict())
     else:
