@@ -86,7 +86,8 @@ def test_a_file_read_a_chunk_at_a_time_gives_the_same_numbers(tmp_path, monkeypa
         r = trend(path, FS, f0=5.0, window=1.0, hop=0.7, channel="acc")
     assert len(r) == len(whole)
     np.testing.assert_allclose(r.thd, whole.thd, rtol=1e-9)
-    np.testing.assert_allclose(r.f0, whole.f0, rtol=1e-9)  # the fit stops at a step of 1e-10 f0; a chunk edge restarts it
+    # the fit stops at a step of 1e-10 f0, and a chunk's edge restarts it from the f0 alone
+    np.testing.assert_allclose(r.f0, whole.f0, rtol=1e-9)
 
 
 def test_cli_json_table_and_plot(tmp_path, capsys):

@@ -459,7 +459,7 @@ def test_report_shows_the_verdict_and_exits_with_it(recording, tmp_path, capsys)
 
 def test_report_api_takes_a_spec():
     from shaketable.io import Channel
-    from shaketable.report import build_report, write_lab_report
+    from shaketable.report import build_report
 
     drive, accel = _record()
     channel = Channel(values=accel, fs=FS, name="accel", unit_str="m/s^2")
