@@ -171,3 +171,64 @@ def test_cli_output_journal_is_removed_when_done_and_workers(tmp_path, capsys):
     two = trend(path, FS, f0=5.0, workers=2)
     np.testing.assert_allclose(one.thd, two.thd, rtol=1e-9)
     assert main(["trend", str(path), "--fs", "1000", "--f0", "5", "--workers", "0"]) == 2
+
+
+def test_a_sweep_with_two_runs_follows_f0_at_every_run_edge():
+    """The second run of a chunk starts from its own window's spectral peak, and is refitted from its neighbour
+    when the two disagree: a record sweeping 5 -> 8 Hz gives the same windows with one run or two."""
+    t = np.arange(int(2100 * FS)) / FS
+    f = 5.0 + 3.0 * t / t[-1]
+    theta = 2 * np.pi * np.cumsum(f) / FS
+    x = 4.0 * np.sin(theta) + 0.2 * np.sin(2 * theta)
+    one = trend(x, FS, f0=5.0, workers=1, harmonics=3)
+    two = trend(x, FS, f0=5.0, workers=2, harmonics=3)
+    np.testing.assert_allclose(two.f0, one.f0, rtol=1e-8)
+    np.testing.assert_allclose(two.thd, 0.05, atol=1e-4)  # within 0.01 points, the chirp inside a window included
+
+
+def test_noise_has_no_fundamental_and_json_survives_nan(tmp_path, capsys):
+    noise = np.random.default_rng(0).normal(size=20_000)
+    r = trend(noise, FS, f0=5.0)
+    assert np.isnan(r.thd).all() and "fundamental_missing" in [w.code.value for w in r.warnings]
+    json.dumps(r.to_dict(), allow_nan=False)  # NaN as null
+    stepped = np.concatenate([np.sin(2 * np.pi * 5 * np.arange(10_000) / FS),
+                              np.sin(2 * np.pi * 7 * np.arange(10_000) / FS)])
+    s = trend(stepped, FS, f0=5.0)
+    json.dumps(s.to_dict(), allow_nan=False)
+    if np.isnan(s.f0).any():
+        assert any("could not be fitted (the first at" in w.message for w in s.warnings)
+
+
+def test_a_large_offset_costs_no_digits():
+    x, _, _ = _record(seconds=10.0, snr=60.0, seed=2)
+    plain = trend(x, FS, f0=5.0)
+    offset = trend(x + 1e4, FS, f0=5.0)
+    np.testing.assert_allclose(offset.residual_rms, plain.residual_rms, rtol=1e-3)
+    np.testing.assert_allclose(offset.thd, plain.thd, rtol=1e-9)
+
+
+def test_a_journal_cut_mid_line_and_a_stale_one(tmp_path, monkeypatch):
+    x, _, _ = _record(seconds=60.0)
+    monkeypatch.setattr(trend_module, "CHUNK_SAMPLES", 10_000)
+    journal = tmp_path / "t.journal"
+    whole = trend(x, FS, f0=5.0)
+    trend(x, FS, f0=5.0, journal=journal)
+    lines = journal.read_text().splitlines()
+    journal.write_text("\n".join(lines[:3]) + "\n" + lines[3][: len(lines[3]) // 2])  # cut mid-line
+    again = trend(x, FS, f0=5.0, journal=journal)
+    np.testing.assert_array_equal(again.thd, whole.thd)
+    assert all(json.loads(line) for line in journal.read_text().splitlines())  # every line whole again
+    with pytest.raises(InvalidParameterError, match="another record"):
+        trend(x * 1.01, FS, f0=5.0, journal=journal)  # the same length, other samples
+
+
+def test_nan_in_a_later_chunk_names_its_sample_and_leaves_no_journal(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(trend_module, "CHUNK_SAMPLES", 10_000)
+    x, _, _ = _record(seconds=40.0)
+    x[30_123] = np.nan
+    path = tmp_path / "bad.npy"
+    np.save(path, x)
+    out = tmp_path / "t.csv"
+    assert main(["trend", str(path), "--fs", "1000", "--f0", "5", "-o", str(out), "--quiet"]) == 2
+    assert "sample 30123" in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "t.csv.journal").exists()

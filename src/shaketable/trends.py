@@ -18,11 +18,15 @@ import numpy as np
 from . import _validate
 from ._tables import write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
-from .errors import InvalidParameterError, InvalidSignalError
+from .errors import InputFileError, InvalidParameterError, InvalidSignalError
+from .harmonics import FUNDAMENTAL_FLOOR
 
 __all__ = ["trend", "TrendResult"]
 
 CHUNK_SAMPLES = 1 << 21  # 16 MB of float64 read at a time
+# A run of windows fitted in parallel whose first f0 differs from its neighbour's by more than this is refitted
+# from the neighbour (a drift never moves f0 that far in one window; a wrong start does).
+JUMP = 0.005
 MIN_PERIODS = 2.0  # a window holds at least two periods of f0
 
 
@@ -60,7 +64,7 @@ class TrendResult:
     def to_dict(self) -> dict:
         windows = []
         for i in range(len(self)):
-            harmonics = [{"order": n + 1, "frequency": (n + 1) * float(self.f0[i]),
+            harmonics = [{"order": n + 1, "frequency": _finite((n + 1) * self.f0[i]),
                           "amplitude": _finite(self.amplitudes[i, n]), "phase": _finite(self.phases[i, n])}
                          for n in range(self.harmonics)]
             windows.append({"start": float(self.start[i]), "end": float(self.end[i]), "f0": _finite(self.f0[i]),
@@ -94,6 +98,16 @@ class TrendResult:
         span = f"{self.start[0]:g}-{self.end[-1]:g} s" if len(self) else "no windows"
         return (f"TrendResult: {len(self)} windows of {self.window:g} s every {self.hop:g} s, {span}, "
                 f"THD {100 * np.nanmin(self.thd):.3g}-{100 * np.nanmax(self.thd):.3g} %, {len(self.warnings)} warning(s)")
+
+
+def _finite_chunk(values: np.ndarray, offset: int, path) -> np.ndarray:
+    """A chunk read from ``path`` at sample ``offset``, refused (naming the sample in the file) unless finite."""
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InvalidSignalError(f"{path}: sample {offset + i} is {values[i]}; a record must be finite "
+                                 "(cut it out with --start/--end, or repair the file)")
+    return values
 
 
 class _Source:
@@ -132,6 +146,11 @@ class _Source:
             self.fs = _validate.positive_float(fs, "fs", "Hz")
             self.n = values.size
             self.read = lambda a, b: values[a:b]
+            # A journal must be of these very samples: a digest of them (a record held in memory is read at
+            # about 1 GB/s for it).
+            import hashlib
+
+            self.stamp = hashlib.blake2b(np.ascontiguousarray(values).view(np.uint8), digest_size=16).hexdigest()
 
     def _npy(self, path, fs, channel):
         if fs is None:
@@ -141,11 +160,14 @@ class _Source:
         self.fs = _validate.positive_float(fs, "fs", "Hz")
         from numpy.lib import format as npy
 
-        with open(path, "rb") as f:
-            version = npy.read_magic(f)
-            read_header = npy.read_array_header_1_0 if version == (1, 0) else npy.read_array_header_2_0
-            shape, fortran, dtype = read_header(f)
-            offset = f.tell()
+        try:
+            with open(path, "rb") as f:
+                version = npy.read_magic(f)
+                read_header = npy.read_array_header_1_0 if version == (1, 0) else npy.read_array_header_2_0
+                shape, fortran, dtype = read_header(f)
+                offset = f.tell()
+        except ValueError as exc:
+            raise InputFileError(f"{path}: not a .npy file numpy can read ({exc})") from None
         if fortran and len(shape) > 1:
             raise InvalidParameterError(f"{path}: a Fortran-ordered array; a trend reads one channel")
         if len(shape) != 1 or dtype.kind not in "fiu":
@@ -160,7 +182,7 @@ class _Source:
             with open(path, "rb") as f:
                 f.seek(offset + a * dtype.itemsize)
                 out = np.fromfile(f, dtype=dtype, count=b - a).astype(np.float64)
-            return _validate.signal_array(out)
+            return _finite_chunk(out, a, path)
 
         self.read = read
 
@@ -177,7 +199,7 @@ class _Source:
 
         def read(a, b):
             with h5py.File(path, "r") as h5:
-                return _validate.signal_array(np.asarray(h5[channel][a:b], dtype=np.float64))
+                return _finite_chunk(np.asarray(h5[channel][a:b], dtype=np.float64), a, path)
 
         self.read = read
 
@@ -289,14 +311,41 @@ def _chunks(src, starts, length, step, fs, harmonics, follow, runs, per_chunk, d
         x = np.ascontiguousarray(src.read(a, b), dtype=np.float64)
         local = starts[first:last] - a
         groups = min(runs, max(1, (last - first) // 32))
-        fit_windows(x, local, length, fs, f_start, harmonics, bool(follow), groups, out_f0[first:last],
+        per = (last - first + groups - 1) // groups
+        heads = [g * per for g in range(groups)]
+        # Run 0 follows from the previous chunk; each other run starts from its first window's spectral peak
+        # near f0 (its neighbour's fit is not done yet), then is refitted from its neighbour if it disagrees.
+        seeds = np.array([f_start] + [_spectral_seed(x[local[h]: local[h] + length], fs, f_start) if follow
+                                      else f_start for h in heads[1:]])
+        fit_windows(x, local, length, fs, seeds, harmonics, bool(follow), out_f0[first:last],
                     out_coef[first:last], out_rss[first:last])
+        for h, h_next in zip(heads[1:], heads[2:] + [last - first]):
+            i = first + h
+            before, here = out_f0[i - 1], out_f0[i]
+            if follow and math.isfinite(before) and not abs(here - before) <= JUMP * before:
+                fit_windows(x, local[h:h_next], length, fs, np.array([before]), harmonics, True,
+                            out_f0[i: first + h_next], out_coef[i: first + h_next], out_rss[i: first + h_next])
         if follow and math.isfinite(out_f0[last - 1]):
             f_start = float(out_f0[last - 1])
         if log is not None:
             _record_chunk(log, first, last, out_f0, out_coef, out_rss)
         if progress is not None:
             progress(last, count)
+
+
+def _spectral_seed(window: np.ndarray, fs: float, near: float) -> float:
+    """The strongest line within +-25 % of ``near`` in a window's Hann-windowed spectrum (8 x zero-padded,
+    the peak interpolated): a start for Gauss-Newton when the neighbour's f0 is not known yet."""
+    from .frequency import _interpolated_peak
+
+    size = 8 * window.size
+    power = np.abs(np.fft.rfft((window - window.mean()) * np.hanning(window.size), size)) ** 2
+    freqs = np.fft.rfftfreq(size, 1.0 / fs)
+    band = np.flatnonzero((freqs >= 0.75 * near) & (freqs <= 1.25 * near))
+    if band.size < 3:
+        return near
+    i = int(band[np.argmax(power[band])])
+    return float(_interpolated_peak(power, i) * fs / size)
 
 
 def _workers(workers) -> int:
@@ -323,6 +372,7 @@ def _resume(path, key, out_f0, out_coef, out_rss) -> int:
         raise InvalidParameterError(f"journal {path} is of another record or other settings; move it away or "
                                     "repeat the run that wrote it")
     done = 0
+    good = len(lines[0]) + 1  # bytes up to the end of the last whole entry
     for line in lines[1:]:
         try:
             entry = json.loads(line)
@@ -335,6 +385,9 @@ def _resume(path, key, out_f0, out_coef, out_rss) -> int:
         except (ValueError, KeyError, TypeError):  # a line cut short by the interruption: done up to before it
             break
         done = last
+        good += len(line) + 1
+    with open(path, "r+b") as f:  # drop what follows the last whole entry, so that appending starts clean
+        f.truncate(good)
     return done
 
 
@@ -373,18 +426,38 @@ def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, r
         distortion = np.sqrt(np.sum((amplitudes[:, 1:] / a1[:, None]) ** 2, axis=1)
                              + (residual_rms / (a1 / math.sqrt(2.0))) ** 2)
     notes = list(src.warnings)
-    bad = ~np.isfinite(out_f0) | ~(a1 > 0)
-    if bad.any():
-        notes.append(Diagnostic(WarningCode.NOT_CONVERGED, f"{int(bad.sum())} of {bad.size} windows could not be "
-                                "fitted (no fundamental there): their numbers are NaN"))
-        thd[bad] = distortion[bad] = np.nan
+    start = starts / fs
+    failed = ~np.isfinite(out_f0)
+    if failed.any():
+        first = float(start[np.argmax(failed)])
+        notes.append(Diagnostic(WarningCode.NOT_CONVERGED, f"{int(failed.sum())} of {failed.size} windows could not "
+                                f"be fitted (the first at {first:g} s): f0 may have jumped there (a step, not a drift) "
+                                "or stopped; their numbers are NaN. Run trend from there (--start) with the new --f0"))
+    # No fundamental, as estimate says it: A1 within three of its standard errors (five when f0 is fitted in the
+    # window: it then picks the strongest of the noise's lines near f0), or 40 dB below a harmonic.
+    floor = 5.0 if follow else 3.0
+    with np.errstate(invalid="ignore"):
+        missing = ~failed & ((a1 < floor * residual_rms * math.sqrt(2.0 / length))
+                             | (a1 < FUNDAMENTAL_FLOOR * np.max(amplitudes, axis=1)))
+    if missing.any():
+        notes.append(Diagnostic(WarningCode.FUNDAMENTAL_MISSING, f"{int(missing.sum())} of {missing.size} windows "
+                                "have no fundamental (A1 within the noise, or far below a harmonic): their THD and "
+                                "distortion are NaN"))
+    thd[failed | missing] = np.nan
+    distortion[failed | missing] = np.nan
+    with np.errstate(invalid="ignore"):
+        above = harmonics * out_f0 >= fs / 2.0
+    if above.any():
+        notes.append(Diagnostic(WarningCode.HARMONIC_ABOVE_NYQUIST, f"in {int(above.sum())} windows f0 drifted so "
+                                f"far that harmonic {harmonics} reached Nyquist ({fs / 2:g} Hz): its amplitude there "
+                                "is an alias; use fewer harmonics"))
     if follow and np.isfinite(out_f0).any():
         drift = float(np.nanmax(np.abs(out_f0 / f0 - 1.0)))
         if drift > 0.05:
             notes.append(Diagnostic(WarningCode.F0_OFF, f"f0 moved {100 * drift:.3g} % from the {f0:g} Hz it started "
                                     "at: check that the windows follow the table's fundamental, not a harmonic"))
-    start = starts / fs
+    step = float(starts[1] - starts[0]) / fs if starts.size > 1 else hop
     return TrendResult(start=start, end=start + length / fs, f0=out_f0, amplitudes=amplitudes, phases=phases,
                        thd=thd, distortion=distortion, residual_rms=residual_rms, fs=fs, window=length / fs,
-                       hop=hop, harmonics=harmonics, f0_nominal=f0, unit=src.unit, file=src.file,
+                       hop=step, harmonics=harmonics, f0_nominal=f0, unit=src.unit, file=src.file,
                        channel=src.channel, warnings=tuple(notes))

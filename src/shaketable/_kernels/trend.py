@@ -31,7 +31,7 @@ _ANCHOR = 64
 
 
 @njit(cache=True, nogil=True)
-def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design):
+def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design, mean):
     """One pass over x[start:start + length]: the normal equations (gram, rhs) of the model's columns at ``f0``
     (and, with ``with_f0``, of the d/df0 column at the coefficients ``coef``), and x'x. The columns are built
     into ``design`` (the fundamental's sine and cosine from a rotation by w / fs per sample, anchored every
@@ -67,7 +67,7 @@ def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design):
     rhs = np.zeros(p)
     xx = 0.0
     for k in range(length):
-        v = x[start + k]
+        v = x[start + k] - mean  # centred: the offset column takes the mean, and x'x - sol'H'x keeps its digits
         xx += v * v
         for i in range(p):
             hi = h[k, i]
@@ -104,23 +104,29 @@ def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start
     centre) and the offset; with ``have_start`` it holds the neighbour's, the Gauss-Newton start. ``design`` and
     ``design_f0`` are scratch space, length x (2N + 1) and length x (2N + 2)."""
     m = 2 * harmonics
+    mean = 0.0
+    for k in range(length):
+        mean += x[start + k]
+    mean /= length
     coef = np.zeros(m + 1)
     if follow and have_start:
         coef[:] = out_coef[: m + 1]
+        coef[m] -= mean  # the neighbour's offset, about this window's mean
     else:
-        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, False, design)
+        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, False, design, mean)
         coef[:] = _solve(gram, rhs, m + 1)
         if not follow:
             rss = xx
             for i in range(m + 1):
                 rss -= coef[i] * rhs[i]
                 out_coef[i] = coef[i]
+            out_coef[m] += mean
             return f0, max(rss, 0.0), 0
     iterations = 0
     rss = math.nan
     for _ in range(MAX_ITER):
         iterations += 1
-        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, True, design_f0)
+        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, True, design_f0, mean)
         # Gauss-Newton: the linear terms and the f0 step together, from x ~ H(f0) c + J df.
         sol = _solve(gram, rhs, m + 2)
         step = sol[m + 1]
@@ -135,18 +141,20 @@ def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start
             break
     for i in range(m + 1):
         out_coef[i] = coef[i]
+    out_coef[m] += mean
     return f0, max(rss, 0.0), iterations
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def fit_windows(x, starts, length, fs, f0_start, harmonics, follow, groups, out_f0, out_coef, out_rss):
-    """Every window of ``starts`` (indices into x), in ``groups`` contiguous runs fitted in parallel, each run
-    following f0 (and starting Gauss-Newton from the coefficients) from window to window; its first from
-    ``f0_start``."""
+def fit_windows(x, starts, length, fs, seeds, harmonics, follow, out_f0, out_coef, out_rss):
+    """Every window of ``starts`` (indices into x), in ``seeds.size`` contiguous runs fitted in parallel, each run
+    following f0 (and starting Gauss-Newton from the coefficients) from window to window; run g's first window
+    from ``seeds[g]``."""
     count = starts.size
+    groups = seeds.size
     per = (count + groups - 1) // groups
     for g in prange(groups):
-        f0 = f0_start
+        f0 = seeds[g]
         first = g * per
         last = min(count, first + per)
         have = False

@@ -37,8 +37,8 @@ def add_trend_parser(commands, add_input_arguments, f0_value) -> None:
     p.add_argument("-o", "--output", metavar="FILE", help="write the window table (.csv or .parquet)")
     p.add_argument("--plot", metavar="FILE.png", help="THD, each harmonic and f0 against time")
     p.add_argument("--workers", type=int, metavar="N",
-                   help="runs of windows fitted at once, one a core (default: the CPUs; 1: every window from its "
-                        "neighbour)")
+                   help="runs of windows fitted at once, one a core (default 2, or 1 on one CPU; a chunk of fewer "
+                        "than 64 windows is one run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     p.set_defaults(handler=_cmd_trend)
 
@@ -74,6 +74,9 @@ def _cmd_trend(args) -> int:
         bar.advance(done - bar.done)
 
     journal = None if args.output is None else f"{args.output}.journal"
+    resumed = journal is not None and os.path.exists(journal)
+    if journal is not None:
+        os.makedirs(os.path.dirname(os.path.abspath(journal)), exist_ok=True)
     try:
         result = trend(source, fs, channel=channel, f0=args.f0, window=args.window, hop=args.hop,
                        harmonics=args.harmonics, follow=not args.fixed_f0, seed=args.seed, progress=progress,
@@ -82,6 +85,10 @@ def _cmd_trend(args) -> int:
         if journal is not None and os.path.exists(journal):
             print(f"shaketable: the windows done are kept in {journal}; the same command again finishes the run",
                   file=sys.stderr)
+        raise
+    except Exception:  # bad input found part-way (a NaN in a later chunk): this run leaves nothing behind
+        if journal is not None and not resumed and os.path.exists(journal):
+            os.remove(journal)
         raise
     if args.output is not None:
         result.write(args.output)
