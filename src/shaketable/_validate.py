@@ -62,13 +62,17 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
         array = np.ascontiguousarray(array, dtype=np.float64)
     except OverflowError:
         raise InvalidSignalError(f"{name} holds integers too large for a float") from None
-    finite = np.isfinite(array)
-    if not finite.all():
+    if not array.size:
+        return array
+    # Two reductions and no temporary: max and min are NaN when a sample is, infinite when one is.
+    hi, lo = float(array.max()), float(array.min())
+    if not (math.isfinite(hi) and math.isfinite(lo)):
+        finite = np.isfinite(array)
         k = int(np.flatnonzero(~finite)[0])
         raise InvalidSignalError(
             f"{name} holds {array[k]} at sample {k} ({int((~finite).sum())} non-finite samples); all samples must be finite"
         )
-    if array.size and np.max(np.abs(array)) > MAX_ABS_SAMPLE:
+    if max(hi, -lo) > MAX_ABS_SAMPLE:
         k = int(np.argmax(np.abs(array)))
         raise InvalidSignalError(
             f"{name} holds {array[k]:g} at sample {k}; samples must stay within +-{MAX_ABS_SAMPLE:g} "

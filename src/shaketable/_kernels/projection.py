@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .annealing import adapt_step, metropolis, rng_state, rng_uniform
 
@@ -37,31 +37,20 @@ def _dirichlet(phi, n):
     return d * math.cos(centre), d * math.sin(centre)
 
 
-@njit(cache=True)
-def normal_equations(a, theta, harmonics, offset, trend):
-    """G, b and c = a'a of the linear model at a fundamental of theta rad/sample.
-
-    Columns: [sin theta k, cos theta k, ..., sin N theta k, cos N theta k], then a
-    column of ones if ``offset``, then the centred ramp u_k in [-1, 1] if ``trend``.
-    """
+# The partial sums one block of samples contributes: b's real and imaginary parts, the trend's (4 N), then
+# a'a, sum a, sum u, sum u^2, sum u a.
+@njit(cache=True, nogil=True)
+def _block_sums(a, theta, nh, trend, start, stop, out):
+    """Add the sums of samples start..stop-1 into ``out`` (layout above); the phasor exp(j theta k) is re-anchored
+    with an exact sin/cos at every multiple of _ANCHOR, so a block's sums do not depend on where it starts."""
     n = a.shape[0]
-    nh = harmonics
-    m = 2 * nh + offset + trend
-    bre = np.zeros(nh)
-    bim = np.zeros(nh)
-    tre = np.zeros(nh)
-    tim = np.zeros(nh)
-    c = 0.0
-    s_a = 0.0
-    s_u = 0.0
-    s_uu = 0.0
-    s_ua = 0.0
     step_re = math.cos(theta)
     step_im = math.sin(theta)
-    zr = 1.0
-    zi = 0.0
+    zr = math.cos(theta * start)
+    zi = math.sin(theta * start)
     scale = 2.0 / (n - 1) if n > 1 else 0.0
-    for k in range(n):
+    o = 4 * nh
+    for k in range(start, stop):
         if k % _ANCHOR == 0:
             zr = math.cos(theta * k)
             zi = math.sin(theta * k)
@@ -70,18 +59,30 @@ def normal_equations(a, theta, harmonics, offset, trend):
         pr = zr
         pi = zi
         for p in range(nh):
-            bre[p] += ak * pr
-            bim[p] += ak * pi
+            out[p] += ak * pr
+            out[nh + p] += ak * pi
             if trend:
-                tre[p] += u * pr
-                tim[p] += u * pi
+                out[2 * nh + p] += u * pr
+                out[3 * nh + p] += u * pi
             pr, pi = pr * zr - pi * zi, pr * zi + pi * zr
-        c += ak * ak
-        s_a += ak
-        s_u += u
-        s_uu += u * u
-        s_ua += u * ak
+        out[o] += ak * ak
+        out[o + 1] += ak
+        out[o + 2] += u
+        out[o + 3] += u * u
+        out[o + 4] += u * ak
         zr, zi = zr * step_re - zi * step_im, zr * step_im + zi * step_re
+
+
+@njit(cache=True)
+def _assemble(sums, n, theta, nh, offset, trend):
+    """G, b and c from the partial sums and the closed-form Gram sums (Dirichlet kernels)."""
+    m = 2 * nh + offset + trend
+    bre = sums[:nh]
+    bim = sums[nh: 2 * nh]
+    tre = sums[2 * nh: 3 * nh]
+    tim = sums[3 * nh: 4 * nh]
+    o4 = 4 * nh
+    c, s_a, s_u, s_uu, s_ua = sums[o4], sums[o4 + 1], sums[o4 + 2], sums[o4 + 3], sums[o4 + 4]
 
     sre = np.empty(2 * nh + 1)
     sim = np.empty(2 * nh + 1)
@@ -124,6 +125,36 @@ def normal_equations(a, theta, harmonics, offset, trend):
         if offset:
             G[2 * nh, r] = G[r, 2 * nh] = s_u
     return G, b, c
+
+
+@njit(cache=True)
+def normal_equations(a, theta, harmonics, offset, trend):
+    """G, b and c = a'a of the linear model at a fundamental of theta rad/sample.
+
+    Columns: [sin theta k, cos theta k, ..., sin N theta k, cos N theta k], then a
+    column of ones if ``offset``, then the centred ramp u_k in [-1, 1] if ``trend``.
+    """
+    sums = np.zeros(4 * harmonics + 5)
+    _block_sums(a, theta, harmonics, trend, 0, a.shape[0], sums)
+    return _assemble(sums, a.shape[0], theta, harmonics, offset, trend)
+
+
+@njit(cache=True, parallel=True)
+def normal_equations_parallel(a, theta, harmonics, offset, trend, blocks):
+    """:func:`normal_equations` with the pass over the samples split into ``blocks`` contiguous blocks summed on
+    the kernel's threads (a long record on every core); the same sums in another order (about 1e-16 apart)."""
+    n = a.shape[0]
+    size = (n + blocks - 1) // blocks
+    parts = np.zeros((blocks, 4 * harmonics + 5))
+    for blk in prange(blocks):
+        start = blk * size
+        stop = min(n, start + size)
+        if start < stop:
+            _block_sums(a, theta, harmonics, trend, start, stop, parts[blk])
+    sums = np.zeros(4 * harmonics + 5)
+    for blk in range(blocks):
+        sums += parts[blk]
+    return _assemble(sums, n, theta, harmonics, offset, trend)
 
 
 @njit(cache=True)

@@ -17,6 +17,9 @@ __all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "availabl
 # CHUNK_ELEMENTS regressor elements (20 MB), so memory does not grow with the record.
 LARGE_REGRESSOR = 20_000_000
 CHUNK_ELEMENTS = 2_500_000
+# From this many samples the normal equations' pass is split over the cores (below, starting the threads costs
+# more than it gains).
+PARALLEL_SAMPLES = 1_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,7 +97,13 @@ class Problem:
         from .._kernels import projection
 
         theta = 2.0 * np.pi * self.f0 / self.fs
-        G, b, c = projection.normal_equations(self.signal, theta, self.harmonics, int(self.offset), int(self.detrend))
+        args = (self.signal, theta, self.harmonics, int(self.offset), int(self.detrend))
+        if self.n_samples >= PARALLEL_SAMPLES:  # long: the pass over the samples on every core
+            import numba
+
+            G, b, c = projection.normal_equations_parallel(*args, 4 * numba.get_num_threads())
+        else:
+            G, b, c = projection.normal_equations(*args)
         if self.detrend:
             scale = (self.n_samples - 1) / (2.0 * self.fs)  # u = (t - t_mid) / scale
             G[-1, :] *= scale
