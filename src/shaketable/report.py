@@ -216,11 +216,12 @@ def _f0_setting(f0, refine) -> str:
 
 
 def _f0_result(est) -> str:
-    if est.f0_source == "refined":
-        return f"{est.f0:.9g} Hz (refined from {est.f0_nominal:g} Hz, std {est.f0_std:.2g} Hz)"
-    if est.f0_source == "found":
-        return f"{est.f0:.9g} Hz (found, std {est.f0_std:.2g} Hz)"
-    return f"{est.f0:.9g} Hz (given)"
+    from ._numbers import with_uncertainty
+
+    if est.f0_source == "given":
+        return f"{est.f0:.9g} Hz (given)"
+    how = f"refined from {est.f0_nominal:g} Hz" if est.f0_source == "refined" else "found"
+    return f"{with_uncertainty(est.f0, est.f0_std)} Hz ({how}; u, k = 1)"
 
 
 def _segment_text(channel, start, end) -> str:
