@@ -340,7 +340,9 @@ OUTLIER_SHARE = 0.1
 def outlier_check(residual: np.ndarray, level: float) -> Diagnostic | None:
     """Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
     power (a noiseless record's rounding, below 1e-9 of ``level``, is never one)."""
-    sigma = float(np.median(np.abs(residual))) / 0.6744897501960817  # about zero: the fit is the centre
+    from .robust import robust_sigma
+
+    sigma = robust_sigma(residual)
     threshold = max(OUTLIER_SIGMAS * sigma, 1e-9 * level)
     far = np.abs(residual) > threshold
     count = int(np.count_nonzero(far))

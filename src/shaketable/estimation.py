@@ -272,12 +272,13 @@ def _robust_fit(problem: Problem, fit, robust: str, *, found):
     and the linear terms together (IRLS with a weighted Gauss-Newton step, from the f0 the search found: the
     spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found)."""
     from .estimators import Fit
+    from .estimators._base import LARGE_REGRESSOR  # the M-estimate solves on the whole regressor each iteration
     from .robust import irls
 
     if problem.large:
         raise InvalidParameterError(
             f"robust= needs the record's whole regressor; {problem.n_samples} samples x {problem.unknowns} unknowns "
-            f"is beyond {LARGE_ROBUST:g} elements: analyse a shorter segment")
+            f"is beyond {LARGE_REGRESSOR:g} elements: analyse a shorter segment")
 
     def problem_at(f):
         if f == problem.f0:
@@ -304,10 +305,6 @@ def _robust_notes(start_fit, rf, robust: str) -> tuple:
     return tuple(start_fit.warnings) + (Diagnostic(
         WarningCode.NOT_CONVERGED, f"the {robust} iteration stopped after {rf.iterations} iterations without "
         "converging: the robust fit may not be the M-estimate"),)
-
-
-# The M-estimate solves weighted least squares on the whole regressor at each iteration.
-LARGE_ROBUST = 20_000_000
 
 
 def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_estimated: bool,

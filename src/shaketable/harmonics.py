@@ -172,8 +172,10 @@ def synthesize(t, weights, f0: float, *, offset: float = 0.0, trend: float = 0.0
     return h[:, mask] @ w[mask]  # eq. (13): a_n(k) = x_n1 sin(n w k) + x_n2 cos(n w k)
 
 
-# The fundamental counts as missing more than 40 dB below a harmonic (see HarmonicEstimate.fundamental_missing).
+# The fundamental counts as missing more than 40 dB below a harmonic, or within this many of its standard errors
+# of zero (see HarmonicEstimate.fundamental_missing).
 FUNDAMENTAL_FLOOR = 0.01
+NOISE_STANDARD_ERRORS = 3.0
 
 
 def _json_float(value: float):
@@ -302,7 +304,7 @@ class HarmonicEstimate:
                     f"{strongest + 1} ({a[strongest]:.3g}, at {(strongest + 1) * self.f0:g} Hz): {self.f0:g} Hz is "
                     "not the record's fundamental")
         u = self.residual_rms * math.sqrt(2.0 / self.n_samples) if math.isfinite(self.residual_rms) else 0.0
-        if a[0] < 3.0 * u or a[0] == 0.0:
+        if a[0] < NOISE_STANDARD_ERRORS * u or a[0] == 0.0:
             return f"A1 = {a[0]:.3g} is within the noise (standard error {u:.3g}): there is no fundamental at {self.f0:g} Hz"
         return ""
 

@@ -59,7 +59,10 @@ def _percent(fraction) -> str:
 
 
 def _dbc(fraction) -> str:
-    return "undefined" if not (math.isfinite(fraction) and fraction > 0) else significant(20.0 * math.log10(fraction))
+    from .distortion import decibels
+
+    db = decibels(fraction)  # -inf for 0, NaN for NaN: both undefined
+    return significant(db) if math.isfinite(db) else "undefined"
 
 
 # -- the pieces both reports share -------------------------------------------------------------------------------

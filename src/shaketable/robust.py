@@ -28,7 +28,7 @@ import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["ESTIMATORS", "RobustFit", "irls"]
+__all__ = ["ESTIMATORS", "RobustFit", "irls", "robust_sigma"]
 
 HUBER_C = 1.345
 HAMPEL = (2.0, 4.0, 8.0)
@@ -88,10 +88,15 @@ def _weights(u: np.ndarray, estimator: str) -> np.ndarray:
     return np.where(u == 0.0, 1.0, w)
 
 
+def robust_sigma(residual: np.ndarray) -> float:
+    """The residuals' standard deviation as outliers leave it: median |r| / 0.6745, about zero, not about the
+    residuals' median, since the fit is the centre (a record with an offset the model has no term for is then
+    not "all outliers")."""
+    return float(np.median(np.abs(residual))) * _MAD_TO_SIGMA
+
+
 def _scale(residual: np.ndarray, floor: float) -> float:
-    """median |r| / 0.6745: about zero, not the residuals' median, since the fit is the centre (a record with an
-    offset the model has no term for is then not "all outliers")."""
-    return max(float(np.median(np.abs(residual))) * _MAD_TO_SIGMA, floor)
+    return max(robust_sigma(residual), floor)
 
 
 def _run(problem_at, a, f0, solution, estimator, floor, *, fit_f0):

@@ -155,17 +155,9 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
             raise InvalidParameterError(f"{name}={value!r} must be a finite number of seconds >= 0")
     ref_name, ref_values = None, None
     if reference is not None:
-        from .io import Channel
+        from .estimation import check_reference
 
-        if isinstance(reference, Channel):
-            if not math.isclose(reference.fs, fs, rel_tol=1e-9):
-                raise InvalidParameterError(f"the reference is sampled at {reference.fs:g} Hz, the signal at {fs:g} Hz; "
-                                            "they must be sampled together")
-            ref_name, reference = reference.name, reference.values
-        ref_values = _validate.signal_array(reference)
-        if ref_values.size != x.size:
-            raise InvalidParameterError(f"the reference has {ref_values.size} samples, the signal {x.size}; they must "
-                                        "be sampled together")
+        ref_name, ref_values = check_reference(reference, fs=fs, n_samples=x.size)
     centres, freqs, level = frequency_track(x, fs, frame)
     strong = level > 0.05 * float(np.max(level)) if level.size else np.zeros(0, bool)
     # Group the frames: a new dwell when the frequency leaves the current one's median by more than tolerance.

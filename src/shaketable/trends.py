@@ -19,7 +19,7 @@ from . import _validate
 from ._tables import write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InputFileError, InvalidParameterError, InvalidSignalError
-from .harmonics import FUNDAMENTAL_FLOOR
+from .harmonics import FUNDAMENTAL_FLOOR, NOISE_STANDARD_ERRORS
 
 __all__ = ["trend", "TrendResult"]
 
@@ -118,10 +118,8 @@ class _Source:
 
         self.unit = self.file = self.channel = ""
         self.warnings = ()
-        self.stamp = None
-        if isinstance(signal, (str, os.PathLike)):
-            info = os.stat(signal) if os.path.exists(signal) else None
-            self.stamp = None if info is None else [info.st_size, info.st_mtime_ns]
+        self._values = None  # the samples, when the record is held in memory
+        self._path = signal if isinstance(signal, (str, os.PathLike)) else None
         if isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith(".npy"):
             self._npy(signal, fs, channel)
         elif isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith((".h5", ".hdf5")) \
@@ -146,11 +144,17 @@ class _Source:
             self.fs = _validate.positive_float(fs, "fs", "Hz")
             self.n = values.size
             self.read = lambda a, b: values[a:b]
-            # A journal must be of these very samples: a digest of them (a record held in memory is read at
-            # about 1 GB/s for it).
+            self._values = values
+
+    def stamp(self):
+        """What a journal must agree with to be of this record: a digest of the samples held in memory (read at
+        about 1 GB/s), or the size and modification time of a file read a chunk at a time."""
+        if self._values is not None:
             import hashlib
 
-            self.stamp = hashlib.blake2b(np.ascontiguousarray(values).view(np.uint8), digest_size=16).hexdigest()
+            return hashlib.blake2b(self._values.view(np.uint8), digest_size=16).hexdigest()
+        info = os.stat(self._path)
+        return [info.st_size, info.st_mtime_ns]
 
     def _npy(self, path, fs, channel):
         if fs is None:
@@ -204,11 +208,6 @@ class _Source:
         self.read = read
 
 
-def _positive_seconds(value, name):
-    value = _validate.positive_float(value, name, "s")
-    return value
-
-
 def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=None, follow=True, seed=None,
           progress=None, journal=None, workers=None) -> TrendResult:
     """The harmonics of every window of a record: THD over time.
@@ -243,8 +242,8 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     src = _Source(signal, fs, channel)
     fs = src.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
-    window = _positive_seconds(window, "window")
-    hop = window if hop is None else _positive_seconds(hop, "hop")
+    window = _validate.positive_float(window, "window", "s")
+    hop = window if hop is None else _validate.positive_float(hop, "hop", "s")
     length = int(round(window * fs))
     step = int(round(hop * fs))
     if step < 1:
@@ -281,7 +280,7 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     if journal is not None:
         key = {"file": src.file, "channel": src.channel, "n": src.n, "fs": fs, "length": length, "step": step,
                "harmonics": harmonics, "f0": f0, "follow": bool(follow), "per_chunk": per_chunk,
-               "stamp": src.stamp}
+               "stamp": src.stamp()}
         done_upto = _resume(journal, key, out_f0, out_coef, out_rss)
         if done_upto and follow and math.isfinite(out_f0[done_upto - 1]):
             f_start = float(out_f0[done_upto - 1])
@@ -435,7 +434,7 @@ def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, r
                                 "or stopped; their numbers are NaN. Run trend from there (--start) with the new --f0"))
     # No fundamental, as estimate says it: A1 within three of its standard errors (five when f0 is fitted in the
     # window: it then picks the strongest of the noise's lines near f0), or 40 dB below a harmonic.
-    floor = 5.0 if follow else 3.0
+    floor = 5.0 if follow else NOISE_STANDARD_ERRORS
     with np.errstate(invalid="ignore"):
         missing = ~failed & ((a1 < floor * residual_rms * math.sqrt(2.0 / length))
                              | (a1 < FUNDAMENTAL_FLOOR * np.max(amplitudes, axis=1)))

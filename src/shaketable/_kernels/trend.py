@@ -23,7 +23,6 @@ from numba import njit, prange
 # them (typically two passes a window).
 _TOL = 1e-10
 MAX_ITER = 8
-# Columns: 2N harmonic parts, the offset, then d/df0 while f0 is fitted.
 
 
 # Re-anchor the fundamental's phasor with an exact sin/cos this often: the rotation's rounding never builds up.
@@ -31,13 +30,20 @@ _ANCHOR = 64
 
 
 @njit(cache=True, nogil=True)
-def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design, mean):
-    """One pass over x[start:start + length]: the normal equations (gram, rhs) of the model's columns at ``f0``
-    (and, with ``with_f0``, of the d/df0 column at the coefficients ``coef``), and x'x. The columns are built
-    into ``design`` (the fundamental's sine and cosine from a rotation by w / fs per sample, anchored every
-    _ANCHOR samples), then H'H and H'x."""
+def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, mean):
+    """One pass over x[start:start + length] (centred on ``mean``): the normal equations (gram, rhs) of the
+    model's columns at ``f0`` (and, with ``with_f0``, of the d/df0 column at the coefficients ``coef``), and
+    x'x. Each sample's row is built (the fundamental's sine and cosine from a rotation by w / fs per sample,
+    anchored every _ANCHOR samples) and summed at once; no design matrix is kept. The sums are by hand: BLAS
+    called from the kernel's threads contends on its own lock (measured: two runs 1.2-1.4x one with BLAS, 1.8x
+    without), and at 14 columns it is no faster."""
     m = 2 * harmonics
-    h = design  # length x (2N + 1), or x (2N + 2) with the d/df0 column: contiguous, no copy for BLAS
+    p = m + 1 + (1 if with_f0 else 0)
+    gram = np.zeros((p, p))
+    rhs = np.zeros(p)
+    row = np.empty(p)
+    row[m] = 1.0
+    xx = 0.0
     w = 2.0 * math.pi * f0
     mid = 0.5 * (length - 1)
     cd, sd = math.cos(w / fs), math.sin(w / fs)
@@ -53,27 +59,19 @@ def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design, mean):
         for n in range(harmonics):
             if n > 0:
                 s, c = s * c1 + c * s1, c * c1 - s * s1
-            h[k, 2 * n] = s
-            h[k, 2 * n + 1] = c
+            row[2 * n] = s
+            row[2 * n + 1] = c
             if with_f0:
                 deriv += (n + 1) * (coef[2 * n] * c - coef[2 * n + 1] * s)
-        h[k, m] = 1.0
         if with_f0:
-            h[k, m + 1] = 2.0 * math.pi * t * deriv
-    # H'H and H'x by hand: BLAS called from the kernel's threads contends on its own lock (measured: two runs
-    # 1.2-1.4x one with BLAS, 1.8x without), and at 14 columns it is no faster.
-    p = h.shape[1]
-    gram = np.zeros((p, p))
-    rhs = np.zeros(p)
-    xx = 0.0
-    for k in range(length):
+            row[m + 1] = 2.0 * math.pi * t * deriv
         v = x[start + k] - mean  # centred: the offset column takes the mean, and x'x - sol'H'x keeps its digits
         xx += v * v
         for i in range(p):
-            hi = h[k, i]
-            rhs[i] += hi * v
+            ri = row[i]
+            rhs[i] += ri * v
             for j in range(i + 1):
-                gram[i, j] += hi * h[k, j]
+                gram[i, j] += ri * row[j]
     for i in range(p):
         for j in range(i):
             gram[j, i] = gram[i, j]
@@ -82,7 +80,7 @@ def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, design, mean):
 
 @njit(cache=True, nogil=True)
 def _solve(gram, rhs, p):
-    """The normal equations, equilibrated: (solution, ok)."""
+    """The solution of the normal equations, solved equilibrated (scaled to a unit diagonal)."""
     d = np.empty(p)
     for i in range(p):
         d[i] = math.sqrt(gram[i, i]) if gram[i, i] > 0 else 1.0
@@ -99,10 +97,9 @@ def _solve(gram, rhs, p):
 
 
 @njit(cache=True, nogil=True)
-def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start, design, design_f0):
+def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start):
     """Fit one window; returns (f0, rss, iterations). ``out_coef`` gets the 2N weights (phases at the window's
-    centre) and the offset; with ``have_start`` it holds the neighbour's, the Gauss-Newton start. ``design`` and
-    ``design_f0`` are scratch space, length x (2N + 1) and length x (2N + 2)."""
+    centre) and the offset; with ``have_start`` it holds the neighbour's, the Gauss-Newton start."""
     m = 2 * harmonics
     mean = 0.0
     for k in range(length):
@@ -113,7 +110,7 @@ def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start
         coef[:] = out_coef[: m + 1]
         coef[m] -= mean  # the neighbour's offset, about this window's mean
     else:
-        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, False, design, mean)
+        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, False, mean)
         coef[:] = _solve(gram, rhs, m + 1)
         if not follow:
             rss = xx
@@ -126,7 +123,7 @@ def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start
     rss = math.nan
     for _ in range(MAX_ITER):
         iterations += 1
-        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, True, design_f0, mean)
+        gram, rhs, xx = _pass(x, start, length, fs, f0, harmonics, coef, True, mean)
         # Gauss-Newton: the linear terms and the f0 step together, from x ~ H(f0) c + J df.
         sol = _solve(gram, rhs, m + 2)
         step = sol[m + 1]
@@ -158,13 +155,10 @@ def fit_windows(x, starts, length, fs, seeds, harmonics, follow, out_f0, out_coe
         first = g * per
         last = min(count, first + per)
         have = False
-        design = np.empty((length, 2 * harmonics + 1))
-        design_f0 = np.empty((length, 2 * harmonics + 2))
         for i in range(first, last):
             if have:
                 out_coef[i, :] = out_coef[i - 1, :]
-            f, rss, _ = fit_window(x, starts[i], length, fs, f0, harmonics, follow, out_coef[i], have, design,
-                                   design_f0)
+            f, rss, _ = fit_window(x, starts[i], length, fs, f0, harmonics, follow, out_coef[i], have)
             out_f0[i] = f
             out_rss[i] = rss
             have = follow and math.isfinite(f) and f > 0

@@ -53,7 +53,7 @@ def _measures(row: dict, n: int, est=None) -> dict:
         row[c] = NAN
     if est is None:
         return row
-    for c in FILE_MEASURES[2:]:
+    for c in ("thd_dbc", "sinad_db", "snr_db", "sfdr_db", "enob"):  # the measures the estimate carries as such
         row[c] = float(getattr(est, c))
     if est.uncertainty is not None:
         row["f0_u"], row["thd_u"] = float(est.f0_u), float(est.thd_u)
