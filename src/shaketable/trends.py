@@ -18,7 +18,7 @@ import numpy as np
 from . import _validate
 from ._tables import write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
-from .errors import InputFileError, InvalidParameterError, InvalidSignalError
+from .errors import InvalidParameterError
 from .harmonics import FUNDAMENTAL_FLOOR, NOISE_STANDARD_ERRORS
 
 __all__ = ["trend", "TrendResult"]
@@ -100,114 +100,6 @@ class TrendResult:
                 f"THD {100 * np.nanmin(self.thd):.3g}-{100 * np.nanmax(self.thd):.3g} %, {len(self.warnings)} warning(s)")
 
 
-def _finite_chunk(values: np.ndarray, offset: int, path) -> np.ndarray:
-    """A chunk read from ``path`` at sample ``offset``, refused (naming the sample in the file) unless finite."""
-    bad = ~np.isfinite(values)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InvalidSignalError(f"{path}: sample {offset + i} is {values[i]}; a record must be finite "
-                                 "(cut it out with --start/--end, or repair the file)")
-    return values
-
-
-class _Source:
-    """A record to read a chunk at a time: (samples, fs, unit, file, channel, read(start, stop))."""
-
-    def __init__(self, signal, fs, channel):
-        from .io import Channel
-
-        self.unit = self.file = self.channel = ""
-        self.warnings = ()
-        self._values = None  # the samples, when the record is held in memory
-        self._path = signal if isinstance(signal, (str, os.PathLike)) else None
-        if isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith(".npy"):
-            self._npy(signal, fs, channel)
-        elif isinstance(signal, (str, os.PathLike)) and str(signal).lower().endswith((".h5", ".hdf5")) \
-                and channel is not None and fs is not None:
-            self._hdf5(signal, fs, channel)
-        else:
-            if isinstance(signal, (str, os.PathLike)):
-                from .io import read_signal
-
-                signal = read_signal(signal, column=channel, fs=fs)
-            elif channel is not None:
-                raise InvalidParameterError("channel= names a channel of a file; give the file's path as the signal")
-            if isinstance(signal, Channel):
-                if fs is not None and not math.isclose(float(fs), signal.fs, rel_tol=1e-9):
-                    raise InvalidParameterError(f"fs={fs:g} Hz disagrees with the channel's {signal.fs:g} Hz")
-                self.unit, self.file, self.channel = signal.unit, signal.source, signal.name
-                self.warnings = signal.warnings
-                fs, signal = signal.fs, signal.values
-            if fs is None:
-                raise InvalidParameterError("fs is required for an array of samples (give fs=, or pass a Channel or a path)")
-            values = _validate.signal_array(signal)
-            self.fs = _validate.positive_float(fs, "fs", "Hz")
-            self.n = values.size
-            self.read = lambda a, b: values[a:b]
-            self._values = values
-
-    def stamp(self):
-        """What a journal must agree with to be of this record: a digest of the samples held in memory (read at
-        about 1 GB/s), or the size and modification time of a file read a chunk at a time."""
-        if self._values is not None:
-            import hashlib
-
-            return hashlib.blake2b(self._values.view(np.uint8), digest_size=16).hexdigest()
-        info = os.stat(self._path)
-        return [info.st_size, info.st_mtime_ns]
-
-    def _npy(self, path, fs, channel):
-        if fs is None:
-            raise InvalidParameterError(f"{path}: a .npy file holds no sampling rate; give fs= (--fs)")
-        if channel not in (None, 0, "0"):
-            raise InvalidParameterError(f"{path}: a .npy record of one channel has no channel {channel!r}")
-        self.fs = _validate.positive_float(fs, "fs", "Hz")
-        from numpy.lib import format as npy
-
-        try:
-            with open(path, "rb") as f:
-                version = npy.read_magic(f)
-                read_header = npy.read_array_header_1_0 if version == (1, 0) else npy.read_array_header_2_0
-                shape, fortran, dtype = read_header(f)
-                offset = f.tell()
-        except ValueError as exc:
-            raise InputFileError(f"{path}: not a .npy file numpy can read ({exc})") from None
-        if fortran and len(shape) > 1:
-            raise InvalidParameterError(f"{path}: a Fortran-ordered array; a trend reads one channel")
-        if len(shape) != 1 or dtype.kind not in "fiu":
-            raise InvalidParameterError(f"{path}: a trend reads a one-dimensional numeric .npy (this one is {shape}, "
-                                        f"{dtype}); use estimate for other shapes")
-        size = os.path.getsize(path)
-        if offset + shape[0] * dtype.itemsize > size:
-            raise InvalidSignalError(f"{path}: the file holds fewer samples than its header's {shape[0]}: truncated")
-        self.n, self.file, self.channel = int(shape[0]), str(path), "0"
-
-        def read(a, b):
-            with open(path, "rb") as f:
-                f.seek(offset + a * dtype.itemsize)
-                out = np.fromfile(f, dtype=dtype, count=b - a).astype(np.float64)
-            return _finite_chunk(out, a, path)
-
-        self.read = read
-
-    def _hdf5(self, path, fs, channel):
-        import h5py
-
-        self.fs = _validate.positive_float(fs, "fs", "Hz")
-        with h5py.File(path, "r") as h5:
-            if channel not in h5 or not isinstance(h5[channel], h5py.Dataset) or h5[channel].ndim != 1:
-                raise InvalidParameterError(f"{path}: no one-dimensional dataset {channel!r}")
-            self.n = int(h5[channel].shape[0])
-            self.unit = str(h5[channel].attrs.get("unit", ""))
-        self.file, self.channel = str(path), str(channel)
-
-        def read(a, b):
-            with h5py.File(path, "r") as h5:
-                return _finite_chunk(np.asarray(h5[channel][a:b], dtype=np.float64), a, path)
-
-        self.read = read
-
-
 def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=None, follow=True, seed=None,
           progress=None, journal=None, workers=None) -> TrendResult:
     """The harmonics of every window of a record: THD over time.
@@ -239,7 +131,9 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         Runs of windows fitted at once by the compiled kernel's threads (default: the CPUs, at most 2 runs a
         chunk; 1 fits every window from its neighbour).
     """
-    src = _Source(signal, fs, channel)
+    from .io.stream import open_stream
+
+    src = open_stream(signal, fs, channel=channel)
     fs = src.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
     window = _validate.positive_float(window, "window", "s")

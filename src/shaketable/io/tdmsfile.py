@@ -63,24 +63,31 @@ class _Padded(io.RawIOBase):
 
 
 def _cut(raw: bytes) -> tuple[str, int | None]:
-    """How the chain of segments ends: ("", None) complete; ("lead-in", offset), ("metadata", offset) or
-    ("unset", offset) for a last segment cut in its lead-in, cut in its metadata, or never closed;
-    ("data", declared end) for one whose data are cut short."""
+    """How the chain of segments in ``raw`` ends (:func:`segments_end`)."""
+    return segments_end(io.BytesIO(raw), len(raw))
+
+
+def segments_end(f, size: int) -> tuple[str, int | None]:
+    """How the chain of segments of a file of ``size`` bytes ends, read from its lead-ins alone (``f`` seekable):
+    ("", None) complete; ("lead-in", offset), ("metadata", offset) or ("unset", offset) for a last segment cut in
+    its lead-in, cut in its metadata, or never closed; ("data", declared end) for one whose data are cut short."""
     pos = 0
-    while pos < len(raw):
-        if len(raw) - pos < LEAD_IN:
+    while pos < size:
+        f.seek(pos)
+        lead = f.read(LEAD_IN)
+        if len(lead) < LEAD_IN:
             return "lead-in", pos
-        tag, toc = raw[pos : pos + 4], struct.unpack("<i", raw[pos + 4 : pos + 8])[0]
+        tag, toc = lead[:4], struct.unpack("<i", lead[4:8])[0]
         if tag != b"TDSm":
             return "", None  # npTDMS refuses the file itself
         order = ">" if toc & BIG_ENDIAN else "<"
-        length, meta = struct.unpack(order + "QQ", raw[pos + 12 : pos + LEAD_IN])
-        if pos + LEAD_IN + meta > len(raw):
+        length, meta = struct.unpack(order + "QQ", lead[12:LEAD_IN])
+        if pos + LEAD_IN + meta > size:
             return "metadata", pos
         if length == UNSET:
             return "unset", pos
         end = pos + LEAD_IN + length
-        if end > len(raw):
+        if end > size:
             return "data", end
         pos = end
     return "", None
