@@ -1,4 +1,4 @@
-"""Long records in memory: the normal equations' pass split over the cores gives the same numbers."""
+"""Long records: the block moments give the normal equations and the joint fit of f0 the dense regressor gives."""
 
 from __future__ import annotations
 
@@ -7,23 +7,70 @@ import pytest
 
 import shaketable as st
 from shaketable._kernels import projection
+from shaketable import blocksums
+from shaketable.estimators import Problem
 from shaketable.estimators._base import PARALLEL_SAMPLES
 
 
 @pytest.mark.parametrize("offset, trend", [(1, 0), (1, 1), (0, 0)])
-def test_the_parallel_pass_equals_the_serial_one(offset, trend):
-    x = np.random.default_rng(0).normal(size=300_001) + 0.3
-    theta = 2 * np.pi * 5.013 / 1000.0
-    serial = projection.normal_equations(x, theta, 6, offset, trend)
-    for blocks in (1, 3, 8):
-        parallel = projection.normal_equations_parallel(x, theta, 6, offset, trend, blocks)
-        np.testing.assert_allclose(parallel[0], serial[0], rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(parallel[1], serial[1], rtol=1e-11, atol=1e-9)
-        assert parallel[2] == pytest.approx(serial[2], rel=1e-13)
+def test_block_moments_give_the_recurrence_kernels_normal_equations(offset, trend):
+    """The block-moment sums (long records) equal the compiled recurrence's (short ones) and the dense H'H, H'a."""
+    n, fs, f0 = 300_001, 1000.0, 5.013
+    x = np.random.default_rng(0).normal(size=n) + 0.3
+    theta = 2 * np.pi * f0 / fs
+    G, b, c = projection.normal_equations(x, theta, 6, offset, trend)
+    if trend:
+        scale = (n - 1) / (2.0 * fs)
+        G[-1, :] *= scale
+        G[:, -1] *= scale
+        b[-1] *= scale
+    for block in (1024, 4096):
+        moments = blocksums.chunk_moments(x, 0, n, theta, 6, trend, block)
+        sums = blocksums.sums_at(moments, theta, derivative=bool(trend))
+        Gb, bb, cb = blocksums.normal_equations(sums, 6, bool(offset), bool(trend), fs)
+        scale = np.abs(G).max()  # entries that cancel (a ramp against a sine) are exact to the matrix's scale
+        np.testing.assert_allclose(Gb, G, rtol=1e-12, atol=1e-14 * scale)
+        np.testing.assert_allclose(bb, b, rtol=1e-10, atol=1e-14 * np.abs(b).max())
+        assert cb == pytest.approx(c, rel=1e-13)
+    h = Problem(signal=x, fs=fs, f0=f0, harmonics=6, offset=bool(offset), detrend=bool(trend)).design
+    np.testing.assert_allclose(Gb, h.T @ h, rtol=1e-12, atol=1e-14 * np.abs(Gb).max())
+    np.testing.assert_allclose(bb, h.T @ x, rtol=1e-10, atol=1e-13 * np.abs(bb).max())
+
+
+def test_moments_of_chunks_are_the_moments_of_the_record():
+    """A record read in chunks on block boundaries has the moments it has whole (to rounding of the matrix
+    product: 1e-15), so a streamed or distributed estimate is the in-memory one."""
+    n, fs = 1_000_003, 1000.0
+    x = np.random.default_rng(2).normal(size=n)
+    theta = 2 * np.pi * 5.0 / fs
+    whole = blocksums.chunk_moments(x, 0, n, theta, 6, 3, 1024)
+    parts = blocksums.concatenate(blocksums.chunk_moments(x[a:a + 300 * 1024], a, n, theta, 6, 3, 1024)
+                                  for a in range(0, n, 300 * 1024))
+    assert parts.length == n and parts.energy == pytest.approx(whole.energy, rel=1e-14)
+    np.testing.assert_allclose(parts.C, whole.C, rtol=0, atol=1e-14 * np.abs(whole.C).max())
+    with pytest.raises(ValueError, match="block boundary"):
+        blocksums.chunk_moments(x[5:100], 5, n, theta, 6, 0, 1024)
+
+
+def test_gauss_newton_on_moments_is_the_dense_gauss_newton():
+    """The joint fit of f0 on the block moments (Taylor's series from a theta0 1e-5 Hz off) reaches the f0 the
+    dense Gauss-Newton on the whole regressor reaches, to 1e-14 relative."""
+    from shaketable.frequency import gauss_newton_f0
+
+    n, fs, f0 = 400_003, 1000.0, 5.0031
+    t = np.arange(n) / fs
+    x = 0.3 + 4 * np.sin(2 * np.pi * f0 * t + 0.2) + 0.4 * np.sin(4 * np.pi * f0 * t + 1) + 0.001 * t
+    x += 0.01 * np.random.default_rng(1).normal(size=n)
+    start = f0 - 1e-5
+    moments = blocksums.chunk_moments(x, 0, n, 2 * np.pi * start / fs, 6, 3, 1024)
+    found, iterations, reach = blocksums.gauss_newton(moments, start, fs, harmonics=6, offset=True, detrend=True)
+    dense, _ = gauss_newton_f0(x, fs, start, harmonics=6, offset=True, detrend=True)
+    assert found == pytest.approx(dense, rel=1e-14)
+    assert abs(found - f0) < 1e-5 and iterations < 10 and reach < blocksums.TAYLOR_LIMIT
 
 
 def test_a_long_record_equals_the_dense_least_squares():
-    """1.6e6 samples x 13 unknowns: beyond the dense path (2e7 elements), so the normal equations' parallel pass;
+    """1.6e6 samples x 13 unknowns: beyond the dense path (2e7 elements), so the block moments;
     the same amplitudes and phases as numpy's lstsq on the whole regressor to 1e-10."""
     n, fs = 1_600_000, 1000.0
     assert n >= PARALLEL_SAMPLES

@@ -24,3 +24,17 @@ def single_thread():
         return _controller.limit(limits=1, user_api="blas")
     except Exception:  # noqa: BLE001 - an unknown BLAS build: run as it is
         return contextlib.nullcontext()
+
+
+def all_cores():
+    """A context in which numpy's BLAS runs on every core (inside :func:`single_thread` too): for the one large
+    matrix product of a long record's block moments (:mod:`shaketable.blocksums`)."""
+    import os
+
+    try:
+        single_thread()  # builds the controller
+        if _controller is None:
+            return contextlib.nullcontext()
+        return _controller.limit(limits=os.cpu_count() or 1, user_api="blas")
+    except Exception:  # noqa: BLE001 - an unknown BLAS build: run as it is
+        return contextlib.nullcontext()

@@ -64,7 +64,12 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
         raise InvalidSignalError(f"{name} holds integers too large for a float") from None
     if not array.size:
         return array
-    # Two reductions and no temporary: max and min are NaN when a sample is, infinite when one is.
+    # One reduction and no temporary: every |a_k| <= sqrt(a'a), which is NaN or infinite when a sample is; only
+    # when it is not below MAX_ABS_SAMPLE are min and max looked at.
+    with np.errstate(over="ignore", invalid="ignore"):
+        energy = float(array @ array)
+    if energy <= MAX_ABS_SAMPLE**2:
+        return array
     hi, lo = float(array.max()), float(array.min())
     if not (math.isfinite(hi) and math.isfinite(lo)):
         finite = np.isfinite(array)

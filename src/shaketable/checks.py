@@ -60,6 +60,12 @@ F0_SAMPLES = 1 << 18
 F0_BLOCKS = 64
 
 
+def _samples(signal):
+    """The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
+    RecordStream`, which reads only the spans asked for)."""
+    return signal if hasattr(signal, "read") else np.asarray(signal, dtype=np.float64)
+
+
 def _blocks(n: int) -> list[tuple[int, int]]:
     """F0_BLOCKS spans of F0_SAMPLES / F0_BLOCKS contiguous samples, evenly spread over ``n`` samples."""
     size = F0_SAMPLES // F0_BLOCKS
@@ -73,7 +79,7 @@ def _chunks(n: int):
 
 def model_residual(signal, est, start: int = 0, stop: int | None = None) -> np.ndarray:
     """``a(k) - a_hat(k)`` over samples ``start:stop`` of the record ``est`` was fitted to."""
-    a = np.asarray(signal, dtype=np.float64)
+    a = _samples(signal)
     stop = a.size if stop is None else stop
     t = np.arange(start, stop) / est.fs
     return a[start:stop] - est.reconstruct(t)
@@ -99,7 +105,7 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
     regressor, harmonic columns first) and ``residual`` save building them again when the
     caller has them.
     """
-    a = np.asarray(signal, dtype=np.float64)
+    a = _samples(signal)
     n, m = a.size, 2 * est.harmonics
     w = est.weights
     if design is not None and residual is not None:
@@ -127,6 +133,12 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
             normal += x.T @ x
             rhs += x.T @ r
             rss += float(r @ r)
+    return linearised_step(normal, rhs, rss, n)
+
+
+def linearised_step(normal, rhs, rss: float, n: int) -> tuple[float, float]:
+    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``, the
+    residual's sum of squares ``rss`` over ``n`` samples giving sigma^2."""
     p = normal.shape[0]
     scale = np.sqrt(np.diag(normal))
     if not np.all(scale > 0):
@@ -144,11 +156,12 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
     return float(solution[-1]), math.sqrt(max(sigma2 * var, 0.0))
 
 
-def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None) -> Diagnostic | None:
-    """The F0_OFF warning when the given f0 is not the record's fundamental, else None."""
+def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None, step=None) -> Diagnostic | None:
+    """The F0_OFF warning when the given f0 is not the record's fundamental, else None; ``step`` is
+    ``(step, std)`` when the caller has it (a long record's, from its block moments)."""
     if est.f0_source != "given" or est.fundamental_missing:
         return None
-    step, std = f0_offset(signal, est, design=design, residual=residual, gram=gram)
+    step, std = f0_offset(signal, est, design=design, residual=residual, gram=gram) if step is None else step
     drift = 2.0 * math.pi * abs(step) * est.duration
     if not (math.isfinite(step) and abs(step) > F0_SIGNIFICANCE * std and drift > F0_DRIFT):
         return None
@@ -175,12 +188,16 @@ def drift(signal, est, *, residual=None) -> tuple[float, float]:
     From the whole residual when given, else from at most SPECTRUM_SAMPLES samples taken evenly
     through the record (the model evaluated only there: memory and time independent of n).
     """
-    a = np.asarray(signal, dtype=np.float64)
+    a = _samples(signal)
     n = a.size
     if residual is not None and residual.size == n:
         k, r = np.arange(n), residual
     else:
-        k = np.arange(0, n, max(1, -(-n // SPECTRUM_SAMPLES)))
+        if isinstance(a, np.ndarray):
+            k = np.arange(0, n, max(1, -(-n // SPECTRUM_SAMPLES)))
+        else:  # a record read on demand: F0_BLOCKS contiguous spans (a read each), not samples one by one
+            size = SPECTRUM_SAMPLES // F0_BLOCKS
+            k = np.unique(np.concatenate([np.arange(a0, min(a0 + size, n)) for a0, _ in _blocks(max(n, size))]))
         r = a[k] - est.reconstruct(k / est.fs)
     u = (k - (n - 1) / 2.0) / est.fs  # centred times [s]
     uu = float(u @ u)
@@ -245,7 +262,7 @@ def _hann(n: int) -> np.ndarray:
 
 def beyond_n(signal, est, *, residual=None) -> tuple[np.ndarray, np.ndarray]:
     """``(orders, amplitudes)`` of the harmonics above N that stand out of the residual's noise."""
-    a = np.asarray(signal, dtype=np.float64)
+    a = _samples(signal)
     top = int(math.floor(0.98 * est.fs / 2.0 / est.f0))  # clear of Nyquist
     orders = np.arange(est.harmonics + 1, top + 1)
     if orders.size == 0 or a.size < 16 or est.duration * est.f0 < 3:

@@ -11,6 +11,7 @@ from . import _validate
 from .diagnostics import Diagnostic, WarningCode, merge
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 from .estimators import Problem, get_estimator
+from .estimators._base import LARGE_REGRESSOR
 from .harmonics import HarmonicEstimate, trend_column
 
 __all__ = ["estimate", "make_problem", "least_squares"]
@@ -50,7 +51,8 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> 
 
 
 def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
-             band=None, channel=None, reference=None, robust=None) -> HarmonicEstimate:
+             band=None, channel=None, reference=None, robust=None, dtype=None, header_bytes=0, stream=None,
+             scheduler=None, timeout=10.0, progress=None) -> HarmonicEstimate:
     """Estimate amplitude and phase of every harmonic of ``f0`` in a record.
 
     Parameters
@@ -95,6 +97,20 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
         ``robust["residual_rms_all"]`` with them). With ``refine``/``"auto"`` f0 is fitted with the harmonics
         by the M-estimator, from the f0 the search found.
 
+    dtype : str, optional
+        The sample type of a raw binary file (``float64``, ``<f4``, ``int16`` ...; a ``.bin``, ``.raw``, ``.f32``,
+        ``.f64`` file, or any file when given); ``fs`` is then required. ``header_bytes`` are skipped first.
+    stream : None or bool, optional
+        Read a ``.npy``, raw binary, HDF5 or TDMS file a chunk at a time and keep only its block moments
+        (:mod:`shaketable.longrecord`): memory independent of the record's length, the same numbers as in
+        memory. Default (None): when the file holds more than ``STREAM_SAMPLES`` (4,194,304) samples.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a Dask scheduler: the record's chunks are read and reduced to moments by its
+        workers (each reads its own range; the file must be at the same path there); the same result as
+        here. ``timeout`` [s] to wait for it.
+    progress : callable, optional
+        ``progress(done, total)`` in chunks, for a record read a chunk at a time.
+
     Returns
     -------
     HarmonicEstimate
@@ -105,6 +121,21 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
     """
     from ._blas import single_thread
 
+    streamed = streamed_record(signal, fs, channel, dtype=dtype, header_bytes=header_bytes, stream=stream,
+                         scheduler=scheduler)
+    from .io import Channel
+
+    if streamed is not None and not isinstance(streamed, Channel):
+        for value, name in ((robust, "robust"), (reference, "reference")):
+            if value is not None:
+                raise InvalidParameterError(f"{name}= needs the record in memory; a record read a chunk at a time "
+                                            "(stream=True, a long file, scheduler=) has no residual to reweight or "
+                                            "reference channel beside it")
+        return _estimate_streamed(streamed, f0=f0, harmonics=harmonics, method=method, seed=seed, offset=offset,
+                                  refine=refine, detrend=detrend, band=band, scheduler=scheduler, timeout=timeout,
+                                  progress=progress)
+    if isinstance(streamed, Channel):  # a raw binary file short enough to hold: read whole
+        signal, fs, channel = streamed, None, None
     record = _record(signal, fs, channel)
     values, rate = (signal, fs) if record is None else (record.values, record.fs)
     with single_thread():
@@ -169,6 +200,72 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
     return out
 
 
+def streamed_record(signal, fs, channel, *, dtype=None, header_bytes=0, stream=None, scheduler=None):
+    """The record as a RecordStream when it is to be read a chunk at a time, a Channel (a raw binary file short
+    enough to hold), or None (an array, or a file read whole by read_signal)."""
+    import os
+
+    from .io.stream import open_stream, streamable
+    from .longrecord import STREAM_SAMPLES
+
+    if stream is not None and not isinstance(stream, (bool, np.bool_)):
+        raise InvalidTypeError(f"stream={stream!r} must be True, False or None")
+    if scheduler is not None:
+        from .batch._execute import check_address
+
+        check_address(scheduler)
+        if stream is False:
+            raise InvalidParameterError("scheduler= reads the record a chunk at a time on the workers; drop "
+                                        "stream=False")
+    path = isinstance(signal, (str, os.PathLike))
+    if not path or not streamable(signal, dtype=dtype):
+        if dtype is not None or header_bytes:
+            raise InvalidParameterError("dtype= and header_bytes= describe a raw binary file; give its path")
+        if scheduler is not None:
+            raise InvalidParameterError("scheduler= has the workers read the record's file where they are: give a "
+                                        ".npy, raw binary, HDF5 or TDMS file's path")
+        if stream:
+            raise InvalidParameterError("stream=True reads a .npy, raw binary, HDF5 or TDMS file a chunk at a "
+                                        "time; give such a file's path")
+        return None
+    chunked = stream or scheduler is not None
+    try:
+        record = open_stream(signal, fs, channel=channel, dtype=dtype, header_bytes=header_bytes)
+    except ValueError:
+        from pathlib import Path
+
+        from .io.stream import RAW_SUFFIXES
+
+        if chunked or dtype is not None or Path(signal).suffix.lower() in RAW_SUFFIXES:
+            raise
+        return None  # read whole, as any file: read_signal says what it finds (a cut file, a choice of channels)
+    if chunked or (stream is None and record.n > STREAM_SAMPLES):
+        return record
+    if record.kind == "raw":
+        from .io import Channel
+
+        return Channel(values=record.read(0, record.n), fs=record.fs, name=record.channel, source=record.file)
+    return None
+
+
+def _estimate_streamed(record, *, scheduler, timeout, **options) -> HarmonicEstimate:
+    from .longrecord import estimate_stream
+
+    client = None
+    if scheduler is not None:
+        from .batch._execute import connect
+
+        client = connect(scheduler, timeout=_validate.positive_float(timeout, "timeout", "s"))
+    try:
+        est = estimate_stream(record, client=client, **options)
+    finally:
+        if client is not None:
+            client.close()
+        record.close()
+    return replace(est, unit=record.unit, file=record.file, channel=record.channel,
+                   warnings=merge(record.warnings, est.warnings))
+
+
 def _record(signal, fs, channel):
     """The record as a Channel when it is one or a path to read (None for an array)."""
     import os
@@ -209,6 +306,13 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     seed_used = _validate.seed_value(seed) if (estimator.stochastic or search or refine) else None
 
     found = None
+    if (search or refine) and robust is None and \
+            a.size * (2 * harmonics + 2 + int(detrend)) > LARGE_REGRESSOR:  # Gauss-Newton on block moments
+        from .io.stream import RecordStream
+        from .longrecord import estimate_stream
+
+        return estimate_stream(RecordStream("memory", a.size, fs, values=a), f0=f0, harmonics=harmonics,
+                               method=method, seed=seed, offset=offset, refine=refine, detrend=detrend, band=band)
     if search or refine:
         from .frequency import find_f0
 
@@ -243,7 +347,7 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     if found is not None:
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
     if robust_fit is None:
-        notes = list(_checks(a, est, seed_used, None if residual is None else problem, residual))
+        notes = list(_checks(a, est, seed_used, problem, residual))
     else:  # the checks see the record as the M-estimate does: each sample moved towards the fit by its lost weight
         w = robust_fit.weights
         notes = list(_checks(problem.signal - (1.0 - w) * residual, est, seed_used, problem, w * residual,
@@ -272,7 +376,6 @@ def _robust_fit(problem: Problem, fit, robust: str, *, found):
     and the linear terms together (IRLS with a weighted Gauss-Newton step, from the f0 the search found: the
     spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found)."""
     from .estimators import Fit
-    from .estimators._base import LARGE_REGRESSOR  # the M-estimate solves on the whole regressor each iteration
     from .robust import irls
 
     if problem.large:
@@ -321,11 +424,7 @@ def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_e
         gram = problem.gram
         spectrum = residual_spectrum(residual, problem.fs, problem.f0, problem.harmonics)
     if f0_estimated:
-        from .frequency import _f0_jacobian
-
-        column = _f0_jacobian(problem.design, est.weights, problem.t, problem.harmonics)
-        cross = problem.design.T @ column
-        gram = np.block([[gram, cross[:, None]], [cross[None, :], np.array([[column @ column]])]])
+        gram = problem.gram_with_f0(est.weights)
     dof = problem.n_samples - gram.shape[0]
     if sigma2 is None:  # no sample to spare: nothing measures the noise (u and SNR are NaN, not zero)
         sigma2 = est.residual_rms**2 * problem.n_samples / dof if dof > 0 else math.nan
@@ -346,8 +445,13 @@ def _checks(a, est, seed, problem, residual, robust=None):
         found = outlier_check(residual, est.total_rms)
         if found is not None:
             yield found
-    design = None if problem is None else problem.design
-    gram = None if problem is None or "gram" not in problem.__dict__ else problem.gram  # built by the fit
+    large = problem is not None and problem.large  # held as sums: no design, the f0 step from them
+    design = None if problem is None or large else problem.design
+    gram = None if problem is None or large or "gram" not in problem.__dict__ else problem.gram  # built by the fit
+    step = None
+    if large and est.f0_source == "given" and not est.fundamental_missing:
+        step = problem.f0_step(np.concatenate([est.weights, [est.offset] if problem.offset else [],
+                                               [est.trend] if problem.detrend else []]))
     from . import checks
 
     missing = est.fundamental_missing
@@ -355,7 +459,7 @@ def _checks(a, est, seed, problem, residual, robust=None):
         yield Diagnostic(WarningCode.FUNDAMENTAL_MISSING, f"THD is undefined: {missing}; check f0 (or use "
                          "--f0 auto)")
         return
-    for found in (checks.f0_check(a, est, seed=seed, design=design, residual=residual, gram=gram),
+    for found in (checks.f0_check(a, est, seed=seed, design=design, residual=residual, gram=gram, step=step),
                   checks.drift_check(a, est, residual=residual),
                   checks.beyond_n_check(a, est, residual=residual)):
         if found is not None:

@@ -253,6 +253,7 @@ class HarmonicEstimate:
     uncertainty: object | None = None  # shaketable.uncertainty.Uncertainty (None: not computed)
     spur: tuple[float, float] | None = None  # (frequency, peak amplitude) of the residual's largest line
     robust: dict | None = None  # what an M-estimator did (None: plain least squares)
+    streamed: dict | None = None  # how a record read a chunk at a time was read (None: held in memory)
 
     def __post_init__(self):
         if self.f0_source not in ("given", "refined", "found"):
@@ -458,6 +459,7 @@ class HarmonicEstimate:
             "residual_rms": _json_float(self.residual_rms),
             "uncertainty": None if self.uncertainty is None else self.uncertainty.to_dict(),
             "robust": self.robust,
+            "streamed": self.streamed,
             "seed": self.seed,
             "warnings": as_json(self.warnings),
         }

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .annealing import adapt_step, metropolis, rng_state, rng_uniform
 
@@ -137,24 +137,6 @@ def normal_equations(a, theta, harmonics, offset, trend):
     sums = np.zeros(4 * harmonics + 5)
     _block_sums(a, theta, harmonics, trend, 0, a.shape[0], sums)
     return _assemble(sums, a.shape[0], theta, harmonics, offset, trend)
-
-
-@njit(cache=True, parallel=True)
-def normal_equations_parallel(a, theta, harmonics, offset, trend, blocks):
-    """:func:`normal_equations` with the pass over the samples split into ``blocks`` contiguous blocks summed on
-    the kernel's threads (a long record on every core); the same sums in another order (about 1e-16 apart)."""
-    n = a.shape[0]
-    size = (n + blocks - 1) // blocks
-    parts = np.zeros((blocks, 4 * harmonics + 5))
-    for blk in prange(blocks):
-        start = blk * size
-        stop = min(n, start + size)
-        if start < stop:
-            _block_sums(a, theta, harmonics, trend, start, stop, parts[blk])
-    sums = np.zeros(4 * harmonics + 5)
-    for blk in range(blocks):
-        sums += parts[blk]
-    return _assemble(sums, n, theta, harmonics, offset, trend)
 
 
 @njit(cache=True)

@@ -68,6 +68,19 @@ def _build_parser() -> argparse.ArgumentParser:
     est.add_argument("--plot", metavar="FILE.png", help="write a figure: record, reconstruction, harmonics, spectrum")
     est.add_argument("--table", metavar="FILE.csv", help="write the harmonic table (.csv or .parquet): order, "
                                                          "frequency, amplitude, %% of A1, dBc, phase, relative phase")
+    long = est.add_argument_group("long records (read a chunk at a time; see README 'Long records')")
+    long.add_argument("--dtype", metavar="TYPE", help="a raw binary file's sample type (float64, <f4, int16 ...); "
+                                                      "needs --fs")
+    long.add_argument("--header-bytes", type=int, default=0, metavar="B", help="raw binary: bytes to skip first")
+    long.add_argument("--stream", dest="stream", action="store_const", const=True, default=None,
+                      help="read a .npy, raw, HDF5 or TDMS file a chunk at a time (default: beyond 4,194,304 "
+                           "samples)")
+    long.add_argument("--no-stream", dest="stream", action="store_const", const=False, help="read the file whole")
+    long.add_argument("--scheduler", metavar="ADDRESS", help="read and reduce the record's chunks on a Dask cluster: "
+                                                            "tcp://HOST:PORT (the file at the same path there)")
+    long.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                      help="seconds to wait for the scheduler (default 10)")
+    long.add_argument("--quiet", action="store_true", help="no progress bar (none when stderr is not a terminal)")
     add_verdict_arguments(est)
     est.set_defaults(handler=_cmd_estimate)
 

@@ -108,8 +108,11 @@ def read_input(args):
     from ..io import read_signal
     from ..records import check_record
 
-    channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale, time_column=args.time_column,
-                          unit=args.unit, output_unit=args.output_unit, skip_rows=args.skip_rows)
+    channel = getattr(args, "raw_channel", None)  # a raw binary file estimate has read already (--dtype)
+    if channel is None:
+        channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale,
+                              time_column=args.time_column, unit=args.unit, output_unit=args.output_unit,
+                              skip_rows=args.skip_rows)
     part = channel.segment(args.start, args.end)
     found = check_record(part.values, allow_clipped=args.allow_clipped)
     if found:

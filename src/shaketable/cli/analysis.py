@@ -98,6 +98,9 @@ def _cmd_estimate(args) -> int:
     _check_plot_path(args.plot, inputs=[args.input])
     check_table_output(args, "table")
     check_distinct_outputs(args, {"--plot": args.plot, "--table": args.table})
+    record = _long_record(args)
+    if record is not None:
+        return _estimate_long(args, record, spec)
     channel, part = read_input(args)
     reference = None if args.reference is None else read_companion(args, args.reference, part, "--reference")
     est = estimate(
@@ -128,6 +131,74 @@ def _cmd_estimate(args) -> int:
         from ..plotting import save_estimate_figure
 
         save_estimate_figure(est, part.values, args.plot)
+    if args.table:
+        from ..report import write_harmonic_table
+
+        write_harmonic_table(est, args.table)
+    return EXIT_FAIL if verdict is not None and not verdict.passed else 0
+
+
+# What a record read a chunk at a time cannot take: options that need its samples in memory.
+_WHOLE_RECORD_OPTIONS = {"start": "--start", "end": "--end", "reference": "--reference", "robust": "--robust",
+                         "plot": "--plot", "unit": "--unit", "output_unit": "--output-unit", "scale": "--scale",
+                         "time_column": "--time-column", "skip_rows": "--skip-rows", "allow_clipped": "--allow-clipped"}
+
+
+def _long_record(args):
+    """The input as a RecordStream when it is read a chunk at a time (``--stream``, ``--scheduler``, a long
+    .npy/raw/HDF5/TDMS file), else None (read whole as any file; a short raw binary file as a Channel is
+    analysed from memory like the others, through its samples)."""
+    from ..estimation import streamed_record
+    from ..io.stream import RecordStream
+
+    record = streamed_record(args.input, args.fs, args.column, dtype=args.dtype, header_bytes=args.header_bytes,
+                             stream=args.stream, scheduler=args.scheduler)
+    if isinstance(record, RecordStream):
+        for dest, option in _WHOLE_RECORD_OPTIONS.items():
+            if getattr(args, dest, None) not in (None, False):
+                record.close()
+                raise _UsageError(f"shaketable estimate: {option} needs the record in memory; this one "
+                                  f"({record.n} samples) is read a chunk at a time (--no-stream reads it whole)")
+        return record
+    if record is not None:  # a raw binary file short enough to hold
+        args.raw_channel = record
+    return None
+
+
+def _estimate_long(args, record, spec) -> int:
+    from ..estimation import estimate
+    from ..progress import JobProgress
+
+    bar = JobProgress(unit="chunks", quiet=args.quiet)
+
+    def progress(done, total):
+        if bar.total != total:
+            bar.start(total)
+        bar.advance(done - bar.done)
+
+    record.close()
+    est = estimate(args.input, fs=args.fs, channel=args.column, f0=args.f0, harmonics=args.harmonics,
+                   method=args.method, seed=args.seed, offset=args.offset, refine=args.refine, detrend=args.detrend,
+                   band=args.band, dtype=args.dtype, header_bytes=args.header_bytes, stream=True,
+                   scheduler=args.scheduler, timeout=args.timeout, progress=progress)
+    verdict = None
+    if spec is not None:
+        from ..verdict import evaluate
+
+        verdict = evaluate(est, spec)
+    if args.json:
+        out = est.to_dict()
+        if verdict is not None:
+            out.update(verdict.to_dict())
+        _print_json(out)
+    else:
+        s = est.streamed
+        print(_estimate_table(est, f"{est.file}, channel '{est.channel}' ({est.n_samples} samples read in "
+                                   f"{s['chunks']} chunks, {s['passes']} pass(es)"
+                                   + (f" on {s['scheduler']}" if s["scheduler"] else "") + ")"))
+        if verdict is not None:
+            print("\n" + "\n".join(verdict_lines(verdict)))
+    print_warnings(est.warnings)
     if args.table:
         from ..report import write_harmonic_table
 

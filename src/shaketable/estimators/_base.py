@@ -17,8 +17,8 @@ __all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "availabl
 # CHUNK_ELEMENTS regressor elements (20 MB), so memory does not grow with the record.
 LARGE_REGRESSOR = 20_000_000
 CHUNK_ELEMENTS = 2_500_000
-# From this many samples the normal equations' pass is split over the cores (below, starting the threads costs
-# more than it gains).
+# From this many samples the normal equations come from block moments (a matrix product on every core; below,
+# the compiled recurrence is quicker).
 PARALLEL_SAMPLES = 1_000_000
 
 
@@ -69,6 +69,24 @@ class Problem:
         h = self.design
         return h.T @ h
 
+    @cached_property
+    def signal_mean(self) -> float:
+        """The record's mean (the estimators centre on it)."""
+        return float(self.signal.mean())
+
+    @cached_property
+    def signal_range(self) -> tuple[float, float]:
+        """The record's smallest and largest sample."""
+        return float(self.signal.min()), float(self.signal.max())
+
+    def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
+        """J'J of the design's columns and d a_hat / d f0 at ``weights`` (the uncertainty of a fitted f0)."""
+        from ..frequency import _f0_jacobian
+
+        column = _f0_jacobian(self.design, weights, self.t, self.harmonics)
+        cross = self.design.T @ column
+        return np.block([[self.gram, cross[:, None]], [cross[None, :], np.array([[column @ column]])]])
+
     @property
     def large(self) -> bool:
         """Whether the regressor is too large to build whole (then it is used in chunks)."""
@@ -89,27 +107,47 @@ class Problem:
     def normal_equations(self):
         """G = H'H, b = H'a and c = a'a of the record over ``design``'s columns, in one O(n N) pass.
 
-        The compiled kernel of the frequency search: closed-form Gram sums (Dirichlet
-        kernels) and one pass for b, so neither time nor memory grows with n beyond the
-        record itself. Its trend column is the centred ramp u in [-1, 1]; here it is
-        rescaled to ``design``'s t - t_mid.
+        Short records: the compiled kernel of the frequency search (closed-form Gram sums, one recurrence pass
+        for b). From PARALLEL_SAMPLES samples: the block moments of :mod:`shaketable.blocksums` (one matrix
+        product with the record, on every core), the sums a record read in chunks gets too.
         """
+        if self.n_samples >= PARALLEL_SAMPLES:
+            from .. import blocksums
+
+            return blocksums.normal_equations(self.sums, self.harmonics, self.offset, self.detrend, self.fs)
         from .._kernels import projection
 
         theta = 2.0 * np.pi * self.f0 / self.fs
-        args = (self.signal, theta, self.harmonics, int(self.offset), int(self.detrend))
-        if self.n_samples >= PARALLEL_SAMPLES:  # long: the pass over the samples on every core
-            import numba
-
-            G, b, c = projection.normal_equations_parallel(*args, 4 * numba.get_num_threads())
-        else:
-            G, b, c = projection.normal_equations(*args)
+        G, b, c = projection.normal_equations(self.signal, theta, self.harmonics, int(self.offset),
+                                              int(self.detrend))
         if self.detrend:
             scale = (self.n_samples - 1) / (2.0 * self.fs)  # u = (t - t_mid) / scale
             G[-1, :] *= scale
             G[:, -1] *= scale
             b[-1] *= scale
         return G, b, float(c)
+
+    @cached_property
+    def sums(self):
+        """The record's :class:`~shaketable.blocksums.NormalSums` at f0, from block moments of order 1 (one
+        matrix product with the record, on every core): its normal equations and the check's f0 step."""
+        from .. import blocksums
+        from .._blas import all_cores
+
+        theta = 2.0 * np.pi * self.f0 / self.fs
+        with all_cores():
+            moments = blocksums.chunk_moments(self.signal, 0, self.n_samples, theta, self.harmonics, 1,
+                                              blocksums.block_length(self.n_samples))
+        return blocksums.sums_at(moments, theta, derivative=True)
+
+    def f0_step(self, solution: np.ndarray):
+        """``(step, std)`` of f0 from ``solution`` over the design's columns, from :attr:`sums` (long records;
+        None for short ones, whose check takes it from the residual)."""
+        if self.n_samples < PARALLEL_SAMPLES:
+            return None
+        from .. import blocksums
+
+        return blocksums.f0_step(self.sums, solution, self.harmonics, self.offset, self.detrend, self.fs)
 
     def centred(self, mean: float):
         """(G, b, c) of the record minus ``mean`` (exact algebra on ``normal_equations``)."""

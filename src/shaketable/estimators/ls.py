@@ -24,7 +24,7 @@ class LeastSquares:
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
         # Centre first when an offset is estimated: a large offset then costs no precision.
-        mean = float(problem.signal.mean()) if problem.offset else 0.0
+        mean = problem.signal_mean if problem.offset else 0.0
         if problem.large:
             return self._normal_equations(problem, mean)
         h = problem.design

@@ -110,9 +110,9 @@ class SimulatedAnnealing:
         # Centre (when an offset is estimated) and scale the record first, so the
         # quadratic form neither cancels on a large offset nor over/underflows; the
         # weights scale back exactly and the offset takes the mean back.
-        mean = float(problem.signal.mean()) if problem.offset else 0.0
+        mean = problem.signal_mean if problem.offset else 0.0
         scale = float(np.max(np.abs(problem.signal - mean))) if not problem.large else \
-            float(max(abs(problem.signal.max() - mean), abs(problem.signal.min() - mean)))
+            float(max(abs(problem.signal_range[1] - mean), abs(problem.signal_range[0] - mean)))
         if scale == 0.0:
             return Fit(weights=np.zeros(2 * problem.harmonics), offset=mean, trend=0.0)
         # eq. (11) as a quadratic form, built once: f(x) = a'a - 2 b'x + x'Gx.

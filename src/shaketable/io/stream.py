@@ -24,7 +24,7 @@ from ..errors import InputFileError, InvalidParameterError, InvalidSignalError
 
 __all__ = ["RecordStream", "open_stream", "streamable", "RAW_SUFFIXES"]
 
-RAW_SUFFIXES = (".bin", ".raw", ".dat", ".f32", ".f64")
+RAW_SUFFIXES = (".bin", ".raw", ".f32", ".f64")  # (.dat is a text table: raw only with dtype)
 _HDF5 = (".h5", ".hdf5")
 
 
@@ -156,7 +156,8 @@ class RecordStream:
         self.close()
 
     def __repr__(self) -> str:
-        return f"RecordStream({self.kind}, {self.file or 'memory'!s}, channel={self.channel!r}, n={self.n}, fs={self.fs:g})"
+        where = self.file or "memory"
+        return f"RecordStream({self.kind}, {where}, channel={self.channel!r}, n={self.n}, fs={self.fs:g})"
 
 
 def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) -> RecordStream:
@@ -234,7 +235,8 @@ def _raw(path, fs, dtype, header_bytes, channel) -> RecordStream:
     try:
         kind = np.dtype(dtype)
     except TypeError:
-        raise InvalidParameterError(f"dtype={dtype!r} is not a sample type; give e.g. float64, <f4, >i2, int16") from None
+        raise InvalidParameterError(f"dtype={dtype!r} is not a sample type; give e.g. float64, <f4, >i2, "
+                                    "int16") from None
     if kind.kind not in "fiu" or kind.itemsize > 8:
         raise InvalidParameterError(f"dtype={dtype!r} is not a real numeric sample type (float, int, uint)")
     header = _validate.integer(header_bytes, "header_bytes", minimum=0)
@@ -326,8 +328,9 @@ def _tdms(path, fs, channel) -> RecordStream:
                 if c.dtype is not None and np.dtype(c.dtype).kind in "fiu"}
     if channel is None:
         if len(channels) != 1:
-            raise InvalidParameterError(f"{path}: holds {len(channels)} numeric channels ({', '.join(list(channels)[:5])})"
-                                        "; name one as group/channel with channel= (--channel)")
+            names = ", ".join(list(channels)[:5])
+            raise InvalidParameterError(f"{path}: holds {len(channels)} numeric channels ({names}); name one as "
+                                        "group/channel with channel= (--channel)")
         channel = next(iter(channels))
     if channel not in channels:
         raise InvalidParameterError(f"{path}: no numeric channel {channel!r} (channels: {', '.join(channels)})")

@@ -1,0 +1,312 @@
+"""A record's sums against the harmonics' exponentials, by blocks: the normal equations of eq. (9)-(11) and of
+the joint fit of f0, from one pass over the samples, for records of any length.
+
+The record is cut into blocks of ``B`` samples starting at ``s_m = m B``. With ``phi = theta k`` and
+``k = s_m + i``,
+
+    sum_k kappa^q a_k e^{j p theta k} = sum_m e^{j p theta s_m} sum_{i<B} (s_m - c + i)^q a_{s_m+i} e^{j p theta i},
+
+(``kappa = k - c``, ``c = (n - 1) / 2``), so every sum the fits need comes from the block *moments*
+
+    C[m, q, p] = sum_{i<B} i^q a_{s_m+i} e^{j p theta0 i},     q = 0..order, p = 0..N,
+
+one matrix product of the record, viewed as an (n / B) x B matrix, with a B x 2 (order+1)(N+1) table of
+``i^q cos(p theta0 i)``, ``i^q sin(p theta0 i)`` (BLAS, on every core: about the time of reading the record).
+The outer factors ``e^{j p theta s_m}`` are exact sines and cosines per block. At a fundamental ``theta``
+near the moments' ``theta0`` the inner sums follow by Taylor's series in ``delta = theta - theta0``,
+
+    sum_i i^q a e^{j p theta i} = sum_r C[m, q + r, p] (j p delta)^r / r!,
+
+whose first term left out is below ``(N delta B)^(order+1-q) / (order+1-q)!`` of the sum: the Gauss-Newton
+fit of f0 runs on the moments of one pass and takes another pass only when it moves theta so far that this
+bound exceeds :data:`TAYLOR_LIMIT` (then at the new theta0). The moments of a block depend on nothing but its
+samples, so the moments of a record read in chunks (on block boundaries), or on a cluster, are the same
+numbers as in memory, and their sums the same to the last bit when added in the same order.
+
+The Gram sums are data-free: ``K_q[j] = sum_k kappa^q e^{j j theta k}``, by the same block factorisation. A
+real regressor column is a sum of terms ``Re(w kappa^q e^{j p phi})``; the inner product of two such terms is
+``Re(w1 w2 K[q1+q2, p1+p2] + w1 conj(w2) K[q1+q2, p1-p2]) / 2`` and that of a term with the record
+``Re(w D[q, p])``, ``D[q, p] = sum_k kappa^q a_k e^{j p theta k}``.
+
+Rounding: the moments and outer factors are exact to a few ulps; the normal equations equal the dense
+regressor's ``H'H``, ``H'a`` to about 1e-13 relative (tests), the same order as the dense sums' own rounding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Moments", "block_length", "chunk_moments", "concatenate", "NormalSums", "sums_at", "TAYLOR_LIMIT",
+           "MAX_BLOCKS"]
+
+BLOCK = 1024
+MAX_BLOCKS = 1 << 17  # the block doubles beyond this many blocks: the moments of any record stay <= 60 MB
+TAYLOR_LIMIT = 1e-3  # N |delta| B: the series' first term left out is below 1e-3^(order+1-q) / (order+1-q)!
+
+
+def block_length(n: int) -> int:
+    """The block ``B`` for a record of ``n`` samples: 1024, doubled until there are at most MAX_BLOCKS blocks."""
+    b = BLOCK
+    while -(-n // b) > MAX_BLOCKS:
+        b *= 2
+    return b
+
+
+@dataclass(frozen=True, eq=False)
+class Moments:
+    """Block moments ``C[m, q, p]`` of samples ``start .. start + length`` of a record of ``n`` samples."""
+
+    C: np.ndarray  # complex (blocks, order + 1, N + 1)
+    theta0: float  # rad/sample
+    block: int
+    start: int  # the first sample (a multiple of ``block``)
+    length: int  # samples covered
+    n: int  # samples of the whole record
+    energy: float  # sum a^2 over the samples covered
+    lo: float = math.inf  # smallest and largest sample
+    hi: float = -math.inf
+
+    @property
+    def order(self) -> int:
+        return self.C.shape[1] - 1
+
+    @property
+    def harmonics(self) -> int:
+        return self.C.shape[2] - 1
+
+
+def _table(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
+    i = np.arange(block, dtype=np.float64)
+    phase = np.outer(i, np.arange(harmonics + 1)) * theta0
+    cos, sin = np.cos(phase), np.sin(phase)
+    parts = []
+    for q in range(order + 1):
+        w = (i**q)[:, None]
+        parts += [w * cos, w * sin]
+    return np.hstack(parts)  # B x 2 (order + 1) (N + 1)
+
+
+def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: int, block: int,
+                  table=None) -> Moments:
+    """The moments of samples ``x`` (float64) that start at sample ``start`` (a multiple of ``block``) of a record
+    of ``n`` samples; ``table`` (from a previous chunk at the same settings) saves building it again."""
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    if start % block:
+        raise ValueError(f"a chunk starts on a block boundary (start={start}, block={block})")
+    whole = x.size // block
+    Z = _table(theta0, harmonics, order, block) if table is None else table
+    parts = [x[: whole * block].reshape(whole, block) @ Z] if whole else []
+    if x.size > whole * block:  # the last, partial block, padded with zeros (which add nothing)
+        tail = np.zeros(block)
+        tail[: x.size - whole * block] = x[whole * block:]
+        parts.append(tail[None, :] @ Z)
+    R = np.vstack(parts) if parts else np.zeros((0, Z.shape[1]))
+    R = R.reshape(R.shape[0], order + 1, 2, harmonics + 1)
+    C = R[:, :, 0, :] + 1j * R[:, :, 1, :]
+    lo, hi = (float(x.min()), float(x.max())) if x.size else (math.inf, -math.inf)
+    return Moments(C=C, theta0=float(theta0), block=block, start=int(start), length=int(x.size), n=int(n),
+                   energy=float(x @ x), lo=lo, hi=hi)
+
+
+def table_for(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
+    """The B x 2 (order + 1) (N + 1) table :func:`chunk_moments` multiplies by (build once, pass to each chunk)."""
+    return _table(theta0, harmonics, order, block)
+
+
+def concatenate(parts) -> Moments:
+    """The moments of consecutive chunks as one (in the order given; each starts where the last ended)."""
+    parts = list(parts)
+    first = parts[0]
+    for a, b in zip(parts, parts[1:]):
+        if b.start != a.start + a.length or b.theta0 != a.theta0 or b.block != a.block:
+            raise ValueError("moments of chunks that do not follow each other at the same settings")
+    return Moments(C=np.concatenate([p.C for p in parts]), theta0=first.theta0, block=first.block, start=first.start,
+                   length=sum(p.length for p in parts), n=first.n, energy=float(sum(p.energy for p in parts)),
+                   lo=min(p.lo for p in parts), hi=max(p.hi for p in parts))
+
+
+def taylor_reach(moments: Moments, theta: float) -> float:
+    """``N |theta - theta0| B``: how far ``theta`` is from the moments' own, in the Taylor bound's terms."""
+    return moments.harmonics * abs(theta - moments.theta0) * moments.block
+
+
+@dataclass(frozen=True, eq=False)
+class NormalSums:
+    """``D[q, p]`` (data, q = 0, 1) and ``K[q, j]`` (data-free, q = 0..2, j = 0..2N) at ``theta``, over ``n``
+    samples; ``c`` is the centre ``(n - 1) / 2`` that kappa is taken about."""
+
+    D: np.ndarray
+    K: np.ndarray
+    theta: float
+    n: int
+    energy: float
+    lo: float
+    hi: float
+    c: float = field(default=0.0)
+
+    @property
+    def harmonics(self) -> int:
+        return self.D.shape[1] - 1
+
+
+def _outer(theta: float, starts: np.ndarray, orders: int) -> np.ndarray:
+    """``e^{j p theta s_m}`` for p = 0 .. orders - 1 (blocks x orders), exact sine and cosine of each."""
+    phase = np.outer(starts * theta, np.arange(orders, dtype=np.float64))
+    return np.exp(1j * phase)
+
+
+def sums_at(moments: Moments, theta: float, *, derivative: bool) -> NormalSums:
+    """The sums at ``theta`` from moments taken at ``theta0`` (Taylor's series when they differ); ``derivative``
+    adds the kappa-weighted data sums D[1] (the joint fit of f0, and the trend column: moments of order >= 1)."""
+    if derivative and moments.order < 1:
+        raise ValueError("kappa-weighted sums need moments of order 1 or more")
+    N, order, B = moments.harmonics, moments.order, moments.block
+    blocks = moments.C.shape[0]
+    n, c = moments.n, (moments.n - 1) / 2.0
+    starts = moments.start + B * np.arange(blocks, dtype=np.float64)
+    shift = starts - c  # s_m - c
+    p = np.arange(N + 1, dtype=np.float64)
+    step = 1j * p * (theta - moments.theta0)  # j p delta
+    need = 2 if derivative else 1
+    # T[r][m, p] = sum_i i^r a e^{j p theta i} (r < need), by Taylor's series over the moments
+    T = []
+    for r in range(need):
+        acc = np.zeros((blocks, N + 1), dtype=complex)
+        term = np.ones(N + 1, dtype=complex)
+        for s in range(order + 1 - r):
+            acc += moments.C[:, r + s, :] * term
+            term = term * step / (s + 1)
+        T.append(acc)
+    P = _outer(theta, starts, N + 1)
+    D = np.zeros((need, N + 1), dtype=complex)
+    D[0] = np.einsum("mp,mp->p", P, T[0])
+    if derivative:
+        D[1] = np.einsum("mp,mp->p", P, shift[:, None] * T[0] + T[1])
+    K = _gram_sums(theta, moments.start, moments.length, n, B, 2 * N, 3)
+    return NormalSums(D=D, K=K, theta=float(theta), n=n, energy=moments.energy, lo=moments.lo, hi=moments.hi, c=c)
+
+
+def _gram_sums(theta, start, length, n, B, jmax, qs) -> np.ndarray:
+    """``K[q, j] = sum_k kappa^q e^{j j theta k}`` over samples start .. start + length, q < qs, j = 0 .. jmax."""
+    c = (n - 1) / 2.0
+    j = np.arange(jmax + 1, dtype=np.float64)
+    K = np.zeros((qs, jmax + 1), dtype=complex)
+    whole = length // B
+    spans = []
+    if whole:
+        spans.append((start + B * np.arange(whole, dtype=np.float64), B))
+    if length > whole * B:
+        spans.append((np.array([start + whole * B], dtype=np.float64), length - whole * B))
+    for starts, size in spans:
+        i = np.arange(size, dtype=np.float64)
+        inner = np.exp(1j * np.outer(i, j) * theta)  # size x (jmax + 1)
+        S = np.stack([(i**r) @ inner for r in range(qs)])  # S[r, j] = sum_i i^r e^{j j theta i}
+        P = _outer(theta, starts, jmax + 1)
+        shift = starts - c
+        for q in range(qs):
+            for r in range(q + 1):  # (shift + i)^q = sum_r binom(q, r) shift^(q - r) i^r
+                K[q] += math.comb(q, r) * ((shift ** (q - r)) @ P) * S[r]
+    return K
+
+
+# -- regressor columns as terms Re(w kappa^q e^{j p phi}) ------------------------------------------------------------
+
+
+def design_terms(harmonics: int, offset: bool, detrend: bool, fs: float) -> list[list[tuple[complex, int, int]]]:
+    """The columns of :attr:`shaketable.estimators.Problem.design` as terms: sin, cos of each harmonic, then the
+    offset's ones, then the trend ``t - t_mid = kappa / fs``."""
+    cols = []
+    for p in range(1, harmonics + 1):
+        cols.append([(-1j, 0, p)])  # sin(p phi) = Re(-j e^{j p phi})
+        cols.append([(1.0 + 0j, 0, p)])  # cos(p phi)
+    if offset:
+        cols.append([(1.0 + 0j, 0, 0)])
+    if detrend:
+        cols.append([(1.0 / fs + 0j, 1, 0)])
+    return cols
+
+
+def f0_terms(weights: np.ndarray, fs: float, c: float) -> list[tuple[complex, int, int]]:
+    """d/df0 of the harmonic model ``sum_p x_sp sin(p phi) + x_cp cos(p phi)``, ``phi = 2 pi f0 k / fs``:
+    ``sum_p Re(2 pi p (x_sp + j x_cp) / fs * (kappa + c) e^{j p phi})``."""
+    terms = []
+    for p in range(1, weights.size // 2 + 1):
+        w = 2.0 * math.pi * p * (weights[2 * p - 2] + 1j * weights[2 * p - 1]) / fs
+        terms += [(w * c, 0, p), (w, 1, p)]
+    return terms
+
+
+def _k(K, q, j):
+    return K[q, j] if j >= 0 else np.conj(K[q, -j])
+
+
+def gram(sums: NormalSums, cols) -> np.ndarray:
+    """The Gram matrix of ``cols`` (lists of terms) over the record."""
+    m = len(cols)
+    G = np.empty((m, m))
+    for a in range(m):
+        for b in range(a, m):
+            v = 0.0
+            for w1, q1, p1 in cols[a]:
+                for w2, q2, p2 in cols[b]:
+                    q = q1 + q2
+                    v += 0.5 * (w1 * w2 * _k(sums.K, q, p1 + p2) + w1 * np.conj(w2) * _k(sums.K, q, p1 - p2)).real
+            G[a, b] = G[b, a] = v
+    return G
+
+
+def data(sums: NormalSums, cols) -> np.ndarray:
+    """``H'a`` of ``cols``."""
+    return np.array([sum((w * sums.D[q, p]).real for w, q, p in col) for col in cols])
+
+
+def normal_equations(sums: NormalSums, harmonics: int, offset: bool, detrend: bool, fs: float):
+    """(G, b, c) over the design's columns (as :attr:`Problem.normal_equations` gives them)."""
+    cols = design_terms(harmonics, offset, detrend, fs)
+    return gram(sums, cols), data(sums, cols), sums.energy
+
+
+def augmented_gram(sums: NormalSums, weights, harmonics: int, offset: bool, detrend: bool, fs: float):
+    """The Gram matrix of the design's columns and d/df0 at ``weights`` (the uncertainty's J'J)."""
+    cols = design_terms(harmonics, offset, detrend, fs) + [f0_terms(np.asarray(weights), fs, sums.c)]
+    return gram(sums, cols)
+
+
+def gauss_newton(moments: Moments, f0: float, fs: float, *, harmonics: int, offset: bool, detrend: bool,
+                 max_iter: int = 30):
+    """Polish f0 jointly with the linear terms on the moments (as :func:`shaketable.frequency.gauss_newton_f0`
+    on the whole regressor). Returns ``(f0, iterations, reach)``, ``reach`` the final :func:`taylor_reach`."""
+    cols = design_terms(harmonics, offset, detrend, fs)
+    m = 2 * harmonics
+    sums = sums_at(moments, 2 * math.pi * f0 / fs, derivative=True)
+    G, b = gram(sums, cols), data(sums, cols)
+    x = np.linalg.solve(G, b)
+    it = 0
+    for it in range(1, max_iter + 1):
+        full = cols + [f0_terms(x[:m], fs, sums.c)]
+        normal, rhs = gram(sums, full), data(sums, full)
+        scale = np.sqrt(np.diag(normal))
+        sol = np.linalg.solve(normal / np.outer(scale, scale), rhs / scale) / scale
+        x, step = sol[:-1], float(sol[-1])
+        f0 += step
+        sums = sums_at(moments, 2 * math.pi * f0 / fs, derivative=True)
+        if abs(step) <= 1e-14 * f0 or not math.isfinite(f0):
+            break
+    return float(f0), it, taylor_reach(moments, 2 * math.pi * f0 / fs)
+
+
+def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, detrend: bool, fs: float):
+    """``(step, std)`` [Hz]: the Gauss-Newton step in f0 from the fit ``solution`` (over the design's columns) and
+    its standard deviation, over the whole record (:func:`shaketable.checks.f0_offset`'s, exactly)."""
+    from .checks import linearised_step
+
+    cols = design_terms(harmonics, offset, detrend, fs)
+    full = cols + [f0_terms(np.asarray(solution)[: 2 * harmonics], fs, sums.c)]
+    normal, rhs = gram(sums, full), data(sums, full)
+    x = np.asarray(solution, dtype=np.float64)
+    rhs = rhs - normal[:, : len(cols)] @ x  # J'r = J'a - J'H x
+    rss = max(sums.energy - 2.0 * float(data(sums, cols) @ x) + float(x @ normal[: len(cols), : len(cols)] @ x), 0.0)
+    return linearised_step(normal, rhs, rss, sums.n)

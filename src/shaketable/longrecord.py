@@ -1,0 +1,239 @@
+"""Estimates of records too long to hold, or to fit whole: one pass of block moments, a chunk at a time.
+
+:func:`estimate_stream` is what :func:`shaketable.estimate` runs for a ``.npy``, raw binary, HDF5 or TDMS
+file longer than :data:`STREAM_SAMPLES` samples (and for an array too long for the whole regressor when f0 is
+searched). The record is read :data:`CHUNK_SAMPLES` at a time (or by the workers of a Dask cluster, each
+reading its own range), and only its block moments (:mod:`shaketable.blocksums`, at most 60 MB) are kept:
+
+* known f0: one pass; the normal equations at f0, then the estimator (``ls`` or ``sa``) on them;
+* ``refine`` / ``f0="auto"``: the f0 search of :func:`shaketable.frequency.find_f0` on the record's first
+  :data:`SEARCH_SAMPLES` samples (or :data:`SEARCH_PERIODS` periods) gives the start; one pass of moments of
+  order 3 there; Gauss-Newton of f0 with the linear terms on the moments (no pass per iteration). A pass is
+  taken again at the f0 reached only when it lies beyond the moments' Taylor reach (a start far from the
+  record's f0), at most :data:`MAX_PASSES` passes.
+
+The checks of :mod:`shaketable.checks` read the few spans of the record they look at (a few hundred thousand
+samples); the residual's spectrum (uncertainty widening) is not taken: the white-noise uncertainty is reported
+and said to be so (``uncertainty.widening`` is empty).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import cached_property
+
+import numpy as np
+
+from . import _validate, blocksums
+from .diagnostics import Diagnostic, WarningCode
+from .errors import InvalidParameterError, InvalidSignalError
+from .estimators import Problem, get_estimator
+from .frequency import NoFundamentalError
+
+__all__ = ["estimate_stream", "STREAM_SAMPLES", "CHUNK_SAMPLES"]
+
+STREAM_SAMPLES = 1 << 22  # a streamable file longer than this (32 MB of float64) is estimated a chunk at a time
+CHUNK_SAMPLES = 1 << 21  # samples read at a time (16 MB of float64), a whole number of blocks
+SEARCH_SAMPLES = 1 << 16  # the f0 search's segment: at least this many samples ...
+SEARCH_PERIODS = 200  # ... or this many periods of the nominal f0, whichever is more (at most the record)
+MAX_PASSES = 4
+
+
+@dataclass(frozen=True, eq=False)
+class StreamedProblem(Problem):
+    """A :class:`~shaketable.estimators.Problem` held as block moments: the estimators see its normal equations."""
+
+    moments: blocksums.Moments | None = None
+    count: int = 0
+
+    @property
+    def n_samples(self) -> int:
+        return self.count
+
+    @property
+    def large(self) -> bool:
+        return True
+
+    @cached_property
+    def sums(self) -> blocksums.NormalSums:
+        return blocksums.sums_at(self.moments, 2.0 * math.pi * self.f0 / self.fs, derivative=True)
+
+    @cached_property
+    def normal_equations(self):
+        return blocksums.normal_equations(self.sums, self.harmonics, self.offset, self.detrend, self.fs)
+
+    @cached_property
+    def signal_mean(self) -> float:
+        return float(self.sums.D[0, 0].real) / self.count
+
+    @property
+    def signal_range(self) -> tuple[float, float]:
+        return self.moments.lo, self.moments.hi
+
+    def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
+        return blocksums.augmented_gram(self.sums, weights, self.harmonics, self.offset, self.detrend, self.fs)
+
+
+def _read_moments(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int):
+    """The moments of samples start .. stop of ``record`` (a Dask task: it opens the record itself)."""
+    table = blocksums.table_for(theta0, harmonics, order, block)
+    parts = []
+    try:
+        for a in range(start, stop, CHUNK_SAMPLES):
+            x = record.read(a, min(a + CHUNK_SAMPLES, stop))
+            parts.append(blocksums.chunk_moments(x, a, record.n, theta0, harmonics, order, block, table=table))
+    finally:
+        record.close()
+    return blocksums.concatenate(parts)
+
+
+def record_moments(record, theta0: float, harmonics: int, order: int, *, client=None, progress=None):
+    """The block moments of the whole record at ``theta0``: read here a chunk at a time, or on a Dask cluster
+    (``client``), one task per range of chunks, each reading its own range; the same numbers either way."""
+    from ._blas import all_cores
+
+    block = blocksums.block_length(record.n)
+    spans = [(a, min(a + CHUNK_SAMPLES, record.n)) for a in range(0, record.n, CHUNK_SAMPLES)]
+    if client is None:
+        table = blocksums.table_for(theta0, harmonics, order, block)
+        parts = []
+        with all_cores():
+            for i, (a, b) in enumerate(spans):
+                parts.append(blocksums.chunk_moments(record.read(a, b), a, record.n, theta0, harmonics, order,
+                                                     block, table=table))
+                if progress is not None:
+                    progress(i + 1, len(spans))
+        record.close()
+        return blocksums.concatenate(parts), len(spans)
+    from distributed import as_completed
+    from distributed.scheduler import KilledWorker
+
+    from .batch._execute import SchedulerError, _one_line
+
+    futures = [client.submit(_read_moments, record, a, b, theta0, harmonics, order, block, pure=False)
+               for a, b in spans]
+    where = {f.key: i for i, f in enumerate(futures)}
+    parts = [None] * len(spans)
+    try:  # a task of a worker that dies is run again on another: every chunk arrives, once
+        for done, future in enumerate(as_completed(futures, loop=client.loop), 1):
+            parts[where[future.key]] = future.result()
+            if progress is not None:
+                progress(done, len(spans))
+    except KilledWorker:
+        raise SchedulerError("a chunk of the record killed every worker that read it (Dask: KilledWorker); is the "
+                             f"file {record.file} readable at the same path on the workers?") from None
+    except (OSError, TimeoutError) as exc:
+        raise SchedulerError(f"lost the Dask scheduler mid-run ({_one_line(exc)}); run the same command again") \
+            from None
+    return blocksums.concatenate(parts), len(spans)
+
+
+def _search_start(record, f0, *, search: bool, harmonics, offset, detrend, band, seed):
+    """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record)."""
+    from .frequency import find_f0
+
+    nominal = None if search else f0
+    length = SEARCH_SAMPLES if nominal is None else max(SEARCH_SAMPLES, int(SEARCH_PERIODS * record.fs / nominal))
+    segment = record.read(0, min(record.n, length))
+    found = find_f0(segment, record.fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset,
+                    detrend=detrend, seed=seed)
+    return found
+
+
+def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
+                    band=None, client=None, progress=None):
+    """Estimate a long record held as a :class:`~shaketable.io.stream.RecordStream` (see the module's text).
+
+    Returns the :class:`~shaketable.harmonics.HarmonicEstimate` :func:`shaketable.estimate` returns; its
+    ``streamed`` says how the record was read (passes, chunks, the f0 of each pass's moments, the scheduler).
+    """
+    from .estimation import (_F0_STREAM, MAX_HARMONICS, MIN_RECORD_PERIODS, SHORT_RECORD_PERIODS, _checks, _flag,
+                             _to_estimate, _with_uncertainty)
+
+    fs = record.fs
+    harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
+    refine = _flag(refine, "refine")
+    detrend = _flag(detrend, "detrend")
+    offset = _flag(offset, "offset")
+    estimator = get_estimator(method)
+    if estimator.name not in ("ls", "sa"):
+        raise InvalidParameterError(f"method={estimator.name!r} needs the whole record in memory; a record read a "
+                                    "chunk at a time is estimated by 'ls' or 'sa'")
+    search = isinstance(f0, str)
+    if search and f0 != "auto":
+        raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
+    if search and refine:
+        raise InvalidParameterError("refine=True needs a nominal f0 in Hz, not f0='auto'")
+    if band is not None and not search:
+        raise InvalidParameterError("band is only used with f0='auto'; with refine=True the band is f0 +-10 %")
+    if not search:
+        f0 = _validate.positive_float(f0, "f0", "Hz")
+    _validate.signal_length(record.n, 2 * harmonics + int(offset) + int(detrend) + int(search or refine))
+    seed_used = _validate.seed_value(seed) if (estimator.stochastic or search or refine) else None
+    found = None
+    at = []
+    if search or refine:
+        found = _search_start(record, f0, search=search, harmonics=harmonics, offset=offset, detrend=detrend,
+                              band=band, seed=(seed_used + _F0_STREAM) % (1 << 64))
+        if not search:
+            from .frequency import nominal_band
+
+            found = replace(found, band=nominal_band(f0, fs, harmonics, record.n))
+        f0 = start = found.f0
+        passes = 0
+        while True:
+            passes += 1
+            at.append(f0)
+            moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, 3, client=client,
+                                             progress=progress)
+            f0, _, reach = blocksums.gauss_newton(moments, f0, fs, harmonics=harmonics, offset=offset,
+                                                  detrend=detrend)
+            if not math.isfinite(f0):
+                raise NoFundamentalError(f"no fundamental found near {start:g} Hz: the fit of f0 over the whole "
+                                         "record diverged (does f0 drift? use shaketable trend)")
+            if reach <= blocksums.TAYLOR_LIMIT or passes >= MAX_PASSES:
+                break
+        lo, hi = found.band
+        if not lo * (1 - 1e-9) <= f0 <= hi * (1 + 1e-9):
+            raise NoFundamentalError(f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the fit over "
+                                     f"the whole record left it (reached {f0:g} Hz; does f0 drift? use shaketable "
+                                     "trend)")
+        found = replace(found, f0=f0)
+    else:
+        passes = 1
+        at.append(f0)
+        moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, 1, client=client,
+                                         progress=progress)  # order 1: the trend's sums and the check's f0 step
+    from .estimation import make_problem  # the model's checks (Nyquist, unknowns) on an empty stand-in
+
+    if harmonics * f0 >= fs / 2.0:
+        make_problem(np.zeros(4 * harmonics + 4), fs, f0=f0, harmonics=harmonics)  # raises, naming the limit
+    problem = StreamedProblem(signal=np.empty(0), fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend,
+                              moments=moments, count=record.n)
+    if problem.cycles < MIN_RECORD_PERIODS:
+        raise InvalidSignalError(f"the record holds only {problem.cycles:.3g} periods of f0={f0:g} Hz")
+    fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
+    est, _ = _to_estimate(problem, estimator.name, fit, seed_used)
+    est = _with_uncertainty(problem, est, None, f0_estimated=found is not None)
+    if found is not None:
+        est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
+    notes = list(_checks(record, est, seed_used, problem, None))
+    if problem.cycles < SHORT_RECORD_PERIODS:
+        notes.append(Diagnostic(WarningCode.SHORT_RECORD, f"the record holds only {problem.cycles:.3g} periods of f0"))
+    if reach_note := _reach_note(found, moments, f0, fs):
+        notes.append(reach_note)
+    est = replace(est, streamed={"passes": passes, "chunks": chunks, "f0_at": at, "block": moments.block,
+                                 "scheduler": None if client is None else str(client.scheduler.address)})
+    return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
+
+
+def _reach_note(found, moments, f0, fs):
+    if found is None:
+        return None
+    reach = blocksums.taylor_reach(moments, 2 * math.pi * f0 / fs)
+    if reach <= blocksums.TAYLOR_LIMIT:
+        return None
+    return Diagnostic(WarningCode.NOT_CONVERGED, f"the fit of f0 ended {reach:.2g} block-phase units from the "
+                      f"moments of its last pass (limit {blocksums.TAYLOR_LIMIT:g}) after {MAX_PASSES} passes: "
+                      "the estimate may be inexact (does f0 drift? use shaketable trend)")
