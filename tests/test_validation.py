@@ -99,7 +99,7 @@ def test_memory_budget():
     with pytest.raises(InvalidParameterError, match="harmonics"):
         estimate(GOOD, 1000.0, f0=1e-9, harmonics=10**9)
     with pytest.raises(InvalidParameterError, match="operations exceeds the limit"):
-        estimate(np.zeros(2_000_000), 1e6, f0=0.1, harmonics=100)
+        estimate(np.zeros(900_000), 1e6, f0=0.1, harmonics=100)  # the whole regressor: 900,000 x 201^2
 
 
 def test_long_records_are_estimated_in_chunks():

@@ -86,11 +86,13 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
     return array
 
 
-def work(n_samples: int, unknowns: int) -> None:
-    """Refuse a model whose normal equations would take minutes to build."""
-    if n_samples * unknowns**2 > MAX_WORK:
+def work(n_samples: int, unknowns: int, *, moments: bool = False) -> None:
+    """Refuse a model whose normal equations would take minutes to build: samples x unknowns^2 multiply-adds
+    for the whole regressor, samples x 2 unknowns for block moments (``moments``, :mod:`shaketable.blocksums`)."""
+    cost, how = (n_samples * 2 * unknowns, "2 unknowns") if moments else (n_samples * unknowns**2, "unknowns^2")
+    if cost > MAX_WORK:
         raise InvalidParameterError(
-            f"{n_samples} samples x {unknowns} unknowns^2 = {n_samples * unknowns**2:.3g} operations exceeds the "
+            f"{n_samples} samples x {how} = {cost:.3g} operations exceeds the "
             f"limit of {MAX_WORK:.0e}; use fewer harmonics or a shorter segment (--start/--end)"
         )
 

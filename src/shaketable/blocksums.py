@@ -90,9 +90,11 @@ def _table(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
 
 
 def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: int, block: int,
-                  table=None) -> Moments:
+                  table=None, *, extremes: bool = True) -> Moments:
     """The moments of samples ``x`` (float64) that start at sample ``start`` (a multiple of ``block``) of a record
-    of ``n`` samples; ``table`` (from a previous chunk at the same settings) saves building it again."""
+    of ``n`` samples; ``table`` (from a previous chunk at the same settings) saves building it again. ``extremes``
+    takes the smallest and largest sample too (two more reductions; NaN when not taken). A sample that is not
+    finite makes ``energy`` NaN or infinite: the caller refuses the chunk (``finite``)."""
     x = np.ascontiguousarray(x, dtype=np.float64)
     if start % block:
         raise ValueError(f"a chunk starts on a block boundary (start={start}, block={block})")
@@ -106,9 +108,11 @@ def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: i
     R = np.vstack(parts) if parts else np.zeros((0, Z.shape[1]))
     R = R.reshape(R.shape[0], order + 1, 2, harmonics + 1)
     C = R[:, :, 0, :] + 1j * R[:, :, 1, :]
-    lo, hi = (float(x.min()), float(x.max())) if x.size else (math.inf, -math.inf)
+    lo, hi = (float(x.min()), float(x.max())) if extremes and x.size else (math.nan, math.nan)
+    with np.errstate(over="ignore", invalid="ignore"):
+        energy = float(x @ x)
     return Moments(C=C, theta0=float(theta0), block=block, start=int(start), length=int(x.size), n=int(n),
-                   energy=float(x @ x), lo=lo, hi=hi)
+                   energy=energy, lo=lo, hi=hi)
 
 
 def table_for(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
@@ -125,7 +129,7 @@ def concatenate(parts) -> Moments:
             raise ValueError("moments of chunks that do not follow each other at the same settings")
     return Moments(C=np.concatenate([p.C for p in parts]), theta0=first.theta0, block=first.block, start=first.start,
                    length=sum(p.length for p in parts), n=first.n, energy=float(sum(p.energy for p in parts)),
-                   lo=min(p.lo for p in parts), hi=max(p.hi for p in parts))
+                   lo=float(np.min([p.lo for p in parts])), hi=float(np.max([p.hi for p in parts])))
 
 
 def taylor_reach(moments: Moments, theta: float) -> float:
@@ -153,9 +157,15 @@ class NormalSums:
 
 
 def _outer(theta: float, starts: np.ndarray, orders: int) -> np.ndarray:
-    """``e^{j p theta s_m}`` for p = 0 .. orders - 1 (blocks x orders), exact sine and cosine of each."""
-    phase = np.outer(starts * theta, np.arange(orders, dtype=np.float64))
-    return np.exp(1j * phase)
+    """``e^{j p theta s_m}`` for p = 0 .. orders - 1 (blocks x orders): the exact sine and cosine of each block's
+    ``theta s_m``, its powers by products (an error of p ulps, never growing along the record)."""
+    phase = starts * theta
+    first = np.cos(phase) + 1j * np.sin(phase)
+    out = np.empty((starts.size, orders), dtype=complex)
+    out[:, 0] = 1.0
+    for p in range(1, orders):
+        out[:, p] = out[:, p - 1] * first
+    return out
 
 
 def sums_at(moments: Moments, theta: float, *, derivative: bool) -> NormalSums:

@@ -11,7 +11,7 @@ from . import _validate
 from .diagnostics import Diagnostic, WarningCode, merge
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 from .estimators import Problem, get_estimator
-from .estimators._base import LARGE_REGRESSOR
+from .estimators._base import LARGE_REGRESSOR, PARALLEL_SAMPLES
 from .harmonics import HarmonicEstimate, trend_column
 
 __all__ = ["estimate", "make_problem", "least_squares"]
@@ -46,7 +46,7 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> 
             f"({fs / 2.0:g} Hz); use at most {max(math.ceil(fs / (2.0 * f0)) - 1, 0)} harmonics or a higher fs"
         )
     _validate.signal_length(a.size, 2 * harmonics + int(offset) + int(detrend))
-    _validate.work(a.size, 2 * harmonics + int(offset) + int(detrend))
+    _validate.work(a.size, 2 * harmonics + int(offset) + int(detrend), moments=a.size >= PARALLEL_SAMPLES)
     return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
 
 

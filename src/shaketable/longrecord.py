@@ -57,7 +57,11 @@ class StreamedProblem(Problem):
 
     @cached_property
     def sums(self) -> blocksums.NormalSums:
-        return blocksums.sums_at(self.moments, 2.0 * math.pi * self.f0 / self.fs, derivative=True)
+        return blocksums.sums_at(self.moments, 2.0 * math.pi * self.f0 / self.fs,
+                                 derivative=self.moments.order >= 1)
+
+    def f0_step(self, solution: np.ndarray):
+        return super().f0_step(solution) if self.moments.order >= 1 else None
 
     @cached_property
     def normal_equations(self):
@@ -75,43 +79,61 @@ class StreamedProblem(Problem):
         return blocksums.augmented_gram(self.sums, weights, self.harmonics, self.offset, self.detrend, self.fs)
 
 
-def _read_moments(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int):
+def _checked(record, x, a: int, theta0, harmonics, order, block, table, extremes):
+    """The moments of samples ``x`` read at ``a``, refused (naming the first bad sample) unless finite."""
+    m = blocksums.chunk_moments(x, a, record.n, theta0, harmonics, order, block, table=table, extremes=extremes)
+    if not math.isfinite(m.energy):
+        record.refuse_nonfinite(x, a)
+        raise InvalidSignalError(f"{record.file or 'the record'}: samples from {a} are too large: their squares "
+                                 "overflow")
+    return m
+
+
+def _read_moments(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
+                  extremes: bool):
     """The moments of samples start .. stop of ``record`` (a Dask task: it opens the record itself)."""
     table = blocksums.table_for(theta0, harmonics, order, block)
-    parts = []
     try:
-        for a in range(start, stop, CHUNK_SAMPLES):
-            x = record.read(a, min(a + CHUNK_SAMPLES, stop))
-            parts.append(blocksums.chunk_moments(x, a, record.n, theta0, harmonics, order, block, table=table))
+        return blocksums.concatenate(
+            _checked(record, record.read(a, min(a + CHUNK_SAMPLES, stop), check=False), a, theta0, harmonics, order,
+                     block, table, extremes) for a in range(start, stop, CHUNK_SAMPLES))
     finally:
         record.close()
-    return blocksums.concatenate(parts)
 
 
-def record_moments(record, theta0: float, harmonics: int, order: int, *, client=None, progress=None):
-    """The block moments of the whole record at ``theta0``: read here a chunk at a time, or on a Dask cluster
-    (``client``), one task per range of chunks, each reading its own range; the same numbers either way."""
+def record_moments(record, theta0: float, harmonics: int, order: int, *, extremes: bool = True, client=None,
+                   progress=None):
+    """The block moments of the whole record at ``theta0``: read here a chunk at a time (the next chunk read while
+    this one's matrix product runs), or on a Dask cluster (``client``), one task per chunk, each reading its own
+    range; the same numbers either way."""
     from ._blas import all_cores
 
     block = blocksums.block_length(record.n)
     spans = [(a, min(a + CHUNK_SAMPLES, record.n)) for a in range(0, record.n, CHUNK_SAMPLES)]
     if client is None:
+        from concurrent.futures import ThreadPoolExecutor
+
         table = blocksums.table_for(theta0, harmonics, order, block)
         parts = []
-        with all_cores():
-            for i, (a, b) in enumerate(spans):
-                parts.append(blocksums.chunk_moments(record.read(a, b), a, record.n, theta0, harmonics, order,
-                                                     block, table=table))
-                if progress is not None:
-                    progress(i + 1, len(spans))
-        record.close()
+        try:
+            with all_cores(), ThreadPoolExecutor(1) as reader:
+                ahead = reader.submit(record.read, *spans[0], check=False)
+                for i, (a, b) in enumerate(spans):
+                    x = ahead.result()
+                    if i + 1 < len(spans):
+                        ahead = reader.submit(record.read, *spans[i + 1], check=False)
+                    parts.append(_checked(record, x, a, theta0, harmonics, order, block, table, extremes))
+                    if progress is not None:
+                        progress(i + 1, len(spans))
+        finally:
+            record.close()
         return blocksums.concatenate(parts), len(spans)
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
     from .batch._execute import SchedulerError, _one_line
 
-    futures = [client.submit(_read_moments, record, a, b, theta0, harmonics, order, block, pure=False)
+    futures = [client.submit(_read_moments, record, a, b, theta0, harmonics, order, block, extremes, pure=False)
                for a, b in spans]
     where = {f.key: i for i, f in enumerate(futures)}
     parts = [None] * len(spans)
@@ -186,7 +208,7 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
             passes += 1
             at.append(f0)
             moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, 3, client=client,
-                                             progress=progress)
+                                             extremes=estimator.name == "sa", progress=progress)
             f0, _, reach = blocksums.gauss_newton(moments, f0, fs, harmonics=harmonics, offset=offset,
                                                   detrend=detrend)
             if not math.isfinite(f0):
@@ -203,8 +225,9 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     else:
         passes = 1
         at.append(f0)
-        moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, 1, client=client,
-                                         progress=progress)  # order 1: the trend's sums and the check's f0 step
+        # order 1 for the trend's sums; without one, order 0 (the f0 check reads its spans of the record)
+        moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, int(detrend), client=client,
+                                         extremes=estimator.name == "sa", progress=progress)
     from .estimation import make_problem  # the model's checks (Nyquist, unknowns) on an empty stand-in
 
     if harmonics * f0 >= fs / 2.0:

@@ -59,8 +59,9 @@ class RecordStream:
         self._handle = None  # an open HDF5 / TDMS file, kept while the stream is read (never pickled)
 
     # -- reading -----------------------------------------------------------------------------------------------
-    def read(self, start: int, stop: int) -> np.ndarray:
-        """Samples ``start .. stop - 1`` as float64 (a copy), refused unless finite."""
+    def read(self, start: int, stop: int, *, check: bool = True) -> np.ndarray:
+        """Samples ``start .. stop - 1`` as float64 (a copy), refused unless finite (``check=False``: the caller
+        checks, with :meth:`refuse_nonfinite` when its own sums are not finite)."""
         start, stop = max(0, int(start)), min(self.n, int(stop))
         if stop <= start:
             return np.empty(0)
@@ -73,16 +74,21 @@ class RecordStream:
             if out.size != stop - start:
                 raise InvalidSignalError(f"{self.file}: holds fewer samples than its {self.n} (read {start + out.size})"
                                          "; the file changed while it was read")
-            return _finite(out.astype(np.float64), start, self.file)
+            out = out.astype(np.float64)
+            return _finite(out, start, self.file) if check else out
         if self.kind == "hdf5":
             try:
                 values = np.asarray(self._open()[self.channel][start:stop], dtype=np.float64)
             except (OSError, RuntimeError) as exc:  # h5py: a chunk the file does not hold
                 raise InputFileError(f"{self.file}: dataset {self.channel!r} cannot be read at samples "
                                      f"{start}..{stop} ({exc}); the file is cut short or damaged") from None
-            return _finite(values, start, self.file)
-        values = self._tdms_channel()[start:stop]
-        return _finite(np.asarray(values, dtype=np.float64), start, self.file)
+            return _finite(values, start, self.file) if check else values
+        values = np.asarray(self._tdms_channel()[start:stop], dtype=np.float64)
+        return _finite(values, start, self.file) if check else values
+
+    def refuse_nonfinite(self, values: np.ndarray, start: int) -> None:
+        """Raise, naming the sample, if ``values`` (read at ``start`` with ``check=False``) hold one not finite."""
+        _finite(values, start, self.file or "the record")
 
     def chunks(self, size: int, start: int = 0, stop: int | None = None):
         """(start, samples) over ``start .. stop`` (default the whole record), ``size`` samples at a time."""
