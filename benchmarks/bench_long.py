@@ -37,7 +37,7 @@ def main() -> int:
               f"ratio {ratio:.2f} (target <= 0.5)")
         report.add(f"estimate 1e7 samples ({method}) / one x @ np.sin(w t)", ours=ours * 1e3, anchor=anchor * 1e3,
                    anchor_name="numpy x @ np.sin(w * t)", unit="ms", ratio=ratio, target="<= 0.5x",
-                   holds=ratio <= 0.5, note="normal equations' pass on both cores; the checks on the residual included")
+                   holds=ratio <= 0.5, note="block moments (one matrix product, both cores); the checks included")
     return report.finish()
 
 

@@ -32,9 +32,10 @@ def _flag(value, name: str) -> bool:
     return bool(value)
 
 
-def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False) -> Problem:
-    """Validate a record and its model size; raises naming the bad value and the valid range."""
-    a = _validate.signal_array(signal)
+def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False, validated=False) -> Problem:
+    """Validate a record and its model size; raises naming the bad value and the valid range (``validated``: the
+    samples are a float64 array already checked by ``_validate.signal_array``)."""
+    a = signal if validated else _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     f0 = _validate.positive_float(f0, "f0", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
@@ -322,7 +323,7 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
         found = find_f0(a, fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset, detrend=detrend,
                         seed=(seed_used + _F0_STREAM) % (1 << 64))
         f0 = found.f0
-    problem = make_problem(a, fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
+    problem = make_problem(a, fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend, validated=True)
     if problem.cycles < MIN_RECORD_PERIODS:
         raise InvalidSignalError(
             f"the record holds only {problem.cycles:.3g} periods of f0={f0:g} Hz ({a.size} samples at fs={fs:g} Hz); "

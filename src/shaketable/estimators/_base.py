@@ -71,7 +71,9 @@ class Problem:
 
     @cached_property
     def signal_mean(self) -> float:
-        """The record's mean (the estimators centre on it)."""
+        """The record's mean (the estimators centre on it); a long record's from its block moments' sums."""
+        if self.n_samples >= PARALLEL_SAMPLES:
+            return float(self.sums.D[0, 0].real) / self.n_samples
         return float(self.signal.mean())
 
     @cached_property
@@ -137,7 +139,7 @@ class Problem:
         theta = 2.0 * np.pi * self.f0 / self.fs
         with all_cores():
             moments = blocksums.chunk_moments(self.signal, 0, self.n_samples, theta, self.harmonics, 1,
-                                              blocksums.block_length(self.n_samples))
+                                              blocksums.block_length(self.n_samples), extremes=False)
         return blocksums.sums_at(moments, theta, derivative=True)
 
     def f0_step(self, solution: np.ndarray):
