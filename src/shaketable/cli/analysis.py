@@ -172,7 +172,7 @@ def _estimate_long(args, record, spec) -> int:
     bar = JobProgress(unit="chunks", quiet=args.quiet)
 
     def progress(done, total):
-        if bar.total != total:
+        if bar.total != total or done < bar.done:  # a new pass over the record starts the bar again
             bar.start(total)
         bar.advance(done - bar.done)
 
