@@ -297,13 +297,7 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     refine = _flag(refine, "refine")
     detrend = _flag(detrend, "detrend")
     estimator = get_estimator(method)
-    search = isinstance(f0, str)
-    if search and f0 != "auto":
-        raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
-    if search and refine:
-        raise InvalidParameterError("refine=True needs a nominal f0 in Hz, not f0='auto'")
-    if band is not None and not search:
-        raise InvalidParameterError("band is only used with f0='auto'; with refine=True the band is f0 +-10 %")
+    search = f0_search(f0, refine, band)
     seed_used = _validate.seed_value(seed) if (estimator.stochastic or search or refine) else None
 
     found = None
@@ -370,6 +364,18 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
                 f"the {est.f0:.6g} Hz found, or more harmonics are needed"
             ))
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
+
+
+def f0_search(f0, refine: bool, band) -> bool:
+    """Whether f0 is searched (``"auto"``); refuses f0, refine and band that do not go together."""
+    search = isinstance(f0, str)
+    if search and f0 != "auto":
+        raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
+    if search and refine:
+        raise InvalidParameterError("refine=True needs a nominal f0 in Hz, not f0='auto'")
+    if band is not None and not search:
+        raise InvalidParameterError("band is only used with f0='auto'; with refine=True the band is f0 +-10 %")
+    return search
 
 
 def _robust_fit(problem: Problem, fit, robust: str, *, found):

@@ -171,7 +171,7 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     ``streamed`` says how the record was read (passes, chunks, the f0 of each pass's moments, the scheduler).
     """
     from .estimation import (_F0_STREAM, MAX_HARMONICS, MIN_RECORD_PERIODS, SHORT_RECORD_PERIODS, _checks, _flag,
-                             _to_estimate, _with_uncertainty)
+                             _to_estimate, _with_uncertainty, f0_search)
 
     fs = record.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
@@ -182,13 +182,7 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     if estimator.name not in ("ls", "sa"):
         raise InvalidParameterError(f"method={estimator.name!r} needs the whole record in memory; a record read a "
                                     "chunk at a time is estimated by 'ls' or 'sa'")
-    search = isinstance(f0, str)
-    if search and f0 != "auto":
-        raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
-    if search and refine:
-        raise InvalidParameterError("refine=True needs a nominal f0 in Hz, not f0='auto'")
-    if band is not None and not search:
-        raise InvalidParameterError("band is only used with f0='auto'; with refine=True the band is f0 +-10 %")
+    search = f0_search(f0, refine, band)
     if not search:
         f0 = _validate.positive_float(f0, "f0", "Hz")
     _validate.signal_length(record.n, 2 * harmonics + int(offset) + int(detrend) + int(search or refine))

@@ -108,6 +108,24 @@ def _cmd_estimate(args) -> int:
         offset=args.offset, refine=args.refine, detrend=args.detrend, band=args.band, reference=reference,
         robust=args.robust,
     )
+    where = ""
+    if args.start is not None or args.end is not None:
+        end = channel.duration if args.end is None else min(args.end, channel.duration)
+        where = f", {args.start or 0:g} s to {end:g} s"
+    verdict = _print_estimate(args, est, spec, f"{channel.source}, column '{channel.name}'{where}")
+    if args.plot:
+        from ..plotting import save_estimate_figure
+
+        save_estimate_figure(est, part.values, args.plot)
+    if args.table:
+        from ..report import write_harmonic_table
+
+        write_harmonic_table(est, args.table)
+    return EXIT_FAIL if verdict is not None and not verdict.passed else 0
+
+
+def _print_estimate(args, est, spec, where: str):
+    """The estimate as JSON or a table, with its verdict against ``spec`` and its warnings; returns the verdict."""
     verdict = None
     if spec is not None:
         from ..verdict import evaluate
@@ -119,23 +137,11 @@ def _cmd_estimate(args) -> int:
             out.update(verdict.to_dict())
         _print_json(out)
     else:
-        where = ""
-        if args.start is not None or args.end is not None:
-            end = channel.duration if args.end is None else min(args.end, channel.duration)
-            where = f", {args.start or 0:g} s to {end:g} s"
-        print(_estimate_table(est, f"{channel.source}, column '{channel.name}'{where}"))
+        print(_estimate_table(est, where))
         if verdict is not None:
             print("\n" + "\n".join(verdict_lines(verdict)))
     print_warnings(est.warnings)
-    if args.plot:
-        from ..plotting import save_estimate_figure
-
-        save_estimate_figure(est, part.values, args.plot)
-    if args.table:
-        from ..report import write_harmonic_table
-
-        write_harmonic_table(est, args.table)
-    return EXIT_FAIL if verdict is not None and not verdict.passed else 0
+    return verdict
 
 
 # What a record read a chunk at a time cannot take: options that need its samples in memory.
@@ -181,24 +187,10 @@ def _estimate_long(args, record, spec) -> int:
                    method=args.method, seed=args.seed, offset=args.offset, refine=args.refine, detrend=args.detrend,
                    band=args.band, dtype=args.dtype, header_bytes=args.header_bytes, stream=True,
                    scheduler=args.scheduler, timeout=args.timeout, progress=progress)
-    verdict = None
-    if spec is not None:
-        from ..verdict import evaluate
-
-        verdict = evaluate(est, spec)
-    if args.json:
-        out = est.to_dict()
-        if verdict is not None:
-            out.update(verdict.to_dict())
-        _print_json(out)
-    else:
-        s = est.streamed
-        print(_estimate_table(est, f"{est.file}, channel '{est.channel}' ({est.n_samples} samples read in "
-                                   f"{s['chunks']} chunks, {s['passes']} pass(es)"
-                                   + (f" on {s['scheduler']}" if s["scheduler"] else "") + ")"))
-        if verdict is not None:
-            print("\n" + "\n".join(verdict_lines(verdict)))
-    print_warnings(est.warnings)
+    s = est.streamed
+    verdict = _print_estimate(args, est, spec, f"{est.file}, channel '{est.channel}' ({est.n_samples} samples read in "
+                              f"{s['chunks']} chunks, {s['passes']} pass(es)"
+                              + (f" on {s['scheduler']}" if s["scheduler"] else "") + ")")
     if args.table:
         from ..report import write_harmonic_table
 
