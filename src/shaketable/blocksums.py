@@ -320,3 +320,20 @@ def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool
     rhs = rhs - normal[:, : len(cols)] @ x  # J'r = J'a - J'H x
     rss = max(sums.energy - 2.0 * float(data(sums, cols) @ x) + float(x @ normal[: len(cols), : len(cols)] @ x), 0.0)
     return linearised_step(normal, rhs, rss, sums.n)
+
+
+def drift(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, fs: float):
+    """``(slope, std)`` [signal units / s]: the residual's linear slope over the whole record from the fit
+    ``solution`` (no trend column) and its standard deviation (:func:`shaketable.checks.drift`'s, over every
+    sample): ``sum u r / sum u^2`` with ``u = kappa / fs``, ``sum u r = sum u a - sum u h' x``."""
+    cols = design_terms(harmonics, offset, False, fs)
+    ramp = [(1.0 / fs + 0j, 1, 0)]
+    x = np.asarray(solution, dtype=np.float64)
+    both = gram(sums, cols + [ramp])
+    uu = float(both[-1, -1])
+    if sums.n < 4 or uu <= 0:
+        return 0.0, math.inf
+    slope = (float(data(sums, [ramp])[0]) - float(both[-1, :-1] @ x)) / uu
+    rss = max(sums.energy - 2.0 * float(data(sums, cols) @ x) + float(x @ both[:-1, :-1] @ x), 0.0)
+    left = max(rss - slope * slope * uu, 0.0)  # the residual less its ramp (its mean is ~0: the offset is fitted)
+    return slope, math.sqrt(left / (sums.n - 2) / uu)

@@ -208,11 +208,12 @@ def drift(signal, est, *, residual=None) -> tuple[float, float]:
     return slope, math.sqrt(float(left @ left) / (k.size - 2) / uu)
 
 
-def drift_check(signal, est, *, residual=None) -> Diagnostic | None:
-    """The DRIFT warning when the residual drifts materially and the model has no trend, else None."""
+def drift_check(signal, est, *, residual=None, slope=None) -> Diagnostic | None:
+    """The DRIFT warning when the residual drifts materially and the model has no trend, else None; ``slope`` is
+    ``(slope, std)`` when the caller has it (a long record's, from its block moments)."""
     if est.trend or est.fundamental_missing:
         return None  # a trend was fitted (detrend): there is nothing left to say
-    slope, std = drift(signal, est, residual=residual)
+    slope, std = drift(signal, est, residual=residual) if slope is None else slope
     rms = abs(slope) * est.duration / math.sqrt(12.0)  # of a ramp over the record
     fundamental = est.amplitudes[0] / math.sqrt(2.0)
     if not (abs(slope) > DRIFT_SIGNIFICANCE * std and rms > DRIFT_FRACTION * fundamental):

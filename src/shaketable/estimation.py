@@ -455,10 +455,12 @@ def _checks(a, est, seed, problem, residual, robust=None):
     large = problem is not None and problem.large  # held as sums: no design, the f0 step from them
     design = None if problem is None or large else problem.design
     gram = None if problem is None or large or "gram" not in problem.__dict__ else problem.gram  # built by the fit
-    step = None
-    if large and est.f0_source == "given" and not est.fundamental_missing:
-        step = problem.f0_step(np.concatenate([est.weights, [est.offset] if problem.offset else [],
-                                               [est.trend] if problem.detrend else []]))
+    step = slope = None
+    if large and not est.fundamental_missing:
+        solution = np.concatenate([est.weights, [est.offset] if problem.offset else [],
+                                   [est.trend] if problem.detrend else []])
+        step = problem.f0_step(solution) if est.f0_source == "given" else None
+        slope = problem.drift(solution)
     from . import checks
 
     missing = est.fundamental_missing
@@ -467,7 +469,7 @@ def _checks(a, est, seed, problem, residual, robust=None):
                          "--f0 auto)")
         return
     for found in (checks.f0_check(a, est, seed=seed, design=design, residual=residual, gram=gram, step=step),
-                  checks.drift_check(a, est, residual=residual),
+                  checks.drift_check(a, est, residual=residual, slope=slope),
                   checks.beyond_n_check(a, est, residual=residual)):
         if found is not None:
             yield found

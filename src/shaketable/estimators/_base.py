@@ -151,6 +151,15 @@ class Problem:
 
         return blocksums.f0_step(self.sums, solution, self.harmonics, self.offset, self.detrend, self.fs)
 
+    def drift(self, solution: np.ndarray):
+        """``(slope, std)`` of the residual from ``solution`` over the design's columns, from :attr:`sums` (long
+        records without a trend column; None otherwise, and the check samples the residual)."""
+        if self.n_samples < PARALLEL_SAMPLES or self.detrend or self.sums.D.shape[0] < 2:
+            return None
+        from .. import blocksums
+
+        return blocksums.drift(self.sums, solution, self.harmonics, self.offset, self.fs)
+
     def centred(self, mean: float):
         """(G, b, c) of the record minus ``mean`` (exact algebra on ``normal_equations``)."""
         G, b, c = self.normal_equations
