@@ -275,3 +275,20 @@ def test_a_non_finite_sample_in_a_later_chunk_is_named(tmp_path, small_chunks):
     np.save(tmp_path / "nan.npy", x)
     with pytest.raises(InvalidSignalError, match="sample 150001 is nan"):
         st.estimate(tmp_path / "nan.npy", FS, f0=F0, stream=True)
+
+
+def test_the_drift_from_moments_is_the_residuals():
+    """A long record's drift check takes the residual's slope from the block moments: checks.drift's on the whole
+    residual, to 1e-9."""
+    from shaketable.checks import drift
+    from shaketable.estimation import least_squares
+    from shaketable.estimators import Problem
+
+    x = _record(n=1_200_000, seed=8) + 0.0003 * np.arange(1_200_000) / FS
+    est = least_squares(x, FS, f0=F0, harmonics=6)
+    problem = Problem(signal=x, fs=FS, f0=F0, harmonics=6)
+    solution = np.r_[est.weights, est.offset]
+    got = problem.drift(solution)
+    expected = drift(x, est, residual=x - problem.design @ solution)
+    assert got[0] == pytest.approx(expected[0], rel=1e-9) and got[1] == pytest.approx(expected[1], rel=1e-6)
+    assert "drift" in [w.code.value for w in st.estimate(x, FS, f0=F0, method="ls").warnings]
