@@ -1,4 +1,8 @@
-"""CSV, TSV and text tables, as DAQ software writes them (parsed by pandas' C engine).
+"""CSV, TSV and text tables, as DAQ software writes them.
+
+A table of at most ``SPLIT_LINES`` lines without quotes, every row as wide as the first, is
+split here (importing pandas would cost more than reading it); any other is parsed by pandas'
+C engine, which reads such a table into the very same cells.
 
 Text
     UTF-8 with or without a byte-order mark, UTF-16 with one (LE or BE), and Windows-1252
@@ -54,6 +58,11 @@ UNIFORM_TOLERANCE = 0.05
 # printed with 3-4 digits, times rounded to the printed step) before it is worth a warning.
 RATE_TOLERANCE = 1e-3
 _NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$")
+# Tables up to this many lines are split without pandas (below, ``_split``).
+SPLIT_LINES = 100_000
+# A row of a white-space table the plain split reads as pandas does: numbers apart by spaces and tabs
+# (pandas' C engine splits there and nowhere else; str.split would split at any Unicode space too).
+_WHITE_NUMBERS = re.compile(r"[ \t]*[0-9.,eE+-]+(?:[ \t]+[0-9.,eE+-]+)*[ \t]*")
 # A number written with '.' grouping thousands and a decimal comma, as European locales print it.
 _GROUPED = re.compile(r"[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?")
 
@@ -65,7 +74,7 @@ class _Table:
     cells: list  # header cells as written ("Accel (g)"); "0", "1", ... without a header
     names: list  # bare names ("Accel")
     units: list  # units as written ("g"; "" when the file gives none)
-    frame: object  # the data rows, as strings (pandas DataFrame)
+    frame: object  # the data rows, as strings (_Cells or _Frame)
     lines: list  # the file's line number of each data row
     decimal: str
     encoding: str
@@ -97,20 +106,20 @@ def _table(path: Path, skip_rows=None) -> _Table:
     sep, decimal, thousands = _dialect(rows, head)
     frame = _parse(rows, sep, head is not None, path)
     lines = [n for n, _ in rows]
-    header_cells = [str(v).strip() for v in frame.iloc[0]]
+    header_cells = [str(v).strip() for v in frame.first()]
     if has_header is None:
         has_header = not all(_NUMBER.match(v) for v in header_cells if v)
     row_units = None
     if has_header:
-        frame, lines = frame.iloc[1:], lines[1:]
-        below = [v if isinstance(v, str) else "" for v in frame.iloc[0]] if frame.shape[0] else []
+        frame, lines = frame.rest(), lines[1:]
+        below = [v if isinstance(v, str) else "" for v in frame.first()] if frame.rows else []
         if tabletext.is_units_row(below):
             row_units = [tabletext.unit_cell(v) or "" for v in below]
-            frame, lines = frame.iloc[1:], lines[1:]
+            frame, lines = frame.rest(), lines[1:]
         cells = header_cells
     else:
-        cells = [str(i) for i in range(frame.shape[1])]
-    if frame.shape[0] == 0:
+        cells = [str(i) for i in range(frame.columns)]
+    if frame.rows == 0:
         raise InputFileError(f"{path}: no data rows below the header {cells}")
     duplicates = sorted({n for n in cells if cells.count(n) > 1 and n})
     if duplicates:
@@ -152,16 +161,78 @@ def _dialect(rows, head: str | None) -> tuple[str, str, bool]:
     return sep, decimal, thousands
 
 
+class _Cells:
+    """The rows of a table split here, as lists of cells (what ``_Frame`` gives for a DataFrame)."""
+
+    def __init__(self, rows: list, columns: int):
+        self._rows, self.rows, self.columns = rows, len(rows), columns
+
+    def first(self) -> list:
+        return self._rows[0]
+
+    def rest(self) -> "_Cells":
+        return _Cells(self._rows[1:], self.columns)
+
+    def column(self, index: int) -> list:
+        return [row[index].strip() for row in self._rows]
+
+
+class _Frame:
+    """The rows of a table pandas parsed (a DataFrame of strings)."""
+
+    def __init__(self, frame):
+        self._frame, (self.rows, self.columns) = frame, frame.shape
+
+    def first(self) -> list:
+        return list(self._frame.iloc[0])
+
+    def rest(self) -> "_Frame":
+        return _Frame(self._frame.iloc[1:])
+
+    def column(self, index: int) -> list:
+        return self._frame.iloc[:, index].astype(str).str.strip().tolist()
+
+
+def _split(rows, sep: str, has_head: bool):
+    """The table's lines split into cells, as pandas' C engine splits them, or None when this cannot
+    be sure to (a quote anywhere, a row of another width than the first, a white-space table's row
+    that is not numbers apart by spaces and tabs, more than ``SPLIT_LINES`` lines): pandas reads those."""
+    if len(rows) > SPLIT_LINES:
+        return None
+    texts = [ln for _, ln in rows]
+    if any('"' in ln for ln in texts):
+        return None
+    if sep == tabletext.WHITESPACE:
+        # pandas reads the header's cells as tabletext.cells gives them (header_line_for_pandas quotes each)
+        first = tabletext.cells(texts[0], sep) if has_head else None
+        body = texts[1:] if has_head else texts
+        if not all(_WHITE_NUMBERS.fullmatch(ln) for ln in body):
+            return None
+        table = [ln.split() for ln in body]
+        if first is not None:
+            table.insert(0, first)
+    else:
+        table = [ln.split(sep) for ln in texts]
+    width = len(table[0])
+    if any(len(row) != width for row in table):
+        return None
+    return _Cells(table, width)
+
+
 def _parse(rows, sep: str, has_head: bool, path: Path):
-    """The table's lines as a DataFrame of strings (pandas' C engine: fast on a million rows)."""
+    """The table's lines as rows of strings: split here when ``_split`` can, else by pandas' C engine
+    (fast on a million rows)."""
+    cells = _split(rows, sep, has_head)
+    if cells is not None:
+        return cells
     import pandas as pd
 
     first = rows[0][1]
     if has_head and sep == tabletext.WHITESPACE:
         first = tabletext.header_line_for_pandas(first)
     try:
-        return pd.read_csv(io.StringIO("\n".join([first] + [ln for _, ln in rows[1:]])), sep=sep, header=None,
-                           dtype=str, keep_default_na=False, skipinitialspace=True, engine="c")
+        return _Frame(pd.read_csv(io.StringIO("\n".join([first] + [ln for _, ln in rows[1:]])), sep=sep,
+                                  header=None, dtype=str, keep_default_na=False, skipinitialspace=True, engine="c"))
     except (pd.errors.ParserError, ValueError, csv_error()) as exc:
         # pandas counts the lines it was given: name the file's line instead.
         reason = re.sub(r"line (\d+)", lambda m: f"line {rows[int(m[1]) - 1][0] if int(m[1]) <= len(rows) else m[1]}",
@@ -218,10 +289,10 @@ def _time_index(table: _Table, time_column, path: Path):
 
 def _numeric(table: _Table, index: int, path: Path) -> np.ndarray:
     frame, name = table.frame, table.names[index]
-    cells = frame.iloc[:, index].astype(str).str.strip() if index < frame.shape[1] else None
+    cells = frame.column(index) if index < frame.columns else None
     if cells is None:
         raise InputFileError(f"{path}: column {quote(name)} has no values")
-    values = cells.to_numpy(dtype=str)
+    values = np.array(cells, dtype=str)
     if table.thousands:
         values = _ungroup(values, table, index, path)
     if table.decimal == ",":
