@@ -3,7 +3,10 @@
 Imported only when annealing is first needed, so ``import shaketable`` and the
 CLI's ``--help`` never load numba or compile anything. The Metropolis test and
 the step adaptation are shared by every annealer in the project: the weight
-annealer here and the frequency annealer in ``projection.py``.
+annealer here and the frequency annealer in ``projection.py``. The module also
+runs interpreted (``_jit.interpreted``), the same functions without numba: a
+fresh process that anneals one small problem does not load numba at all
+(``estimators/sa.py``), and gets the same bits.
 
 The weight annealer's objective is eq. (11) written as a quadratic form,
 
@@ -20,14 +23,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from ._jit import njit
 
 _EPS = 2.220446049250313e-16
+# The generator's uint64 constants, made once: numba takes a global as a compile-time constant, and
+# the interpreted module does not build a numpy scalar (about 1 us) at every use.
+_U5, _U7, _U9, _U11, _U17, _U45, _U64 = (np.uint64(k) for k in (5, 7, 9, 11, 17, 45, 64))
+_TWO_TO_MINUS_53 = 1.0 / 9007199254740992.0
 
 
 @njit(cache=True, inline="always")
 def _rotl(x, k):
-    return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
+    return (x << k) | (x >> (_U64 - k))
 
 
 @njit(cache=True)
@@ -47,15 +55,17 @@ def rng_state(seed):
 @njit(cache=True, inline="always")
 def rng_uniform(state):
     """Next uniform double in [0, 1) from a xoshiro256** state (advanced in place)."""
-    result = _rotl(state[1] * np.uint64(5), 7) * np.uint64(9)
-    t = state[1] << np.uint64(17)
-    state[2] ^= state[0]
-    state[3] ^= state[1]
-    state[1] ^= state[2]
-    state[0] ^= state[3]
-    state[2] ^= t
-    state[3] = _rotl(state[3], 45)
-    return (result >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    result = _rotl(s1 * _U5, _U7) * _U9
+    t = s1 << _U17
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = _rotl(s3, _U45)
+    state[0], state[1], state[2], state[3] = s0, s1, s2, s3
+    return float(result >> _U11) * _TWO_TO_MINUS_53
 
 
 @njit(cache=True, inline="always")

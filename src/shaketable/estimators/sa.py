@@ -21,6 +21,15 @@ from ..errors import InvalidParameterError
 from ._base import Fit, Problem
 
 _NO_TRACE = np.empty((0, 2))
+_KERNELS = "shaketable._kernels.annealing"
+# Moves a process anneals interpreted (``_kernels/_jit.py``: the same kernel without numba), in all,
+# before it loads the compiled kernel: numba's import, registries and cache cost about 0.9 s in a fresh
+# process, an interpreted move about 10 us, and a 6-harmonic problem takes about 5000 moves. A
+# process that estimates a few small records never loads numba; one that estimates many pays at most
+# this budget (about 0.3 s) on top of the load. A run the budget cuts short is run again compiled
+# from its start (the same chain: same seed, same arithmetic), so the result never depends on the path.
+INTERPRETED_MOVES = 30_000
+_interpreted_moves = 0
 
 
 @dataclass(frozen=True)
@@ -85,8 +94,6 @@ class SimulatedAnnealing:
 
     def anneal(self, gram, b, c, seed: int, *, x0=None, trace=None):
         """Run the kernel on a prebuilt quadratic form; returns ``(x, AnnealingInfo, n_trace)``."""
-        from .._kernels import annealing  # numba is loaded on first use only
-
         gram = np.ascontiguousarray(gram, dtype=np.float64)
         b = np.ascontiguousarray(b, dtype=np.float64)
         if x0 is None:
@@ -97,11 +104,15 @@ class SimulatedAnnealing:
                 x0 = np.random.default_rng(seed).uniform(-1.0, 1.0, b.size) * scale
         x0 = np.ascontiguousarray(x0, dtype=np.float64)
         trace = _NO_TRACE if trace is None else trace
-        x, stages, moves, accepted, t0, first, converged, n_trace = annealing.anneal(
-            gram, b, float(c), x0, np.uint64(seed), float(self.alpha), int(self.sweeps),
-            float(self.initial_acceptance), float(self.target_acceptance), float(self.step_gain),
-            float(self.xtol), int(self.max_moves), trace,
-        )
+        args = (gram, b, float(c), x0, np.uint64(seed), float(self.alpha), int(self.sweeps),
+                float(self.initial_acceptance), float(self.target_acceptance), float(self.step_gain),
+                float(self.xtol))
+        out = _interpreted(args, int(self.max_moves), trace)
+        if out is None:
+            from .._kernels import annealing  # numba is loaded on first use only
+
+            out = annealing.anneal(*args, int(self.max_moves), trace)
+        x, stages, moves, accepted, t0, first, converged, n_trace = out
         info = AnnealingInfo(int(stages), int(moves), int(accepted), float(t0), float(first), bool(converged))
         return x, info, int(n_trace)
 
@@ -134,3 +145,28 @@ class SimulatedAnnealing:
             )
         weights, offset, trend = problem.split(x)
         return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)
+
+
+def _compiled_loaded() -> bool:
+    """Whether this process has imported the compiled kernels (and so numba) already."""
+    import sys
+
+    return _KERNELS in sys.modules
+
+
+def _interpreted(args, max_moves: int, trace):
+    """The annealing kernel's result, run interpreted, while the process's budget of interpreted moves
+    lasts and the compiled kernel is not loaded yet; None when it is to run compiled."""
+    global _interpreted_moves
+
+    budget = INTERPRETED_MOVES - _interpreted_moves
+    if budget <= 0 or _compiled_loaded():
+        return None
+    from .._kernels._jit import interpreted
+
+    limit = min(max_moves, budget)
+    with np.errstate(over="ignore"):  # the generator's uint64 arithmetic wraps, as compiled
+        out = interpreted(_KERNELS).anneal(*args, limit, trace)
+    _interpreted_moves += int(out[2])
+    converged = bool(out[6])
+    return out if converged or limit == max_moves else None
