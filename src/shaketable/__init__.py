@@ -22,7 +22,6 @@ from .errors import (
     MissingFileError,
     ShaketableError,
 )
-from .cancellation import CancellationResult, cancel
 from .estimation import estimate
 from .estimators import available_methods, get_estimator, register
 from .harmonics import (
@@ -35,12 +34,6 @@ from .harmonics import (
 )
 
 from .diagnostics import Diagnostic, WarningCode
-from .plant import SimulationResult, Sine, simulate
-from .sweeps import SweepResult, sweep
-from .stepped import DwellResult, dwells
-from .tracking import Track, track, tracker
-from .trends import TrendResult, trend
-from .verdict import Check, Spec, Verdict, evaluate
 
 __version__ = "0.1.0"
 
@@ -49,22 +42,29 @@ __version__ = "0.1.0"
 _SUBMODULES = ("accuracy", "batch", "checks", "diagnostics", "distortion", "estimators", "frequency", "harmonics",
                "io", "plant", "plotting", "records", "report", "reproduce", "robust", "signals", "stepped", "sweeps",
                "tracking", "trends", "uncertainty", "units", "verdict")
+# The API of the other analyses, imported on first use too: a fresh `shaketable estimate` (issue 16's
+# start-up target) does not execute the simulator, the sweeps, the trackers, ... (about 30 ms).
+_LAZY = {"cancel": "cancellation", "CancellationResult": "cancellation", "simulate": "plant", "Sine": "plant",
+         "SimulationResult": "plant", "sweep": "sweeps", "SweepResult": "sweeps", "dwells": "stepped",
+         "DwellResult": "stepped", "track": "tracking", "tracker": "tracking", "Track": "tracking",
+         "trend": "trends", "TrendResult": "trends", "evaluate": "verdict", "Spec": "verdict", "Check": "verdict",
+         "Verdict": "verdict", "read_signal": "io"}
 
 
 def __getattr__(name):
+    import importlib
+
     if name in _SUBMODULES:
-        import importlib
-
         return importlib.import_module(f"{__name__}.{name}")
-    if name == "read_signal":
-        from .io import read_signal
-
-        return read_signal
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_SUBMODULES) | {"read_signal"})
+    return sorted(set(globals()) | set(_SUBMODULES) | set(_LAZY))
 
 __all__ = [
     "estimate",
