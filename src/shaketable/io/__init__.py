@@ -10,18 +10,51 @@ import numpy as np
 from ..units import canonical, factor, is_acceleration
 from ._channel import Channel
 from ._messages import quote
-from .containers import read_hdf5, read_mat, read_npz, read_tdms
 from .csvfile import read_csv
-from .labfiles import read_lvm, read_uff
-from .npyfile import read_npy
-from .wav import read_wav
 
 __all__ = ["Channel", "read_signal", "read_csv", "read_npy", "read_npz", "read_mat", "read_hdf5", "read_tdms",
            "read_wav", "read_uff", "read_lvm", "READERS", "list_channels"]
 
-READERS = {".csv": read_csv, ".txt": read_csv, ".tsv": read_csv, ".dat": read_csv, ".npy": read_npy, ".npz": read_npz, ".mat": read_mat,
-           ".h5": read_hdf5, ".hdf5": read_hdf5, ".tdms": read_tdms, ".wav": read_wav, ".uff": read_uff,
-           ".unv": read_uff, ".lvm": read_lvm}
+# The other formats' readers, each imported on first use (``from shaketable.io import read_mat`` too): their
+# modules (zip, logging, LabVIEW's and MATLAB's parsers) cost a table's read about 15 ms it does not need.
+_LAZY = {"read_npy": "npyfile", "read_npz": "containers", "read_mat": "containers", "read_hdf5": "containers",
+         "read_tdms": "containers", "read_wav": "wav", "read_uff": "labfiles", "read_lvm": "labfiles"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+class _Reader:
+    """A reader of ``READERS`` whose module is imported when it is first called (or its signature asked)."""
+
+    def __init__(self, name: str):
+        self.__name__ = self.__qualname__ = name
+
+    def __call__(self, *args, **kwargs):
+        return __getattr__(self.__name__)(*args, **kwargs)
+
+    @property
+    def __signature__(self):
+        import inspect
+
+        return inspect.signature(__getattr__(self.__name__))
+
+    def __repr__(self) -> str:
+        return f"<reader {self.__name__} (imported on first use)>"
+
+
+_npy, _npz, _mat, _h5, _tdms, _wav, _uff, _lvm = map(_Reader, ("read_npy", "read_npz", "read_mat", "read_hdf5",
+                                                               "read_tdms", "read_wav", "read_uff", "read_lvm"))
+READERS = {".csv": read_csv, ".txt": read_csv, ".tsv": read_csv, ".dat": read_csv, ".npy": _npy, ".npz": _npz,
+           ".mat": _mat, ".h5": _h5, ".hdf5": _h5, ".tdms": _tdms, ".wav": _wav, ".uff": _uff, ".unv": _uff,
+           ".lvm": _lvm}
 
 
 def check_exists(path: Path) -> None:
