@@ -34,7 +34,30 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(f"{self.prog}: {message}")
 
 
-def _build_parser() -> argparse.ArgumentParser:
+class _Unbuilt:
+    """The parser of a command the command line does not name: whatever is asked of it, nothing is built."""
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: self
+
+
+class _OneCommand:
+    """The commands as their builders see them when the command line names ``name``: only its parser is
+    built (all of them cost argparse some 20 ms, a tenth of a small estimate's whole process)."""
+
+    def __init__(self, commands, name: str):
+        self._commands, self._name, self.built = commands, name, False
+
+    def add_parser(self, name, **kwargs):
+        if name != self._name:
+            return _Unbuilt()
+        self.built = True
+        return self._commands.add_parser(name, **kwargs)
+
+
+def _build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command line's parser: every command, or only ``command``'s when it names one (any other
+    name, or none, builds them all, for the usage and the error that lists them)."""
     from .. import __version__
 
     parser = _Parser(
@@ -44,7 +67,16 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"shaketable {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
+    if command is not None:
+        only = _OneCommand(commands, command)
+        _add_commands(only)
+        return parser if only.built else _build_parser()
+    _add_commands(commands)
+    return parser
 
+
+def _add_commands(commands) -> None:
+    """Every command's parser, added to ``commands`` (the subparsers action, or a ``_OneCommand``)."""
     est = commands.add_parser(
         "estimate",
         help="amplitude and phase of every harmonic in a recording",
@@ -271,7 +303,6 @@ def _build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quiet", action="store_true", help="crb: no progress bar")
     rep.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     rep.set_defaults(handler=_cmd_reproduce)
-    return parser
 
 
 def main(argv=None) -> int:
@@ -279,8 +310,8 @@ def main(argv=None) -> int:
     from ..errors import ShaketableError
 
     try:
-        parser = _build_parser()
         argv = list(sys.argv[1:] if argv is None else argv)
+        parser = _build_parser(argv[0] if argv and not argv[0].startswith("-") else None)
         args = parser.parse_args(argv)
         args.argv = argv  # the command line as given, for the reports' metadata
         return args.handler(args)

@@ -69,6 +69,10 @@ def add_verdict_arguments(p) -> None:
 def build_spec(args, *, reference: bool | None = None):
     """The Spec of ``add_verdict_arguments``' options, or None when none is given; checked before any work (a
     harmonic above --harmonics, a phase without --reference, a spec file that an output would replace)."""
+    if args.spec is None and not args.max_harmonic and all(
+            v is None for v in (args.expect_amplitude, args.amplitude_tolerance, args.max_thd, args.phase_tolerance,
+                                args.expect_phase)):
+        return None  # no limit given (what Spec.from_options would find, without importing the verdict)
     from ..verdict import Spec
 
     spec = Spec.from_options(expect_amplitude=args.expect_amplitude, amplitude_tolerance=args.amplitude_tolerance,
