@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+import sys
 
 import numpy as np
 
@@ -114,9 +116,10 @@ def seed_value(seed) -> int:
     ``None`` draws fresh entropy; an int is used as it is; a
     ``numpy.random.Generator`` gives one draw.
     """
-    if seed is None:
-        return int(np.random.SeedSequence().entropy) % (1 << 63)
-    if isinstance(seed, np.random.Generator):
+    if seed is None:  # 128 bits of the OS's entropy, as numpy.random.SeedSequence() draws (without importing it)
+        return int.from_bytes(os.urandom(16), "little") % (1 << 63)
+    random = sys.modules.get("numpy.random")  # a Generator exists only once numpy.random is imported
+    if random is not None and isinstance(seed, random.Generator):
         return int(seed.integers(0, 1 << 63))
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
         raise InvalidTypeError(f"seed={seed!r} is not valid; use None, an integer >= 0 or a numpy Generator")
