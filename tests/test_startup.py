@@ -47,8 +47,8 @@ def _same_run(interpreted, compiled):
 
 
 @pytest.mark.parametrize("harmonics, seed, start, max_moves", [
-    (1, 0, "zero", 20_000_000), (6, 1, "zero", 20_000_000), (6, 2, "random", 20_000_000), (12, 3, "zero", 20_000_000),
-    (3, 4, "random", 20_000_000),
+    (1, 0, "zero", 20_000_000), (6, 1, "zero", 20_000_000), (6, 2, "random", 20_000_000), (11, 3, "zero", 20_000_000),
+    (3, 4, "random", 20_000_000), (20, 6, "zero", 20_000_000),
     (6, 5, "zero", 700),  # cut short by the budget: not converged, the same partial chain
 ])
 def test_the_interpreted_kernel_gives_the_compiled_bits(harmonics, seed, start, max_moves):
@@ -110,6 +110,13 @@ def test_the_estimator_gives_the_same_bits_either_way(fresh_process, budget):
     else:  # the budget is spent on the run it cut short: the next problem runs compiled
         assert budget <= sa_module._interpreted_moves < moves
         assert sa_module._interpreted(_args(gram, b, c, 1), 20_000_000, np.empty((0, 2))) is None
+
+
+def test_a_large_problem_runs_compiled_from_the_start(fresh_process):
+    gram, b, c = _quadratic(12, 0)  # 25 unknowns
+    assert b.size > sa_module.INTERPRETED_UNKNOWNS
+    assert sa_module._interpreted(_args(gram, b, c, 1), 20_000_000, np.empty((0, 2))) is None
+    assert sa_module._interpreted_moves == 0
 
 
 def test_a_loaded_compiled_kernel_is_used(monkeypatch):

@@ -24,11 +24,14 @@ _NO_TRACE = np.empty((0, 2))
 _KERNELS = "shaketable._kernels.annealing"
 # Moves a process anneals interpreted (``_kernels/_jit.py``: the same kernel without numba), in all,
 # before it loads the compiled kernel: numba's import, registries and cache cost about 0.9 s in a fresh
-# process, an interpreted move about 10 us, and a 6-harmonic problem takes about 5000 moves. A
-# process that estimates a few small records never loads numba; one that estimates many pays at most
-# this budget (about 0.3 s) on top of the load. A run the budget cuts short is run again compiled
-# from its start (the same chain: same seed, same arithmetic), so the result never depends on the path.
-INTERPRETED_MOVES = 30_000
+# process; an interpreted move costs about 10 us with 6 harmonics (a problem of about 5000 moves, 50 ms),
+# 14 us with 10 (110 ms), more with more unknowns: a problem of more than INTERPRETED_UNKNOWNS (11
+# harmonics, offset and trend) runs compiled from the start. A process
+# that estimates a few small records never loads numba; one that estimates many pays at most this
+# budget (about 0.2 s) on top of the load. A run the budget cuts short is run again compiled from its
+# start (the same chain: same seed, same arithmetic), so the result never depends on the path.
+INTERPRETED_MOVES = 20_000
+INTERPRETED_UNKNOWNS = 24
 _interpreted_moves = 0
 
 
@@ -160,7 +163,7 @@ def _interpreted(args, max_moves: int, trace):
     global _interpreted_moves
 
     budget = INTERPRETED_MOVES - _interpreted_moves
-    if budget <= 0 or _compiled_loaded():
+    if budget <= 0 or args[1].size > INTERPRETED_UNKNOWNS or _compiled_loaded():
         return None
     from .._kernels._jit import interpreted
 
