@@ -24,6 +24,7 @@ KERNELS = "shaketable._kernels.annealing"
 # What a small `shaketable estimate` must not import (each costs from 0.05 to 0.5 s to load).
 HEAVY = ("pandas", "scipy", "numba", "llvmlite", "matplotlib", "pyarrow", "h5py", "nptdms", "distributed", "dask",
          "pyuff", "lvm_read")
+HEAVY_NUMPY = ("numpy.ma", "numpy.random")  # 15-20 ms each (np.median's NaN check, SeedSequence)
 
 
 def _quadratic(harmonics, seed, n=600, fs=1000.0, f0=5.0, noise=0.05):
@@ -129,6 +130,21 @@ def test_a_loaded_compiled_kernel_is_used(monkeypatch):
     assert sa_module._interpreted_moves == 0
 
 
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64) | st.sampled_from([0.0, -0.0, 1.0, 1.0]),
+                min_size=0, max_size=40))
+def test_the_robust_scales_median_is_numpys(values):
+    import warnings
+
+    from shaketable.robust import _median
+
+    x = np.array(values, dtype=np.float64)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an empty array's NaN, inf - inf
+        ours, numpys = _median(x), float(np.median(x))
+    assert np.float64(ours).tobytes() == np.float64(numpys).tobytes() or (np.isnan(ours) and np.isnan(numpys))
+
+
 # --------------------------------------------------------------- the CSV split and pandas' parse
 
 def _pandas(rows, sep, has_head):
@@ -196,7 +212,7 @@ try:
         runpy.run_module("shaketable", run_name="__main__")
 except SystemExit as exc:
     code = exc.code
-print(json.dumps({"code": code, "out": out.getvalue(), "modules": sorted({m.split(".")[0] for m in sys.modules})}))
+print(json.dumps({"code": code, "out": out.getvalue(), "modules": sorted(sys.modules)}))
 """
 
 
@@ -219,7 +235,8 @@ def _fresh(argv):
 def test_a_small_estimate_loads_nothing_heavy(small_csv, method):
     fresh = _fresh(["estimate", small_csv, "--f0", "5", "--method", method, "--seed", "4", "--json"])
     assert fresh["code"] == 0
-    loaded = sorted(set(HEAVY) & set(fresh["modules"]))
+    loaded = sorted(set(HEAVY) & {m.split(".")[0] for m in fresh["modules"]})
+    loaded += sorted(set(HEAVY_NUMPY) & set(fresh["modules"]))
     assert not loaded, f"a small estimate imported {loaded}"
     # and says what the library says in a process where everything is loaded
     import shaketable
@@ -232,5 +249,5 @@ def test_import_shaketable_loads_nothing_heavy():
     fresh = json.loads(subprocess.run(
         [sys.executable, "-c", "import json, sys, shaketable; print(json.dumps(sorted(sys.modules)))"],
         capture_output=True, text=True, timeout=300, check=True).stdout)
-    loaded = sorted(set(HEAVY) & {m.split(".")[0] for m in fresh})
+    loaded = sorted(set(HEAVY) & {m.split(".")[0] for m in fresh}) + sorted(set(HEAVY_NUMPY) & set(fresh))
     assert not loaded, f"import shaketable imported {loaded}"

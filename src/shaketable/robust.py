@@ -92,7 +92,21 @@ def robust_sigma(residual: np.ndarray) -> float:
     """The residuals' standard deviation as outliers leave it: median |r| / 0.6745, about zero, not about the
     residuals' median, since the fit is the centre (a record with an offset the model has no term for is then
     not "all outliers")."""
-    return float(np.median(np.abs(residual))) * _MAD_TO_SIGMA
+    return _median(np.abs(residual)) * _MAD_TO_SIGMA
+
+
+def _median(x: np.ndarray) -> float:
+    """``float(np.median(x))`` of a 1-D array, by numpy's own steps (the same partition, the mean of the same
+    middle slice, NaN when the partition's last element is NaN) but for the masked-array test of its NaN
+    check, whose first call imports numpy.ma: ~18 ms of a fresh process's small estimate (issue 16)."""
+    n = x.size
+    if n == 0:
+        return float(np.median(x))  # numpy's warning, and NaN
+    k = n // 2
+    part = np.partition(x, [k - 1, k, -1] if n % 2 == 0 else [k, -1])
+    if np.isnan(part[-1]):
+        return float(part[-1])
+    return float(np.mean(part[k - 1: k + 1] if n % 2 == 0 else part[k: k + 1]))
 
 
 def _scale(residual: np.ndarray, floor: float) -> float:
