@@ -96,9 +96,10 @@ def robust_sigma(residual: np.ndarray) -> float:
 
 
 def _median(x: np.ndarray) -> float:
-    """``float(np.median(x))`` of a 1-D array, by numpy's own steps (the same partition, the mean of the same
+    """``float(np.median(x))``, by numpy's own steps (the same partition, the mean of the same
     middle slice, NaN when the partition's last element is NaN) but for the masked-array test of its NaN
     check, whose first call imports numpy.ma: ~18 ms of a fresh process's small estimate (issue 16)."""
+    x = np.ravel(x)
     n = x.size
     if n == 0:
         return float(np.median(x))  # numpy's warning, and NaN
