@@ -25,7 +25,7 @@ from _report import Reporter
 
 HERE = Path(__file__).resolve().parent
 SCRIPTS = ["bench_sa", "bench_f0", "bench_tracking", "bench_plant", "bench_io", "bench_batch", "bench_sweep",
-           "bench_trend", "bench_long"]
+           "bench_trend", "bench_long", "bench_startup"]
 COLUMNS = ["figure", "ours", "anchor (name: value)", "ratio", "target", "holds"]
 
 
