@@ -26,10 +26,10 @@ _KERNELS = "shaketable._kernels.annealing"
 # before it loads the compiled kernel: numba's import, registries and cache cost about 0.9 s in a fresh
 # process; an interpreted move costs about 10 us with 6 harmonics (a problem of about 5000 moves, 50 ms),
 # 14 us with 10 (110 ms), more with more unknowns: a problem of more than INTERPRETED_UNKNOWNS (11
-# harmonics, offset and trend) runs compiled from the start. A process
-# that estimates a few small records never loads numba; one that estimates many pays at most this
-# budget (about 0.2 s) on top of the load. A run the budget cuts short is run again compiled from its
-# start (the same chain: same seed, same arithmetic), so the result never depends on the path.
+# harmonics, offset and trend) runs compiled from the start. A process that estimates a few small
+# records never loads numba; one that estimates many pays at most this budget (about 0.2 s) on top of
+# the load. A run the budget cuts short is run again compiled from its start (the same chain: same
+# seed, same arithmetic), so the result never depends on the path.
 INTERPRETED_MOVES = 20_000
 INTERPRETED_UNKNOWNS = 24
 _interpreted_moves = 0
