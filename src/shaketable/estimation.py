@@ -206,8 +206,7 @@ def streamed_record(signal, fs, channel, *, dtype=None, header_bytes=0, stream=N
     enough to hold), or None (an array, or a file read whole by read_signal)."""
     import os
 
-    from .io.stream import open_stream, streamable
-    from .longrecord import STREAM_SAMPLES
+    from .io.stream import STREAM_SAMPLES, open_stream, streamable
 
     if stream is not None and not isinstance(stream, (bool, np.bool_)):
         raise InvalidTypeError(f"stream={stream!r} must be True, False or None")

@@ -30,10 +30,10 @@ from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
 from .estimators import Problem, get_estimator
 from .frequency import NoFundamentalError
+from .io.stream import STREAM_SAMPLES  # noqa: F401 - where the threshold is documented from
 
 __all__ = ["estimate_stream", "STREAM_SAMPLES", "CHUNK_SAMPLES"]
 
-STREAM_SAMPLES = 1 << 22  # a streamable file longer than this (32 MB of float64) is estimated a chunk at a time
 CHUNK_SAMPLES = 1 << 21  # samples read at a time (16 MB of float64), a whole number of blocks
 SEARCH_SAMPLES = 1 << 16  # the f0 search's segment: at least this many samples ...
 SEARCH_PERIODS = 200  # ... or this many periods of the nominal f0, whichever is more (at most the record)

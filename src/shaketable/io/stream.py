@@ -22,8 +22,9 @@ import numpy as np
 from .. import _validate
 from ..errors import InputFileError, InvalidParameterError, InvalidSignalError
 
-__all__ = ["RecordStream", "open_stream", "streamable", "RAW_SUFFIXES"]
+__all__ = ["RecordStream", "open_stream", "streamable", "RAW_SUFFIXES", "STREAM_SAMPLES"]
 
+STREAM_SAMPLES = 1 << 22  # a streamable file longer than this (32 MB of float64) is estimated a chunk at a time
 RAW_SUFFIXES = (".bin", ".raw", ".f32", ".f64")  # (.dat is a text table: raw only with dtype)
 _HDF5 = (".h5", ".hdf5")
 
