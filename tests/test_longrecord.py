@@ -292,3 +292,19 @@ def test_the_drift_from_moments_is_the_residuals():
     expected = drift(x, est, residual=x - problem.design @ solution)
     assert got[0] == pytest.approx(expected[0], rel=1e-9) and got[1] == pytest.approx(expected[1], rel=1e-6)
     assert "drift" in [w.code.value for w in st.estimate(x, FS, f0=F0, method="ls").warnings]
+
+
+def test_a_clipped_streamed_record_is_refused_unless_allowed(tmp_path, capsys, small_chunks):
+    """The clipping rule counts the samples at the extremes chunk by chunk: a record read a chunk at a time is
+    refused as one held in memory is, and --allow-clipped analyses it with the warning."""
+    x = np.clip(_record(n=300_000, seed=9), -3.5, 3.5)
+    np.save(tmp_path / "clip.npy", x)
+    argv = ["estimate", str(tmp_path / "clip.npy"), "--fs", "1000", "--f0", str(F0), "--method", "ls"]
+    assert main(argv + ["--no-stream"]) == 2
+    whole = capsys.readouterr().err.strip()
+    assert main(argv + ["--stream"]) == 2
+    streamed = capsys.readouterr().err.strip()
+    assert "looks clipped" in streamed and streamed == whole
+    assert main(argv + ["--stream", "--allow-clipped", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "clipped" in [w["code"] for w in out["warnings"]]

@@ -68,6 +68,8 @@ class Moments:
     energy: float  # sum a^2 over the samples covered
     lo: float = math.inf  # smallest and largest sample
     hi: float = -math.inf
+    at_lo: int = 0  # samples exactly at lo and at hi (the clipping check)
+    at_hi: int = 0
 
     @property
     def order(self) -> int:
@@ -108,11 +110,14 @@ def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: i
     R = np.vstack(parts) if parts else np.zeros((0, Z.shape[1]))
     R = R.reshape(R.shape[0], order + 1, 2, harmonics + 1)
     C = R[:, :, 0, :] + 1j * R[:, :, 1, :]
-    lo, hi = (float(x.min()), float(x.max())) if extremes and x.size else (math.nan, math.nan)
+    lo, hi, at_lo, at_hi = math.nan, math.nan, 0, 0
+    if extremes and x.size:
+        lo, hi = float(x.min()), float(x.max())
+        at_lo, at_hi = int(np.count_nonzero(x == lo)), int(np.count_nonzero(x == hi))
     with np.errstate(over="ignore", invalid="ignore"):
         energy = float(x @ x)
     return Moments(C=C, theta0=float(theta0), block=block, start=int(start), length=int(x.size), n=int(n),
-                   energy=energy, lo=lo, hi=hi)
+                   energy=energy, lo=lo, hi=hi, at_lo=at_lo, at_hi=at_hi)
 
 
 def table_for(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
@@ -127,9 +132,11 @@ def concatenate(parts) -> Moments:
     for a, b in zip(parts, parts[1:]):
         if b.start != a.start + a.length or b.theta0 != a.theta0 or b.block != a.block:
             raise ValueError("moments of chunks that do not follow each other at the same settings")
+    lo, hi = float(np.min([p.lo for p in parts])), float(np.max([p.hi for p in parts]))
     return Moments(C=np.concatenate([p.C for p in parts]), theta0=first.theta0, block=first.block, start=first.start,
                    length=sum(p.length for p in parts), n=first.n, energy=float(sum(p.energy for p in parts)),
-                   lo=float(np.min([p.lo for p in parts])), hi=float(np.max([p.hi for p in parts])))
+                   lo=lo, hi=hi, at_lo=sum(p.at_lo for p in parts if p.lo == lo),
+                   at_hi=sum(p.at_hi for p in parts if p.hi == hi))
 
 
 def taylor_reach(moments: Moments, theta: float) -> float:

@@ -202,7 +202,7 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
             passes += 1
             at.append(f0)
             moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, 3, client=client,
-                                             extremes=estimator.name == "sa", progress=progress)
+                                             progress=progress)
             f0, _, reach = blocksums.gauss_newton(moments, f0, fs, harmonics=harmonics, offset=offset,
                                                   detrend=detrend)
             if not math.isfinite(f0):
@@ -221,7 +221,7 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
         at.append(f0)
         # order 1 for the trend's sums; without one, order 0 (the f0 check reads its spans of the record)
         moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, int(detrend), client=client,
-                                         extremes=estimator.name == "sa", progress=progress)
+                                         progress=progress)
     from .estimation import make_problem  # the model's checks (Nyquist, unknowns) on an empty stand-in
 
     if harmonics * f0 >= fs / 2.0:
@@ -241,7 +241,9 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     if reach_note := _reach_note(found, moments, f0, fs):
         notes.append(reach_note)
     est = replace(est, streamed={"passes": passes, "chunks": chunks, "f0_at": at, "block": moments.block,
-                                 "scheduler": None if client is None else str(client.scheduler.address)})
+                                 "scheduler": None if client is None else str(client.scheduler.address),
+                                 "min": moments.lo, "max": moments.hi, "at_min": moments.at_lo,
+                                 "at_max": moments.at_hi})
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from . import _validate
 from .errors import InvalidParameterError, InvalidSignalError
 
-__all__ = ["segment", "check_record", "clipping"]
+__all__ = ["segment", "check_record", "clipping", "clipping_from_counts"]
 
 # A record counts as clipped when this fraction of its samples sits exactly at its maximum or
 # its minimum. A sine sampled by a 16-bit converter spends about 0.25 % of its samples within
@@ -27,10 +27,17 @@ def clipping(signal):
     lo, hi = float(a.min()), float(a.max())
     if lo == hi:
         return None
-    worst = max(((int(np.count_nonzero(a == v)), v) for v in (hi, lo)), key=lambda c: c[0])
-    count, value = worst
-    if count >= MIN_CLIP_SAMPLES and count >= CLIP_FRACTION * a.size:
-        return count, count / a.size, value
+    return clipping_from_counts(a.size, lo, hi, int(np.count_nonzero(a == lo)), int(np.count_nonzero(a == hi)))
+
+
+def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int):
+    """:func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
+    read a chunk at a time counts them chunk by chunk)."""
+    if n < 2 * MIN_CLIP_SAMPLES or lo == hi:
+        return None
+    count, value = max(((at_hi, hi), (at_lo, lo)), key=lambda c: c[0])
+    if count >= MIN_CLIP_SAMPLES and count >= CLIP_FRACTION * n:
+        return count, count / n, value
     return None
 
 
@@ -44,7 +51,12 @@ def check_record(signal, *, allow_clipped: bool = False) -> tuple:
     a = _validate.signal_array(signal)
     if a.size and float(a.min()) == float(a.max()):
         raise InvalidSignalError(f"the record is constant (every sample is {a[0]:g}): it holds no harmonics to estimate")
-    clipped = clipping(a)
+    return clipped_outcome(clipping(a), allow_clipped=allow_clipped)
+
+
+def clipped_outcome(clipped, *, allow_clipped: bool) -> tuple:
+    """What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
+    refuse the record."""
     if clipped is not None and allow_clipped:
         from .diagnostics import Diagnostic, WarningCode
 

@@ -124,6 +124,23 @@ def _cmd_estimate(args) -> int:
     return EXIT_FAIL if verdict is not None and not verdict.passed else 0
 
 
+def _streamed_clipping(est, *, allow: bool):
+    """The clipping rule of ``check_record`` on a record read a chunk at a time (its extremes and the samples at
+    each, counted chunk by chunk): refused unless ``allow``, then the CLIPPED warning."""
+    from dataclasses import replace
+
+    from ..errors import InvalidSignalError
+    from ..records import clipped_outcome, clipping_from_counts
+
+    s = est.streamed
+    if s["min"] == s["max"]:
+        raise InvalidSignalError(f"the record is constant (every sample is {s['min']:g}): it holds no harmonics to "
+                                 "estimate")
+    notes = clipped_outcome(clipping_from_counts(est.n_samples, s["min"], s["max"], s["at_min"], s["at_max"]),
+                            allow_clipped=allow)  # raises unless allowed
+    return replace(est, warnings=est.warnings + notes) if notes else est
+
+
 def _print_estimate(args, est, spec, where: str):
     """The estimate as JSON or a table, with its verdict against ``spec`` and its warnings; returns the verdict."""
     verdict = None
@@ -147,7 +164,7 @@ def _print_estimate(args, est, spec, where: str):
 # What a record read a chunk at a time cannot take: options that need its samples in memory.
 _WHOLE_RECORD_OPTIONS = {"start": "--start", "end": "--end", "reference": "--reference", "robust": "--robust",
                          "plot": "--plot", "unit": "--unit", "output_unit": "--output-unit", "scale": "--scale",
-                         "time_column": "--time-column", "skip_rows": "--skip-rows", "allow_clipped": "--allow-clipped"}
+                         "time_column": "--time-column", "skip_rows": "--skip-rows"}
 
 
 def _long_record(args):
@@ -188,6 +205,7 @@ def _estimate_long(args, record, spec) -> int:
                    band=args.band, dtype=args.dtype, header_bytes=args.header_bytes, stream=True,
                    scheduler=args.scheduler, timeout=args.timeout, progress=progress)
     s = est.streamed
+    est = _streamed_clipping(est, allow=args.allow_clipped)
     verdict = _print_estimate(args, est, spec, f"{est.file}, channel '{est.channel}' ({est.n_samples} samples read in "
                               f"{s['chunks']} chunks, {s['passes']} pass(es)"
                               + (f" on {s['scheduler']}" if s["scheduler"] else "") + ")")
