@@ -43,14 +43,16 @@ __all__ = ["Moments", "block_length", "chunk_moments", "concatenate", "NormalSum
            "MAX_BLOCKS"]
 
 BLOCK = 1024
-MAX_BLOCKS = 1 << 17  # the block doubles beyond this many blocks: the moments of any record stay <= 60 MB
+MAX_BLOCKS = 1 << 17  # the block doubles beyond this many blocks: the moments of any record stay <= 15 MB (order 0,
+# 6 harmonics); order-3 moments (f0 fitted) take at most half as many blocks: <= 30 MB
+_SLICE = 8192  # blocks summed at a time after the pass
 TAYLOR_LIMIT = 1e-3  # N |delta| B: the series' first term left out is below 1e-3^(order+1-q) / (order+1-q)!
 
 
-def block_length(n: int) -> int:
-    """The block ``B`` for a record of ``n`` samples: 1024, doubled until there are at most MAX_BLOCKS blocks."""
+def block_length(n: int, max_blocks: int = MAX_BLOCKS) -> int:
+    """The block ``B`` for a record of ``n`` samples: 1024, doubled until there are at most ``max_blocks``."""
     b = BLOCK
-    while -(-n // b) > MAX_BLOCKS:
+    while -(-n // b) > max_blocks:
         b *= 2
     return b
 
@@ -139,6 +141,38 @@ def concatenate(parts) -> Moments:
                    at_hi=sum(p.at_hi for p in parts if p.hi == hi))
 
 
+class Collector:
+    """The moments of a record's chunks, in order, gathered into one array allocated once (no copy of them all)."""
+
+    def __init__(self, n: int, block: int, order: int, harmonics: int):
+        self.C = np.empty((-(-n // block), order + 1, harmonics + 1), dtype=complex)
+        self.n, self.block, self.filled, self.length = n, block, 0, 0
+        self.energy, self.lo, self.hi, self.at_lo, self.at_hi = 0.0, math.inf, -math.inf, 0, 0
+
+    def add(self, m: Moments) -> None:
+        if m.start != self.length:
+            raise ValueError("moments of chunks that do not follow each other")
+        rows = m.C.shape[0]
+        self.C[self.filled: self.filled + rows] = m.C
+        self.filled += rows
+        self.length += m.length
+        self.energy += m.energy
+        for side, sign in (("lo", 1.0), ("hi", -1.0)):
+            mine, theirs = getattr(self, side), getattr(m, side)
+            count = "at_" + side
+            if math.isnan(theirs) or math.isnan(mine):
+                setattr(self, side, math.nan)
+            elif sign * theirs < sign * mine:
+                setattr(self, side, theirs)
+                setattr(self, count, getattr(m, count))
+            elif theirs == mine:
+                setattr(self, count, getattr(self, count) + getattr(m, count))
+
+    def moments(self, theta0: float) -> Moments:
+        return Moments(C=self.C[: self.filled], theta0=float(theta0), block=self.block, start=0, length=self.length,
+                       n=self.n, energy=self.energy, lo=self.lo, hi=self.hi, at_lo=self.at_lo, at_hi=self.at_hi)
+
+
 def taylor_reach(moments: Moments, theta: float) -> float:
     """``N |theta - theta0| B``: how far ``theta`` is from the moments' own, in the Taylor bound's terms."""
     return moments.harmonics * abs(theta - moments.theta0) * moments.block
@@ -188,20 +222,22 @@ def sums_at(moments: Moments, theta: float, *, derivative: bool) -> NormalSums:
     p = np.arange(N + 1, dtype=np.float64)
     step = 1j * p * (theta - moments.theta0)  # j p delta
     need = 2 if derivative else 1
-    # T[r][m, p] = sum_i i^r a e^{j p theta i} (r < need), by Taylor's series over the moments
-    T = []
-    for r in range(need):
-        acc = np.zeros((blocks, N + 1), dtype=complex)
-        term = np.ones(N + 1, dtype=complex)
-        for s in range(order + 1 - r):
-            acc += moments.C[:, r + s, :] * term
-            term = term * step / (s + 1)
-        T.append(acc)
-    P = _outer(theta, starts, N + 1)
     D = np.zeros((need, N + 1), dtype=complex)
-    D[0] = np.einsum("mp,mp->p", P, T[0])
-    if derivative:
-        D[1] = np.einsum("mp,mp->p", P, shift[:, None] * T[0] + T[1])
+    for a in range(0, blocks, _SLICE):  # in slices of blocks: the temporaries stay small
+        part = slice(a, min(a + _SLICE, blocks))
+        # T[r][m, p] = sum_i i^r a e^{j p theta i} (r < need), by Taylor's series over the moments
+        T = []
+        for r in range(need):
+            acc = np.zeros((part.stop - part.start, N + 1), dtype=complex)
+            term = np.ones(N + 1, dtype=complex)
+            for s in range(order + 1 - r):
+                acc += moments.C[part, r + s, :] * term
+                term = term * step / (s + 1)
+            T.append(acc)
+        P = _outer(theta, starts[part], N + 1)
+        D[0] += np.einsum("mp,mp->p", P, T[0])
+        if derivative:
+            D[1] += np.einsum("mp,mp->p", P, shift[part, None] * T[0] + T[1])
     K = _gram_sums(theta, moments.start, moments.length, n, B, 2 * N, 3)
     return NormalSums(D=D, K=K, theta=float(theta), n=n, energy=moments.energy, lo=moments.lo, hi=moments.hi, c=c)
 
@@ -213,14 +249,17 @@ def _gram_sums(theta, start, length, n, B, jmax, qs) -> np.ndarray:
     K = np.zeros((qs, jmax + 1), dtype=complex)
     whole = length // B
     spans = []
-    if whole:
-        spans.append((start + B * np.arange(whole, dtype=np.float64), B))
+    for a in range(0, whole, _SLICE):  # in slices of blocks: the temporaries stay small
+        spans.append((start + B * np.arange(a, min(a + _SLICE, whole), dtype=np.float64), B))
     if length > whole * B:
         spans.append((np.array([start + whole * B], dtype=np.float64), length - whole * B))
+    inner_sums = {}
     for starts, size in spans:
-        i = np.arange(size, dtype=np.float64)
-        inner = np.exp(1j * np.outer(i, j) * theta)  # size x (jmax + 1)
-        S = np.stack([(i**r) @ inner for r in range(qs)])  # S[r, j] = sum_i i^r e^{j j theta i}
+        if size not in inner_sums:  # S[r, j] = sum_i i^r e^{j j theta i}, once per block length
+            i = np.arange(size, dtype=np.float64)
+            inner = np.exp(1j * np.outer(i, j) * theta)  # size x (jmax + 1)
+            inner_sums[size] = np.stack([(i**r) @ inner for r in range(qs)])
+        S = inner_sums[size]
         P = _outer(theta, starts, jmax + 1)
         shift = starts - c
         for q in range(qs):

@@ -34,7 +34,7 @@ from .io.stream import STREAM_SAMPLES  # noqa: F401 - where the threshold is doc
 
 __all__ = ["estimate_stream", "STREAM_SAMPLES", "CHUNK_SAMPLES"]
 
-CHUNK_SAMPLES = 1 << 21  # samples read at a time (16 MB of float64), a whole number of blocks
+CHUNK_SAMPLES = 1 << 20  # samples read at a time (8 MB of float64), a whole number of blocks
 SEARCH_SAMPLES = 1 << 16  # the f0 search's segment: at least this many samples ...
 SEARCH_PERIODS = 200  # ... or this many periods of the nominal f0, whichever is more (at most the record)
 MAX_PASSES = 4
@@ -108,13 +108,15 @@ def record_moments(record, theta0: float, harmonics: int, order: int, *, extreme
     range; the same numbers either way."""
     from ._blas import all_cores
 
-    block = blocksums.block_length(record.n)
+    block = blocksums.block_length(record.n, blocksums.MAX_BLOCKS if order < 2 else blocksums.MAX_BLOCKS // 2)
+    if CHUNK_SAMPLES % block:
+        raise ValueError(f"chunks of {CHUNK_SAMPLES} samples do not hold whole blocks of {block}")  # a setting's bug
     spans = [(a, min(a + CHUNK_SAMPLES, record.n)) for a in range(0, record.n, CHUNK_SAMPLES)]
     if client is None:
         from concurrent.futures import ThreadPoolExecutor
 
         table = blocksums.table_for(theta0, harmonics, order, block)
-        parts = []
+        into = blocksums.Collector(record.n, block, order, harmonics)  # the moments, filled in place
         try:
             with all_cores(), ThreadPoolExecutor(1) as reader:
                 ahead = reader.submit(record.read, *spans[0], check=False)
@@ -122,12 +124,13 @@ def record_moments(record, theta0: float, harmonics: int, order: int, *, extreme
                     x = ahead.result()
                     if i + 1 < len(spans):
                         ahead = reader.submit(record.read, *spans[i + 1], check=False)
-                    parts.append(_checked(record, x, a, theta0, harmonics, order, block, table, extremes))
+                    into.add(_checked(record, x, a, theta0, harmonics, order, block, table, extremes))
+                    del x
                     if progress is not None:
                         progress(i + 1, len(spans))
         finally:
             record.close()
-        return blocksums.concatenate(parts), len(spans)
+        return into.moments(theta0), len(spans)
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
