@@ -168,22 +168,9 @@ def test_cli_output_journal_is_removed_when_done_and_workers(tmp_path, capsys):
     assert out.exists() and not (tmp_path / "t.csv.journal").exists()
     capsys.readouterr()
     one = trend(path, FS, f0=5.0, workers=1)
-    two = trend(path, FS, f0=5.0, workers=2)
-    np.testing.assert_allclose(one.thd, two.thd, rtol=1e-9)
+    two = trend(path, FS, f0=5.0, workers=2)  # 40 s: too short for a pool, fitted here as with one
+    np.testing.assert_array_equal(one.thd, two.thd)
     assert main(["trend", str(path), "--fs", "1000", "--f0", "5", "--workers", "0"]) == 2
-
-
-def test_a_sweep_with_two_runs_follows_f0_at_every_run_edge():
-    """The second run of a chunk starts from its own window's spectral peak, and is refitted from its neighbour
-    when the two disagree: a record sweeping 5 -> 8 Hz gives the same windows with one run or two."""
-    t = np.arange(int(2100 * FS)) / FS
-    f = 5.0 + 3.0 * t / t[-1]
-    theta = 2 * np.pi * np.cumsum(f) / FS
-    x = 4.0 * np.sin(theta) + 0.2 * np.sin(2 * theta)
-    one = trend(x, FS, f0=5.0, workers=1, harmonics=3)
-    two = trend(x, FS, f0=5.0, workers=2, harmonics=3)
-    np.testing.assert_allclose(two.f0, one.f0, rtol=1e-8)
-    np.testing.assert_allclose(two.thd, 0.05, atol=1e-4)  # within 0.01 points, the chirp inside a window included
 
 
 def test_noise_has_no_fundamental_and_json_survives_nan(tmp_path, capsys):

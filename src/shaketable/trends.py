@@ -3,8 +3,11 @@
 For each window of ``window`` seconds, every ``hop`` seconds: f0 (followed when it drifts: each window's
 Gauss-Newton fit of f0 with the harmonics starts from its neighbour's f0), A_n, phi_n (at the window's first
 sample, the sine convention of eq. 5), THD_F (eq. 14), the noise-inclusive distortion and the residual RMS.
-The windows are fitted by a compiled kernel in two runs at once (both cores), each following f0 from window
-to window; a record on disk (.npy, HDF5) is read a chunk at a time, so memory does not grow with its length.
+The windows are fitted by a compiled kernel, each from its neighbour; a record on disk (.npy, HDF5, TDMS, raw
+binary) is read a chunk at a time, so memory does not grow with its length. The chunks are fitted in this process,
+on a pool of processes (``workers``: contiguous ranges of windows, one a process) or on a Dask cluster
+(``scheduler``: each worker reads its own chunks of the file); docs/trend.md says how the ranges start and how
+close their windows come to those of one process.
 """
 
 from __future__ import annotations
@@ -24,10 +27,21 @@ from .harmonics import FUNDAMENTAL_FLOOR, NOISE_STANDARD_ERRORS
 __all__ = ["trend", "TrendResult"]
 
 CHUNK_SAMPLES = 1 << 21  # 16 MB of float64 read at a time
-# A run of windows fitted in parallel whose first f0 differs from its neighbour's by more than this is refitted
+# A range of windows fitted in parallel whose first f0 differs from its neighbour's by more than this is refitted
 # from the neighbour (a drift never moves f0 that far in one window; a wrong start does).
 JUMP = 0.005
+# The refit of a range stops at the first chunk whose start f0 is within this (relative) of the f0 the refit
+# ends its predecessor on: the two fits have joined (they differ by the fit's convergence, ~1e-12, there).
+JOIN = 1e-9
 MIN_PERIODS = 2.0  # a window holds at least two periods of f0
+# A process of the pool has at least this many chunks (CHUNK_SAMPLES samples each) to fit, or the pool is smaller
+# (down to none: this process): starting one costs a second or two (numpy, numba, the kernel).
+POOL_MIN_CHUNKS = 4
+# While the pool's processes start, this process fits chunks itself (tests turn it off to have every chunk fitted
+# by a worker).
+FIT_WHILE_POOL_STARTS = True
+MAX_TIMEOUT = 3600.0
+JOURNAL_VERSION = 2  # the journal's entries: a chunk each, in any order, with its seed; the first line the plan
 
 
 def _finite(v):
@@ -101,14 +115,15 @@ class TrendResult:
 
 
 def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=None, follow=True, seed=None,
-          progress=None, journal=None, workers=None) -> TrendResult:
+          progress=None, journal=None, workers=None, scheduler=None, timeout=10.0, security=None) -> TrendResult:
     """The harmonics of every window of a record: THD over time.
 
     Parameters
     ----------
     signal : array_like, Channel or path
-        The record; a ``.npy`` file (give ``fs``) or an HDF5 dataset (give ``fs`` and ``channel``) is read
-        a chunk at a time, any other file whole (:func:`shaketable.read_signal`).
+        The record; a ``.npy`` file (give ``fs``), an HDF5 dataset (give ``fs`` and ``channel``), a TDMS
+        channel or a raw binary file is read a chunk at a time (:func:`shaketable.io.open_stream`), any other
+        file whole (:func:`shaketable.read_signal`).
     f0 : float or "auto"
         The fundamental [Hz] where the record starts (``"auto"``: found in its first windows); with
         ``follow`` each window's f0 is fitted from its neighbour's.
@@ -125,15 +140,41 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         ``progress(done, total)`` in windows, after each chunk.
     journal : path, optional
         A file that records each chunk of windows as it is done (JSON lines). A run interrupted (Ctrl-C, a
-        killed process) keeps what it finished there, and the same call again continues from it; a journal of
-        other settings or another record is refused. The caller removes it when the result is safe.
+        killed process) keeps what it finished there, and the same call again continues from it (with the
+        interrupted run's split into ranges, whatever ``workers`` is now: the result is the one the run would
+        have given); a journal of other settings or another record is refused. The caller removes it when the
+        result is safe.
     workers : int, optional
-        Runs of windows fitted at once by the compiled kernel's threads (default: the CPUs, at most 2 runs a
-        chunk; 1 fits every window from its neighbour).
+        Processes that fit the windows (default: one per CPU; 1: this process alone). The windows are split
+        into ``workers`` contiguous ranges, each fitted in order by one process from a spectral start (see
+        docs/trend.md); while the processes start, this one fits windows itself. A record of fewer than
+        ``POOL_MIN_CHUNKS`` chunks (``CHUNK_SAMPLES`` samples each) per process has fewer processes, down to
+        none (this process). An array in memory is copied once into shared memory for them.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` of a running Dask scheduler: the ranges go to its workers
+        (one range per worker thread), each of which reads its own chunks of the file (the same path must hold
+        the same file there). Samples held in memory are refused. Not with ``workers``.
+    timeout : float
+        Seconds to wait for the scheduler (:class:`~shaketable.batch.SchedulerError` after).
+    security : distributed.Security, optional
+        TLS settings for a ``tls://`` scheduler (default: from the Dask configuration).
     """
     from .io.stream import open_stream
 
+    if scheduler is not None:
+        from .batch._execute import check_address
+
+        if workers is not None:
+            raise InvalidParameterError(f"workers={workers!r} is for the local process pool; a Dask cluster "
+                                        "(scheduler=) has its own workers")
+        scheduler = check_address(scheduler)
+    processes = _workers(workers)
+    timeout = _timeout(timeout)
     src = open_stream(signal, fs, channel=channel)
+    if scheduler is not None and src.kind == "memory":
+        raise InvalidParameterError("scheduler=: the cluster's workers read the record themselves, and samples held "
+                                    "in memory are not sent to them; give a file they can read at the same path "
+                                    "(.npy, HDF5, TDMS or raw binary)")
     fs = src.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
     window = _validate.positive_float(window, "window", "s")
@@ -163,67 +204,559 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
                                     f"{2 * harmonics + 2} unknowns of a window")
     starts = np.arange(0, src.n - length + 1, step, dtype=np.int64)
     count = starts.size
-    out_f0 = np.empty(count)
-    out_coef = np.empty((count, 2 * harmonics + 1))
-    out_rss = np.empty(count)
     per_chunk = max(1, (CHUNK_SAMPLES - length) // step + 1)
-    f_start = f0
-    runs = _workers(workers)
-    done_upto = 0
-    log = None
-    if journal is not None:
-        key = {"file": src.file, "channel": src.channel, "n": src.n, "fs": fs, "length": length, "step": step,
-               "harmonics": harmonics, "f0": f0, "follow": bool(follow), "per_chunk": per_chunk,
-               "stamp": src.stamp()}
-        done_upto = _resume(journal, key, out_f0, out_coef, out_rss)
-        if done_upto and follow and math.isfinite(out_f0[done_upto - 1]):
-            f_start = float(out_f0[done_upto - 1])
-        log = _open_journal(journal, key, fresh=done_upto == 0)
-        if progress is not None and done_upto:
-            progress(done_upto, count)
-    from ._blas import single_thread
+    layout = _Layout(length, step, fs, harmonics, bool(follow), per_chunk, count, f0)
+    windows = _Windows(layout)
+    client = None
+    if scheduler is not None:  # before anything is written: a scheduler that does not answer leaves nothing
+        from .batch._execute import connect
 
+        client = connect(scheduler, timeout=timeout, security=security)
+    log = None
     try:
-        with single_thread():  # the kernel's threads are the parallelism: a threaded BLAS under each only contends
-            _chunks(src, starts, length, step, fs, harmonics, follow, runs, per_chunk, done_upto, count, f_start,
-                    out_f0, out_coef, out_rss, log, progress)
+        if client is not None:
+            plan = _plan(windows.chunks, max(1, sum(client.nthreads().values())), minimum=1)
+        else:
+            plan = _plan(windows.chunks, processes, minimum=POOL_MIN_CHUNKS)
+        if journal is not None:
+            key = {"file": src.file, "channel": src.channel, "n": src.n, "fs": fs, "length": length, "step": step,
+                   "harmonics": harmonics, "f0": f0, "follow": bool(follow), "per_chunk": per_chunk,
+                   "stamp": src.stamp(), "journal": JOURNAL_VERSION}
+            saved = _resume(journal, key, windows)
+            if windows.done:
+                plan = saved
+            log = _open_journal(journal, key, plan, fresh=not windows.done)
+            if progress is not None and windows.done:
+                progress(windows.done, count)
+        windows.log, windows.progress = log, progress
+        from ._blas import single_thread
+
+        with single_thread(), _backend(src, layout, windows, plan, processes, client) as backend:
+            _fit(backend, windows, plan)
     finally:  # interrupted too: what is journalled stays journalled
         if log is not None:
             log.close()
-    return _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, out_coef, out_rss, follow)
+        if client is not None:
+            client.close()
+    notes = tuple(getattr(backend, "warnings", ()))
+    return _result(src, starts, length, fs, window, hop, harmonics, f0, windows.f0, windows.coef, windows.rss,
+                   follow, notes)
 
 
-def _chunks(src, starts, length, step, fs, harmonics, follow, runs, per_chunk, done_upto, count, f_start,
-            out_f0, out_coef, out_rss, log, progress):
-    """Fit the windows from ``done_upto`` on, a chunk of the record at a time."""
+# -- the windows, a chunk at a time --------------------------------------------------------------------------
+#
+# The windows are cut into chunks of ``per_chunk`` windows (CHUNK_SAMPLES samples read at once). Each chunk is
+# fitted by one call of the compiled kernel in one run: its first window from a start f0 (its "seed"), every
+# other window from its neighbour's f0 and coefficients. A chunk's numbers are a function of its samples and
+# its seed alone, whichever process fits it, so a chunk fitted again (a worker killed, a journal resumed) comes
+# out the same to the bit. The seed of a chunk is the f0 its predecessor ended on ("carry"): fitted in order,
+# that is the serial fit. To fit in parallel, the chunks are split into contiguous ranges (the "plan": the
+# chunk each range starts at); a range's first chunk starts from its first window's spectral peak near f0,
+# as its neighbour's f0 is not known yet. When all are done, a range whose first f0 disagrees with its
+# neighbour's last by more than JUMP is refitted from the neighbour, chunk by chunk, until a refitted chunk
+# ends where the first fit's next chunk started (within JOIN): from there the first fit stands.
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """What every chunk's fit needs (plain numbers: a worker gets them pickled)."""
+
+    length: int
+    step: int
+    fs: float
+    harmonics: int
+    follow: bool
+    per_chunk: int
+    count: int
+    f0: float  # the nominal f0: the first chunk's seed, and where a range's spectral search looks
+
+    @property
+    def chunks(self) -> int:
+        return -(-self.count // self.per_chunk)
+
+    def bounds(self, c: int) -> tuple[int, int]:
+        """The windows of chunk ``c``: first, last + 1."""
+        first = c * self.per_chunk
+        return first, min(self.count, first + self.per_chunk)
+
+    def samples(self, c: int) -> tuple[int, int]:
+        """The samples chunk ``c``'s windows cover."""
+        first, last = self.bounds(c)
+        return first * self.step, (last - 1) * self.step + self.length
+
+
+def _fit_chunk(source, layout: _Layout, c: int, seed: float, spectral: bool):
+    """What a worker runs: :func:`_fit_source` on the record it was sent (its file kept open), BLAS on one
+    thread."""
+    from ._blas import single_thread
+
+    with single_thread():
+        return _fit_source(_opened(source), layout, c, seed, spectral)
+
+
+def _fit_source(source, layout: _Layout, c: int, seed: float, spectral: bool):
+    """Fit chunk ``c`` from ``seed`` (with ``spectral``: from its first window's spectral peak near the nominal
+    f0); returns (c, the seed used, spectral, f0, coef, rss)."""
     from ._kernels.trend import fit_windows
 
-    for first in range(done_upto, count, per_chunk):
-        last = min(count, first + per_chunk)
-        a, b = int(starts[first]), int(starts[last - 1]) + length
-        x = np.ascontiguousarray(src.read(a, b), dtype=np.float64)
-        local = starts[first:last] - a
-        groups = min(runs, max(1, (last - first) // 32))
-        per = (last - first + groups - 1) // groups
-        heads = [g * per for g in range(groups)]
-        # Run 0 follows from the previous chunk; each other run starts from its first window's spectral peak
-        # near f0 (its neighbour's fit is not done yet), then is refitted from its neighbour if it disagrees.
-        seeds = np.array([f_start] + [_spectral_seed(x[local[h]: local[h] + length], fs, f_start) if follow
-                                      else f_start for h in heads[1:]])
-        fit_windows(x, local, length, fs, seeds, harmonics, bool(follow), out_f0[first:last],
-                    out_coef[first:last], out_rss[first:last])
-        for h, h_next in zip(heads[1:], heads[2:] + [last - first]):
-            i = first + h
-            before, here = out_f0[i - 1], out_f0[i]
-            if follow and math.isfinite(before) and not abs(here - before) <= JUMP * before:
-                fit_windows(x, local[h:h_next], length, fs, np.array([before]), harmonics, True,
-                            out_f0[i: first + h_next], out_coef[i: first + h_next], out_rss[i: first + h_next])
-        if follow and math.isfinite(out_f0[last - 1]):
-            f_start = float(out_f0[last - 1])
-        if log is not None:
-            _record_chunk(log, first, last, out_f0, out_coef, out_rss)
-        if progress is not None:
-            progress(last, count)
+    first, last = layout.bounds(c)
+    a, b = layout.samples(c)
+    x = np.ascontiguousarray(source.read(a, b), dtype=np.float64)
+    if spectral:
+        seed = _spectral_seed(x[:layout.length], layout.fs, layout.f0)
+    m = last - first
+    f0 = np.empty(m)
+    coef = np.empty((m, 2 * layout.harmonics + 1))
+    rss = np.empty(m)
+    local = np.arange(m, dtype=np.int64) * layout.step
+    with _one_kernel_thread():
+        fit_windows(x, local, layout.length, layout.fs, np.array([float(seed)]), layout.harmonics, layout.follow,
+                    f0, coef, rss)
+    return c, float(seed), bool(spectral), f0, coef, rss
+
+
+class _Windows:
+    """The windows' numbers as chunks are fitted, in any order; journalled and reported as they come."""
+
+    def __init__(self, layout: _Layout):
+        self.layout = layout
+        self.chunks = layout.chunks
+        self.f0 = np.full(layout.count, np.nan)
+        self.coef = np.full((layout.count, 2 * layout.harmonics + 1), np.nan)
+        self.rss = np.full(layout.count, np.nan)
+        self.have = np.zeros(self.chunks, dtype=bool)
+        self.seed = np.full(self.chunks, np.nan)
+        self.spectral = np.zeros(self.chunks, dtype=bool)
+        self.done = 0  # windows
+        self.log = self.progress = None
+
+    def put(self, c, seed, spectral, f0, coef, rss, *, record=True) -> None:
+        first, last = self.layout.bounds(c)
+        self.f0[first:last] = f0
+        self.coef[first:last] = coef
+        self.rss[first:last] = rss
+        self.seed[c], self.spectral[c] = seed, spectral
+        if not self.have[c]:
+            self.have[c] = True
+            self.done += last - first
+        if record and self.log is not None:
+            _record_chunk(self.log, c, self)
+        if record and self.progress is not None:
+            self.progress(self.done, self.layout.count)
+
+    def carry(self, c: int) -> float:
+        """The f0 the chunk after ``c`` starts from: ``c``'s last f0, or its seed if that window failed."""
+        f = self.f0[self.layout.bounds(c)[1] - 1]
+        return float(f) if math.isfinite(f) else float(self.seed[c])
+
+    def opening(self, c: int, head: bool) -> tuple[float, bool]:
+        """(seed, spectral) of chunk ``c`` when a range of the plan starts there (``head``) or continues from
+        its predecessor (which is done)."""
+        if not self.layout.follow or c == 0:
+            return self.layout.f0, False
+        if head:
+            return math.nan, True
+        return self.carry(c - 1), False
+
+    def invalid(self, c: int) -> bool:
+        """Whether chunk ``c`` (done, as its predecessor is) disagrees with its predecessor: a range's spectral
+        start more than JUMP from the f0 before it, or a chunk started from an f0 its predecessor no longer
+        ends on (that predecessor was refitted)."""
+        if not self.layout.follow or c == 0:
+            return False
+        if self.spectral[c]:
+            first = self.layout.bounds(c)[0]
+            before, here = self.f0[first - 1], self.f0[first]
+            return math.isfinite(before) and not abs(here - before) <= JUMP * before
+        expected = self.carry(c - 1)
+        return not abs(self.seed[c] - expected) <= JOIN * abs(expected)
+
+    def first_invalid(self):
+        for c in range(1, self.chunks):
+            if self.have[c] and self.have[c - 1] and self.invalid(c):
+                return c
+        return None
+
+
+class _Chain:
+    """Chunks fitted one after another, each from the f0 its predecessor ended on: a range of the plan (up to
+    ``end``), or a refit (``repair``: on while the next chunk disagrees with the one refitted)."""
+
+    def __init__(self, c: int, end: int, seed: float, spectral: bool, *, repair=False):
+        self.next, self.end, self.seed, self.spectral, self.repair = c, end, seed, spectral, repair
+        self.fitted = 0
+
+    def task(self) -> tuple:
+        return self.next, self.seed, self.spectral
+
+    def advance(self, windows: _Windows) -> None:
+        """After chunk ``self.next`` is put: the next chunk to fit, or None."""
+        c, n = self.next, self.next + 1
+        self.fitted += 1
+        more = n < self.end and (windows.invalid(n) if self.repair else not windows.have[n])
+        if more:
+            self.next, self.seed, self.spectral = n, windows.carry(c), False
+        else:
+            self.next = None
+
+
+def _plan(chunks: int, parallel: int, *, minimum: int) -> list:
+    """The chunk each range starts at: ``parallel`` ranges of at least ``minimum`` chunks (one when fewer)."""
+    ranges = max(1, min(parallel, chunks // max(1, minimum)))
+    return [chunks * k // ranges for k in range(ranges)]
+
+
+def _fit(backend, windows: _Windows, plan) -> None:
+    """Every chunk not done: the plan's ranges (split where chunks are already done), then the refits."""
+    heads = set(plan)
+    chains, c = [], 0
+    while c < windows.chunks:
+        if windows.have[c]:
+            c += 1
+            continue
+        end = c + 1
+        while end < windows.chunks and not windows.have[end] and end not in heads:
+            end += 1
+        chains.append(_Chain(c, end, *windows.opening(c, c in heads)))
+        c = end
+    if chains:
+        backend.run(chains, windows)
+    while (c := windows.first_invalid()) is not None:
+        backend.run([_Chain(c, windows.chunks, windows.carry(c - 1), False, repair=True)], windows)
+
+
+# -- where the chunks are fitted -----------------------------------------------------------------------------
+
+
+def _backend(src, layout, windows, plan, processes, client):
+    if client is not None:
+        return _Dask(client, _portable(src), layout)
+    todo = int(windows.chunks - windows.have.sum())
+    size = min(processes, len(plan), max(1, todo // POOL_MIN_CHUNKS))
+    if size <= 1:
+        return _InProcess(src, layout)
+    return _Pool(src, layout, size)
+
+
+class _InProcess:
+    """Every chunk fitted here, in order."""
+
+    def __init__(self, src, layout):
+        self.src, self.layout, self.warnings = src, layout, []
+
+    def fit(self, chain):
+        return _fit_source(self.src, self.layout, *chain.task())
+
+    def run(self, chains, windows) -> None:
+        for chain in chains:
+            while chain.next is not None:
+                windows.put(*self.fit(chain))
+                chain.advance(windows)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+class _Pool(_InProcess):
+    """A pool of ``size`` processes (forkserver), one chain of chunks in flight per process. While the processes
+    start (importing numpy and numba, loading the kernel: a second or two) this process fits chunks itself,
+    the chain furthest behind first. A worker that dies breaks the pool: its chunks in flight are fitted again
+    on a new pool (the same numbers: a chunk is a function of its samples and seed); three pools in a row
+    that give nothing, and the rest is fitted here (``pool_fallback``); a chunk in flight at two breaks is
+    fitted here."""
+
+    def __init__(self, src, layout, size):
+        super().__init__(src, layout)
+        self.size = size
+        self.remote = None
+        self.pool = None
+        self.starting = set()  # futures of the workers' warm-up, not finished yet
+        self.ready = 0  # workers warmed up
+        self.gave = False  # this pool has returned a chunk
+        self.fruitless = 0  # pools in a row that broke before returning anything
+        self.usable = True
+        self.crashes = {}  # chunk -> breaks it was in flight at
+        self._saved_environment = None
+
+    def __enter__(self):
+        self.remote = _portable(self.src) if self.src.kind != "memory" else _SharedRecord(self.src.read(0, self.src.n))
+        return self
+
+    def __exit__(self, kind, value, traceback):
+        try:
+            if self.pool is not None:
+                if kind is None:
+                    self.pool.shutdown(wait=True)
+                else:  # Ctrl-C or an error: end the workers now (they ignore SIGINT), what is done is journalled
+                    _end_pool(self.pool)
+                self.pool = None
+        finally:
+            if isinstance(self.remote, _SharedRecord):
+                self.remote.release()
+        return False
+
+    def _start(self) -> None:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        from .batch._execute import _THREAD_VARIABLES, _main_without_script
+
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(["shaketable.trends", "shaketable.io.stream", "shaketable._kernels.trend",
+                                        "shaketable.batch._jobs"])
+        # One thread per worker (numba, BLAS), as batch's pool: the fork server takes the environment it starts in.
+        saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
+        os.environ.update({k: "1" for k in _THREAD_VARIABLES})
+        try:
+            with _main_without_script():
+                self.pool = ProcessPoolExecutor(self.size, mp_context=context, initializer=_worker_init,
+                                                initargs=(os.getpid(),))
+                self.starting = {self.pool.submit(os.getpid) for _ in range(self.size)}
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+        self.ready, self.gave = 0, False
+
+    def _broken(self, flight, waiting, windows) -> None:
+        """The pool broke: its chains in flight wait again (their chunk not advanced; one that finished before the
+        break is taken), and the next turn makes a new pool."""
+        for future, chain in flight.items():
+            if future.done() and future.exception() is None:
+                self._took(future.result(), chain, waiting, windows)
+                continue
+            self.crashes[chain.next] = self.crashes.get(chain.next, 0) + 1
+            waiting.append(chain)
+        flight.clear()
+        _end_pool(self.pool)
+        self.pool, self.starting, self.ready = None, set(), 0
+        self.fruitless = 0 if self.gave else self.fruitless + 1
+        if self.fruitless >= 3:
+            self.usable = False
+            self.warnings.append(Diagnostic(WarningCode.POOL_FALLBACK, f"the {self.size} worker processes could "
+                                            "not start; the windows were fitted in this process"))
+
+    def _harvest(self, flight, waiting, windows, *, block: bool) -> None:
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        pending = set(flight) | self.starting
+        if not pending:
+            return
+        finished = wait(pending, return_when=FIRST_COMPLETED)[0] if block else {f for f in pending if f.done()}
+        broken = False
+        for future in finished:
+            if future in self.starting:
+                self.starting.discard(future)
+                if future.exception() is None:
+                    self.ready += 1
+                else:
+                    broken = True
+                continue
+            chain = flight.pop(future)
+            try:
+                result = future.result()
+            except BrokenProcessPool:
+                flight[future] = chain  # waits again with the others in flight
+                broken = True
+                continue
+            self._took(result, chain, waiting, windows)
+        if broken:
+            self._broken(flight, waiting, windows)
+
+    def _took(self, result, chain, waiting, windows) -> None:
+        windows.put(*result)
+        self.gave = True
+        chain.advance(windows)
+        if chain.next is not None:
+            waiting.append(chain)
+
+    def run(self, chains, windows) -> None:
+        waiting = [chain for chain in chains if chain.next is not None]
+        flight = {}  # future -> chain
+        while waiting or flight:
+            if self.usable and self.pool is None:
+                self._start()
+            self._harvest(flight, waiting, windows, block=False)
+            while waiting and self.pool is not None and len(flight) < self.ready:
+                chain = next((ch for ch in waiting if self.crashes.get(ch.next, 0) < 2), None)
+                if chain is None:
+                    break
+                waiting.remove(chain)
+                flight[self.pool.submit(_fit_chunk, self.remote, self.layout, *chain.task())] = chain
+            here = [ch for ch in waiting if self.crashes.get(ch.next, 0) >= 2]
+            starting = FIT_WHILE_POOL_STARTS and self.ready < self.size
+            if waiting and (not self.usable or starting or here):
+                chain = here[0] if here else min(waiting, key=lambda ch: ch.fitted)
+                windows.put(*self.fit(chain))
+                chain.advance(windows)
+                if chain.next is None:
+                    waiting.remove(chain)
+            elif flight or self.starting:
+                self._harvest(flight, waiting, windows, block=True)
+
+
+def _end_pool(pool) -> None:
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+class _Dask:
+    """The chains on a Dask cluster: one chunk of each in flight, the next submitted when it returns. The
+    scheduler reruns the tasks of a worker that dies; a chunk that has killed several (``KilledWorker``) stops
+    the run, the chunks done kept in the journal."""
+
+    def __init__(self, client, remote, layout):
+        self.client, self.remote, self.layout, self.warnings = client, remote, layout, []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def run(self, chains, windows) -> None:
+        from distributed import as_completed
+        from distributed.scheduler import KilledWorker
+
+        from .batch._execute import SchedulerError, _one_line
+
+        flight = {}
+
+        def submit(chain):
+            future = self.client.submit(_fit_chunk, self.remote, self.layout, *chain.task(), pure=False)
+            flight[future.key] = chain
+            return future
+
+        try:
+            pending = as_completed([submit(chain) for chain in chains if chain.next is not None], loop=self.client.loop)
+            for future in pending:
+                chain = flight.pop(future.key)
+                try:
+                    result = future.result()
+                except KilledWorker:
+                    first, last = self.layout.bounds(chain.next)
+                    raise SchedulerError(f"the chunk of windows {first}..{last - 1} killed every Dask worker it ran on "
+                                         "(KilledWorker); the windows done are kept in the journal") from None
+                windows.put(*result)
+                chain.advance(windows)
+                if chain.next is not None:
+                    pending.add(submit(chain))
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerError(f"lost the Dask scheduler mid-run ({_one_line(exc)}); the windows done are kept in "
+                                 "the journal: run the same call again to complete the rest") from None
+
+
+# -- what the workers read -----------------------------------------------------------------------------------
+
+
+def _portable(src):
+    """The stream as a worker gets it: its file by absolute path (a worker's directory may be another)."""
+    import copy
+
+    remote = copy.copy(src)
+    remote.file = os.path.abspath(src.file)
+    return remote
+
+
+class _SharedRecord:
+    """Samples held in memory, copied once into shared memory for the pool's processes; each read maps the block
+    and copies out its chunk."""
+
+    def __init__(self, values):
+        from multiprocessing import shared_memory
+
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        self._block = shared_memory.SharedMemory(create=True, size=max(8, values.nbytes))
+        self.name, self.n = self._block.name, int(values.size)
+        view = np.ndarray((self.n,), dtype=np.float64, buffer=self._block.buf)
+        view[:] = values
+        del view
+
+    def __getstate__(self):
+        return {"name": self.name, "n": self.n}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._block = None
+
+    def read(self, start: int, stop: int) -> np.ndarray:
+        from multiprocessing import shared_memory
+
+        block = shared_memory.SharedMemory(name=self.name)
+        try:
+            view = np.ndarray((self.n,), dtype=np.float64, buffer=block.buf)
+            out = view[start:stop].copy()
+            del view
+        finally:
+            block.close()
+        return out
+
+    def release(self) -> None:
+        if self._block is not None:
+            self._block.close()
+            self._block.unlink()
+            self._block = None
+
+
+_OPENED = {}  # in a worker: the stream it has open (an HDF5 or TDMS file stays open from chunk to chunk)
+
+
+def _opened(source):
+    """``source`` as this process reads it: a worker keeps the file of the last stream it was given open."""
+    from .io.stream import RecordStream
+
+    if not isinstance(source, RecordStream) or source.kind not in ("hdf5", "tdms") or source._handle is not None:
+        return source
+    key = (source.kind, source.file, source.channel, source.n, str(source.stamp()))
+    held = _OPENED.get("stream")
+    if held is not None and held[0] == key:
+        return held[1]
+    if held is not None:
+        held[1].close()
+    _OPENED["stream"] = (key, source)
+    return source
+
+
+class _one_kernel_thread:
+    """The kernel fits one run at a time: numba's other threads stay asleep (restored on the way out)."""
+
+    def __enter__(self):
+        import numba
+
+        self.saved = numba.get_num_threads()
+        numba.set_num_threads(1)
+
+    def __exit__(self, *exc):
+        import numba
+
+        numba.set_num_threads(self.saved)
+        return False
+
+
+def _worker_init(parent: int) -> None:
+    """A pool worker: ends with the process that made it, ignores Ctrl-C (batch's rule), loads the kernel."""
+    from .batch._jobs import worker_init
+
+    worker_init(parent)
+    try:
+        _warm_kernel()
+    except Exception:  # noqa: BLE001 - warming is an optimisation; the first chunk loads the kernel instead
+        pass
+
+
+def _warm_kernel() -> None:
+    from ._kernels.trend import fit_windows
+
+    x = np.sin(2.0 * math.pi * 5.0 * np.arange(400) / 400.0)
+    out = np.empty(1), np.empty((1, 3)), np.empty(1)
+    fit_windows(x, np.zeros(1, dtype=np.int64), 400, 400.0, np.array([5.0]), 1, True, *out)
 
 
 def _spectral_seed(window: np.ndarray, fs: float, near: float) -> float:
@@ -243,67 +776,87 @@ def _spectral_seed(window: np.ndarray, fs: float, near: float) -> float:
 
 def _workers(workers) -> int:
     if workers is None:
-        return min(2, os.cpu_count() or 1)
+        from .batch._execute import default_workers
+
+        return default_workers()
     return _validate.integer(workers, "workers", minimum=1, maximum=256)
 
 
-def _resume(path, key, out_f0, out_coef, out_rss) -> int:
-    """Fill the windows a journal holds; returns how many from the first are done (0: none, or no journal)."""
+def _timeout(timeout) -> float:
+    timeout = _validate.positive_float(timeout, "timeout", "s")
+    if timeout > MAX_TIMEOUT:
+        raise InvalidParameterError(f"timeout={timeout:g} s is out of range; 0 < timeout <= {MAX_TIMEOUT:g} s")
+    return timeout
+
+
+# -- the journal ---------------------------------------------------------------------------------------------
+
+
+def _resume(path, key, windows: _Windows):
+    """Fill the chunks a journal holds (in any order; a chunk's last entry wins); returns the journal's plan (None
+    when it holds no chunk)."""
     import json
 
     if not os.path.exists(path):
-        return 0
+        return None
     with open(path, encoding="utf-8") as f:
         lines = f.read().splitlines()
     if not lines:
-        return 0
+        return None
     try:
         head = json.loads(lines[0])
     except ValueError:
-        raise InvalidParameterError(f"journal {path} is not a shaketable trend journal; move it away") from None
-    if head != {"trend": key}:
+        head = None
+    if not isinstance(head, dict) or "trend" not in head:
+        raise InvalidParameterError(f"journal {path} is not a shaketable trend journal; move it away")
+    if head["trend"] != key:
         raise InvalidParameterError(f"journal {path} is of another record or other settings; move it away or "
                                     "repeat the run that wrote it")
-    done = 0
-    good = len(lines[0]) + 1  # bytes up to the end of the last whole entry
+    plan = head.get("plan")
+    if (not isinstance(plan, list) or not plan or plan[0] != 0 or plan != sorted(set(plan))
+            or not all(isinstance(c, int) and 0 <= c < windows.chunks for c in plan)):
+        raise InvalidParameterError(f"journal {path} is not a shaketable trend journal (its plan is damaged); "
+                                    "move it away")
+    good = len(lines[0]) + 1  # bytes up to the end of the last whole entry (the JSON is ASCII)
     for line in lines[1:]:
         try:
             entry = json.loads(line)
-            first, last = int(entry["first"]), int(entry["last"])
-            if first != done:
+            c = int(entry["chunk"])
+            if not 0 <= c < windows.chunks or [entry["first"], entry["last"]] != list(windows.layout.bounds(c)):
                 break
-            out_f0[first:last] = np.array(entry["f0"], dtype=np.float64)
-            out_coef[first:last] = np.array(entry["coef"], dtype=np.float64)
-            out_rss[first:last] = np.array(entry["rss"], dtype=np.float64)
+            windows.put(c, float(entry["seed"]), bool(entry["spectral"]), np.array(entry["f0"], dtype=np.float64),
+                        np.array(entry["coef"], dtype=np.float64), np.array(entry["rss"], dtype=np.float64),
+                        record=False)
         except (ValueError, KeyError, TypeError):  # a line cut short by the interruption: done up to before it
             break
-        done = last
         good += len(line) + 1
     with open(path, "r+b") as f:  # drop what follows the last whole entry, so that appending starts clean
         f.truncate(good)
-    return done
+    return plan
 
 
-def _open_journal(path, key, *, fresh):
+def _open_journal(path, key, plan, *, fresh):
     import json
 
     log = open(path, "w" if fresh else "a", encoding="utf-8")
     if fresh:
-        log.write(json.dumps({"trend": key}) + "\n")
+        log.write(json.dumps({"trend": key, "plan": [int(c) for c in plan]}) + "\n")
         log.flush()
     return log
 
 
-def _record_chunk(log, first, last, out_f0, out_coef, out_rss) -> None:
+def _record_chunk(log, c, windows: _Windows) -> None:
     import json
 
-    entry = {"first": first, "last": last, "f0": out_f0[first:last].tolist(),  # NaN as JSON's NaN: read back
-             "coef": out_coef[first:last].tolist(), "rss": out_rss[first:last].tolist()}
+    first, last = windows.layout.bounds(c)
+    entry = {"chunk": int(c), "first": first, "last": last, "seed": float(windows.seed[c]),
+             "spectral": bool(windows.spectral[c]), "f0": windows.f0[first:last].tolist(),  # NaN as JSON's NaN
+             "coef": windows.coef[first:last].tolist(), "rss": windows.rss[first:last].tolist()}
     log.write(json.dumps(entry) + "\n")
     log.flush()
 
 
-def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, rss, follow) -> TrendResult:
+def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, rss, follow, notes=()) -> TrendResult:
     from .harmonics import wrap_phase
 
     m = 2 * harmonics
@@ -318,7 +871,7 @@ def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, r
         residual_rms = np.sqrt(rss / length)
         distortion = np.sqrt(np.sum((amplitudes[:, 1:] / a1[:, None]) ** 2, axis=1)
                              + (residual_rms / (a1 / math.sqrt(2.0))) ** 2)
-    notes = list(src.warnings)
+    notes = list(src.warnings) + list(notes)
     start = starts / fs
     failed = ~np.isfinite(out_f0)
     if failed.any():

@@ -7,6 +7,7 @@ import os
 import sys
 
 from ._common import (
+    _UsageError,
     _check_plot_path,
     _print_json,
     check_distinct_outputs,
@@ -37,8 +38,13 @@ def add_trend_parser(commands, add_input_arguments, f0_value) -> None:
     p.add_argument("-o", "--output", metavar="FILE", help="write the window table (.csv or .parquet)")
     p.add_argument("--plot", metavar="FILE.png", help="THD, each harmonic and f0 against time")
     p.add_argument("--workers", type=int, metavar="N",
-                   help="runs of windows fitted at once, one a core (default 2, or 1 on one CPU; a chunk of fewer "
-                        "than 64 windows is one run)")
+                   help="processes that fit the windows, each a contiguous range of them (default: one per CPU; 1: "
+                        "this process alone; a record of fewer than 4 chunks of 2^21 samples a process has fewer)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="fit on a Dask cluster: tcp://HOST:PORT or tls://HOST:PORT; its workers read their own chunks "
+                        "of INPUT (a .npy with --fs, or HDF5 with --channel and --fs, at the same path there)")
+    p.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                   help="seconds to wait for the scheduler (default 10)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     p.set_defaults(handler=_cmd_trend)
 
@@ -55,9 +61,17 @@ def _streamable(args) -> bool:
 
 
 def _cmd_trend(args) -> int:
+    from ..batch._execute import SchedulerError
     from ..progress import JobProgress
     from ..trends import trend
 
+    if args.scheduler is not None:
+        if args.workers is not None:
+            raise _UsageError("shaketable: --workers is for the local pool; a Dask cluster has its own workers")
+        if not _streamable(args):
+            raise _UsageError("shaketable trend: --scheduler needs INPUT the workers read a chunk at a time: a .npy "
+                              "with --fs, or an HDF5 dataset with --channel and --fs (and no --start/--end, --unit, "
+                              "--output-unit, --scale, --time-column, --skip-rows, --allow-clipped)")
     check_table_output(args)
     _check_plot_path(args.plot, inputs=[args.input, args.output] if args.output else [args.input])
     check_distinct_outputs(args, {"-o": args.output, "--plot": args.plot})
@@ -80,11 +94,13 @@ def _cmd_trend(args) -> int:
     try:
         result = trend(source, fs, channel=channel, f0=args.f0, window=args.window, hop=args.hop,
                        harmonics=args.harmonics, follow=not args.fixed_f0, seed=args.seed, progress=progress,
-                       journal=journal, workers=args.workers)
+                       journal=journal, workers=args.workers, scheduler=args.scheduler, timeout=args.timeout)
     except KeyboardInterrupt:
         if journal is not None and os.path.exists(journal):
             print(f"shaketable: the windows done are kept in {journal}; the same command again finishes the run",
                   file=sys.stderr)
+        raise
+    except SchedulerError:  # the cluster, not the record: what it finished stays journalled for a rerun
         raise
     except Exception:  # bad input found part-way (a NaN in a later chunk): this run leaves nothing behind
         if journal is not None and not resumed and os.path.exists(journal):
