@@ -473,13 +473,14 @@ class _Pool(_InProcess):
         self.size = size
         self.remote = None
         self.pool = None
+        self.starter = None  # the thread making the pool
+        self.made = None  # what it made: (pool, warm-up futures, error)
         self.starting = set()  # futures of the workers' warm-up, not finished yet
         self.ready = 0  # workers warmed up
         self.gave = False  # this pool has returned a chunk
         self.fruitless = 0  # pools in a row that broke before returning anything
         self.usable = True
         self.crashes = {}  # chunk -> breaks it was in flight at
-        self._saved_environment = None
 
     def __enter__(self):
         self.remote = _portable(self.src) if self.src.kind != "memory" else _SharedRecord(self.src.read(0, self.src.n))
@@ -487,6 +488,8 @@ class _Pool(_InProcess):
 
     def __exit__(self, kind, value, traceback):
         try:
+            if self.starter is not None:  # a pool being made: take it, to end it
+                self._started(wait=True)
             if self.pool is not None:
                 if kind is None:
                     self.pool.shutdown(wait=True)
@@ -499,29 +502,64 @@ class _Pool(_InProcess):
         return False
 
     def _start(self) -> None:
+        """Make the pool in a thread: its first process waits for the fork server to import numpy and numba (about
+        a second), and this process fits chunks meanwhile."""
+        import threading
+
+        self.made = None
+        self.starter = threading.Thread(target=self._open, name="shaketable-trend-pool", daemon=True)
+        self.starter.start()
+
+    def _open(self) -> None:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
         from .batch._execute import _THREAD_VARIABLES, _main_without_script
 
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["shaketable.trends", "shaketable.io.stream", "shaketable._kernels.trend",
-                                        "shaketable.batch._jobs"])
-        # One thread per worker (numba, BLAS), as batch's pool: the fork server takes the environment it starts in.
-        saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
-        os.environ.update({k: "1" for k in _THREAD_VARIABLES})
+        pool = None
         try:
-            with _main_without_script():
-                self.pool = ProcessPoolExecutor(self.size, mp_context=context, initializer=_worker_init,
-                                                initargs=(os.getpid(),))
-                self.starting = {self.pool.submit(os.getpid) for _ in range(self.size)}
-        finally:
-            for k, v in saved.items():
-                if v is None:
-                    os.environ.pop(k, None)
-                else:
-                    os.environ[k] = v
+            context = multiprocessing.get_context("forkserver")
+            context.set_forkserver_preload(["shaketable.trends", "shaketable.io.stream", "shaketable._kernels.trend",
+                                            "shaketable.batch._jobs"])
+            # One thread per worker (numba, BLAS), as batch's pool: the fork server keeps the environment it starts in.
+            saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
+            os.environ.update({k: "1" for k in _THREAD_VARIABLES})
+            try:
+                with _main_without_script():
+                    pool = ProcessPoolExecutor(self.size, mp_context=context, initializer=_worker_init,
+                                               initargs=(os.getpid(),))
+                    starting = {pool.submit(os.getpid) for _ in range(self.size)}
+            finally:
+                for k, v in saved.items():
+                    if v is None:
+                        os.environ.pop(k, None)
+                    else:
+                        os.environ[k] = v
+            self.made = (pool, starting, None)
+        except Exception as exc:  # noqa: BLE001 - no fork server here, no memory, ...: counted as a broken pool
+            if pool is not None:
+                _end_pool(pool)
+            self.made = (None, set(), exc)
+
+    def _started(self, *, wait: bool) -> None:
+        """Take the pool the thread made, once it is done (``wait``: wait for it)."""
+        if self.starter is None or (not wait and self.starter.is_alive()):
+            return
+        self.starter.join()
+        self.starter = None
+        pool, starting, error = self.made
         self.ready, self.gave = 0, False
+        if error is None:
+            self.pool, self.starting = pool, starting
+        else:
+            self._gave_nothing()
+
+    def _gave_nothing(self) -> None:
+        self.fruitless = 0 if self.gave else self.fruitless + 1
+        if self.fruitless >= 3:
+            self.usable = False
+            self.warnings.append(Diagnostic(WarningCode.POOL_FALLBACK, f"the {self.size} worker processes could "
+                                            "not start; the windows were fitted in this process"))
 
     def _broken(self, flight, waiting, windows) -> None:
         """The pool broke: its chains in flight wait again (their chunk not advanced; one that finished before the
@@ -535,11 +573,7 @@ class _Pool(_InProcess):
         flight.clear()
         _end_pool(self.pool)
         self.pool, self.starting, self.ready = None, set(), 0
-        self.fruitless = 0 if self.gave else self.fruitless + 1
-        if self.fruitless >= 3:
-            self.usable = False
-            self.warnings.append(Diagnostic(WarningCode.POOL_FALLBACK, f"the {self.size} worker processes could "
-                                            "not start; the windows were fitted in this process"))
+        self._gave_nothing()
 
     def _harvest(self, flight, waiting, windows, *, block: bool) -> None:
         from concurrent.futures import FIRST_COMPLETED, wait
@@ -580,8 +614,9 @@ class _Pool(_InProcess):
         waiting = [chain for chain in chains if chain.next is not None]
         flight = {}  # future -> chain
         while waiting or flight:
-            if self.usable and self.pool is None:
+            if self.usable and self.pool is None and self.starter is None:
                 self._start()
+            self._started(wait=False)
             self._harvest(flight, waiting, windows, block=False)
             while waiting and self.pool is not None and len(flight) < self.ready:
                 chain = next((ch for ch in waiting if self.crashes.get(ch.next, 0) < 2), None)
@@ -590,7 +625,7 @@ class _Pool(_InProcess):
                 waiting.remove(chain)
                 flight[self.pool.submit(_fit_chunk, self.remote, self.layout, *chain.task())] = chain
             here = [ch for ch in waiting if self.crashes.get(ch.next, 0) >= 2]
-            starting = FIT_WHILE_POOL_STARTS and self.ready < self.size
+            starting = FIT_WHILE_POOL_STARTS and (self.starter is not None or self.ready < self.size)
             if waiting and (not self.usable or starting or here):
                 chain = here[0] if here else min(waiting, key=lambda ch: ch.fitted)
                 windows.put(*self.fit(chain))
@@ -599,6 +634,8 @@ class _Pool(_InProcess):
                     waiting.remove(chain)
             elif flight or self.starting:
                 self._harvest(flight, waiting, windows, block=True)
+            elif self.starter is not None:
+                self._started(wait=True)
 
 
 def _end_pool(pool) -> None:
