@@ -41,6 +41,11 @@ POOL_MIN_CHUNKS = 4
 # by a worker).
 FIT_WHILE_POOL_STARTS = True
 MAX_TIMEOUT = 3600.0
+# What the pool's fork server imports before it forks a worker: batch's list (its _preload loads numba's code
+# generator and the estimate kernels: a trend worker then loads its kernel in 0.05 s, not 0.7 s) and trend's
+# modules. There is one fork server a process, made by whichever pool starts first, so both lists are here.
+FORK_SERVER_PRELOAD = ["shaketable.batch._jobs", "shaketable.io", "shaketable.batch._preload", "shaketable.trends",
+                       "shaketable._kernels.trend"]
 JOURNAL_VERSION = 2  # the journal's entries: a chunk each, in any order, with its seed; the first line the plan
 
 
@@ -519,8 +524,7 @@ class _Pool(_InProcess):
         pool = None
         try:
             context = multiprocessing.get_context("forkserver")
-            context.set_forkserver_preload(["shaketable.trends", "shaketable.io.stream", "shaketable._kernels.trend",
-                                            "shaketable.batch._jobs"])
+            context.set_forkserver_preload(FORK_SERVER_PRELOAD)
             # One thread per worker (numba, BLAS), as batch's pool: the fork server keeps the environment it starts in.
             saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
             os.environ.update({k: "1" for k in _THREAD_VARIABLES})
@@ -639,9 +643,14 @@ class _Pool(_InProcess):
 
 
 def _end_pool(pool) -> None:
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+    """End a pool's workers now (they ignore SIGINT) and wait for its manager thread to see them gone: its queues'
+    semaphores are released then, not reported leaked at exit."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         process.terminate()
-    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.join(5)
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 class _Dask:
@@ -779,9 +788,15 @@ class _one_kernel_thread:
 
 def _worker_init(parent: int) -> None:
     """A pool worker: ends with the process that made it, ignores Ctrl-C (batch's rule), loads the kernel."""
+    import multiprocessing
+
     from .batch._jobs import worker_init
 
     worker_init(parent)
+    # numba guards its threading layer's start with a multiprocessing lock when processes are forked ("fork" is in
+    # "forkserver"); a worker ended mid-chunk (Ctrl-C, an error elsewhere) would leave that named semaphore to the
+    # resource tracker, which says so at exit. A worker starts no process: it need not say it forks.
+    multiprocessing.set_start_method("spawn", force=True)
     try:
         _warm_kernel()
     except Exception:  # noqa: BLE001 - warming is an optimisation; the first chunk loads the kernel instead
