@@ -23,8 +23,9 @@ def add_trend_parser(commands, add_input_arguments, f0_value) -> None:
         help="THD and every harmonic over time, window by window (endurance runs, long dwells)",
         description="Fit f0 and harmonics 1..N in every window of a long record (f0 followed from window to "
                     "window) and write THD_F, the distortion and each harmonic against time. A .npy file (with "
-                    "--fs) or an HDF5 dataset (with --channel and --fs) is read a chunk at a time. With -o, the "
-                    "windows done are journalled: after Ctrl-C the same command continues.",
+                    "--fs) or an HDF5 dataset (with --channel and --fs) is read a chunk at a time, by local worker "
+                    "processes (--workers) or by the workers of a Dask cluster (--scheduler). With -o, the windows "
+                    "done are journalled: after Ctrl-C the same command continues.",
     )
     add_input_arguments(p)
     p.add_argument("--f0", type=f0_value, required=True, metavar="HZ|auto",
