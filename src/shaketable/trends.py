@@ -220,7 +220,7 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     log = None
     try:
         if client is not None:
-            plan = _plan(windows.chunks, max(1, sum(client.nthreads().values())), minimum=1)
+            plan = _plan(windows.chunks, _cluster_threads(client, scheduler, timeout), minimum=1)
         else:
             plan = _plan(windows.chunks, processes, minimum=POOL_MIN_CHUNKS)
         if journal is not None:
@@ -246,6 +246,19 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     notes = tuple(getattr(backend, "warnings", ()))
     return _result(src, starts, length, fs, window, hop, harmonics, f0, windows.f0, windows.coef, windows.rss,
                    follow, notes)
+
+
+def _cluster_threads(client, address, timeout) -> int:
+    """The worker threads of the cluster (one range each), waiting up to ``timeout`` for a first worker (an
+    adaptive cluster may start with none)."""
+    from .batch._execute import SchedulerError
+
+    if not client.nthreads():
+        try:
+            client.wait_for_workers(1, timeout=timeout)
+        except (TimeoutError, OSError):
+            raise SchedulerError(f"scheduler {address} has no workers, and none joined within {timeout:g} s") from None
+    return max(1, sum(client.nthreads().values()))
 
 
 # -- the windows, a chunk at a time --------------------------------------------------------------------------
