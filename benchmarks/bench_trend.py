@@ -140,7 +140,8 @@ def main() -> int:
         report.add("trend, noiseless: worst per-window THD error", ours=error, unit="pp", target="<= 0.01",
                    holds=error <= 0.01)
         # The pool against one process, in this (warm) process: alternating rounds, the best of each, as the
-        # 2-core machine's speed drifts from run to run. The pool's start is in every run of it.
+        # 2-core machine's speed drifts from run to run. Every pool run starts its workers; the fork server they
+        # are forked from starts in the first round only (it lives as long as this process, as in a notebook).
         from shaketable.trends import trend
 
         trend(small, FS, f0=F0)
@@ -162,7 +163,7 @@ def main() -> int:
     report.add("trend, 24 h: a pool of 2 processes against 1 process", ours=min(times[2]) * scale,
                anchor=min(times[1]) * scale, anchor_name="one process", unit="s", ratio=speedup, target=">= 1.7x",
                holds=speedup >= 1.7,
-               note=f"best of {ROUNDS} each, pool start included; rounds {', '.join(f'{r:.2f}' for r in ratios)}; "
+               note=f"best of {ROUNDS} each, the pool's start in each (its fork server's in the first only); rounds {', '.join(f'{r:.2f}' for r in ratios)}; "
                     f"machine ceiling (2 independent processes) {ceiling:.2f}x" + (f"; {scaled}" if scaled else ""))
     one, two = results[1], results[2]
     same = np.array_equal(one.start, two.start)

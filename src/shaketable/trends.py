@@ -160,7 +160,8 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         (one range per worker thread), each of which reads its own chunks of the file (the same path must hold
         the same file there). Samples held in memory are refused. Not with ``workers``.
     timeout : float
-        Seconds to wait for the scheduler (:class:`~shaketable.batch.SchedulerError` after).
+        Seconds to wait for the scheduler, and for a first worker when it has none
+        (:class:`~shaketable.batch.SchedulerError` after; 0 < timeout <= 3600).
     security : distributed.Security, optional
         TLS settings for a ``tls://`` scheduler (default: from the Dask configuration).
     """
