@@ -629,6 +629,8 @@ class _Pool(_InProcess):
             waiting.append(chain)
 
     def run(self, chains, windows) -> None:
+        from concurrent.futures.process import BrokenProcessPool
+
         waiting = [chain for chain in chains if chain.next is not None]
         flight = {}  # future -> chain
         while waiting or flight:
@@ -641,7 +643,13 @@ class _Pool(_InProcess):
                 if chain is None:
                     break
                 waiting.remove(chain)
-                flight[self.pool.submit(_fit_chunk, self.remote, self.layout, *chain.task())] = chain
+                try:
+                    future = self.pool.submit(_fit_chunk, self.remote, self.layout, *chain.task())
+                except BrokenProcessPool:  # it broke since the harvest: a worker died a moment ago
+                    waiting.append(chain)
+                    self._broken(flight, waiting, windows)
+                    break
+                flight[future] = chain
             here = [ch for ch in waiting if self.crashes.get(ch.next, 0) >= 2]
             starting = FIT_WHILE_POOL_STARTS and (self.starter is not None or self.ready < self.size)
             if waiting and (not self.usable or starting or here):
