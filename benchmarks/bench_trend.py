@@ -109,14 +109,14 @@ def main() -> int:
         small = os.path.join(folder, "small.npy")
         np.save(small, 4.0 * np.sin(2 * math.pi * F0 * np.arange(20_000) / FS))
         _fresh_run(small, out, 1)  # compile the kernels into the cache
-        # The command in a fresh process: in this process alone, then on its default pool (one process a CPU).
+        # The command in a fresh process: by default (this process alone), then on a pool of two processes.
         # pandas is imported here only after both: its libraries in the page cache would raise the child's RSS
         # (the kernel maps cached neighbours of a page on a fault), by 40 MB measured.
         fresh = {}
-        for workers in (1, None):
+        for workers in (None, 2):
             fresh[workers] = _fresh_run(path, out, workers)
             wall, inner, rss, pss = fresh[workers]
-            print(f"shaketable trend over {hours:g} h at 1 kHz ({n} samples), --workers {workers or f'default ({cpus})'}:"
+            print(f"shaketable trend over {hours:g} h at 1 kHz ({n} samples), --workers {workers or 'default (1)'}:"
                   f" {wall:.1f} s wall ({inner:.1f} s in main), peak RSS {rss:.0f} MB, the process tree's peak PSS "
                   f"{pss:.0f} MB", flush=True)
         import pandas as pd
@@ -126,16 +126,15 @@ def main() -> int:
         _, thd = _truth(centre, total)
         error = float(np.max(np.abs(frame["thd"].to_numpy() - thd))) * 100
         print(f"worst per-window THD error {error:.2g} percentage points")
-        wall, _, _, pss = fresh[None]
-        report.add("trend, 24 h at 1 kHz, 1 s windows: time (default pool)", ours=wall * scale, unit="s",
+        wall, _, rss, pss = fresh[None]
+        report.add("trend, 24 h at 1 kHz, 1 s windows: time (default: one process)", ours=wall * scale, unit="s",
                    target="<= 60 s", holds=wall * scale <= 60,
-                   note=f"fresh process, {cpus} worker processes; one process: {fresh[1][0] * scale:.1f} s"
-                   + (f"; {scaled}" if scaled else ""))
-        report.add("trend, 24 h at 1 kHz: peak memory, one process (RSS)", ours=fresh[1][2], unit="MB",
-                   target="<= 300 MB", holds=fresh[1][2] <= 300)
-        report.add("trend, 24 h at 1 kHz: peak memory, default pool (all processes, PSS)", ours=pss, unit="MB",
-                   target="<= 300 MB", holds=pss <= 300,
-                   note=f"this process's RSS {fresh[None][2]:.0f} MB; the workers and the fork server load numpy and "
+                   note=f"fresh process; --workers 2: {fresh[2][0] * scale:.1f} s" + (f"; {scaled}" if scaled else ""))
+        report.add("trend, 24 h at 1 kHz: peak memory (default: one process, RSS)", ours=rss, unit="MB",
+                   target="<= 300 MB", holds=rss <= 300)
+        report.add("trend, 24 h at 1 kHz: peak memory, --workers 2 (all processes, PSS)", ours=fresh[2][3], unit="MB",
+                   target="informative",
+                   note=f"this process's RSS {fresh[2][2]:.0f} MB; the workers and the fork server load numpy and "
                         "numba each")
         report.add("trend, noiseless: worst per-window THD error", ours=error, unit="pp", target="<= 0.01",
                    holds=error <= 0.01)

@@ -150,7 +150,7 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         have given); a journal of other settings or another record is refused. The caller removes it when the
         result is safe.
     workers : int, optional
-        Processes that fit the windows (default: one per CPU; 1: this process alone). The windows are split
+        Processes that fit the windows (default 1: this process alone; a pool adds about 100 MB). The windows are split
         into ``workers`` contiguous ranges, each fitted in order by one process from a spectral start (see
         docs/trend.md); while the processes start, this one fits windows itself. A record of fewer than
         ``POOL_MIN_CHUNKS`` chunks (``CHUNK_SAMPLES`` samples each) per process has fewer processes, down to
@@ -849,10 +849,10 @@ def _spectral_seed(window: np.ndarray, fs: float, near: float) -> float:
 
 
 def _workers(workers) -> int:
+    """Processes to fit with: 1 by default (a pool's fork server and workers each load numpy and numba, about
+    100 MB in all: the 24-hour run stays within 300 MB and 60 s in one process), else as asked."""
     if workers is None:
-        from .batch._execute import default_workers
-
-        return default_workers()
+        return 1
     return _validate.integer(workers, "workers", minimum=1, maximum=256)
 
 
