@@ -18,7 +18,8 @@ def main() -> int:
     t = np.arange(n) / fs
     x = 4.0 * np.sin(2 * math.pi * 5.0 * t) + 0.3 * np.sin(2 * math.pi * 10.0 * t + 1.0)
     x += 0.01 * np.random.default_rng(0).normal(size=n)
-    st.estimate(x[:2_000_000], fs, f0=5.0, method="ls")  # compile and warm
+    for method in ("ls", "sa", "sa", "sa", "sa", "sa"):  # compile and warm; sa past its interpreted start (the
+        st.estimate(x[:2_000_000], fs, f0=5.0, method=method, seed=0)  # first 20,000 moves of a fresh process)
     report = Reporter("long")
 
     def best(fn, repeats=5):
