@@ -533,26 +533,17 @@ class _Pool(_InProcess):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        from .batch._execute import _THREAD_VARIABLES, _main_without_script
+        from .batch._execute import _main_without_script, one_thread_per_worker
 
         pool = None
         try:
             context = multiprocessing.get_context("forkserver")
             context.set_forkserver_preload(FORK_SERVER_PRELOAD)
             # One thread per worker (numba, BLAS), as batch's pool: the fork server keeps the environment it starts in.
-            saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
-            os.environ.update({k: "1" for k in _THREAD_VARIABLES})
-            try:
-                with _main_without_script():
-                    pool = ProcessPoolExecutor(self.size, mp_context=context, initializer=_worker_init,
-                                               initargs=(os.getpid(),))
-                    starting = {pool.submit(os.getpid) for _ in range(self.size)}
-            finally:
-                for k, v in saved.items():
-                    if v is None:
-                        os.environ.pop(k, None)
-                    else:
-                        os.environ[k] = v
+            with one_thread_per_worker(), _main_without_script():
+                pool = ProcessPoolExecutor(self.size, mp_context=context, initializer=_worker_init,
+                                           initargs=(os.getpid(),))
+                starting = {pool.submit(os.getpid) for _ in range(self.size)}
             self.made = (pool, starting, None)
         except Exception as exc:  # noqa: BLE001 - no fork server here, no memory, ...: counted as a broken pool
             if pool is not None:

@@ -12,6 +12,7 @@ order; the caller records and orders them. Nothing is lost when a worker dies:
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -49,19 +50,26 @@ def run_serial(kind, jobs, params, done, size) -> None:
         done(chunk, run_chunk(kind, chunk, params))
 
 
-def run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
-    """Run on ``workers`` local processes; returns warnings (a fall-back to this process)."""
-    # One thread per worker: numpy's BLAS and numba would otherwise each take every core.
+@contextlib.contextmanager
+def one_thread_per_worker():
+    """The environment in which worker processes (and a fork server) start with one thread each: numpy's BLAS
+    and numba would otherwise each take every core. Restored on the way out."""
     saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
     os.environ.update({k: "1" for k in _THREAD_VARIABLES})
     try:
-        return _run_pool(kind, jobs, params, done, workers, size)
+        yield
     finally:
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+
+
+def run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
+    """Run on ``workers`` local processes; returns warnings (a fall-back to this process)."""
+    with one_thread_per_worker():
+        return _run_pool(kind, jobs, params, done, workers, size)
 
 
 _THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
