@@ -39,8 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Moments", "block_length", "chunk_moments", "concatenate", "NormalSums", "sums_at", "TAYLOR_LIMIT",
-           "MAX_BLOCKS"]
+__all__ = ["Moments", "Collector", "block_length", "chunk_moments", "table_for", "concatenate", "NormalSums",
+           "sums_at", "TAYLOR_LIMIT", "MAX_BLOCKS"]
 
 BLOCK = 1024
 MAX_BLOCKS = 1 << 17  # the block doubles beyond this many blocks: the moments of any record stay <= 15 MB (order 0,
@@ -82,7 +82,8 @@ class Moments:
         return self.C.shape[2] - 1
 
 
-def _table(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
+def table_for(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
+    """The B x 2 (order + 1) (N + 1) table :func:`chunk_moments` multiplies by (build once, pass to each chunk)."""
     i = np.arange(block, dtype=np.float64)
     phase = np.outer(i, np.arange(harmonics + 1)) * theta0
     cos, sin = np.cos(phase), np.sin(phase)
@@ -103,7 +104,7 @@ def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: i
     if start % block:
         raise ValueError(f"a chunk starts on a block boundary (start={start}, block={block})")
     whole = x.size // block
-    Z = _table(theta0, harmonics, order, block) if table is None else table
+    Z = table_for(theta0, harmonics, order, block) if table is None else table
     parts = [x[: whole * block].reshape(whole, block) @ Z] if whole else []
     if x.size > whole * block:  # the last, partial block, padded with zeros (which add nothing)
         tail = np.zeros(block)
@@ -122,55 +123,51 @@ def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: i
                    energy=energy, lo=lo, hi=hi, at_lo=at_lo, at_hi=at_hi)
 
 
-def table_for(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
-    """The B x 2 (order + 1) (N + 1) table :func:`chunk_moments` multiplies by (build once, pass to each chunk)."""
-    return _table(theta0, harmonics, order, block)
+class Collector:
+    """Consecutive chunks' moments gathered into one array allocated once: ``rows`` blocks from sample ``start`` of
+    a record of ``n`` samples (no copy of them all at the end)."""
+
+    def __init__(self, rows: int, block: int, order: int, harmonics: int, *, n: int, theta0: float, start: int = 0):
+        self.C = np.empty((rows, order + 1, harmonics + 1), dtype=complex)
+        self.block, self.n, self.theta0, self.start = block, n, float(theta0), start
+        self.filled = self.length = 0
+        self.energy = 0.0
+        self.lo, self.hi, self.at_lo, self.at_hi = math.inf, -math.inf, 0, 0
+
+    def add(self, m: Moments) -> None:
+        if m.start != self.start + self.length or m.theta0 != self.theta0 or m.block != self.block:
+            raise ValueError("moments of chunks that do not follow each other at the same settings")
+        rows = m.C.shape[0]
+        self.C[self.filled: self.filled + rows] = m.C
+        self.filled += rows
+        self.length += m.length
+        self.energy += m.energy
+        self.lo, self.at_lo = _extreme(min, self.lo, self.at_lo, m.lo, m.at_lo)
+        self.hi, self.at_hi = _extreme(max, self.hi, self.at_hi, m.hi, m.at_hi)
+
+    def moments(self) -> Moments:
+        return Moments(C=self.C[: self.filled], theta0=self.theta0, block=self.block, start=self.start,
+                       length=self.length, n=self.n, energy=self.energy, lo=self.lo, hi=self.hi, at_lo=self.at_lo,
+                       at_hi=self.at_hi)
+
+
+def _extreme(pick, mine: float, count: int, theirs: float, their_count: int) -> tuple[float, int]:
+    """The extreme so far and the samples at it, with a chunk's (NaN: a chunk whose extremes were not taken)."""
+    if math.isnan(mine) or math.isnan(theirs):
+        return math.nan, 0
+    best = pick(mine, theirs)
+    return best, (count if mine == best else 0) + (their_count if theirs == best else 0)
 
 
 def concatenate(parts) -> Moments:
     """The moments of consecutive chunks as one (in the order given; each starts where the last ended)."""
     parts = list(parts)
     first = parts[0]
-    for a, b in zip(parts, parts[1:]):
-        if b.start != a.start + a.length or b.theta0 != a.theta0 or b.block != a.block:
-            raise ValueError("moments of chunks that do not follow each other at the same settings")
-    lo, hi = float(np.min([p.lo for p in parts])), float(np.max([p.hi for p in parts]))
-    return Moments(C=np.concatenate([p.C for p in parts]), theta0=first.theta0, block=first.block, start=first.start,
-                   length=sum(p.length for p in parts), n=first.n, energy=float(sum(p.energy for p in parts)),
-                   lo=lo, hi=hi, at_lo=sum(p.at_lo for p in parts if p.lo == lo),
-                   at_hi=sum(p.at_hi for p in parts if p.hi == hi))
-
-
-class Collector:
-    """The moments of a record's chunks, in order, gathered into one array allocated once (no copy of them all)."""
-
-    def __init__(self, n: int, block: int, order: int, harmonics: int):
-        self.C = np.empty((-(-n // block), order + 1, harmonics + 1), dtype=complex)
-        self.n, self.block, self.filled, self.length = n, block, 0, 0
-        self.energy, self.lo, self.hi, self.at_lo, self.at_hi = 0.0, math.inf, -math.inf, 0, 0
-
-    def add(self, m: Moments) -> None:
-        if m.start != self.length:
-            raise ValueError("moments of chunks that do not follow each other")
-        rows = m.C.shape[0]
-        self.C[self.filled: self.filled + rows] = m.C
-        self.filled += rows
-        self.length += m.length
-        self.energy += m.energy
-        for side, sign in (("lo", 1.0), ("hi", -1.0)):
-            mine, theirs = getattr(self, side), getattr(m, side)
-            count = "at_" + side
-            if math.isnan(theirs) or math.isnan(mine):
-                setattr(self, side, math.nan)
-            elif sign * theirs < sign * mine:
-                setattr(self, side, theirs)
-                setattr(self, count, getattr(m, count))
-            elif theirs == mine:
-                setattr(self, count, getattr(self, count) + getattr(m, count))
-
-    def moments(self, theta0: float) -> Moments:
-        return Moments(C=self.C[: self.filled], theta0=float(theta0), block=self.block, start=0, length=self.length,
-                       n=self.n, energy=self.energy, lo=self.lo, hi=self.hi, at_lo=self.at_lo, at_hi=self.at_hi)
+    into = Collector(sum(p.C.shape[0] for p in parts), first.block, first.order, first.harmonics, n=first.n,
+                     theta0=first.theta0, start=first.start)
+    for part in parts:
+        into.add(part)
+    return into.moments()
 
 
 def taylor_reach(moments: Moments, theta: float) -> float:

@@ -41,14 +41,19 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False, val
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
     offset = _flag(offset, "offset")
     detrend = _flag(detrend, "detrend")
+    check_nyquist(f0, fs, harmonics)
+    _validate.signal_length(a.size, 2 * harmonics + int(offset) + int(detrend))
+    _validate.work(a.size, 2 * harmonics + int(offset) + int(detrend), moments=a.size >= PARALLEL_SAMPLES)
+    return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
+
+
+def check_nyquist(f0: float, fs: float, harmonics: int) -> None:
+    """Refuse an f0 whose N-th harmonic is at or above Nyquist, naming how many harmonics fit."""
     if harmonics * f0 >= fs / 2.0:
         raise InvalidParameterError(
             f"f0={f0:g} Hz puts harmonic {harmonics} at {harmonics * f0:g} Hz, at or above Nyquist "
             f"({fs / 2.0:g} Hz); use at most {max(math.ceil(fs / (2.0 * f0)) - 1, 0)} harmonics or a higher fs"
         )
-    _validate.signal_length(a.size, 2 * harmonics + int(offset) + int(detrend))
-    _validate.work(a.size, 2 * harmonics + int(offset) + int(detrend), moments=a.size >= PARALLEL_SAMPLES)
-    return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
 
 
 def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,

@@ -1,9 +1,10 @@
 """Estimates of records too long to hold, or to fit whole: one pass of block moments, a chunk at a time.
 
 :func:`estimate_stream` is what :func:`shaketable.estimate` runs for a ``.npy``, raw binary, HDF5 or TDMS
-file longer than :data:`STREAM_SAMPLES` samples (and for an array too long for the whole regressor when f0 is
-searched). The record is read :data:`CHUNK_SAMPLES` at a time (or by the workers of a Dask cluster, each
-reading its own range), and only its block moments (:mod:`shaketable.blocksums`, at most 60 MB) are kept:
+file longer than :data:`shaketable.io.stream.STREAM_SAMPLES` samples (and for an array too long for the whole
+regressor when f0 is searched). The record is read :data:`CHUNK_SAMPLES` at a time (or by the workers of a Dask
+cluster, each reading its own range), and only its block moments (:mod:`shaketable.blocksums`: with 6 harmonics
+at most 15 MB, 30 MB when f0 is fitted) are kept:
 
 * known f0: one pass; the normal equations at f0, then the estimator (``ls`` or ``sa``) on them;
 * ``refine`` / ``f0="auto"``: the f0 search of :func:`shaketable.frequency.find_f0` on the record's first
@@ -30,9 +31,8 @@ from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
 from .estimators import Problem, get_estimator
 from .frequency import NoFundamentalError
-from .io.stream import STREAM_SAMPLES  # noqa: F401 - where the threshold is documented from
 
-__all__ = ["estimate_stream", "STREAM_SAMPLES", "CHUNK_SAMPLES"]
+__all__ = ["estimate_stream", "CHUNK_SAMPLES"]
 
 CHUNK_SAMPLES = 1 << 20  # samples read at a time (8 MB of float64), a whole number of blocks
 SEARCH_SAMPLES = 1 << 16  # the f0 search's segment: at least this many samples ...
@@ -89,54 +89,50 @@ def _checked(record, x, a: int, theta0, harmonics, order, block, table, extremes
     return m
 
 
-def _read_moments(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
-                  extremes: bool):
-    """The moments of samples start .. stop of ``record`` (a Dask task: it opens the record itself)."""
+def _moments_of(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
+                extremes: bool, progress=None):
+    """The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
+    while this one's matrix product runs (here, and as a Dask task, which opens the record itself)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ._blas import all_cores
+
+    spans = [(a, min(a + CHUNK_SAMPLES, stop)) for a in range(start, stop, CHUNK_SAMPLES)]
     table = blocksums.table_for(theta0, harmonics, order, block)
+    into = blocksums.Collector(-(-(stop - start) // block), block, order, harmonics, n=record.n, theta0=theta0,
+                               start=start)
     try:
-        return blocksums.concatenate(
-            _checked(record, record.read(a, min(a + CHUNK_SAMPLES, stop), check=False), a, theta0, harmonics, order,
-                     block, table, extremes) for a in range(start, stop, CHUNK_SAMPLES))
+        with all_cores(), ThreadPoolExecutor(1) as reader:
+            ahead = reader.submit(record.read, *spans[0], check=False)
+            for i, (a, _) in enumerate(spans):
+                x = ahead.result()
+                if i + 1 < len(spans):
+                    ahead = reader.submit(record.read, *spans[i + 1], check=False)
+                into.add(_checked(record, x, a, theta0, harmonics, order, block, table, extremes))
+                del x
+                if progress is not None:
+                    progress(i + 1, len(spans))
     finally:
         record.close()
+    return into.moments()
 
 
 def record_moments(record, theta0: float, harmonics: int, order: int, *, extremes: bool = True, client=None,
                    progress=None):
-    """The block moments of the whole record at ``theta0``: read here a chunk at a time (the next chunk read while
-    this one's matrix product runs), or on a Dask cluster (``client``), one task per chunk, each reading its own
-    range; the same numbers either way."""
-    from ._blas import all_cores
-
+    """The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
+    (``client``), one task per chunk, each reading its own range; the same numbers either way."""
     block = blocksums.block_length(record.n, blocksums.MAX_BLOCKS if order < 2 else blocksums.MAX_BLOCKS // 2)
     if CHUNK_SAMPLES % block:
         raise ValueError(f"chunks of {CHUNK_SAMPLES} samples do not hold whole blocks of {block}")  # a setting's bug
     spans = [(a, min(a + CHUNK_SAMPLES, record.n)) for a in range(0, record.n, CHUNK_SAMPLES)]
     if client is None:
-        from concurrent.futures import ThreadPoolExecutor
-
-        table = blocksums.table_for(theta0, harmonics, order, block)
-        into = blocksums.Collector(record.n, block, order, harmonics)  # the moments, filled in place
-        try:
-            with all_cores(), ThreadPoolExecutor(1) as reader:
-                ahead = reader.submit(record.read, *spans[0], check=False)
-                for i, (a, b) in enumerate(spans):
-                    x = ahead.result()
-                    if i + 1 < len(spans):
-                        ahead = reader.submit(record.read, *spans[i + 1], check=False)
-                    into.add(_checked(record, x, a, theta0, harmonics, order, block, table, extremes))
-                    del x
-                    if progress is not None:
-                        progress(i + 1, len(spans))
-        finally:
-            record.close()
-        return into.moments(theta0), len(spans)
+        return _moments_of(record, 0, record.n, theta0, harmonics, order, block, extremes, progress), len(spans)
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
     from .batch._execute import SchedulerError, _one_line
 
-    futures = [client.submit(_read_moments, record, a, b, theta0, harmonics, order, block, extremes, pure=False)
+    futures = [client.submit(_moments_of, record, a, b, theta0, harmonics, order, block, extremes, pure=False)
                for a, b in spans]
     where = {f.key: i for i, f in enumerate(futures)}
     parts = [None] * len(spans)
@@ -174,7 +170,7 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     ``streamed`` says how the record was read (passes, chunks, the f0 of each pass's moments, the scheduler).
     """
     from .estimation import (_F0_STREAM, MAX_HARMONICS, MIN_RECORD_PERIODS, SHORT_RECORD_PERIODS, _checks, _flag,
-                             _to_estimate, _with_uncertainty, f0_search)
+                             _to_estimate, _with_uncertainty, check_nyquist, f0_search)
 
     fs = record.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
@@ -220,15 +216,12 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
                                      "trend)")
         found = replace(found, f0=f0)
     else:
-        passes = 1
+        passes, reach = 1, 0.0
         at.append(f0)
         # order 1 for the trend's sums; without one, order 0 (the f0 check reads its spans of the record)
         moments, chunks = record_moments(record, 2 * math.pi * f0 / fs, harmonics, int(detrend), client=client,
                                          progress=progress)
-    from .estimation import make_problem  # the model's checks (Nyquist, unknowns) on an empty stand-in
-
-    if harmonics * f0 >= fs / 2.0:
-        make_problem(np.zeros(4 * harmonics + 4), fs, f0=f0, harmonics=harmonics)  # raises, naming the limit
+    check_nyquist(f0, fs, harmonics)
     problem = StreamedProblem(signal=np.empty(0), fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend,
                               moments=moments, count=record.n)
     if problem.cycles < MIN_RECORD_PERIODS:
@@ -241,21 +234,12 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     notes = list(_checks(record, est, seed_used, problem, None))
     if problem.cycles < SHORT_RECORD_PERIODS:
         notes.append(Diagnostic(WarningCode.SHORT_RECORD, f"the record holds only {problem.cycles:.3g} periods of f0"))
-    if reach_note := _reach_note(found, moments, f0, fs):
-        notes.append(reach_note)
+    if found is not None and reach > blocksums.TAYLOR_LIMIT:
+        notes.append(Diagnostic(WarningCode.NOT_CONVERGED, f"the fit of f0 ended {reach:.2g} block-phase units from "
+                                f"the moments of its last pass (limit {blocksums.TAYLOR_LIMIT:g}) after {MAX_PASSES} "
+                                "passes: the estimate may be inexact (does f0 drift? use shaketable trend)"))
     est = replace(est, streamed={"passes": passes, "chunks": chunks, "f0_at": at, "block": moments.block,
                                  "scheduler": None if client is None else str(client.scheduler.address),
                                  "min": moments.lo, "max": moments.hi, "at_min": moments.at_lo,
                                  "at_max": moments.at_hi})
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
-
-
-def _reach_note(found, moments, f0, fs):
-    if found is None:
-        return None
-    reach = blocksums.taylor_reach(moments, 2 * math.pi * f0 / fs)
-    if reach <= blocksums.TAYLOR_LIMIT:
-        return None
-    return Diagnostic(WarningCode.NOT_CONVERGED, f"the fit of f0 ended {reach:.2g} block-phase units from the "
-                      f"moments of its last pass (limit {blocksums.TAYLOR_LIMIT:g}) after {MAX_PASSES} passes: "
-                      "the estimate may be inexact (does f0 drift? use shaketable trend)")

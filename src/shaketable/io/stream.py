@@ -91,12 +91,6 @@ class RecordStream:
         """Raise, naming the sample, if ``values`` (read at ``start`` with ``check=False``) hold one not finite."""
         _finite(values, start, self.file or "the record")
 
-    def chunks(self, size: int, start: int = 0, stop: int | None = None):
-        """(start, samples) over ``start .. stop`` (default the whole record), ``size`` samples at a time."""
-        stop = self.n if stop is None else min(stop, self.n)
-        for a in range(start, stop, size):
-            yield a, self.read(a, min(a + size, stop))
-
     def close(self) -> None:
         if self._handle is not None:
             self._handle.close()
