@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test bench fuzz soak clean
+.PHONY: install demo lint test bench fuzz soak clean
 
 install: $(STAMP)
 
@@ -24,6 +24,11 @@ demo: install
 		--f0 5.02 --duration 2.3 --offset 0.05 --noise-rms 0.02 --seed 2024
 	$(VENV)/bin/shaketable estimate build/demo/distorted.csv --f0 5 --refine --seed 0 --plot build/demo/estimate.png
 	@echo "figure written to build/demo/estimate.png"
+
+# The style checks (pyproject.toml says which): ruff over the code, mypy over the package.
+lint: install
+	$(PY) -m ruff check src tests benchmarks fuzz
+	$(PY) -m mypy
 
 test: install
 	$(PY) -m pytest -q
