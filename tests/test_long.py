@@ -6,35 +6,8 @@ import numpy as np
 import pytest
 
 import shaketable as st
-from shaketable._kernels import projection
 from shaketable import blocksums
-from shaketable.estimators import Problem
 from shaketable.estimators._base import PARALLEL_SAMPLES
-
-
-@pytest.mark.parametrize("offset, trend", [(1, 0), (1, 1), (0, 0)])
-def test_block_moments_give_the_recurrence_kernels_normal_equations(offset, trend):
-    """The block-moment sums (long records) equal the compiled recurrence's (short ones) and the dense H'H, H'a."""
-    n, fs, f0 = 300_001, 1000.0, 5.013
-    x = np.random.default_rng(0).normal(size=n) + 0.3
-    theta = 2 * np.pi * f0 / fs
-    G, b, c = projection.normal_equations(x, theta, 6, offset, trend)
-    if trend:
-        scale = (n - 1) / (2.0 * fs)
-        G[-1, :] *= scale
-        G[:, -1] *= scale
-        b[-1] *= scale
-    for block in (1024, 4096):
-        moments = blocksums.chunk_moments(x, 0, n, theta, 6, trend, block)
-        sums = blocksums.sums_at(moments, theta, derivative=bool(trend))
-        Gb, bb, cb = blocksums.normal_equations(sums, 6, bool(offset), bool(trend), fs)
-        scale = np.abs(G).max()  # entries that cancel (a ramp against a sine) are exact to the matrix's scale
-        np.testing.assert_allclose(Gb, G, rtol=1e-12, atol=1e-14 * scale)
-        np.testing.assert_allclose(bb, b, rtol=1e-10, atol=1e-14 * np.abs(b).max())
-        assert cb == pytest.approx(c, rel=1e-13)
-    h = Problem(signal=x, fs=fs, f0=f0, harmonics=6, offset=bool(offset), detrend=bool(trend)).design
-    np.testing.assert_allclose(Gb, h.T @ h, rtol=1e-12, atol=1e-14 * np.abs(Gb).max())
-    np.testing.assert_allclose(bb, h.T @ x, rtol=1e-10, atol=1e-13 * np.abs(bb).max())
 
 
 def test_moments_of_chunks_are_the_moments_of_the_record():

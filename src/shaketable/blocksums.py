@@ -39,6 +39,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import linearised_step
+from .harmonics import COLUMN_PHASORS, COS, SIN, product_to_sum, weights_to_phasors
+
 __all__ = ["Moments", "Collector", "block_length", "chunk_moments", "table_for", "concatenate", "NormalSums",
            "sums_at", "TAYLOR_LIMIT", "MAX_BLOCKS"]
 
@@ -273,8 +276,8 @@ def design_terms(harmonics: int, offset: bool, detrend: bool, fs: float) -> list
     offset's ones, then the trend ``t - t_mid = kappa / fs``."""
     cols = []
     for p in range(1, harmonics + 1):
-        cols.append([(-1j, 0, p)])  # sin(p phi) = Re(-j e^{j p phi})
-        cols.append([(1.0 + 0j, 0, p)])  # cos(p phi)
+        for part in (SIN, COS):  # the layout of h(k): sin(p phi) = Re(-j e^{j p phi}), cos(p phi) = Re(e^{j p phi})
+            cols.append([(COLUMN_PHASORS[part], 0, p)])
     if offset:
         cols.append([(1.0 + 0j, 0, 0)])
     if detrend:
@@ -286,8 +289,9 @@ def f0_terms(weights: np.ndarray, fs: float, c: float) -> list[tuple[complex, in
     """d/df0 of the harmonic model ``sum_p x_sp sin(p phi) + x_cp cos(p phi)``, ``phi = 2 pi f0 k / fs``:
     ``sum_p Re(2 pi p (x_sp + j x_cp) / fs * (kappa + c) e^{j p phi})``."""
     terms = []
+    phasors = weights_to_phasors(weights)  # each harmonic Re(z_p e^{j p phi}); d/dphi: Re(j p z_p e^{j p phi})
     for p in range(1, weights.size // 2 + 1):
-        w = 2.0 * math.pi * p * (weights[2 * p - 2] + 1j * weights[2 * p - 1]) / fs
+        w = 2.0 * math.pi * p * (1j * phasors[p - 1]) / fs
         terms += [(w * c, 0, p), (w, 1, p)]
     return terms
 
@@ -306,7 +310,7 @@ def gram(sums: NormalSums, cols) -> np.ndarray:
             for w1, q1, p1 in cols[a]:
                 for w2, q2, p2 in cols[b]:
                     q = q1 + q2
-                    v += 0.5 * (w1 * w2 * _k(sums.K, q, p1 + p2) + w1 * np.conj(w2) * _k(sums.K, q, p1 - p2)).real
+                    v += product_to_sum(w1, w2, _k(sums.K, q, p1 + p2), _k(sums.K, q, p1 - p2))
             G[a, b] = G[b, a] = v
     return G
 
@@ -354,8 +358,6 @@ def gauss_newton(moments: Moments, f0: float, fs: float, *, harmonics: int, offs
 def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, detrend: bool, fs: float):
     """``(step, std)`` [Hz]: the Gauss-Newton step in f0 from the fit ``solution`` (over the design's columns) and
     its standard deviation, over the whole record (:func:`shaketable.checks.f0_offset`'s, exactly)."""
-    from .checks import linearised_step
-
     cols = design_terms(harmonics, offset, detrend, fs)
     full = cols + [f0_terms(np.asarray(solution)[: 2 * harmonics], fs, sums.c)]
     normal, rhs = gram(sums, full), data(sums, full)

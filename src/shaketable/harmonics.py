@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,7 +25,17 @@ from .diagnostics import as_json
 from .distortion import decibels, enob, sfdr_db, sinad_db, snr_db, thd_f, thd_r
 from .errors import InvalidParameterError
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = [
+    "SIN",
+    "COS",
+    "COLUMN_PHASORS",
+    "column",
+    "phasors_to_weights",
+    "weights_to_phasors",
+    "product_to_sum",
     "sample_times",
     "regressor",
     "weights_to_amplitude_phase",
@@ -34,6 +45,120 @@ __all__ = [
     "trend_column",
     "HarmonicEstimate",
 ]
+
+
+# -- the column layout of h(k), eq. (9) ------------------------------------------------------------------------------
+# Harmonic n (1-based) owns columns 2 (n - 1) + SIN and 2 (n - 1) + COS of h(k) and of the weight vector. Every
+# other implementation of the regressor (the compiled kernels' rows, the closed-form Gram sums, the block moments'
+# design terms, the FFT's bins) takes its order from these names, or is checked against :func:`regressor` in
+# tests/test_harmonics.py.
+SIN = 0
+COS = 1
+# Column 2 (n - 1) + i of h(k) as the real part of a phasor times e^{j n theta}: sin(n theta) = Re(-j e^{j n theta}),
+# cos(n theta) = Re(e^{j n theta}) (indexed by SIN and COS).
+COLUMN_PHASORS: tuple[complex, complex] = (-1j, 1.0 + 0j)
+
+
+def column(n: int, part: int) -> int:
+    """The column of h(k) (and entry of the weight vector) that holds harmonic ``n``'s sine or cosine.
+
+    Parameters
+    ----------
+    n : int
+        Harmonic order, 1-based.
+    part : int
+        :data:`SIN` or :data:`COS`.
+
+    Returns
+    -------
+    int
+        ``2 (n - 1) + part``.
+
+    Examples
+    --------
+    >>> column(1, SIN), column(1, COS), column(3, COS)
+    (0, 1, 5)
+    """
+    return 2 * (n - 1) + part
+
+
+def weights_to_phasors(weights: ArrayLike) -> np.ndarray:
+    """The complex phasors ``z_n`` with ``x_n1 sin(n theta) + x_n2 cos(n theta) = Re(z_n e^{j n theta})``.
+
+    ``z_n = sum_i x_ni COLUMN_PHASORS[i]`` (``x_n2 - j x_n1``).
+
+    Parameters
+    ----------
+    weights : array_like
+        Weight vectors ``[x11, x12, ..., xN1, xN2]`` along the last axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the last axis of length ``N``.
+
+    Examples
+    --------
+    >>> weights_to_phasors([3.0, 4.0])
+    array([4.-3.j])
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    return w[..., SIN::2] * COLUMN_PHASORS[SIN] + w[..., COS::2] * COLUMN_PHASORS[COS]
+
+
+def phasors_to_weights(phasors: ArrayLike) -> np.ndarray:
+    """The weight vector from phasors ``z_n`` (the inverse of :func:`weights_to_phasors`).
+
+    ``x_ni = Re(conj(COLUMN_PHASORS[i]) z_n)``. An FFT bin ``sum_k a(k) e^{-j n theta k}`` of a record of ``n``
+    samples over whole periods is ``(n / 2) z_n``: ``2 / n`` times its weights are the least-squares ones.
+
+    Parameters
+    ----------
+    phasors : array_like
+        Complex ``z_n`` along the last axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Weights ``[x11, x12, ..., xN1, xN2]``, the last axis twice as long.
+
+    Examples
+    --------
+    >>> phasors_to_weights([4.0 - 3.0j])
+    array([3., 4.])
+    """
+    z = np.asarray(phasors, dtype=np.complex128)
+    w = np.empty(z.shape[:-1] + (2 * z.shape[-1],), dtype=np.float64)
+    for part in (SIN, COS):
+        w[..., part::2] = (np.conj(COLUMN_PHASORS[part]) * z).real
+    return w
+
+
+def product_to_sum(w1: complex, w2: complex, s_sum: complex, s_diff: complex) -> float:
+    """The sum over k of ``Re(w1 e^{j phi1 k}) Re(w2 e^{j phi2 k})`` from the sums of the exponentials.
+
+    ``Re(u) Re(v) = Re(u v + u conj(v)) / 2``: the Gram entry of two columns written as phasors (e.g.
+    :data:`COLUMN_PHASORS`), the one formula of both Gram implementations (the compiled Dirichlet-kernel sums
+    of ``shaketable._kernels.projection`` and the block moments of :mod:`shaketable.blocksums`).
+
+    Parameters
+    ----------
+    w1, w2 : complex
+        The columns' phasors (with any weight they carry).
+    s_sum, s_diff : complex
+        ``sum_k e^{j (phi1 + phi2) k}`` and ``sum_k e^{j (phi1 - phi2) k}`` (weighted alike).
+
+    Returns
+    -------
+    float
+        The inner product of the two columns.
+
+    Examples
+    --------
+    >>> float(product_to_sum(1.0, 1.0, 0.0, 10.0))  # cos against cos over whole periods: n / 2
+    5.0
+    """
+    return 0.5 * (w1 * w2 * s_sum + w1 * np.conj(w2) * s_diff).real
 
 
 def sample_times(n_samples: int, fs: float) -> np.ndarray:
@@ -79,13 +204,14 @@ def phase_regressor(theta, harmonics: int, *, offset: bool = False) -> np.ndarra
     # sample, each further order adds about one rounding error (|err| <= N eps).
     s1, c1 = np.sin(theta), np.cos(theta)
     rows = np.empty((2 * harmonics + int(bool(offset)), theta.size))  # one row per column of h
-    rows[0], rows[1] = s1, c1
+    rows[column(1, SIN)], rows[column(1, COS)] = s1, c1
     for n in range(1, harmonics):
-        s_prev, c_prev = rows[2 * n - 2], rows[2 * n - 1]
-        np.multiply(s_prev, c1, out=rows[2 * n])
-        rows[2 * n] += c_prev * s1  # sin((n+1) wt) = sin(n wt) cos(wt) + cos(n wt) sin(wt)
-        np.multiply(c_prev, c1, out=rows[2 * n + 1])
-        rows[2 * n + 1] -= s_prev * s1  # cos((n+1) wt) = cos(n wt) cos(wt) - sin(n wt) sin(wt)
+        s_prev, c_prev = rows[column(n, SIN)], rows[column(n, COS)]
+        s_next, c_next = rows[column(n + 1, SIN)], rows[column(n + 1, COS)]
+        np.multiply(s_prev, c1, out=s_next)
+        s_next += c_prev * s1  # sin((n+1) wt) = sin(n wt) cos(wt) + cos(n wt) sin(wt)
+        np.multiply(c_prev, c1, out=c_next)
+        c_next -= s_prev * s1  # cos((n+1) wt) = cos(n wt) cos(wt) - sin(n wt) sin(wt)
     if offset:
         rows[-1] = 1.0
     h = rows.T  # built row-wise for speed; a Fortran-ordered view
@@ -116,8 +242,8 @@ def weights_to_amplitude_phase(weights) -> tuple[np.ndarray, np.ndarray]:
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim < 1 or w.shape[-1] % 2 or w.shape[-1] == 0:
         raise InvalidParameterError(f"weights have shape {w.shape}; the last axis must have even length 2N >= 2")
-    x1 = w[..., 0::2]
-    x2 = w[..., 1::2]
+    x1 = w[..., SIN::2]
+    x2 = w[..., COS::2]
     amplitudes = np.hypot(x1, x2)  # eq. (12): A_n = sqrt(x_n1^2 + x_n2^2)
     phases = np.arctan2(x2, x1)  # eq. (12), corrected: atan2, not tan
     phases = np.where(phases == -np.pi, np.pi, phases)  # (-pi, pi]: atan2 gives -pi for x2 = -0.0
@@ -133,8 +259,8 @@ def amplitude_phase_to_weights(amplitudes, phases) -> np.ndarray:
             f"amplitudes {a.shape} and phases {p.shape} must have the same non-empty shape"
         )
     w = np.empty(a.shape[:-1] + (2 * a.shape[-1],), dtype=np.float64)
-    w[..., 0::2] = a * np.cos(p)  # x_n1 = A_n cos(phi_n)
-    w[..., 1::2] = a * np.sin(p)  # x_n2 = A_n sin(phi_n)
+    w[..., SIN::2] = a * np.cos(p)  # x_n1 = A_n cos(phi_n)
+    w[..., COS::2] = a * np.sin(p)  # x_n2 = A_n sin(phi_n)
     return w
 
 

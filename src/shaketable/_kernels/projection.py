@@ -18,6 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..harmonics import COLUMN_PHASORS, COS, SIN, column, product_to_sum
 from .annealing import adapt_step, metropolis, rng_state, rng_uniform
 
 # Re-anchor the sample phasor exp(j theta k) with an exact sin/cos this often, so
@@ -73,9 +74,28 @@ def _block_sums(a, theta, nh, trend, start, stop, out):
         zr, zi = zr * step_re - zi * step_im, zr * step_im + zi * step_re
 
 
+# The Gram entry of two phasor columns, the one formula blocksums' Gram uses too (harmonics.product_to_sum), and
+# the columns' layout and phasors from harmonics.py (numba freezes them as constants).
+_product_to_sum = njit(cache=True, inline="always")(product_to_sum)
+_column = njit(cache=True, inline="always")(column)
+_SIN = SIN
+_COS = COS
+_PHASORS = COLUMN_PHASORS
+
+
+@njit(cache=True, inline="always")
+def _sum_at(sre, sim, j):
+    """sum_k exp(j phi j k) for a signed multiple j of phi, from the tables of j >= 0 (conjugate below 0)."""
+    return complex(sre[j], sim[j]) if j >= 0 else complex(sre[-j], -sim[-j])
+
+
 @njit(cache=True)
 def _assemble(sums, n, theta, nh, offset, trend):
-    """G, b and c from the partial sums and the closed-form Gram sums (Dirichlet kernels)."""
+    """G, b and c from the partial sums and the closed-form Gram sums (Dirichlet kernels).
+
+    Each harmonic column is Re(w e^{j p phi}) with w from harmonics.COLUMN_PHASORS, so G's entries are
+    harmonics.product_to_sum of the Dirichlet sums at p + q and p - q, and b's are Re(w D_p).
+    """
     m = 2 * nh + offset + trend
     bre = sums[:nh]
     bim = sums[nh: 2 * nh]
@@ -92,28 +112,24 @@ def _assemble(sums, n, theta, nh, offset, trend):
     G = np.empty((m, m))
     b = np.empty(m)
     for p in range(1, nh + 1):
-        sp = 2 * (p - 1)
-        cp = sp + 1
-        b[sp] = bim[p - 1]
-        b[cp] = bre[p - 1]
-        for q in range(1, nh + 1):
-            sq = 2 * (q - 1)
-            cq = sq + 1
-            d = abs(p - q)
-            sign = 1.0 if p >= q else -1.0
-            # sin p sin q = (cos (p-q) - cos (p+q)) / 2, etc.
-            G[sp, sq] = 0.5 * (sre[d] - sre[p + q])
-            G[cp, cq] = 0.5 * (sre[d] + sre[p + q])
-            G[sp, cq] = 0.5 * (sim[p + q] + sign * sim[d])
-            G[cq, sp] = G[sp, cq]
-        if offset:
-            o = 2 * nh
-            G[sp, o] = G[o, sp] = sim[p]
-            G[cp, o] = G[o, cp] = sre[p]
-        if trend:
-            r = 2 * nh + offset
-            G[sp, r] = G[r, sp] = tim[p - 1]
-            G[cp, r] = G[r, cp] = tre[p - 1]
+        for i in (_SIN, _COS):
+            row = _column(p, i)
+            wp = _PHASORS[i]
+            b[row] = (wp * complex(bre[p - 1], bim[p - 1])).real  # sum a Re(w e^{j p phi}) = Re(w sum a e^{j p phi})
+            for q in range(p, nh + 1):
+                for k in (_SIN, _COS):
+                    col = _column(q, k)
+                    if col < row:
+                        continue
+                    wq = _PHASORS[k]
+                    G[row, col] = _product_to_sum(wp, wq, _sum_at(sre, sim, p + q), _sum_at(sre, sim, p - q))
+                    G[col, row] = G[row, col]
+            if offset:
+                o = 2 * nh
+                G[row, o] = G[o, row] = (wp * complex(sre[p], sim[p])).real
+            if trend:
+                r = 2 * nh + offset
+                G[row, r] = G[r, row] = (wp * complex(tre[p - 1], tim[p - 1])).real
     if offset:
         o = 2 * nh
         G[o, o] = n

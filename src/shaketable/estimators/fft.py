@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..harmonics import trend_column
 from ..diagnostics import Diagnostic, WarningCode
+from ..harmonics import phasors_to_weights, trend_column
 from ._base import Fit, Problem
 
 # A record counts as whole periods when n f0 / fs is within this of an integer.
@@ -51,10 +51,8 @@ class FourierBins:
         n = problem.n_samples
         spectrum = np.fft.rfft(signal)
         bins = spectrum[cycles * np.arange(1, problem.harmonics + 1)]
-        weights = np.empty(2 * problem.harmonics)
-        # x1 sin + x2 cos puts (n/2)(x2 - j x1) in the bin.
-        weights[0::2] = -2.0 * bins.imag / n
-        weights[1::2] = 2.0 * bins.real / n
+        # x1 sin + x2 cos = Re(z e^{j w k}) puts (n/2) z in the bin (z = x2 - j x1: harmonics.weights_to_phasors).
+        weights = 2.0 * phasors_to_weights(bins) / n
         offset = float(spectrum[0].real / n) if problem.offset else 0.0
         return Fit(weights=weights, offset=offset)
 
