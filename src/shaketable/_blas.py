@@ -28,7 +28,8 @@ def single_thread():
 
 def all_cores():
     """A context in which numpy's BLAS runs on every core (inside :func:`single_thread` too): for the one large
-    matrix product of a long record's block moments (:mod:`shaketable.blocksums`)."""
+    matrix product of a long record's block moments (:mod:`shaketable.blocksums`).
+    """
     import os
 
     try:

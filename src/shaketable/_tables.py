@@ -1,5 +1,6 @@
 """Result tables: harmonic columns shared by the point-by-point analyses (sweep points, dwells), the harmonic
-table of one estimate (``estimate --table``, the report), numbers to significant digits, and table files."""
+table of one estimate (``estimate --table``, the report), numbers to significant digits, and table files.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InvalidParameterError
+from .units import label
 
 SUFFIXES = (".csv", ".parquet")
 DIGITS = 5  # significant digits of the numbers a report shows (files keep every digit)
@@ -17,7 +19,8 @@ DIGITS = 5  # significant digits of the numbers a report shows (files keep every
 def significant(value, digits: int = DIGITS) -> str:
     """``value`` to ``digits`` significant digits: positional from 1e-5 up to ``10**digits`` (``4.0002``,
     ``0.000040123``, ``22.219``), scientific outside (``4.0123e-06``); ``"n/a"`` for NaN or None, ``"inf"``
-    and ``"-inf"``. Trailing zeros are kept: they are significant digits too (``4.0000``)."""
+    and ``"-inf"``. Trailing zeros are kept: they are significant digits too (``4.0000``).
+    """
     if value is None:
         return "n/a"
     v = float(value)
@@ -49,8 +52,6 @@ def harmonic_table(est):
     A pandas DataFrame; ``attrs`` holds f0 [Hz], the unit, THD_F, THD_R and the distortion (fractions).
     """
     import pandas as pd
-
-    from .units import label
 
     a = est.amplitudes
     with np.errstate(divide="ignore", invalid="ignore"):

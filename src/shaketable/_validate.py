@@ -15,7 +15,6 @@ import numpy as np
 
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 
-
 # Samples larger than this would overflow when squared in eq. (11); no instrument records them.
 MAX_ABS_SAMPLE = 1e150
 # A regressor larger than this many elements (8 bytes each, 800 MB) is refused where it
@@ -90,7 +89,8 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
 
 def work(n_samples: int, unknowns: int, *, moments: bool = False) -> None:
     """Refuse a model whose normal equations would take minutes to build: samples x unknowns^2 multiply-adds
-    for the whole regressor, samples x 2 unknowns for block moments (``moments``, :mod:`shaketable.blocksums`)."""
+    for the whole regressor, samples x 2 unknowns for block moments (``moments``, :mod:`shaketable.blocksums`).
+    """
     cost, how = (n_samples * 2 * unknowns, "2 unknowns") if moments else (n_samples * unknowns**2, "unknowns^2")
     if cost > MAX_WORK:
         raise InvalidParameterError(

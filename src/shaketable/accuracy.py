@@ -17,7 +17,9 @@ import numpy as np
 
 from . import _validate, paper
 from .errors import InvalidParameterError
+from .estimation import estimate
 from .harmonics import amplitude_phase_to_weights, regressor, sample_times
+from .tracking import tracker
 
 __all__ = ["crb", "crb_study", "CrbStudy", "STUDY_METHODS"]
 
@@ -105,9 +107,6 @@ class CrbStudy:
 
 
 def _run(method, a, fs, f0, seed, case):
-    from .estimation import estimate
-    from .tracking import tracker
-
     if method.endswith("tracker"):
         name = method.split()[0]
         options = {"forgetting": 1.0} | ({"seed": seed} if name == "sa" else {})

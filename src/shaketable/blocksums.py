@@ -39,7 +39,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import linearised_step
 from .harmonics import COLUMN_PHASORS, COS, SIN, product_to_sum, weights_to_phasors
 
 __all__ = ["Moments", "Collector", "block_length", "chunk_moments", "table_for", "concatenate", "NormalSums",
@@ -102,7 +101,8 @@ def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: i
     """The moments of samples ``x`` (float64) that start at sample ``start`` (a multiple of ``block``) of a record
     of ``n`` samples; ``table`` (from a previous chunk at the same settings) saves building it again. ``extremes``
     takes the smallest and largest sample too (two more reductions; NaN when not taken). A sample that is not
-    finite makes ``energy`` NaN or infinite: the caller refuses the chunk (``finite``)."""
+    finite makes ``energy`` NaN or infinite: the caller refuses the chunk (``finite``).
+    """
     x = np.ascontiguousarray(x, dtype=np.float64)
     if start % block:
         raise ValueError(f"a chunk starts on a block boundary (start={start}, block={block})")
@@ -128,7 +128,8 @@ def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: i
 
 class Collector:
     """Consecutive chunks' moments gathered into one array allocated once: ``rows`` blocks from sample ``start`` of
-    a record of ``n`` samples (no copy of them all at the end)."""
+    a record of ``n`` samples (no copy of them all at the end).
+    """
 
     def __init__(self, rows: int, block: int, order: int, harmonics: int, *, n: int, theta0: float, start: int = 0):
         self.C = np.empty((rows, order + 1, harmonics + 1), dtype=complex)
@@ -181,7 +182,8 @@ def taylor_reach(moments: Moments, theta: float) -> float:
 @dataclass(frozen=True, eq=False)
 class NormalSums:
     """``D[q, p]`` (data, q = 0, 1) and ``K[q, j]`` (data-free, q = 0..2, j = 0..2N) at ``theta``, over ``n``
-    samples; ``c`` is the centre ``(n - 1) / 2`` that kappa is taken about."""
+    samples; ``c`` is the centre ``(n - 1) / 2`` that kappa is taken about.
+    """
 
     D: np.ndarray
     K: np.ndarray
@@ -199,7 +201,8 @@ class NormalSums:
 
 def _outer(theta: float, starts: np.ndarray, orders: int) -> np.ndarray:
     """``e^{j p theta s_m}`` for p = 0 .. orders - 1 (blocks x orders): the exact sine and cosine of each block's
-    ``theta s_m``, its powers by products (an error of p ulps, never growing along the record)."""
+    ``theta s_m``, its powers by products (an error of p ulps, never growing along the record).
+    """
     phase = starts * theta
     first = np.cos(phase) + 1j * np.sin(phase)
     out = np.empty((starts.size, orders), dtype=complex)
@@ -211,7 +214,8 @@ def _outer(theta: float, starts: np.ndarray, orders: int) -> np.ndarray:
 
 def sums_at(moments: Moments, theta: float, *, derivative: bool) -> NormalSums:
     """The sums at ``theta`` from moments taken at ``theta0`` (Taylor's series when they differ); ``derivative``
-    adds the kappa-weighted data sums D[1] (the joint fit of f0, and the trend column: moments of order >= 1)."""
+    adds the kappa-weighted data sums D[1] (the joint fit of f0, and the trend column: moments of order >= 1).
+    """
     if derivative and moments.order < 1:
         raise ValueError("kappa-weighted sums need moments of order 1 or more")
     N, order, B = moments.harmonics, moments.order, moments.block
@@ -273,7 +277,8 @@ def _gram_sums(theta, start, length, n, B, jmax, qs) -> np.ndarray:
 
 def design_terms(harmonics: int, offset: bool, detrend: bool, fs: float) -> list[list[tuple[complex, int, int]]]:
     """The columns of :attr:`shaketable.estimators.Problem.design` as terms: sin, cos of each harmonic, then the
-    offset's ones, then the trend ``t - t_mid = kappa / fs``."""
+    offset's ones, then the trend ``t - t_mid = kappa / fs``.
+    """
     cols = []
     for p in range(1, harmonics + 1):
         for part in (SIN, COS):  # the layout of h(k): sin(p phi) = Re(-j e^{j p phi}), cos(p phi) = Re(e^{j p phi})
@@ -287,7 +292,8 @@ def design_terms(harmonics: int, offset: bool, detrend: bool, fs: float) -> list
 
 def f0_terms(weights: np.ndarray, fs: float, c: float) -> list[tuple[complex, int, int]]:
     """d/df0 of the harmonic model ``sum_p x_sp sin(p phi) + x_cp cos(p phi)``, ``phi = 2 pi f0 k / fs``:
-    ``sum_p Re(2 pi p (x_sp + j x_cp) / fs * (kappa + c) e^{j p phi})``."""
+    ``sum_p Re(2 pi p (x_sp + j x_cp) / fs * (kappa + c) e^{j p phi})``.
+    """
     terms = []
     phasors = weights_to_phasors(weights)  # each harmonic Re(z_p e^{j p phi}); d/dphi: Re(j p z_p e^{j p phi})
     for p in range(1, weights.size // 2 + 1):
@@ -335,7 +341,8 @@ def augmented_gram(sums: NormalSums, weights, harmonics: int, offset: bool, detr
 def gauss_newton(moments: Moments, f0: float, fs: float, *, harmonics: int, offset: bool, detrend: bool,
                  max_iter: int = 30):
     """Polish f0 jointly with the linear terms on the moments (as :func:`shaketable.frequency.gauss_newton_f0`
-    on the whole regressor). Returns ``(f0, iterations, reach)``, ``reach`` the final :func:`taylor_reach`."""
+    on the whole regressor). Returns ``(f0, iterations, reach)``, ``reach`` the final :func:`taylor_reach`.
+    """
     cols = design_terms(harmonics, offset, detrend, fs)
     m = 2 * harmonics
     sums = sums_at(moments, 2 * math.pi * f0 / fs, derivative=True)
@@ -355,9 +362,31 @@ def gauss_newton(moments: Moments, f0: float, fs: float, *, harmonics: int, offs
     return float(f0), it, taylor_reach(moments, 2 * math.pi * f0 / fs)
 
 
+def linearised_step(normal, rhs, rss: float, n: int) -> tuple[float, float]:
+    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``, the
+    residual's sum of squares ``rss`` over ``n`` samples giving sigma^2.
+    """
+    p = normal.shape[0]
+    scale = np.sqrt(np.diag(normal))
+    if not np.all(scale > 0):
+        return 0.0, math.inf
+    scaled = normal / np.outer(scale, scale)  # equilibrated: a small, well-scaled solve
+    both = np.zeros((p, 2))
+    both[:, 0], both[-1, 1] = rhs / scale, 1.0  # the step, and the f0 row of the inverse
+    try:
+        solved = np.linalg.solve(scaled, both)
+    except np.linalg.LinAlgError:
+        return 0.0, math.inf
+    solution = solved[:, 0] / scale
+    var = float(solved[-1, 1]) / scale[-1] ** 2
+    sigma2 = max(rss - float(solution @ rhs), 0.0) / max(n - p, 1)
+    return float(solution[-1]), math.sqrt(max(sigma2 * var, 0.0))
+
+
 def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, detrend: bool, fs: float):
     """``(step, std)`` [Hz]: the Gauss-Newton step in f0 from the fit ``solution`` (over the design's columns) and
-    its standard deviation, over the whole record (:func:`shaketable.checks.f0_offset`'s, exactly)."""
+    its standard deviation, over the whole record (:func:`shaketable.checks.f0_offset`'s, exactly).
+    """
     cols = design_terms(harmonics, offset, detrend, fs)
     full = cols + [f0_terms(np.asarray(solution)[: 2 * harmonics], fs, sums.c)]
     normal, rhs = gram(sums, full), data(sums, full)
@@ -370,7 +399,8 @@ def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool
 def drift(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, fs: float):
     """``(slope, std)`` [signal units / s]: the residual's linear slope over the whole record from the fit
     ``solution`` (no trend column) and its standard deviation (:func:`shaketable.checks.drift`'s, over every
-    sample): ``sum u r / sum u^2`` with ``u = kappa / fs``, ``sum u r = sum u a - sum u h' x``."""
+    sample): ``sum u r / sum u^2`` with ``u = kappa / fs``, ``sum u r = sum u a - sum u h' x``.
+    """
     cols = design_terms(harmonics, offset, False, fs)
     ramp = [(1.0 / fs + 0j, 1, 0)]
     x = np.asarray(solution, dtype=np.float64)

@@ -33,7 +33,8 @@ import numpy as np
 from . import _validate
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError
-from .distortion import WINDOW, Waveform, waveform
+from .distortion import WINDOW, Waveform
+from .fitting import waveform
 from .harmonics import weights_to_amplitude_phase
 
 __all__ = ["cancel", "CancellationResult", "Waveform", "drive_limit", "waveform", "MU_MAX"]

@@ -27,8 +27,11 @@ import math
 
 import numpy as np
 
+from .blocksums import linearised_step
 from .diagnostics import Diagnostic, WarningCode
-from .harmonics import regressor
+from .frequency import find_f0
+from .harmonics import f0_derivative, regressor
+from .robust import robust_sigma
 
 __all__ = ["f0_offset", "f0_check", "beyond_n", "beyond_n_check", "drift", "drift_check", "model_residual"]
 
@@ -62,7 +65,8 @@ F0_BLOCKS = 64
 
 def _samples(signal):
     """The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
-    RecordStream`, which reads only the spans asked for)."""
+    RecordStream`, which reads only the spans asked for).
+    """
     return signal if hasattr(signal, "read") else np.asarray(signal, dtype=np.float64)
 
 
@@ -85,13 +89,6 @@ def model_residual(signal, est, start: int = 0, stop: int | None = None) -> np.n
     return a[start:stop] - est.reconstruct(t)
 
 
-def _f0_derivative(h, w, t) -> np.ndarray:
-    """d/df0 of sum x_n1 sin(2 pi n f0 t) + x_n2 cos(...) = 2 pi t sum n (x_n1 cos - x_n2 sin)."""
-    m = w.size
-    orders = np.arange(1, m // 2 + 1)
-    return (2.0 * math.pi * t) * ((h[:, 1:m:2] * w[0:m:2] - h[:, 0:m:2] * w[1:m:2]) @ orders)
-
-
 def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[float, float]:
     """``(step, std)``: the Gauss-Newton step in f0 [Hz] from ``est`` and its standard deviation.
 
@@ -109,7 +106,7 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
     n, m = a.size, 2 * est.harmonics
     w = est.weights
     if design is not None and residual is not None:
-        j = _f0_derivative(design, w, np.arange(n) / est.fs)
+        j = f0_derivative(design, w, np.arange(n) / est.fs)
         p = design.shape[1] + 1
         normal, rhs = np.empty((p, p)), np.empty(p)
         normal[:-1, :-1] = design.T @ design if gram is None else gram
@@ -129,36 +126,17 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
             h = regressor(t, est.f0, est.harmonics)
             r = a[start:stop] - (h @ w + est.offset + (est.trend * (t - t_mid) if detrend else 0.0))
             columns = [h, np.ones((t.size, 1))] + ([(t - t_mid)[:, None]] if detrend else [])
-            x = np.hstack(columns + [_f0_derivative(h, w, t)[:, None]])
+            x = np.hstack(columns + [f0_derivative(h, w, t)[:, None]])
             normal += x.T @ x
             rhs += x.T @ r
             rss += float(r @ r)
     return linearised_step(normal, rhs, rss, n)
 
 
-def linearised_step(normal, rhs, rss: float, n: int) -> tuple[float, float]:
-    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``, the
-    residual's sum of squares ``rss`` over ``n`` samples giving sigma^2."""
-    p = normal.shape[0]
-    scale = np.sqrt(np.diag(normal))
-    if not np.all(scale > 0):
-        return 0.0, math.inf
-    scaled = normal / np.outer(scale, scale)  # equilibrated: a small, well-scaled solve
-    both = np.zeros((p, 2))
-    both[:, 0], both[-1, 1] = rhs / scale, 1.0  # the step, and the f0 row of the inverse
-    try:
-        solved = np.linalg.solve(scaled, both)
-    except np.linalg.LinAlgError:
-        return 0.0, math.inf
-    solution = solved[:, 0] / scale
-    var = float(solved[-1, 1]) / scale[-1] ** 2
-    sigma2 = max(rss - float(solution @ rhs), 0.0) / max(n - p, 1)
-    return float(solution[-1]), math.sqrt(max(sigma2 * var, 0.0))
-
-
 def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None, step=None) -> Diagnostic | None:
     """The F0_OFF warning when the given f0 is not the record's fundamental, else None; ``step`` is
-    ``(step, std)`` when the caller has it (a long record's, from its block moments)."""
+    ``(step, std)`` when the caller has it (a long record's, from its block moments).
+    """
     if est.f0_source != "given" or est.fundamental_missing:
         return None
     step, std = f0_offset(signal, est, design=design, residual=residual, gram=gram) if step is None else step
@@ -168,8 +146,6 @@ def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None, s
     found = est.f0 + step
     if np.size(signal) <= F0_SAMPLES:  # a better value than one linearised step, when the search finds one
         try:  # (beyond F0_SAMPLES the search would build the whole regressor: the step is said instead)
-            from .frequency import find_f0
-
             found = find_f0(signal, est.fs, nominal=est.f0, harmonics=est.harmonics, offset=True,
                             detrend=bool(est.trend), seed=seed).f0
         except ValueError:
@@ -210,7 +186,8 @@ def drift(signal, est, *, residual=None) -> tuple[float, float]:
 
 def drift_check(signal, est, *, residual=None, slope=None) -> Diagnostic | None:
     """The DRIFT warning when the residual drifts materially and the model has no trend, else None; ``slope`` is
-    ``(slope, std)`` when the caller has it (a long record's, from its block moments)."""
+    ``(slope, std)`` when the caller has it (a long record's, from its block moments).
+    """
     if est.trend or est.fundamental_missing:
         return None  # a trend was fitted (detrend): there is nothing left to say
     slope, std = drift(signal, est, residual=residual) if slope is None else slope
@@ -236,7 +213,8 @@ def _padded_spectrum(x: np.ndarray):
 
 def _peaks_at(spectrum, size, fs, frequencies) -> np.ndarray:
     """The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
-    quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB)."""
+    quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB).
+    """
     bins = np.rint(np.asarray(frequencies) * size / fs).astype(np.int64)
     bins = np.minimum(np.maximum(bins, 1), spectrum.size - 2)  # the neighbours stay inside the spectrum
     return np.maximum(np.maximum(spectrum[bins - 1], spectrum[bins]), spectrum[bins + 1])
@@ -244,7 +222,8 @@ def _peaks_at(spectrum, size, fs, frequencies) -> np.ndarray:
 
 def _line_amplitudes(residual: np.ndarray, fs: float, f0: float, orders: np.ndarray) -> tuple[np.ndarray, float]:
     """Peak amplitudes of ``residual`` at ``orders * f0`` (Hann window, 2x zero padding) and the
-    expected squared amplitude of one order from white noise of the residual's power."""
+    expected squared amplitude of one order from white noise of the residual's power.
+    """
     n = residual.size
     spectrum, size, window = _padded_spectrum(residual)
     amplitudes = 2.0 * _peaks_at(spectrum, size, fs, orders * f0) / window.sum()
@@ -284,7 +263,8 @@ def beyond_n(signal, est, *, residual=None) -> tuple[np.ndarray, np.ndarray]:
 
 def _holding(power: np.ndarray) -> tuple[int, float]:
     """(the harmonic count whose harmonics 2..k hold HOLD_FRACTION of the distortion, the RSS of harmonics
-    2..M) from ``power`` = A_n^2, n = 1..M."""
+    2..M) from ``power`` = A_n^2, n = 1..M.
+    """
     rss = np.sqrt(np.cumsum(power[1:]))  # RSS of harmonics 2..k, k = 2, 3, ...
     return int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2, float(rss[-1])
 
@@ -295,7 +275,8 @@ def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
     rippling. Every harmonic up to 0.98 Nyquist is measured once from the spectrum of the record itself (its
     central SPECTRUM_SAMPLES), each line's noise expectation (from the bins between the harmonics) taken off,
     so the count it names, the one that holds HOLD_FRACTION, is the same whatever N was given (and there the
-    check is silent); its cost is an FFT whatever the sampling rate."""
+    check is silent); its cost is an FFT whatever the sampling rate.
+    """
     if est.fundamental_missing or est.duration * est.f0 < 3:
         return None
     a = np.asarray(signal, dtype=np.float64)
@@ -357,9 +338,8 @@ OUTLIER_SHARE = 0.1
 
 def outlier_check(residual: np.ndarray, level: float) -> Diagnostic | None:
     """Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
-    power (a noiseless record's rounding, below 1e-9 of ``level``, is never one)."""
-    from .robust import robust_sigma
-
+    power (a noiseless record's rounding, below 1e-9 of ``level``, is never one).
+    """
     sigma = robust_sigma(residual)
     threshold = max(OUTLIER_SIGMAS * sigma, 1e-9 * level)
     far = np.abs(residual) > threshold

@@ -3,58 +3,44 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from . import _validate
+from ._blas import single_thread
 from .diagnostics import Diagnostic, WarningCode, merge
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
-from .estimators import Problem, get_estimator
-from .estimators._base import LARGE_REGRESSOR, PARALLEL_SAMPLES
-from .harmonics import HarmonicEstimate, trend_column
+from .estimators import Fit, Problem, get_estimator
+from .estimators._base import LARGE_REGRESSOR
+from .fitting import (
+    F0_STREAM,
+    MAX_HARMONICS,
+    MIN_RECORD_PERIODS,
+    SHORT_RECORD_PERIODS,
+    check_nyquist,
+    f0_search,
+    flag,
+    least_squares,
+    make_problem,
+    residual_checks,
+    to_estimate,
+    waveform,
+    with_uncertainty,
+)
+from .frequency import find_f0, residual_tone
+from .harmonics import HarmonicEstimate, wrap_phase
+from .io import Channel, read_signal
+from .io.stream import RAW_SUFFIXES, STREAM_SAMPLES, RecordStream, open_stream, streamable
+from .longrecord import estimate_stream
+from .robust import check_estimator, irls
 
-__all__ = ["estimate", "make_problem", "least_squares"]
-
-# More harmonics than this is never a shaking-table question and only exhausts memory.
-MAX_HARMONICS = 10_000
-# Records shorter than this many periods of f0 get a warning.
-SHORT_RECORD_PERIODS = 1.0
-# Below this the columns of the regressor are nearly collinear: nothing can be separated.
-MIN_RECORD_PERIODS = 0.2
-# The frequency search draws its own random stream from the same seed.
-_F0_STREAM = 0x9E3779B97F4A7C15
-
-
-def _flag(value, name: str) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise InvalidTypeError(f"{name}={value!r} must be True or False")
-    return bool(value)
-
-
-def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False, validated=False) -> Problem:
-    """Validate a record and its model size; raises naming the bad value and the valid range (``validated``: the
-    samples are a float64 array already checked by ``_validate.signal_array``)."""
-    a = signal if validated else _validate.signal_array(signal)
-    fs = _validate.positive_float(fs, "fs", "Hz")
-    f0 = _validate.positive_float(f0, "f0", "Hz")
-    harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
-    offset = _flag(offset, "offset")
-    detrend = _flag(detrend, "detrend")
-    check_nyquist(f0, fs, harmonics)
-    _validate.signal_length(a.size, 2 * harmonics + int(offset) + int(detrend))
-    _validate.work(a.size, 2 * harmonics + int(offset) + int(detrend), moments=a.size >= PARALLEL_SAMPLES)
-    return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend)
-
-
-def check_nyquist(f0: float, fs: float, harmonics: int) -> None:
-    """Refuse an f0 whose N-th harmonic is at or above Nyquist, naming how many harmonics fit."""
-    if harmonics * f0 >= fs / 2.0:
-        raise InvalidParameterError(
-            f"f0={f0:g} Hz puts harmonic {harmonics} at {harmonics * f0:g} Hz, at or above Nyquist "
-            f"({fs / 2.0:g} Hz); use at most {max(math.ceil(fs / (2.0 * f0)) - 1, 0)} harmonics or a higher fs"
-        )
-
+# make_problem, least_squares, waveform, check_nyquist and MAX_HARMONICS live in shaketable.fitting (below
+# shaketable.longrecord, which this module calls); their names here are kept for the callers that use them.
+__all__ = ["estimate", "make_problem", "least_squares", "waveform", "check_nyquist", "check_reference",
+           "against_reference", "streamed_record", "MAX_HARMONICS"]
 
 def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
              band=None, channel=None, reference=None, robust=None, dtype=None, header_bytes=0, stream=None,
@@ -125,12 +111,8 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
         (F0_OFF), harmonics above N hold most of the distortion (HARMONICS_BEYOND_N), there
         is no fundamental (FUNDAMENTAL_MISSING; THD is then NaN), and what reading found.
     """
-    from ._blas import single_thread
-
     streamed = streamed_record(signal, fs, channel, dtype=dtype, header_bytes=header_bytes, stream=stream,
                          scheduler=scheduler)
-    from .io import Channel
-
     if streamed is not None and not isinstance(streamed, Channel):
         for value, name in ((robust, "robust"), (reference, "reference")):
             if value is not None:
@@ -155,20 +137,10 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
     return est
 
 
-def least_squares(signal, fs, *, f0, harmonics, offset=True, uncertainty=False) -> HarmonicEstimate:
-    """The least-squares fit alone, at a known f0, without the checks ``estimate`` runs on it: for the
-    measures built on many fits of records the code made itself (a waveform's window, a reference).
-    ``uncertainty=True`` adds the standard uncertainties (as ``estimate`` gives them)."""
-    problem = make_problem(signal, fs, f0=f0, harmonics=harmonics, offset=offset)
-    est, residual = _to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)
-    return _with_uncertainty(problem, est, residual, f0_estimated=False) if uncertainty else est
-
-
 def check_reference(reference, *, fs, n_samples):
     """``(name, samples)`` of a reference channel (a Channel or an array; name None for an array), refused unless
-    it is sampled with the signal: at ``fs`` [Hz], ``n_samples`` long."""
-    from .io import Channel
-
+    it is sampled with the signal: at ``fs`` [Hz], ``n_samples`` long.
+    """
     name = None
     if isinstance(reference, Channel):
         if not math.isclose(reference.fs, fs, rel_tol=1e-9):
@@ -184,7 +156,8 @@ def check_reference(reference, *, fs, n_samples):
 
 def against_reference(est, reference, *, n_samples=None) -> dict:
     """``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
-    same f0 over the same samples (least squares, offset included)."""
+    same f0 over the same samples (least squares, offset included).
+    """
     name, r = check_reference(reference, fs=est.fs, n_samples=est.n_samples if n_samples is None else n_samples)
     ref = least_squares(r, est.fs, f0=est.f0, harmonics=1, uncertainty=True)
     a_ref = float(ref.amplitudes[0])
@@ -193,8 +166,6 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
         raise InvalidSignalError(
             f"the reference channel has no fundamental at f0={est.f0:.6g} Hz (its A1 {a_ref:.3g} against an RMS of "
             f"{rms:.3g}): nothing to measure against")
-    from .harmonics import wrap_phase
-
     gain = float(est.amplitudes[0] / a_ref)
     out = {"channel": name, "gain": gain, "phase": float(wrap_phase(est.phases[0] - ref.phases[0]))}
     if est.uncertainty is not None:  # the two channels' noises taken as independent
@@ -208,11 +179,8 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
 
 def streamed_record(signal, fs, channel, *, dtype=None, header_bytes=0, stream=None, scheduler=None):
     """The record as a RecordStream when it is to be read a chunk at a time, a Channel (a raw binary file short
-    enough to hold), or None (an array, or a file read whole by read_signal)."""
-    import os
-
-    from .io.stream import STREAM_SAMPLES, open_stream, streamable
-
+    enough to hold), or None (an array, or a file read whole by read_signal).
+    """
     if stream is not None and not isinstance(stream, (bool, np.bool_)):
         raise InvalidTypeError(f"stream={stream!r} must be True, False or None")
     if scheduler is not None:
@@ -237,25 +205,17 @@ def streamed_record(signal, fs, channel, *, dtype=None, header_bytes=0, stream=N
     try:
         record = open_stream(signal, fs, channel=channel, dtype=dtype, header_bytes=header_bytes)
     except ValueError:
-        from pathlib import Path
-
-        from .io.stream import RAW_SUFFIXES
-
         if chunked or dtype is not None or Path(signal).suffix.lower() in RAW_SUFFIXES:
             raise
         return None  # read whole, as any file: read_signal says what it finds (a cut file, a choice of channels)
     if chunked or (stream is None and record.n > STREAM_SAMPLES):
         return record
     if record.kind == "raw":
-        from .io import Channel
-
         return Channel(values=record.read(0, record.n), fs=record.fs, name=record.channel, source=record.file)
     return None
 
 
 def _estimate_streamed(record, *, scheduler, timeout, **options) -> HarmonicEstimate:
-    from .longrecord import estimate_stream
-
     client = None
     if scheduler is not None:
         from .batch._execute import connect
@@ -273,10 +233,6 @@ def _estimate_streamed(record, *, scheduler, timeout, **options) -> HarmonicEsti
 
 def _record(signal, fs, channel):
     """The record as a Channel when it is one or a path to read (None for an array)."""
-    import os
-
-    from .io import Channel, read_signal
-
     if isinstance(signal, (str, os.PathLike)):
         return read_signal(signal, column=channel, fs=fs)
     if channel is not None:
@@ -292,14 +248,12 @@ def _record(signal, fs, channel):
 
 def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detrend, band, robust=None) -> HarmonicEstimate:
     if robust is not None:
-        from .robust import check_estimator
-
         robust = check_estimator(robust)
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
-    refine = _flag(refine, "refine")
-    detrend = _flag(detrend, "detrend")
+    refine = flag(refine, "refine")
+    detrend = flag(detrend, "detrend")
     estimator = get_estimator(method)
     search = f0_search(f0, refine, band)
     seed_used = _validate.seed_value(seed) if (estimator.stochastic or search or refine) else None
@@ -307,19 +261,14 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     found = None
     if (search or refine) and robust is None and \
             a.size * (2 * harmonics + 2 + int(detrend)) > LARGE_REGRESSOR:  # Gauss-Newton on block moments
-        from .io.stream import RecordStream
-        from .longrecord import estimate_stream
-
         return estimate_stream(RecordStream("memory", a.size, fs, values=a), f0=f0, harmonics=harmonics,
                                method=method, seed=seed, offset=offset, refine=refine, detrend=detrend, band=band)
     if search or refine:
-        from .frequency import find_f0
-
         nominal = None if search else _validate.positive_float(f0, "f0", "Hz")
-        _validate.signal_length(a.size, 2 * harmonics + 1 + int(_flag(offset, "offset")) + int(detrend))
+        _validate.signal_length(a.size, 2 * harmonics + 1 + int(flag(offset, "offset")) + int(detrend))
         _validate.regressor_size(a.size, 2 * harmonics + 2 + int(detrend))
         found = find_f0(a, fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset, detrend=detrend,
-                        seed=(seed_used + _F0_STREAM) % (1 << 64))
+                        seed=(seed_used + F0_STREAM) % (1 << 64))
         f0 = found.f0
     problem = make_problem(a, fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend, validated=True)
     if problem.cycles < MIN_RECORD_PERIODS:
@@ -332,11 +281,11 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     if robust is not None:
         problem, fit, robust_fit, found = _robust_fit(problem, fit, robust, found=found)
     name = estimator.name if robust is None else f"{estimator.name}+{robust}"
-    est, residual = _to_estimate(problem, name, fit, seed_used)
+    est, residual = to_estimate(problem, name, fit, seed_used)
     if robust_fit is None:
-        est = _with_uncertainty(problem, est, residual, f0_estimated=found is not None)
+        est = with_uncertainty(problem, est, residual, f0_estimated=found is not None)
     else:
-        est = _with_uncertainty(problem, est, residual * np.sqrt(robust_fit.weights), f0_estimated=found is not None,
+        est = with_uncertainty(problem, est, residual * np.sqrt(robust_fit.weights), f0_estimated=found is not None,
                                 sigma2=robust_fit.scale**2, scale=robust_fit.covariance_scale,
                                 how=f"{robust} M-estimate (Huber's covariance)")
         # The noise is what the M-estimate measures it to be (its scale): the rejected spikes are not the
@@ -346,10 +295,10 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     if found is not None:
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
     if robust_fit is None:
-        notes = list(_checks(a, est, seed_used, problem, residual))
+        notes = list(residual_checks(a, est, seed_used, problem, residual))
     else:  # the checks see the record as the M-estimate does: each sample moved towards the fit by its lost weight
         w = robust_fit.weights
-        notes = list(_checks(problem.signal - (1.0 - w) * residual, est, seed_used, problem, w * residual,
+        notes = list(residual_checks(problem.signal - (1.0 - w) * residual, est, seed_used, problem, w * residual,
                              robust=robust_fit))
     if problem.cycles < SHORT_RECORD_PERIODS:
         notes.append(Diagnostic(
@@ -358,8 +307,6 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
             "and the estimate is sensitive to noise"
         ))
     if found is not None:
-        from .frequency import residual_tone
-
         tone = residual_tone(a - est.reconstruct() if residual is None else residual, fs, level=est.total_rms)
         if tone is not None:
             notes.append(Diagnostic(
@@ -370,25 +317,11 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
 
 
-def f0_search(f0, refine: bool, band) -> bool:
-    """Whether f0 is searched (``"auto"``); refuses f0, refine and band that do not go together."""
-    search = isinstance(f0, str)
-    if search and f0 != "auto":
-        raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
-    if search and refine:
-        raise InvalidParameterError("refine=True needs a nominal f0 in Hz, not f0='auto'")
-    if band is not None and not search:
-        raise InvalidParameterError("band is only used with f0='auto'; with refine=True the band is f0 +-10 %")
-    return search
-
-
 def _robust_fit(problem: Problem, fit, robust: str, *, found):
     """The M-estimate from the estimator's ``fit``: at the problem's f0, or, when f0 was searched (``found``), of f0
     and the linear terms together (IRLS with a weighted Gauss-Newton step, from the f0 the search found: the
-    spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found)."""
-    from .estimators import Fit
-    from .robust import irls
-
+    spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found).
+    """
     if problem.large:
         raise InvalidParameterError(
             f"robust= needs the record's whole regressor; {problem.n_samples} samples x {problem.unknowns} unknowns "
@@ -421,110 +354,4 @@ def _robust_notes(start_fit, rf, robust: str) -> tuple:
         "converging: the robust fit may not be the M-estimate"),)
 
 
-def _with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_estimated: bool,
-                      sigma2: float | None = None, scale: float = 1.0, how: str = "least squares") -> HarmonicEstimate:
-    """``est`` with its standard uncertainties (:mod:`shaketable.uncertainty`) and the residual's largest line.
 
-    J is the fit's design, with the column d a_hat / d f0 when f0 was estimated from the record; a record
-    held only as sums (``problem.large``) has no residual to widen the white-noise covariance by."""
-    from .uncertainty import fit_uncertainty, residual_spectrum
-
-    if problem.large:
-        gram, spectrum = problem.normal_equations[0], None
-    else:
-        gram = problem.gram
-        spectrum = residual_spectrum(residual, problem.fs, problem.f0, problem.harmonics)
-    if f0_estimated:
-        gram = problem.gram_with_f0(est.weights)
-    dof = problem.n_samples - gram.shape[0]
-    if sigma2 is None:  # no sample to spare: nothing measures the noise (u and SNR are NaN, not zero)
-        sigma2 = est.residual_rms**2 * problem.n_samples / dof if dof > 0 else math.nan
-    u = fit_uncertainty(gram, sigma2, est.weights, harmonics=problem.harmonics, offset=problem.offset,
-                        f0_column=f0_estimated, spectrum=spectrum, dof=dof, scale=scale, how=how)
-    spur = None
-    if spectrum is not None and spectrum.spur_frequency is not None:
-        spur = (spectrum.spur_frequency, spectrum.spur_amplitude)
-    return replace(est, uncertainty=u, spur=spur)
-
-
-def _checks(a, est, seed, problem, residual, robust=None):
-    """What the tests on the residual find (``shaketable.checks``), as warnings; ``problem`` (its design
-    and Gram matrix) and ``residual`` are the fit's own (None for a record too long to hold them)."""
-    if robust is None and residual is not None:
-        from .checks import outlier_check
-
-        found = outlier_check(residual, est.total_rms)
-        if found is not None:
-            yield found
-    large = problem is not None and problem.large  # held as sums: no design, the f0 step from them
-    design = None if problem is None or large else problem.design
-    gram = None if problem is None or large or "gram" not in problem.__dict__ else problem.gram  # built by the fit
-    step = slope = None
-    if large and not est.fundamental_missing:
-        solution = np.concatenate([est.weights, [est.offset] if problem.offset else [],
-                                   [est.trend] if problem.detrend else []])
-        step = problem.f0_step(solution) if est.f0_source == "given" else None
-        slope = problem.drift(solution)
-    from . import checks
-
-    missing = est.fundamental_missing
-    if missing:
-        yield Diagnostic(WarningCode.FUNDAMENTAL_MISSING, f"THD is undefined: {missing}; check f0 (or use "
-                         "--f0 auto)")
-        return
-    for found in (checks.f0_check(a, est, seed=seed, design=design, residual=residual, gram=gram, step=step),
-                  checks.drift_check(a, est, residual=residual, slope=slope),
-                  checks.beyond_n_check(a, est, residual=residual)):
-        if found is not None:
-            yield found
-
-
-def _to_estimate(problem: Problem, method: str, fit, seed) -> tuple[HarmonicEstimate, np.ndarray | None]:
-    """The estimate, and its residual (None for a record too long to hold it)."""
-    m = 2 * problem.harmonics
-    residual = None
-    if problem.large:
-        residual_rms, total_rms = _rms_from_normal_equations(problem, fit)
-    else:
-        baseline = fit.offset + (fit.trend * trend_column(problem.n_samples, problem.fs) if problem.detrend else 0.0)
-        ac = problem.signal - baseline
-        residual = ac - problem.design[:, :m] @ fit.weights
-        residual_rms = float(np.sqrt(residual @ residual / problem.n_samples))
-        total_rms = float(np.sqrt(ac @ ac / problem.n_samples))
-    return HarmonicEstimate(
-        weights=fit.weights,
-        f0=problem.f0,
-        fs=problem.fs,
-        n_samples=problem.n_samples,
-        offset=fit.offset,
-        trend=fit.trend,
-        residual_rms=residual_rms,
-        total_rms=total_rms,
-        method=method,
-        seed=seed,
-        warnings=fit.warnings,
-        f0_nominal=problem.f0,
-    ), residual
-
-
-def _rms_from_normal_equations(problem: Problem, fit) -> tuple[float, float]:
-    """Residual and total RMS of a long record from G, b, c (no pass over the samples).
-
-    Sum (a - Hx)^2 = c - 2 b'x + x'Gx; for a record this long the cancellation limits
-    the residual RMS to about 1e-5 of the signal's RMS: below the noise of any recording,
-    but not the exact zero of a synthetic noiseless one.
-    """
-    G, b, c = problem.normal_equations
-    m = 2 * problem.harmonics
-    x = np.zeros(problem.unknowns)
-    x[:m] = fit.weights
-    if problem.offset:
-        x[m] = fit.offset
-    if problem.detrend:
-        x[-1] = fit.trend
-    n = problem.n_samples
-    rss = c - 2.0 * float(b @ x) + float(x @ G @ x)
-    base = np.zeros(problem.unknowns)
-    base[m:] = x[m:]
-    ac = c - 2.0 * float(b @ base) + float(base @ G @ base)  # the record less offset and trend
-    return float(np.sqrt(max(rss, 0.0) / n)), float(np.sqrt(max(ac, 0.0) / n))

@@ -16,17 +16,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _validate
-from .diagnostics import as_json
+from .diagnostics import Diagnostic, as_json
 from .distortion import decibels, enob, sfdr_db, sinad_db, snr_db, thd_f, thd_r
 from .errors import InvalidParameterError
 
 if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    import pandas as pd
+    from matplotlib.axes import Axes
     from numpy.typing import ArrayLike
+
+    from .uncertainty import Uncertainty
 
 __all__ = [
     "SIN",
@@ -36,6 +43,7 @@ __all__ = [
     "phasors_to_weights",
     "weights_to_phasors",
     "product_to_sum",
+    "f0_derivative",
     "sample_times",
     "regressor",
     "weights_to_amplitude_phase",
@@ -161,6 +169,31 @@ def product_to_sum(w1: complex, w2: complex, s_sum: complex, s_diff: complex) ->
     return 0.5 * (w1 * w2 * s_sum + w1 * np.conj(w2) * s_diff).real
 
 
+def f0_derivative(h: np.ndarray, weights: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The model's derivative in f0 at ``weights``: the column of the joint fit of f0 with the weights.
+
+    d/df0 of ``sum_n x_n1 sin(2 pi n f0 t) + x_n2 cos(2 pi n f0 t)`` is
+    ``2 pi t sum_n n (x_n1 cos(2 pi n f0 t) - x_n2 sin(2 pi n f0 t))``, read from the regressor's columns.
+
+    Parameters
+    ----------
+    h : numpy.ndarray
+        The regressor at ``t`` (:func:`regressor`; further columns after its ``2N`` are ignored).
+    weights : numpy.ndarray
+        The weights ``[x11, x12, ..., xN1, xN2]``.
+    t : numpy.ndarray
+        The sample times [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        One value per sample [signal units / Hz].
+    """
+    m = weights.size
+    orders = np.arange(1, m // 2 + 1)
+    return (2.0 * math.pi * t) * ((h[:, COS:m:2] * weights[SIN:m:2] - h[:, SIN:m:2] * weights[COS:m:2]) @ orders)
+
+
 def sample_times(n_samples: int, fs: float) -> np.ndarray:
     """Times ``t_k = k / fs`` [s] of ``n_samples`` samples, origin at the first one."""
     n_samples = _validate.integer(n_samples, "n_samples", minimum=0)
@@ -168,7 +201,7 @@ def sample_times(n_samples: int, fs: float) -> np.ndarray:
     return np.arange(n_samples) / fs
 
 
-def regressor(t, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarray:
+def regressor(t: ArrayLike, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarray:
     """The regressor of eq. (9), one row ``h(k)`` per time in ``t``.
 
     Parameters
@@ -195,9 +228,10 @@ def regressor(t, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarr
     return phase_regressor((2.0 * math.pi * f0) * t, harmonics, offset=offset)
 
 
-def phase_regressor(theta, harmonics: int, *, offset: bool = False) -> np.ndarray:
+def phase_regressor(theta: ArrayLike, harmonics: int, *, offset: bool = False) -> np.ndarray:
     """:func:`regressor` for any phase of the fundamental, ``theta(k)`` [rad] (a swept sine's, say):
-    columns ``[sin theta, cos theta, ..., sin N theta, cos N theta]`` (and ones with ``offset``)."""
+    columns ``[sin theta, cos theta, ..., sin N theta, cos N theta]`` (and ones with ``offset``).
+    """
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
     theta = np.asarray(theta, dtype=np.float64).reshape(-1)
     # Harmonic n+1 from harmonic n by the angle-addition formulas: one sin/cos per
@@ -227,13 +261,13 @@ def trend_column(n_samples: int, fs: float) -> np.ndarray:
     return (np.arange(n_samples) - (n_samples - 1) / 2.0) / fs
 
 
-def wrap_phase(phase):
+def wrap_phase(phase: ArrayLike) -> np.ndarray | float:
     """Wrap phases [rad] to the interval (-pi, pi]."""
     wrapped = np.pi - np.mod(np.pi - np.asarray(phase, dtype=np.float64), 2.0 * np.pi)
     return wrapped if np.ndim(wrapped) else float(wrapped)
 
 
-def weights_to_amplitude_phase(weights) -> tuple[np.ndarray, np.ndarray]:
+def weights_to_amplitude_phase(weights: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Amplitudes and phases from the weight vector, eq. (12).
 
     The paper prints ``phi_n = tan(x_n2 / x_n1)``; the quadrant-safe reading used
@@ -250,7 +284,7 @@ def weights_to_amplitude_phase(weights) -> tuple[np.ndarray, np.ndarray]:
     return amplitudes, phases
 
 
-def amplitude_phase_to_weights(amplitudes, phases) -> np.ndarray:
+def amplitude_phase_to_weights(amplitudes: ArrayLike, phases: ArrayLike) -> np.ndarray:
     """The weight vector ``[x11, x12, x21, x22, ...]`` from amplitudes and phases."""
     a = np.asarray(amplitudes, dtype=np.float64)
     p = np.asarray(phases, dtype=np.float64)
@@ -264,7 +298,7 @@ def amplitude_phase_to_weights(amplitudes, phases) -> np.ndarray:
     return w
 
 
-def _orders_mask(order, harmonics: int) -> np.ndarray:
+def _orders_mask(order: int | Sequence[int] | np.ndarray, harmonics: int) -> np.ndarray:
     """Boolean mask over harmonic orders 1..N selected by ``order``."""
     orders = np.atleast_1d(np.asarray(order))
     if orders.dtype == bool or not np.issubdtype(orders.dtype, np.integer):
@@ -277,8 +311,8 @@ def _orders_mask(order, harmonics: int) -> np.ndarray:
     return mask
 
 
-def synthesize(t, weights, f0: float, *, offset: float = 0.0, trend: float = 0.0, t_mid: float = 0.0,
-               order=None) -> np.ndarray:
+def synthesize(t: ArrayLike, weights: ArrayLike, f0: float, *, offset: float = 0.0, trend: float = 0.0, t_mid: float = 0.0,
+               order: int | Sequence[int] | None = None) -> np.ndarray:
     """Evaluate the model at times ``t`` [s]: eq. (10), or eq. (13) for single orders.
 
     With ``order=None`` the whole signal including ``offset + trend (t - t_mid)`` is
@@ -304,7 +338,7 @@ FUNDAMENTAL_FLOOR = 0.01
 NOISE_STANDARD_ERRORS = 3.0
 
 
-def _json_float(value: float):
+def _json_float(value: float) -> float | None:
     """A float for JSON: NaN and infinities become ``None``."""
     value = float(value)
     return value if math.isfinite(value) else None
@@ -335,7 +369,7 @@ class HarmonicEstimate:
         Name of the estimator that produced it.
     seed : int or None
         The seed a stochastic estimator used (``None`` for deterministic ones).
-    warnings : tuple of str
+    warnings : tuple of Diagnostic
         Anything that limits the accuracy of the estimate.
     f0_source : str
         ``"given"`` (f0 taken as exact), ``"refined"`` (from a nominal value) or ``"found"``.
@@ -367,7 +401,7 @@ class HarmonicEstimate:
     total_rms: float = math.nan
     method: str = ""
     seed: int | None = None
-    warnings: tuple[str, ...] = field(default=())
+    warnings: tuple[Diagnostic, ...] = field(default=())
     trend: float = 0.0
     f0_source: str = "given"
     f0_nominal: float | None = None
@@ -376,12 +410,12 @@ class HarmonicEstimate:
     file: str = ""
     channel: str = ""
     reference: dict | None = None  # {"channel", "gain", "phase"}: the fundamental against a reference channel's
-    uncertainty: object | None = None  # shaketable.uncertainty.Uncertainty (None: not computed)
+    uncertainty: Uncertainty | None = None  # shaketable.uncertainty.Uncertainty (None: not computed)
     spur: tuple[float, float] | None = None  # (frequency, peak amplitude) of the residual's largest line
     robust: dict | None = None  # what an M-estimator did (None: plain least squares)
     streamed: dict | None = None  # how a record read a chunk at a time was read (None: held in memory)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.f0_source not in ("given", "refined", "found"):
             raise InvalidParameterError(f"f0_source={self.f0_source!r} must be 'given', 'refined' or 'found'")
         w = np.array(self.weights, dtype=np.float64)
@@ -464,7 +498,8 @@ class HarmonicEstimate:
     @property
     def noise_power(self) -> float:
         """Mean square of what the model does not explain, ``RSS / (n - p)`` (``residual_rms^2`` when the
-        model's size is not known; NaN when n <= p). With ``robust=``, the M-estimate's scale squared."""
+        model's size is not known; NaN when n <= p). With ``robust=``, the M-estimate's scale squared.
+        """
         if not math.isfinite(self.residual_rms):
             return math.nan
         rss = self.residual_rms**2 * self.n_samples
@@ -479,7 +514,8 @@ class HarmonicEstimate:
     @property
     def amplitudes_dbc(self) -> np.ndarray:
         """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)`` (0 for the fundamental; NaN
-        when the fundamental is missing)."""
+        when the fundamental is missing).
+        """
         if self.fundamental_missing:
             return np.full(self.harmonics, math.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -507,7 +543,7 @@ class HarmonicEstimate:
         """Effective number of bits, ``(SINAD - 1.76) / 6.02``."""
         return enob(self.sinad_db)
 
-    def _u(self, name):
+    def _u(self, name: str) -> Any:
         return None if self.uncertainty is None else getattr(self.uncertainty, name)
 
     @property
@@ -535,7 +571,7 @@ class HarmonicEstimate:
         """Length of the record [s], ``n_samples / fs``."""
         return self.n_samples / self.fs
 
-    def reconstruct(self, t=None, order=None) -> np.ndarray:
+    def reconstruct(self, t: ArrayLike | None = None, order: int | Sequence[int] | None = None) -> np.ndarray:
         """The estimated signal at times ``t`` [s from the first sample].
 
         ``t=None`` means the record's own sample times. ``order=None`` gives the
@@ -550,7 +586,8 @@ class HarmonicEstimate:
     @property
     def relative_phases(self) -> np.ndarray:
         """phi_n - n phi_1 wrapped to (-pi, pi]: each harmonic's phase against the fundamental, the waveform's
-        shape whatever the record's start."""
+        shape whatever the record's start.
+        """
         return np.asarray(wrap_phase(self.phases - self.orders * self.phases[0]), dtype=np.float64)
 
     def to_dict(self) -> dict:
@@ -603,9 +640,10 @@ class HarmonicEstimate:
             rows.append(row)
         return rows
 
-    def to_dataframe(self):
+    def to_dataframe(self) -> pd.DataFrame:
         """One row per harmonic: ``order, frequency, amplitude, phase`` (a pandas DataFrame, ``attrs``
-        holding f0, unit, THD and the warnings)."""
+        holding f0, unit, THD and the warnings).
+        """
         import pandas as pd
 
         frame = pd.DataFrame({"order": self.orders, "frequency": self.frequencies, "amplitude": self.amplitudes,
@@ -640,9 +678,10 @@ class HarmonicEstimate:
                 f"<table><tr><th>order</th><th>frequency [Hz]</th><th>amplitude{unit}</th><th>phase [rad]</th></tr>"
                 f"{rows}</table>" + (f"<ul>{notes}</ul>" if notes else ""))
 
-    def plot(self, signal=None, *, ax=None, path=None):
+    def plot(self, signal: ArrayLike | None = None, *, ax: Axes | None = None, path: str | os.PathLike[str] | None = None) -> Any:
         """Plot the estimate (and the record, if given); ``path`` writes the full figure there instead
-        (record, reconstruction, harmonics, spectrum). See :mod:`shaketable.plotting`."""
+        (record, reconstruction, harmonics, spectrum). See :mod:`shaketable.plotting`.
+        """
         from . import plotting
 
         if path is not None:

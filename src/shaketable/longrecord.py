@@ -27,10 +27,23 @@ from functools import cached_property
 import numpy as np
 
 from . import _validate, blocksums
+from ._blas import all_cores
 from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
 from .estimators import Problem, get_estimator
-from .frequency import NoFundamentalError
+from .fitting import (
+    F0_STREAM,
+    MAX_HARMONICS,
+    MIN_RECORD_PERIODS,
+    SHORT_RECORD_PERIODS,
+    check_nyquist,
+    f0_search,
+    flag,
+    residual_checks,
+    to_estimate,
+    with_uncertainty,
+)
+from .frequency import NoFundamentalError, find_f0, nominal_band
 
 __all__ = ["estimate_stream", "CHUNK_SAMPLES"]
 
@@ -92,10 +105,9 @@ def _checked(record, x, a: int, theta0, harmonics, order, block, table, extremes
 def _moments_of(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
                 extremes: bool, progress=None):
     """The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
-    while this one's matrix product runs (here, and as a Dask task, which opens the record itself)."""
+    while this one's matrix product runs (here, and as a Dask task, which opens the record itself).
+    """
     from concurrent.futures import ThreadPoolExecutor
-
-    from ._blas import all_cores
 
     spans = [(a, min(a + CHUNK_SAMPLES, stop)) for a in range(start, stop, CHUNK_SAMPLES)]
     table = blocksums.table_for(theta0, harmonics, order, block)
@@ -120,7 +132,8 @@ def _moments_of(record, start: int, stop: int, theta0: float, harmonics: int, or
 def record_moments(record, theta0: float, harmonics: int, order: int, *, extremes: bool = True, client=None,
                    progress=None):
     """The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
-    (``client``), one task per chunk, each reading its own range; the same numbers either way."""
+    (``client``), one task per chunk, each reading its own range; the same numbers either way.
+    """
     block = blocksums.block_length(record.n, blocksums.MAX_BLOCKS if order < 2 else blocksums.MAX_BLOCKS // 2)
     if CHUNK_SAMPLES % block:
         raise ValueError(f"chunks of {CHUNK_SAMPLES} samples do not hold whole blocks of {block}")  # a setting's bug
@@ -152,8 +165,6 @@ def record_moments(record, theta0: float, harmonics: int, order: int, *, extreme
 
 def _search_start(record, f0, *, search: bool, harmonics, offset, detrend, band, seed):
     """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record)."""
-    from .frequency import find_f0
-
     nominal = None if search else f0
     length = SEARCH_SAMPLES if nominal is None else max(SEARCH_SAMPLES, int(SEARCH_PERIODS * record.fs / nominal))
     segment = record.read(0, min(record.n, length))
@@ -169,14 +180,11 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     Returns the :class:`~shaketable.harmonics.HarmonicEstimate` :func:`shaketable.estimate` returns; its
     ``streamed`` says how the record was read (passes, chunks, the f0 of each pass's moments, the scheduler).
     """
-    from .estimation import (_F0_STREAM, MAX_HARMONICS, MIN_RECORD_PERIODS, SHORT_RECORD_PERIODS, _checks, _flag,
-                             _to_estimate, _with_uncertainty, check_nyquist, f0_search)
-
     fs = record.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
-    refine = _flag(refine, "refine")
-    detrend = _flag(detrend, "detrend")
-    offset = _flag(offset, "offset")
+    refine = flag(refine, "refine")
+    detrend = flag(detrend, "detrend")
+    offset = flag(offset, "offset")
     estimator = get_estimator(method)
     if estimator.name not in ("ls", "sa"):
         raise InvalidParameterError(f"method={estimator.name!r} needs the whole record in memory; a record read a "
@@ -190,10 +198,8 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     at = []
     if search or refine:
         found = _search_start(record, f0, search=search, harmonics=harmonics, offset=offset, detrend=detrend,
-                              band=band, seed=(seed_used + _F0_STREAM) % (1 << 64))
+                              band=band, seed=(seed_used + F0_STREAM) % (1 << 64))
         if not search:
-            from .frequency import nominal_band
-
             found = replace(found, band=nominal_band(f0, fs, harmonics, record.n))
         f0 = start = found.f0
         passes = 0
@@ -227,11 +233,11 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     if problem.cycles < MIN_RECORD_PERIODS:
         raise InvalidSignalError(f"the record holds only {problem.cycles:.3g} periods of f0={f0:g} Hz")
     fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
-    est, _ = _to_estimate(problem, estimator.name, fit, seed_used)
-    est = _with_uncertainty(problem, est, None, f0_estimated=found is not None)
+    est, _ = to_estimate(problem, estimator.name, fit, seed_used)
+    est = with_uncertainty(problem, est, None, f0_estimated=found is not None)
     if found is not None:
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
-    notes = list(_checks(record, est, seed_used, problem, None))
+    notes = list(residual_checks(record, est, seed_used, problem, None))
     if problem.cycles < SHORT_RECORD_PERIODS:
         notes.append(Diagnostic(WarningCode.SHORT_RECORD, f"the record holds only {problem.cycles:.3g} periods of f0"))
     if found is not None and reach > blocksums.TAYLOR_LIMIT:

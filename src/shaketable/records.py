@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from . import _validate
+from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
 
 __all__ = ["segment", "check_record", "clipping", "clipping_from_counts"]
@@ -32,7 +33,8 @@ def clipping(signal):
 
 def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int):
     """:func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
-    read a chunk at a time counts them chunk by chunk)."""
+    read a chunk at a time counts them chunk by chunk).
+    """
     if n < 2 * MIN_CLIP_SAMPLES or lo == hi:
         return None
     count, value = max(((at_hi, hi), (at_lo, lo)), key=lambda c: c[0])
@@ -56,10 +58,9 @@ def check_record(signal, *, allow_clipped: bool = False) -> tuple:
 
 def clipped_outcome(clipped, *, allow_clipped: bool) -> tuple:
     """What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
-    refuse the record."""
+    refuse the record.
+    """
     if clipped is not None and allow_clipped:
-        from .diagnostics import Diagnostic, WarningCode
-
         count, fraction, value = clipped
         return (Diagnostic(WarningCode.CLIPPED, f"the record looks clipped ({count} samples, {100 * fraction:.1f} %, "
                            f"sit exactly at {value:g}), analysed as asked: its harmonics include the clipping's"),)

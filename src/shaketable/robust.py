@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InvalidParameterError
+from .harmonics import f0_derivative
 
 __all__ = ["ESTIMATORS", "RobustFit", "irls", "robust_sigma"]
 
@@ -91,14 +92,16 @@ def _weights(u: np.ndarray, estimator: str) -> np.ndarray:
 def robust_sigma(residual: np.ndarray) -> float:
     """The residuals' standard deviation as outliers leave it: median |r| / 0.6745, about zero, not about the
     residuals' median, since the fit is the centre (a record with an offset the model has no term for is then
-    not "all outliers")."""
+    not "all outliers").
+    """
     return _median(np.abs(residual)) * _MAD_TO_SIGMA
 
 
 def _median(x: np.ndarray) -> float:
     """``float(np.median(x))``, by numpy's own steps (the same partition, the mean of the same
     middle slice, NaN when the partition's last element is NaN) but for the masked-array test of its NaN
-    check, whose first call imports numpy.ma: ~18 ms of a fresh process's small estimate (issue 16)."""
+    check, whose first call imports numpy.ma: ~18 ms of a fresh process's small estimate (issue 16).
+    """
     x = np.ravel(x)
     n = x.size
     if n == 0:
@@ -116,9 +119,8 @@ def _scale(residual: np.ndarray, floor: float) -> float:
 
 def _run(problem_at, a, f0, solution, estimator, floor, *, fit_f0):
     """IRLS from ``solution``: each iteration the weights of the current residual, then weighted least squares
-    (with ``fit_f0``, a weighted Gauss-Newton step in the linear terms and f0 together)."""
-    from .frequency import _f0_jacobian
-
+    (with ``fit_f0``, a weighted Gauss-Newton step in the linear terms and f0 together).
+    """
     weights = np.ones(a.size)
     scale = floor
     prob = problem_at(f0)
@@ -129,8 +131,7 @@ def _run(problem_at, a, f0, solution, estimator, floor, *, fit_f0):
         weights = _weights(residual / scale, estimator)
         root = np.sqrt(weights)
         if fit_f0:
-            design = np.column_stack([design, _f0_jacobian(design, solution[: 2 * prob.harmonics], prob.t,
-                                                           prob.harmonics)])
+            design = np.column_stack([design, f0_derivative(design, solution[: 2 * prob.harmonics], prob.t)])
             target = residual + prob.design @ solution  # the Gauss-Newton step's right-hand side
         else:
             target = a
@@ -154,7 +155,8 @@ def irls(problem_at, a: np.ndarray, f0: float, start: np.ndarray, estimator: str
             fit_f0: bool = True) -> tuple[RobustFit, float]:
     """The M-estimate from ``start`` (Hampel after Huber): of the linear terms at ``f0``, or with ``fit_f0`` of them
     and f0 together; ``problem_at(f)`` gives the problem (its design) at frequency f. Returns the fit at the final
-    f0, and that f0."""
+    f0, and that f0.
+    """
     estimator = check_estimator(estimator)
     n, p = a.size, problem_at(f0).unknowns + int(fit_f0)
     if n < 2 * p:

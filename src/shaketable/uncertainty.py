@@ -33,6 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .frequency import _interpolated_peak
+from .harmonics import weights_to_amplitude_phase
+
 __all__ = ["Uncertainty", "ResidualSpectrum", "residual_spectrum", "fit_uncertainty", "propagate"]
 
 # Bins of the Hann window's main lobe (+-2) and one more on each side are not clear of a line.
@@ -95,9 +98,8 @@ def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int
 def _line(windowed, gain, power, i, bin_hz):
     """Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
     parabola through the log powers of three bins, then the windowed DTFT there, which for a tone is free of the
-    up-to-1.4 dB scalloping of the bin itself."""
-    from .frequency import _interpolated_peak
-
+    up-to-1.4 dB scalloping of the bin itself.
+    """
     k = _interpolated_peak(power, i)
     omega = 2.0 * math.pi * k / windowed.size
     value = windowed @ np.exp(-1j * omega * np.arange(windowed.size))
@@ -195,7 +197,8 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
 def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
     """(u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
     entries are the weights (GUM first order). Each gradient touches one harmonic's two weights, so only the
-    2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2."""
+    2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2.
+    """
     m = 2 * harmonics
     blocks = cov[:m, :m].reshape(harmonics, 2, harmonics, 2)
     w = np.asarray(weights, dtype=np.float64).reshape(harmonics, 2)
@@ -244,6 +247,4 @@ def _widening_note(spectrum, per) -> str:
 
 
 def _amplitude_phase(weights):
-    from .harmonics import weights_to_amplitude_phase
-
     return weights_to_amplitude_phase(weights)

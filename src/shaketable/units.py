@@ -39,7 +39,8 @@ def _squeeze(unit: str) -> str:
 
 def canonical(unit) -> str:
     """The canonical name of an acceleration unit (``"m/s²"`` -> ``"m/s^2"``, ``"gn"`` -> ``"g"``);
-    any other unit stripped, as written; ``""`` for no unit."""
+    any other unit stripped, as written; ``""`` for no unit.
+    """
     if unit is None:
         return ""
     text = str(unit).strip()

@@ -8,8 +8,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .. import blocksums
+from .._blas import all_cores
 from ..errors import InvalidParameterError, InvalidTypeError
-from ..harmonics import regressor, trend_column
+from ..harmonics import f0_derivative, regressor, trend_column
 
 __all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "available_methods"]
 
@@ -83,9 +85,7 @@ class Problem:
 
     def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
         """J'J of the design's columns and d a_hat / d f0 at ``weights`` (the uncertainty of a fitted f0)."""
-        from ..frequency import _f0_jacobian
-
-        column = _f0_jacobian(self.design, weights, self.t, self.harmonics)
+        column = f0_derivative(self.design, weights, self.t)
         cross = self.design.T @ column
         return np.block([[self.gram, cross[:, None]], [cross[None, :], np.array([[column @ column]])]])
 
@@ -114,8 +114,6 @@ class Problem:
         product with the record, on every core), the sums a record read in chunks gets too.
         """
         if self.n_samples >= PARALLEL_SAMPLES:
-            from .. import blocksums
-
             return blocksums.normal_equations(self.sums, self.harmonics, self.offset, self.detrend, self.fs)
         from .._kernels import projection
 
@@ -132,10 +130,8 @@ class Problem:
     @cached_property
     def sums(self):
         """The record's :class:`~shaketable.blocksums.NormalSums` at f0, from block moments of order 1 (one
-        matrix product with the record, on every core): its normal equations and the check's f0 step."""
-        from .. import blocksums
-        from .._blas import all_cores
-
+        matrix product with the record, on every core): its normal equations and the check's f0 step.
+        """
         theta = 2.0 * np.pi * self.f0 / self.fs
         with all_cores():
             moments = blocksums.chunk_moments(self.signal, 0, self.n_samples, theta, self.harmonics, 1,
@@ -144,20 +140,18 @@ class Problem:
 
     def f0_step(self, solution: np.ndarray):
         """``(step, std)`` of f0 from ``solution`` over the design's columns, from :attr:`sums` (long records;
-        None for short ones, whose check takes it from the residual)."""
+        None for short ones, whose check takes it from the residual).
+        """
         if self.n_samples < PARALLEL_SAMPLES:
             return None
-        from .. import blocksums
-
         return blocksums.f0_step(self.sums, solution, self.harmonics, self.offset, self.detrend, self.fs)
 
     def drift(self, solution: np.ndarray):
         """``(slope, std)`` of the residual from ``solution`` over the design's columns, from :attr:`sums` (long
-        records without a trend column; None otherwise, and the check samples the residual)."""
+        records without a trend column; None otherwise, and the check samples the residual).
+        """
         if self.n_samples < PARALLEL_SAMPLES or self.detrend or self.sums.D.shape[0] < 2:
             return None
-        from .. import blocksums
-
         return blocksums.drift(self.sums, solution, self.harmonics, self.offset, self.fs)
 
     def centred(self, mean: float):

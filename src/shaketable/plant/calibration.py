@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import paper
-from ..distortion import thd_f, waveform
+from ..distortion import thd_f
+from ..fitting import waveform
 from ..errors import InputFileError, InvalidParameterError
 from .nonlinearities import RANGES, Nonlinearities
 from .parameters import PlantParameters
