@@ -195,7 +195,25 @@ def f0_derivative(h: np.ndarray, weights: np.ndarray, t: np.ndarray) -> np.ndarr
 
 
 def sample_times(n_samples: int, fs: float) -> np.ndarray:
-    """Times ``t_k = k / fs`` [s] of ``n_samples`` samples, origin at the first one."""
+    """Times ``t_k = k / fs`` [s] of ``n_samples`` samples, origin at the first one.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples (>= 0).
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    numpy.ndarray
+        The times [s].
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``n_samples`` is negative or ``fs`` not a positive finite frequency.
+    """
     n_samples = _validate.integer(n_samples, "n_samples", minimum=0)
     fs = _validate.positive_float(fs, "fs", "Hz")
     return np.arange(n_samples) / fs
@@ -229,8 +247,22 @@ def regressor(t: ArrayLike, f0: float, harmonics: int, *, offset: bool = False) 
 
 
 def phase_regressor(theta: ArrayLike, harmonics: int, *, offset: bool = False) -> np.ndarray:
-    """:func:`regressor` for any phase of the fundamental, ``theta(k)`` [rad] (a swept sine's, say):
-    columns ``[sin theta, cos theta, ..., sin N theta, cos N theta]`` (and ones with ``offset``).
+    """:func:`regressor` for any phase of the fundamental, ``theta(k)`` [rad] (a swept sine's, say).
+
+    Parameters
+    ----------
+    theta : array_like
+        The fundamental's phase at each sample [rad].
+    harmonics : int
+        Number of harmonics ``N`` (>= 1).
+    offset : bool, optional
+        Append a column of ones (the last).
+
+    Returns
+    -------
+    numpy.ndarray
+        Columns ``[sin theta, cos theta, ..., sin N theta, cos N theta]`` (and ones with ``offset``),
+        Fortran-ordered.
     """
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
     theta = np.asarray(theta, dtype=np.float64).reshape(-1)
@@ -257,12 +289,40 @@ def trend_column(n_samples: int, fs: float) -> np.ndarray:
 
     With a trend estimated, ``offset`` is the level at the midpoint and ``trend`` the
     slope in signal units per second.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples.
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``t_k - t_mid`` [s].
     """
     return (np.arange(n_samples) - (n_samples - 1) / 2.0) / fs
 
 
 def wrap_phase(phase: ArrayLike) -> np.ndarray | float:
-    """Wrap phases [rad] to the interval (-pi, pi]."""
+    """Wrap phases [rad] to the interval (-pi, pi].
+
+    Parameters
+    ----------
+    phase : array_like
+        Phases [rad].
+
+    Returns
+    -------
+    numpy.ndarray or float
+        The wrapped phases (a float for a scalar).
+
+    Examples
+    --------
+    >>> wrap_phase(3 * np.pi) == np.pi, wrap_phase(-np.pi) == np.pi
+    (True, True)
+    """
     wrapped = np.pi - np.mod(np.pi - np.asarray(phase, dtype=np.float64), 2.0 * np.pi)
     return wrapped if np.ndim(wrapped) else float(wrapped)
 
@@ -272,6 +332,27 @@ def weights_to_amplitude_phase(weights: ArrayLike) -> tuple[np.ndarray, np.ndarr
 
     The paper prints ``phi_n = tan(x_n2 / x_n1)``; the quadrant-safe reading used
     here is ``phi_n = atan2(x_n2, x_n1)``, wrapped to (-pi, pi].
+
+    Parameters
+    ----------
+    weights : array_like
+        Weight vectors ``[x11, x12, ..., xN1, xN2]`` along the last axis.
+
+    Returns
+    -------
+    amplitudes, phases : numpy.ndarray
+        ``A_n`` (signal units) and ``phi_n`` [rad], the last axis of length ``N``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the last axis is not of even length >= 2.
+
+    Examples
+    --------
+    >>> a, p = weights_to_amplitude_phase([0.0, 2.0])  # 2 cos(w t) = 2 sin(w t + pi / 2)
+    >>> float(a[0]), float(p[0]) == np.pi / 2
+    (2.0, True)
     """
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim < 1 or w.shape[-1] % 2 or w.shape[-1] == 0:
@@ -285,7 +366,25 @@ def weights_to_amplitude_phase(weights: ArrayLike) -> tuple[np.ndarray, np.ndarr
 
 
 def amplitude_phase_to_weights(amplitudes: ArrayLike, phases: ArrayLike) -> np.ndarray:
-    """The weight vector ``[x11, x12, x21, x22, ...]`` from amplitudes and phases."""
+    """The weight vector ``[x11, x12, x21, x22, ...]`` from amplitudes and phases (eq. 12 inverted).
+
+    Parameters
+    ----------
+    amplitudes : array_like
+        Peak amplitudes ``A_n`` along the last axis.
+    phases : array_like
+        Phases ``phi_n`` [rad], sine convention, of the same shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``x_n1 = A_n cos(phi_n)``, ``x_n2 = A_n sin(phi_n)``, the last axis twice as long.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the shapes differ or are empty.
+    """
     a = np.asarray(amplitudes, dtype=np.float64)
     p = np.asarray(phases, dtype=np.float64)
     if a.shape != p.shape or a.ndim < 1 or a.shape[-1] == 0:
@@ -311,12 +410,44 @@ def _orders_mask(order: int | Sequence[int] | np.ndarray, harmonics: int) -> np.
     return mask
 
 
-def synthesize(t: ArrayLike, weights: ArrayLike, f0: float, *, offset: float = 0.0, trend: float = 0.0, t_mid: float = 0.0,
-               order: int | Sequence[int] | None = None) -> np.ndarray:
+def synthesize(t: ArrayLike, weights: ArrayLike, f0: float, *, offset: float = 0.0, trend: float = 0.0,
+               t_mid: float = 0.0, order: int | Sequence[int] | None = None) -> np.ndarray:
     """Evaluate the model at times ``t`` [s]: eq. (10), or eq. (13) for single orders.
 
     With ``order=None`` the whole signal including ``offset + trend (t - t_mid)`` is
     returned; with an integer (or a sequence of integers) only those harmonics.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s], origin at the first sample of the record.
+    weights : array_like
+        The weight vector ``[x11, x12, ..., xN1, xN2]``.
+    f0 : float
+        Fundamental frequency [Hz].
+    offset : float, optional
+        The offset (DC) term (whole signal only).
+    trend : float, optional
+        Slope of a linear trend [signal units / s] (whole signal only).
+    t_mid : float, optional
+        The time the trend is taken about [s].
+    order : int or sequence of int, optional
+        Harmonic orders 1..N to return alone (None: the whole signal).
+
+    Returns
+    -------
+    numpy.ndarray
+        The model at ``t``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``weights`` is not a vector of even length or ``order`` is out of 1..N.
+
+    Examples
+    --------
+    >>> synthesize([0.0, 0.05], [1.0, 0.0], 5.0, offset=0.5).round(12)  # 0.5 + sin(2 pi 5 t)
+    array([0.5, 1.5])
     """
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim != 1 or w.size % 2 or w.size == 0:
@@ -390,6 +521,9 @@ class HarmonicEstimate:
         Frequency [Hz] and peak amplitude of the largest line of the residual (for SFDR).
     robust : dict or None
         What the M-estimator did with ``robust=`` (its name, scale, samples down-weighted).
+    streamed : dict or None
+        How a record read a chunk at a time was read (passes, chunks, the f0 of each pass); ``None``: held in
+        memory.
     """
 
     weights: np.ndarray
@@ -466,7 +600,8 @@ class HarmonicEstimate:
                     "not the record's fundamental")
         u = self.residual_rms * math.sqrt(2.0 / self.n_samples) if math.isfinite(self.residual_rms) else 0.0
         if a[0] < NOISE_STANDARD_ERRORS * u or a[0] == 0.0:
-            return f"A1 = {a[0]:.3g} is within the noise (standard error {u:.3g}): there is no fundamental at {self.f0:g} Hz"
+            return (f"A1 = {a[0]:.3g} is within the noise (standard error {u:.3g}): there is no fundamental at "
+                    f"{self.f0:g} Hz")
         return ""
 
     @property
@@ -497,8 +632,10 @@ class HarmonicEstimate:
 
     @property
     def noise_power(self) -> float:
-        """Mean square of what the model does not explain, ``RSS / (n - p)`` (``residual_rms^2`` when the
-        model's size is not known; NaN when n <= p). With ``robust=``, the M-estimate's scale squared.
+        """Mean square of what the model does not explain, ``RSS / (n - p)``.
+
+        ``residual_rms^2`` when the model's size is not known; NaN when n <= p. With ``robust=``, the
+        M-estimate's scale squared.
         """
         if not math.isfinite(self.residual_rms):
             return math.nan
@@ -513,8 +650,9 @@ class HarmonicEstimate:
 
     @property
     def amplitudes_dbc(self) -> np.ndarray:
-        """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)`` (0 for the fundamental; NaN
-        when the fundamental is missing).
+        """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)``.
+
+        0 for the fundamental; NaN when the fundamental is missing.
         """
         if self.fundamental_missing:
             return np.full(self.harmonics, math.nan)
@@ -574,9 +712,18 @@ class HarmonicEstimate:
     def reconstruct(self, t: ArrayLike | None = None, order: int | Sequence[int] | None = None) -> np.ndarray:
         """The estimated signal at times ``t`` [s from the first sample].
 
-        ``t=None`` means the record's own sample times. ``order=None`` gives the
-        whole signal with its offset (eq. 10); an integer or a sequence of
-        integers gives only those harmonics (eq. 13).
+        Parameters
+        ----------
+        t : array_like, optional
+            Times [s]; None means the record's own sample times.
+        order : int or sequence of int, optional
+            None gives the whole signal with its offset and trend (eq. 10); an integer or a sequence of
+            integers only those harmonics (eq. 13).
+
+        Returns
+        -------
+        numpy.ndarray
+            The estimated signal at ``t``.
         """
         if t is None:
             t = np.arange(self.n_samples) / self.fs
@@ -585,13 +732,20 @@ class HarmonicEstimate:
 
     @property
     def relative_phases(self) -> np.ndarray:
-        """phi_n - n phi_1 wrapped to (-pi, pi]: each harmonic's phase against the fundamental, the waveform's
-        shape whatever the record's start.
+        """``phi_n - n phi_1`` wrapped to (-pi, pi]: each harmonic's phase against the fundamental.
+
+        The waveform's shape whatever the record's start.
         """
         return np.asarray(wrap_phase(self.phases - self.orders * self.phases[0]), dtype=np.float64)
 
     def to_dict(self) -> dict:
-        """A JSON-ready dictionary (fractions, not percent; NaN/inf as ``None``)."""
+        """A JSON-ready dictionary (fractions, not percent; NaN/inf as ``None``).
+
+        Returns
+        -------
+        dict
+            Every field and derived measure, and one dictionary per harmonic under ``"harmonics"``.
+        """
         return {
             "file": self.file,
             "channel": self.channel,
@@ -641,8 +795,12 @@ class HarmonicEstimate:
         return rows
 
     def to_dataframe(self) -> pd.DataFrame:
-        """One row per harmonic: ``order, frequency, amplitude, phase`` (a pandas DataFrame, ``attrs``
-        holding f0, unit, THD and the warnings).
+        """One row per harmonic: ``order, frequency, amplitude, phase``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``attrs`` holds f0, the unit, THD_F, THD_R, the distortion and the warnings.
         """
         import pandas as pd
 
@@ -678,9 +836,23 @@ class HarmonicEstimate:
                 f"<table><tr><th>order</th><th>frequency [Hz]</th><th>amplitude{unit}</th><th>phase [rad]</th></tr>"
                 f"{rows}</table>" + (f"<ul>{notes}</ul>" if notes else ""))
 
-    def plot(self, signal: ArrayLike | None = None, *, ax: Axes | None = None, path: str | os.PathLike[str] | None = None) -> Any:
-        """Plot the estimate (and the record, if given); ``path`` writes the full figure there instead
-        (record, reconstruction, harmonics, spectrum). See :mod:`shaketable.plotting`.
+    def plot(self, signal: ArrayLike | None = None, *, ax: Axes | None = None,
+             path: str | os.PathLike[str] | None = None) -> Any:
+        """Plot the estimate (and the record, if given). See :mod:`shaketable.plotting`.
+
+        Parameters
+        ----------
+        signal : array_like, optional
+            The record the estimate was made from.
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw into (new ones when None).
+        path : str or path-like, optional
+            Write the full figure there instead (record, reconstruction, harmonics, spectrum).
+
+        Returns
+        -------
+        object
+            The axes drawn into, or what :func:`shaketable.plotting.save_estimate_figure` returns with ``path``.
         """
         from . import plotting
 
