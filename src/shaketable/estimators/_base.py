@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Protocol, runtime_checkable
@@ -10,6 +11,7 @@ import numpy as np
 
 from .. import blocksums
 from .._blas import all_cores
+from ..diagnostics import Diagnostic
 from ..errors import InvalidParameterError, InvalidTypeError
 from ..harmonics import f0_derivative, regressor, trend_column
 
@@ -29,6 +31,21 @@ class Problem:
     """One validated estimation problem: a record, its sampling and the model size.
 
     Built by :func:`shaketable.estimate`, which has already checked every field.
+
+    Attributes
+    ----------
+    signal : numpy.ndarray
+        The record's samples (float64).
+    fs : float
+        Sampling frequency [Hz].
+    f0 : float
+        Fundamental frequency [Hz].
+    harmonics : int
+        Number of harmonics ``N``.
+    offset : bool
+        Whether the offset (DC) term is estimated.
+    detrend : bool
+        Whether a linear trend is estimated with the harmonics.
     """
 
     signal: np.ndarray
@@ -40,6 +57,7 @@ class Problem:
 
     @property
     def n_samples(self) -> int:
+        """Number of samples of the record."""
         return self.signal.size
 
     @property
@@ -84,7 +102,18 @@ class Problem:
         return float(self.signal.min()), float(self.signal.max())
 
     def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
-        """J'J of the design's columns and d a_hat / d f0 at ``weights`` (the uncertainty of a fitted f0)."""
+        """J'J of the design's columns and d a_hat / d f0 at ``weights`` (the uncertainty of a fitted f0).
+
+        Parameters
+        ----------
+        weights : numpy.ndarray
+            The harmonic weights the derivative is taken at.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(unknowns + 1) x (unknowns + 1)``, the f0 column last.
+        """
         column = f0_derivative(self.design, weights, self.t)
         cross = self.design.T @ column
         return np.block([[self.gram, cross[:, None]], [cross[None, :], np.array([[column @ column]])]])
@@ -94,8 +123,21 @@ class Problem:
         """Whether the regressor is too large to build whole (then it is used in chunks)."""
         return self.n_samples * self.unknowns > LARGE_REGRESSOR
 
-    def chunks(self, size: int | None = None):
-        """(start, stop, regressor rows) over the record, about CHUNK_ELEMENTS at a time."""
+    def chunks(self, size: int | None = None) -> Iterator[tuple[int, int, np.ndarray]]:
+        """The design's rows over the record, about CHUNK_ELEMENTS at a time.
+
+        Parameters
+        ----------
+        size : int, optional
+            Rows per chunk (default: CHUNK_ELEMENTS regressor elements, at least 1000 rows).
+
+        Yields
+        ------
+        start, stop : int
+            The chunk's samples.
+        rows : numpy.ndarray
+            The design's rows at those samples.
+        """
         size = size or max(1000, CHUNK_ELEMENTS // self.unknowns)
         for start in range(0, self.n_samples, size):
             stop = min(start + size, self.n_samples)
@@ -106,7 +148,7 @@ class Problem:
             yield start, stop, h
 
     @cached_property
-    def normal_equations(self):
+    def normal_equations(self) -> tuple[np.ndarray, np.ndarray, float]:
         """G = H'H, b = H'a and c = a'a of the record over ``design``'s columns, in one O(n N) pass.
 
         Short records: the compiled kernel of the frequency search (closed-form Gram sums, one recurrence pass
@@ -128,9 +170,10 @@ class Problem:
         return G, b, float(c)
 
     @cached_property
-    def sums(self):
-        """The record's :class:`~shaketable.blocksums.NormalSums` at f0, from block moments of order 1 (one
-        matrix product with the record, on every core): its normal equations and the check's f0 step.
+    def sums(self) -> blocksums.NormalSums:
+        """The record's :class:`~shaketable.blocksums.NormalSums` at f0, from block moments of order 1.
+
+        One matrix product with the record, on every core: its normal equations and the check's f0 step.
         """
         theta = 2.0 * np.pi * self.f0 / self.fs
         with all_cores():
@@ -138,24 +181,57 @@ class Problem:
                                               blocksums.block_length(self.n_samples), extremes=False)
         return blocksums.sums_at(moments, theta, derivative=True)
 
-    def f0_step(self, solution: np.ndarray):
-        """``(step, std)`` of f0 from ``solution`` over the design's columns, from :attr:`sums` (long records;
-        None for short ones, whose check takes it from the residual).
+    def f0_step(self, solution: np.ndarray) -> tuple[float, float] | None:
+        """``(step, std)`` of f0 from ``solution`` over the design's columns, from :attr:`sums`.
+
+        Parameters
+        ----------
+        solution : numpy.ndarray
+            A solution over the design's columns.
+
+        Returns
+        -------
+        (float, float) or None
+            The Gauss-Newton step in f0 and its standard deviation [Hz] for a long record; None for a short
+            one, whose check takes it from the residual.
         """
         if self.n_samples < PARALLEL_SAMPLES:
             return None
         return blocksums.f0_step(self.sums, solution, self.harmonics, self.offset, self.detrend, self.fs)
 
-    def drift(self, solution: np.ndarray):
-        """``(slope, std)`` of the residual from ``solution`` over the design's columns, from :attr:`sums` (long
-        records without a trend column; None otherwise, and the check samples the residual).
+    def drift(self, solution: np.ndarray) -> tuple[float, float] | None:
+        """``(slope, std)`` of the residual from ``solution`` over the design's columns, from :attr:`sums`.
+
+        Parameters
+        ----------
+        solution : numpy.ndarray
+            A solution over the design's columns.
+
+        Returns
+        -------
+        (float, float) or None
+            The slope and its standard deviation [signal units / s] for a long record without a trend column;
+            None otherwise (the check samples the residual).
         """
         if self.n_samples < PARALLEL_SAMPLES or self.detrend or self.sums.D.shape[0] < 2:
             return None
         return blocksums.drift(self.sums, solution, self.harmonics, self.offset, self.fs)
 
-    def centred(self, mean: float):
-        """(G, b, c) of the record minus ``mean`` (exact algebra on ``normal_equations``)."""
+    def centred(self, mean: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """(G, b, c) of the record minus ``mean`` (exact algebra on ``normal_equations``).
+
+        Parameters
+        ----------
+        mean : float
+            The value taken off every sample.
+
+        Returns
+        -------
+        G, b : numpy.ndarray
+            ``H'H`` and ``H'(a - mean)``.
+        c : float
+            ``(a - mean)'(a - mean)``.
+        """
         G, b, c = self.normal_equations
         if not self.offset or mean == 0.0:
             return G, b, c
@@ -164,7 +240,20 @@ class Problem:
         return G, b - mean * column_sums, c - 2.0 * mean * b[m] + self.n_samples * mean * mean
 
     def split(self, solution: np.ndarray) -> tuple[np.ndarray, float, float]:
-        """Split a solution over ``design``'s columns into (weights, offset, trend)."""
+        """Split a solution over ``design``'s columns into (weights, offset, trend).
+
+        Parameters
+        ----------
+        solution : numpy.ndarray
+            A solution over the design's columns.
+
+        Returns
+        -------
+        weights : numpy.ndarray
+            The ``2N`` harmonic weights.
+        offset, trend : float
+            The offset and the trend (0 when not estimated).
+        """
         m = 2 * self.harmonics
         offset = float(solution[m]) if self.offset else 0.0
         trend = float(solution[m + int(self.offset)]) if self.detrend else 0.0
@@ -173,11 +262,23 @@ class Problem:
 
 @dataclass(frozen=True, eq=False)
 class Fit:
-    """What an estimator returns: the solution vector and notes on it."""
+    """What an estimator returns: the solution vector and notes on it.
+
+    Attributes
+    ----------
+    weights : numpy.ndarray
+        The harmonic weights ``[x11, x12, ..., xN1, xN2]``.
+    offset : float
+        The offset (DC) term.
+    warnings : tuple of Diagnostic
+        Anything that limits the fit's accuracy.
+    trend : float
+        The trend's slope [signal units / s].
+    """
 
     weights: np.ndarray
     offset: float = 0.0
-    warnings: tuple = field(default=())  # of diagnostics.Diagnostic
+    warnings: tuple[Diagnostic, ...] = field(default=())
     trend: float = 0.0
 
 
@@ -188,17 +289,55 @@ class Estimator(Protocol):
     ``stochastic`` estimators receive an integer seed; deterministic ones get ``None``.
     """
 
-    name: str
-    stochastic: bool
+    @property
+    def name(self) -> str:
+        """The name the registry knows it by."""
+        ...
 
-    def fit(self, problem: Problem, seed: int | None = None) -> Fit: ...
+    @property
+    def stochastic(self) -> bool:
+        """Whether it draws random numbers (and so takes a seed)."""
+        ...
+
+    def fit(self, problem: Problem, seed: int | None = None) -> Fit:
+        """Estimate the weights (and offset, trend) of ``problem``.
+
+        Parameters
+        ----------
+        problem : Problem
+            The validated record and model.
+        seed : int or None, optional
+            The seed of a stochastic estimator (None for a deterministic one).
+
+        Returns
+        -------
+        Fit
+            The solution and notes on it.
+        """
+        ...
 
 
 _REGISTRY: dict[str, Estimator] = {}
 
 
 def register(estimator: Estimator) -> Estimator:
-    """Add an estimator instance to the registry under ``estimator.name``."""
+    """Add an estimator instance to the registry under ``estimator.name``.
+
+    Parameters
+    ----------
+    estimator : Estimator
+        An instance following the protocol (``name``, ``stochastic``, ``fit``).
+
+    Returns
+    -------
+    Estimator
+        ``estimator`` itself.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``estimator`` does not follow the protocol.
+    """
     if not isinstance(estimator, Estimator):
         raise InvalidTypeError(f"{estimator!r} does not follow the Estimator protocol (name, stochastic, fit)")
     _REGISTRY[estimator.name] = estimator
@@ -206,12 +345,36 @@ def register(estimator: Estimator) -> Estimator:
 
 
 def available_methods() -> tuple[str, ...]:
-    """Names of the registered estimators."""
+    """Names of the registered estimators.
+
+    Returns
+    -------
+    tuple of str
+        Sorted.
+    """
     return tuple(sorted(_REGISTRY))
 
 
-def get_estimator(method) -> Estimator:
-    """Look up an estimator by name, or pass an :class:`Estimator` instance through."""
+def get_estimator(method: str | Estimator) -> Estimator:
+    """Look up an estimator by name, or pass an :class:`Estimator` instance through.
+
+    Parameters
+    ----------
+    method : str or Estimator
+        A registered name (``"ls"``, ``"sa"``, ``"fft"``, ...) or an instance.
+
+    Returns
+    -------
+    Estimator
+        The registered estimator.
+
+    Raises
+    ------
+    InvalidParameterError
+        If no estimator is registered under the name.
+    InvalidTypeError
+        If ``method`` is neither a name nor an estimator.
+    """
     if isinstance(method, str):
         try:
             return _REGISTRY[method]

@@ -23,21 +23,45 @@ COHERENCE_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class FourierBins:
-    """Spectral estimator: FFT bins for coherent records, Hann window otherwise."""
+    """Spectral estimator: FFT bins for coherent records, Hann window otherwise.
+
+    Attributes
+    ----------
+    name : str
+        ``"fft"``.
+    stochastic : bool
+        False.
+    """
 
     name: str = "fft"
     stochastic: bool = False
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
-        signal, trend, notes = problem.signal, 0.0, ()
+        """Estimate the weights (and offset, trend) of ``problem``.
+
+        Parameters
+        ----------
+        problem : Problem
+            The validated record and model.
+        seed : int or None, optional
+            Unused (a deterministic estimator).
+
+        Returns
+        -------
+        Fit
+            The solution and notes on it.
+        """
+        signal, trend = problem.signal, 0.0
+        notes: tuple[Diagnostic, ...] = ()
         if problem.detrend:
             # A straight-line fit removed before the transform; it ignores the harmonics,
             # so it is only approximate for a record of partial periods.
             u = trend_column(problem.n_samples, problem.fs)
             trend = float(u @ signal / (u @ u))
             signal = signal - trend * u
-            notes = (Diagnostic(WarningCode.FFT_TREND, "fft removes the trend by a straight-line fit before the transform, which takes part of "
-                     "the harmonics with it (strongly on short records); use method 'ls' or 'sa' for a joint fit"),)
+            notes = (Diagnostic(WarningCode.FFT_TREND, "fft removes the trend by a straight-line fit before the "
+                                "transform, which takes part of the harmonics with it (strongly on short records); "
+                                "use method 'ls' or 'sa' for a joint fit"),)
         cycles = problem.cycles
         whole = round(cycles)
         if whole >= 1 and abs(cycles - whole) <= COHERENCE_TOLERANCE * max(1.0, cycles):

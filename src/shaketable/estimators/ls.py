@@ -17,19 +17,41 @@ CONDITION_LIMIT = 1e6
 
 @dataclass(frozen=True)
 class LeastSquares:
-    """Minimise eq. (11) exactly with ``numpy.linalg.lstsq`` (SVD based)."""
+    """Minimise eq. (11) exactly with ``numpy.linalg.lstsq`` (SVD based).
+
+    Attributes
+    ----------
+    name : str
+        ``"ls"``.
+    stochastic : bool
+        False.
+    """
 
     name: str = "ls"
     stochastic: bool = False
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
+        """Estimate the weights (and offset, trend) of ``problem``.
+
+        Parameters
+        ----------
+        problem : Problem
+            The validated record and model.
+        seed : int or None, optional
+            Unused (a deterministic estimator).
+
+        Returns
+        -------
+        Fit
+            The solution and notes on it.
+        """
         # Centre first when an offset is estimated: a large offset then costs no precision.
         mean = problem.signal_mean if problem.offset else 0.0
         if problem.large:
             return self._normal_equations(problem, mean)
         h = problem.design
         solution, _, rank, singular = np.linalg.lstsq(h, problem.signal - mean, rcond=None)
-        warnings = ()
+        warnings: tuple[Diagnostic, ...] = ()
         condition = singular[0] / singular[-1] if singular[-1] > 0 else np.inf
         if rank < h.shape[1] or condition > CONDITION_LIMIT:
             warnings = (Diagnostic(
@@ -50,9 +72,10 @@ class LeastSquares:
         gram, b, _ = problem.centred(mean)
         eigen = np.linalg.eigvalsh(gram)
         condition = math.sqrt(eigen[-1] / eigen[0]) if eigen[0] > 0 else math.inf
-        warnings = ()
+        warnings: tuple[Diagnostic, ...] = ()
         if condition > CONDITION_LIMIT:
-            warnings = (Diagnostic(WarningCode.ILL_CONDITIONED, f"the regressor is ill-conditioned (condition number {condition:.2g})"),)
+            warnings = (Diagnostic(WarningCode.ILL_CONDITIONED,
+                                   f"the regressor is ill-conditioned (condition number {condition:.2g})"),)
         solution = np.linalg.solve(gram, b)
         weights, offset, trend = problem.split(solution)
         return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)
