@@ -1,5 +1,7 @@
-"""A record's fit turned into a :class:`~shaketable.harmonics.HarmonicEstimate`: the model's size checked, the
-estimate and its residual from an estimator's fit, its standard uncertainties and the checks on its residual.
+"""A record's fit turned into a :class:`~shaketable.harmonics.HarmonicEstimate`.
+
+The model's size checked, the estimate and its residual from an estimator's fit, its standard uncertainties and
+the checks on its residual.
 
 The steps :func:`shaketable.estimate` takes for a record in memory and :mod:`shaketable.longrecord` for one read a
 chunk at a time, and the bare least-squares fit (:func:`least_squares`, :func:`waveform`) the measures built on
@@ -10,8 +12,9 @@ and :mod:`shaketable.longrecord` import it.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,13 +22,15 @@ from . import _validate, checks
 from .diagnostics import Diagnostic, WarningCode
 from .distortion import WINDOW, Waveform
 from .errors import InvalidParameterError, InvalidTypeError
-from .estimators import Problem, get_estimator
+from .estimators import Fit, Problem, get_estimator
 from .estimators._base import PARALLEL_SAMPLES
-from .harmonics import HarmonicEstimate, trend_column, wrap_phase
+from .harmonics import COS, SIN, HarmonicEstimate, trend_column, wrap_phase
 from .uncertainty import fit_uncertainty, residual_spectrum
 
 if TYPE_CHECKING:
-    pass
+    from numpy.typing import ArrayLike
+
+    from .robust import RobustFit
 
 __all__ = ["MAX_HARMONICS", "SHORT_RECORD_PERIODS", "MIN_RECORD_PERIODS", "F0_STREAM", "flag", "make_problem",
            "check_nyquist", "f0_search", "least_squares", "waveform", "to_estimate", "with_uncertainty",
@@ -41,17 +46,67 @@ MIN_RECORD_PERIODS = 0.2
 F0_STREAM = 0x9E3779B97F4A7C15
 
 
-def flag(value, name: str) -> bool:
+def flag(value: object, name: str) -> bool:
+    """A boolean option, refused unless it is one (``1`` or ``"yes"`` is not).
+
+    Parameters
+    ----------
+    value : object
+        The option's value.
+    name : str
+        The option's name, for the message.
+
+    Returns
+    -------
+    bool
+        ``value``.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` is not a bool.
+    """
     if not isinstance(value, (bool, np.bool_)):
         raise InvalidTypeError(f"{name}={value!r} must be True or False")
     return bool(value)
 
 
-def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False, validated=False) -> Problem:
-    """Validate a record and its model size; raises naming the bad value and the valid range (``validated``: the
-    samples are a float64 array already checked by ``_validate.signal_array``).
+def make_problem(signal: ArrayLike, fs: float, *, f0: float, harmonics: int = 6, offset: bool = True,
+                 detrend: bool = False, validated: bool = False) -> Problem:
+    """Validate a record and its model size; raises naming the bad value and the valid range.
+
+    Parameters
+    ----------
+    signal : array_like
+        The record's samples.
+    fs : float
+        Sampling frequency [Hz].
+    f0 : float
+        Fundamental frequency [Hz].
+    harmonics : int, optional
+        Number of harmonics ``N`` (1 .. MAX_HARMONICS, below Nyquist).
+    offset : bool, optional
+        Estimate the offset (DC) term.
+    detrend : bool, optional
+        Estimate a linear trend with the harmonics.
+    validated : bool, optional
+        The samples are a float64 array already checked by ``_validate.signal_array``.
+
+    Returns
+    -------
+    Problem
+        The validated problem.
+
+    Raises
+    ------
+    InvalidParameterError
+        If a value is out of its range (harmonic N at or above Nyquist, too few samples, ...).
+    InvalidSignalError
+        If the samples are not a finite vector.
+    InvalidTypeError
+        If ``offset`` or ``detrend`` is not a bool.
     """
-    a = signal if validated else _validate.signal_array(signal)
+    a = np.asarray(signal) if validated else _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     f0 = _validate.positive_float(f0, "f0", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
@@ -64,7 +119,22 @@ def make_problem(signal, fs, *, f0, harmonics=6, offset=True, detrend=False, val
 
 
 def check_nyquist(f0: float, fs: float, harmonics: int) -> None:
-    """Refuse an f0 whose N-th harmonic is at or above Nyquist, naming how many harmonics fit."""
+    """Refuse an f0 whose N-th harmonic is at or above Nyquist, naming how many harmonics fit.
+
+    Parameters
+    ----------
+    f0 : float
+        Fundamental frequency [Hz].
+    fs : float
+        Sampling frequency [Hz].
+    harmonics : int
+        Number of harmonics ``N``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``N f0 >= fs / 2``.
+    """
     if harmonics * f0 >= fs / 2.0:
         raise InvalidParameterError(
             f"f0={f0:g} Hz puts harmonic {harmonics} at {harmonics * f0:g} Hz, at or above Nyquist "
@@ -72,18 +142,64 @@ def check_nyquist(f0: float, fs: float, harmonics: int) -> None:
         )
 
 
-def least_squares(signal, fs, *, f0, harmonics, offset=True, uncertainty=False) -> HarmonicEstimate:
-    """The least-squares fit alone, at a known f0, without the checks ``estimate`` runs on it: for the
-    measures built on many fits of records the code made itself (a waveform's window, a reference).
-    ``uncertainty=True`` adds the standard uncertainties (as ``estimate`` gives them).
+def least_squares(signal: ArrayLike, fs: float, *, f0: float, harmonics: int, offset: bool = True,
+                  uncertainty: bool = False) -> HarmonicEstimate:
+    """The least-squares fit alone, at a known f0, without the checks ``estimate`` runs on it.
+
+    For the measures built on many fits of records the code made itself (a waveform's window, a reference).
+
+    Parameters
+    ----------
+    signal : array_like
+        The record's samples.
+    fs : float
+        Sampling frequency [Hz].
+    f0 : float
+        Fundamental frequency [Hz].
+    harmonics : int
+        Number of harmonics ``N``.
+    offset : bool, optional
+        Estimate the offset (DC) term.
+    uncertainty : bool, optional
+        Add the standard uncertainties (as ``estimate`` gives them).
+
+    Returns
+    -------
+    HarmonicEstimate
+        The fit (method ``"ls"``).
+
+    Raises
+    ------
+    InvalidParameterError
+        If a value is out of its range (see :func:`make_problem`).
     """
     problem = make_problem(signal, fs, f0=f0, harmonics=harmonics, offset=offset)
     est, residual = to_estimate(problem, "ls", get_estimator("ls").fit(problem, None), None)
     return with_uncertainty(problem, est, residual, f0_estimated=False) if uncertainty else est
 
 
-def f0_search(f0, refine: bool, band) -> bool:
-    """Whether f0 is searched (``"auto"``); refuses f0, refine and band that do not go together."""
+def f0_search(f0: float | str, refine: bool, band: tuple[float, float] | None) -> bool:
+    """Whether f0 is searched (``"auto"``); refuses f0, refine and band that do not go together.
+
+    Parameters
+    ----------
+    f0 : float or str
+        A frequency [Hz] or ``"auto"``.
+    refine : bool
+        Whether a nominal f0 is refined.
+    band : (float, float) or None
+        The band [Hz] an ``"auto"`` search is limited to.
+
+    Returns
+    -------
+    bool
+        True for ``"auto"``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``f0`` is another string, or ``refine`` or ``band`` does not go with ``f0``.
+    """
     search = isinstance(f0, str)
     if search and f0 != "auto":
         raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
@@ -94,17 +210,40 @@ def f0_search(f0, refine: bool, band) -> bool:
     return search
 
 
-def with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_estimated: bool,
-                      sigma2: float | None = None, scale: float = 1.0, how: str = "least squares") -> HarmonicEstimate:
+def with_uncertainty(problem: Problem, est: HarmonicEstimate, residual: np.ndarray | None, *, f0_estimated: bool,
+                     sigma2: float | None = None, scale: float = 1.0, how: str = "least squares") -> HarmonicEstimate:
     """``est`` with its standard uncertainties (:mod:`shaketable.uncertainty`) and the residual's largest line.
 
     J is the fit's design, with the column d a_hat / d f0 when f0 was estimated from the record; a record
     held only as sums (``problem.large``) has no residual to widen the white-noise covariance by.
+
+    Parameters
+    ----------
+    problem : Problem
+        The fit's problem.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray or None
+        The fit's residual (None for a record held only as sums).
+    f0_estimated : bool
+        Whether f0 was estimated from the record (its column joins J).
+    sigma2 : float, optional
+        The noise variance (default: from the residual's RMS, over the degrees of freedom).
+    scale : float, optional
+        A factor on the covariance (an M-estimate's).
+    how : str, optional
+        What the covariance is of, for the uncertainty's description.
+
+    Returns
+    -------
+    HarmonicEstimate
+        ``est`` with ``uncertainty`` and ``spur``.
     """
     if problem.large:
         gram, spectrum = problem.normal_equations[0], None
     else:
         gram = problem.gram
+        assert residual is not None  # a record held whole has its residual
         spectrum = residual_spectrum(residual, problem.fs, problem.f0, problem.harmonics)
     if f0_estimated:
         gram = problem.gram_with_f0(est.weights)
@@ -114,14 +253,34 @@ def with_uncertainty(problem: Problem, est: HarmonicEstimate, residual, *, f0_es
     u = fit_uncertainty(gram, sigma2, est.weights, harmonics=problem.harmonics, offset=problem.offset,
                         f0_column=f0_estimated, spectrum=spectrum, dof=dof, scale=scale, how=how)
     spur = None
-    if spectrum is not None and spectrum.spur_frequency is not None:
+    if spectrum is not None and spectrum.spur_frequency is not None and spectrum.spur_amplitude is not None:
         spur = (spectrum.spur_frequency, spectrum.spur_amplitude)
     return replace(est, uncertainty=u, spur=spur)
 
 
-def residual_checks(a, est, seed, problem, residual, robust=None):
-    """What the tests on the residual find (``shaketable.checks``), as warnings; ``problem`` (its design
-    and Gram matrix) and ``residual`` are the fit's own (None for a record too long to hold them).
+def residual_checks(a: Any, est: HarmonicEstimate, seed: int | None, problem: Problem | None,
+                    residual: np.ndarray | None, robust: RobustFit | None = None) -> Iterator[Diagnostic]:
+    """What the tests on the residual find (:mod:`shaketable.checks`), as warnings.
+
+    Parameters
+    ----------
+    a : numpy.ndarray or RecordStream
+        The record (as the M-estimate sees it with ``robust``).
+    est : HarmonicEstimate
+        The estimate.
+    seed : int or None
+        The seed of the f0 search the F0_OFF check may run.
+    problem : Problem or None
+        The fit's problem (its design and Gram matrix).
+    residual : numpy.ndarray or None
+        The fit's residual (None for a record too long to hold it).
+    robust : RobustFit, optional
+        The M-estimate's fit, when there is one (no outlier check then).
+
+    Yields
+    ------
+    Diagnostic
+        Each warning found.
     """
     if robust is None and residual is not None:
         found = checks.outlier_check(residual, est.total_rms)
@@ -131,7 +290,7 @@ def residual_checks(a, est, seed, problem, residual, robust=None):
     design = None if problem is None or large else problem.design
     gram = None if problem is None or large or "gram" not in problem.__dict__ else problem.gram  # built by the fit
     step = slope = None
-    if large and not est.fundamental_missing:
+    if problem is not None and large and not est.fundamental_missing:
         solution = np.concatenate([est.weights, [est.offset] if problem.offset else [],
                                    [est.trend] if problem.detrend else []])
         step = problem.f0_step(solution) if est.f0_source == "given" else None
@@ -148,8 +307,28 @@ def residual_checks(a, est, seed, problem, residual, robust=None):
             yield found
 
 
-def to_estimate(problem: Problem, method: str, fit, seed) -> tuple[HarmonicEstimate, np.ndarray | None]:
-    """The estimate, and its residual (None for a record too long to hold it)."""
+def to_estimate(problem: Problem, method: str, fit: Fit,
+                seed: int | None) -> tuple[HarmonicEstimate, np.ndarray | None]:
+    """The estimate from an estimator's fit, and its residual.
+
+    Parameters
+    ----------
+    problem : Problem
+        The fit's problem.
+    method : str
+        The estimator's name, for the estimate.
+    fit : Fit
+        What the estimator returned.
+    seed : int or None
+        The seed it used.
+
+    Returns
+    -------
+    HarmonicEstimate
+        The estimate (residual and total RMS included).
+    numpy.ndarray or None
+        The residual (None for a record too long to hold it).
+    """
     m = 2 * problem.harmonics
     residual = None
     if problem.large:
@@ -176,7 +355,7 @@ def to_estimate(problem: Problem, method: str, fit, seed) -> tuple[HarmonicEstim
     ), residual
 
 
-def _rms_from_normal_equations(problem: Problem, fit) -> tuple[float, float]:
+def _rms_from_normal_equations(problem: Problem, fit: Fit) -> tuple[float, float]:
     """Residual and total RMS of a long record from G, b, c (no pass over the samples).
 
     Sum (a - Hx)^2 = c - 2 b'x + x'Gx; for a record this long the cancellation limits
@@ -199,28 +378,48 @@ def _rms_from_normal_equations(problem: Problem, fit) -> tuple[float, float]:
     return float(np.sqrt(max(rss, 0.0) / n)), float(np.sqrt(max(ac, 0.0) / n))
 
 
-def waveform(acceleration, rate: float, f0: float, start: float, duration: float = WINDOW) -> Waveform:
-    """:class:`Waveform` of ``acceleration`` from ``start`` [s] over ``duration`` (least squares, all harmonics)."""
+def waveform(acceleration: ArrayLike, rate: float, f0: float, start: float, duration: float = WINDOW) -> Waveform:
+    """The :class:`~shaketable.distortion.Waveform` of a window of ``acceleration`` (least squares, all harmonics).
+
+    Parameters
+    ----------
+    acceleration : array_like
+        The record.
+    rate : float
+        Its sampling frequency [Hz].
+    f0 : float
+        The fundamental [Hz].
+    start : float
+        The window's start [s].
+    duration : float, optional
+        The window's length [s].
+
+    Returns
+    -------
+    Waveform
+        Every harmonic below Nyquist (at most 200), the total distortion, peak and RMS.
+    """
     first = int(round(start * rate))
-    x = np.asarray(acceleration[first: first + int(round(duration * rate))], dtype=np.float64)
+    x = np.asarray(acceleration, dtype=np.float64)[first: first + int(round(duration * rate))]
     harmonics = min(200, max(1, int((rate / 2.0 - 1e-9) // f0)))
     est = least_squares(x, rate, f0=f0, harmonics=harmonics)  # a simulated window: no checks needed
     ac = x - est.offset
     rms = float(np.sqrt(np.mean(ac * ac)))
     a1 = est.amplitudes[0]
-    total = _total_distortion(ac, est.weights[:2], rate, f0, a1)
+    total = _total_distortion(ac, est.weights[:2], rate, f0, float(a1))
     phase = wrap_phase(est.phases[0] - 2.0 * math.pi * f0 * first / rate)  # on the command's clock
     return Waveform(start=first / rate, amplitudes=est.amplitudes, phase=float(phase), total_distortion=total,
                     peak=float(np.abs(x).max()), rms=rms)
 
 
-def _total_distortion(ac, fundamental_weights, rate, f0, a1):
+def _total_distortion(ac: np.ndarray, fundamental_weights: np.ndarray, rate: float, f0: float, a1: float) -> float:
     """RMS of everything but the fitted fundamental (every harmonic and the noise) over the fundamental's RMS.
+
     (Not sqrt(rms^2 - A1^2 / 2): over a window of a non-whole number of periods the fundamental's mean square
     is not A1^2 / 2, and that difference would be counted as distortion.)
     """
     if not a1 > 0:
         return math.inf
     phase = 2.0 * math.pi * f0 * np.arange(ac.size) / rate
-    rest = ac - (fundamental_weights[0] * np.sin(phase) + fundamental_weights[1] * np.cos(phase))
+    rest = ac - (fundamental_weights[SIN] * np.sin(phase) + fundamental_weights[COS] * np.cos(phase))
     return float(np.sqrt(np.mean(rest * rest))) / (a1 / math.sqrt(2.0))
