@@ -1,5 +1,7 @@
-"""A record's sums against the harmonics' exponentials, by blocks: the normal equations of eq. (9)-(11) and of
-the joint fit of f0, from one pass over the samples, for records of any length.
+"""A record's sums against the harmonics' exponentials, by blocks.
+
+The normal equations of eq. (9)-(11) and of the joint fit of f0, from one pass over the samples, for records of
+any length.
 
 The record is cut into blocks of ``B`` samples starting at ``s_m = m B``. With ``phi = theta k`` and
 ``k = s_m + i``,
@@ -35,11 +37,19 @@ regressor's ``H'H``, ``H'a`` to about 1e-13 relative (tests), the same order as 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .harmonics import COLUMN_PHASORS, COS, SIN, product_to_sum, weights_to_phasors
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+# A regressor column as terms Re(w kappa^q e^{j p phi}): (w, q, p) each.
+Term = tuple[complex, int, int]
 
 __all__ = ["Moments", "Collector", "block_length", "chunk_moments", "table_for", "concatenate", "NormalSums",
            "sums_at", "TAYLOR_LIMIT", "MAX_BLOCKS"]
@@ -52,7 +62,20 @@ TAYLOR_LIMIT = 1e-3  # N |delta| B: the series' first term left out is below 1e-
 
 
 def block_length(n: int, max_blocks: int = MAX_BLOCKS) -> int:
-    """The block ``B`` for a record of ``n`` samples: 1024, doubled until there are at most ``max_blocks``."""
+    """The block ``B`` for a record of ``n`` samples: 1024, doubled until there are at most ``max_blocks``.
+
+    Parameters
+    ----------
+    n : int
+        Samples of the record.
+    max_blocks : int, optional
+        The most blocks the moments may have.
+
+    Returns
+    -------
+    int
+        ``B``.
+    """
     b = BLOCK
     while -(-n // b) > max_blocks:
         b *= 2
@@ -61,31 +84,72 @@ def block_length(n: int, max_blocks: int = MAX_BLOCKS) -> int:
 
 @dataclass(frozen=True, eq=False)
 class Moments:
-    """Block moments ``C[m, q, p]`` of samples ``start .. start + length`` of a record of ``n`` samples."""
+    """Block moments ``C[m, q, p]`` of samples ``start .. start + length`` of a record of ``n`` samples.
 
-    C: np.ndarray  # complex (blocks, order + 1, N + 1)
-    theta0: float  # rad/sample
+    Attributes
+    ----------
+    C : numpy.ndarray
+        Complex, (blocks, order + 1, N + 1).
+    theta0 : float
+        The fundamental they are taken at [rad/sample].
+    block : int
+        ``B``.
+    start : int
+        The first sample (a multiple of ``block``).
+    length : int
+        Samples covered.
+    n : int
+        Samples of the whole record.
+    energy : float
+        ``sum a^2`` over the samples covered.
+    lo, hi : float
+        Smallest and largest sample.
+    at_lo, at_hi : int
+        Samples exactly at lo and at hi (the clipping check).
+    """
+
+    C: np.ndarray
+    theta0: float
     block: int
-    start: int  # the first sample (a multiple of ``block``)
-    length: int  # samples covered
-    n: int  # samples of the whole record
-    energy: float  # sum a^2 over the samples covered
-    lo: float = math.inf  # smallest and largest sample
+    start: int
+    length: int
+    n: int
+    energy: float
+    lo: float = math.inf
     hi: float = -math.inf
-    at_lo: int = 0  # samples exactly at lo and at hi (the clipping check)
+    at_lo: int = 0
     at_hi: int = 0
 
     @property
     def order(self) -> int:
+        """The highest power ``q`` of the moments."""
         return self.C.shape[1] - 1
 
     @property
     def harmonics(self) -> int:
+        """The number of harmonics ``N``."""
         return self.C.shape[2] - 1
 
 
 def table_for(theta0: float, harmonics: int, order: int, block: int) -> np.ndarray:
-    """The B x 2 (order + 1) (N + 1) table :func:`chunk_moments` multiplies by (build once, pass to each chunk)."""
+    """The B x 2 (order + 1) (N + 1) table :func:`chunk_moments` multiplies by (build once, pass to each chunk).
+
+    Parameters
+    ----------
+    theta0 : float
+        The fundamental [rad/sample].
+    harmonics : int
+        ``N``.
+    order : int
+        The highest power ``q``.
+    block : int
+        ``B``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Columns ``i^q cos(p theta0 i)``, ``i^q sin(p theta0 i)`` for q = 0..order, p = 0..N.
+    """
     i = np.arange(block, dtype=np.float64)
     phase = np.outer(i, np.arange(harmonics + 1)) * theta0
     cos, sin = np.cos(phase), np.sin(phase)
@@ -96,12 +160,39 @@ def table_for(theta0: float, harmonics: int, order: int, block: int) -> np.ndarr
     return np.hstack(parts)  # B x 2 (order + 1) (N + 1)
 
 
-def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: int, block: int,
-                  table=None, *, extremes: bool = True) -> Moments:
-    """The moments of samples ``x`` (float64) that start at sample ``start`` (a multiple of ``block``) of a record
-    of ``n`` samples; ``table`` (from a previous chunk at the same settings) saves building it again. ``extremes``
-    takes the smallest and largest sample too (two more reductions; NaN when not taken). A sample that is not
-    finite makes ``energy`` NaN or infinite: the caller refuses the chunk (``finite``).
+def chunk_moments(x: ArrayLike, start: int, n: int, theta0: float, harmonics: int, order: int, block: int,
+                  table: np.ndarray | None = None, *, extremes: bool = True) -> Moments:
+    """The moments of samples ``x`` (float64) that start at sample ``start`` of a record of ``n`` samples.
+
+    ``table`` (from a previous chunk at the same settings) saves building it again. ``extremes`` takes the
+    smallest and largest sample too (two more reductions; NaN when not taken). A sample that is not finite makes
+    ``energy`` NaN or infinite: the caller refuses the chunk (``finite``).
+
+    Parameters
+    ----------
+    x : array_like
+        The chunk's samples.
+    start : int
+        Its first sample's index in the record (a multiple of ``block``).
+    n : int
+        Samples of the whole record.
+    theta0 : float
+        The fundamental [rad/sample].
+    harmonics : int
+        ``N``.
+    order : int
+        The highest power ``q``.
+    block : int
+        ``B``.
+    table : numpy.ndarray, optional
+        :func:`table_for` at the same settings.
+    extremes : bool, optional
+        Take the smallest and largest sample.
+
+    Returns
+    -------
+    Moments
+        The chunk's moments.
     """
     x = np.ascontiguousarray(x, dtype=np.float64)
     if start % block:
@@ -127,11 +218,28 @@ def chunk_moments(x, start: int, n: int, theta0: float, harmonics: int, order: i
 
 
 class Collector:
-    """Consecutive chunks' moments gathered into one array allocated once: ``rows`` blocks from sample ``start`` of
-    a record of ``n`` samples (no copy of them all at the end).
+    """Consecutive chunks' moments gathered into one array allocated once (no copy of them all at the end).
+
+    Parameters
+    ----------
+    rows : int
+        Blocks to hold.
+    block : int
+        ``B``.
+    order : int
+        The highest power ``q``.
+    harmonics : int
+        ``N``.
+    n : int
+        Samples of the whole record.
+    theta0 : float
+        The fundamental of the moments [rad/sample].
+    start : int, optional
+        The first sample.
     """
 
-    def __init__(self, rows: int, block: int, order: int, harmonics: int, *, n: int, theta0: float, start: int = 0):
+    def __init__(self, rows: int, block: int, order: int, harmonics: int, *, n: int, theta0: float,
+                 start: int = 0) -> None:
         self.C = np.empty((rows, order + 1, harmonics + 1), dtype=complex)
         self.block, self.n, self.theta0, self.start = block, n, float(theta0), start
         self.filled = self.length = 0
@@ -139,6 +247,13 @@ class Collector:
         self.lo, self.hi, self.at_lo, self.at_hi = math.inf, -math.inf, 0, 0
 
     def add(self, m: Moments) -> None:
+        """Append the moments of the chunk that follows.
+
+        Parameters
+        ----------
+        m : Moments
+            The next chunk's, at the same settings.
+        """
         if m.start != self.start + self.length or m.theta0 != self.theta0 or m.block != self.block:
             raise ValueError("moments of chunks that do not follow each other at the same settings")
         rows = m.C.shape[0]
@@ -150,12 +265,20 @@ class Collector:
         self.hi, self.at_hi = _extreme(max, self.hi, self.at_hi, m.hi, m.at_hi)
 
     def moments(self) -> Moments:
+        """The moments gathered so far, as one.
+
+        Returns
+        -------
+        Moments
+            Over the chunks added.
+        """
         return Moments(C=self.C[: self.filled], theta0=self.theta0, block=self.block, start=self.start,
                        length=self.length, n=self.n, energy=self.energy, lo=self.lo, hi=self.hi, at_lo=self.at_lo,
                        at_hi=self.at_hi)
 
 
-def _extreme(pick, mine: float, count: int, theirs: float, their_count: int) -> tuple[float, int]:
+def _extreme(pick: Callable[[float, float], float], mine: float, count: int, theirs: float,
+             their_count: int) -> tuple[float, int]:
     """The extreme so far and the samples at it, with a chunk's (NaN: a chunk whose extremes were not taken)."""
     if math.isnan(mine) or math.isnan(theirs):
         return math.nan, 0
@@ -163,8 +286,19 @@ def _extreme(pick, mine: float, count: int, theirs: float, their_count: int) -> 
     return best, (count if mine == best else 0) + (their_count if theirs == best else 0)
 
 
-def concatenate(parts) -> Moments:
-    """The moments of consecutive chunks as one (in the order given; each starts where the last ended)."""
+def concatenate(parts: Iterable[Moments]) -> Moments:
+    """The moments of consecutive chunks as one (in the order given; each starts where the last ended).
+
+    Parameters
+    ----------
+    parts : iterable of Moments
+        The chunks' moments, in order.
+
+    Returns
+    -------
+    Moments
+        Over all of them.
+    """
     parts = list(parts)
     first = parts[0]
     into = Collector(sum(p.C.shape[0] for p in parts), first.block, first.order, first.harmonics, n=first.n,
@@ -175,14 +309,43 @@ def concatenate(parts) -> Moments:
 
 
 def taylor_reach(moments: Moments, theta: float) -> float:
-    """``N |theta - theta0| B``: how far ``theta`` is from the moments' own, in the Taylor bound's terms."""
+    """``N |theta - theta0| B``: how far ``theta`` is from the moments' own, in the Taylor bound's terms.
+
+    Parameters
+    ----------
+    moments : Moments
+        The moments.
+    theta : float
+        The fundamental [rad/sample].
+
+    Returns
+    -------
+    float
+        The reach (compare with :data:`TAYLOR_LIMIT`).
+    """
     return moments.harmonics * abs(theta - moments.theta0) * moments.block
 
 
 @dataclass(frozen=True, eq=False)
 class NormalSums:
-    """``D[q, p]`` (data, q = 0, 1) and ``K[q, j]`` (data-free, q = 0..2, j = 0..2N) at ``theta``, over ``n``
-    samples; ``c`` is the centre ``(n - 1) / 2`` that kappa is taken about.
+    """The sums the normal equations are built from, at ``theta``, over ``n`` samples.
+
+    Attributes
+    ----------
+    D : numpy.ndarray
+        ``D[q, p] = sum_k kappa^q a_k e^{j p theta k}`` (data, q = 0, 1).
+    K : numpy.ndarray
+        ``K[q, j] = sum_k kappa^q e^{j j theta k}`` (data-free, q = 0..2, j = 0..2N).
+    theta : float
+        The fundamental [rad/sample].
+    n : int
+        Samples of the record.
+    energy : float
+        ``sum a^2``.
+    lo, hi : float
+        Smallest and largest sample.
+    c : float
+        The centre ``(n - 1) / 2`` that kappa is taken about.
     """
 
     D: np.ndarray
@@ -196,12 +359,15 @@ class NormalSums:
 
     @property
     def harmonics(self) -> int:
+        """The number of harmonics ``N``."""
         return self.D.shape[1] - 1
 
 
 def _outer(theta: float, starts: np.ndarray, orders: int) -> np.ndarray:
-    """``e^{j p theta s_m}`` for p = 0 .. orders - 1 (blocks x orders): the exact sine and cosine of each block's
-    ``theta s_m``, its powers by products (an error of p ulps, never growing along the record).
+    """``e^{j p theta s_m}`` for p = 0 .. orders - 1 (blocks x orders).
+
+    The exact sine and cosine of each block's ``theta s_m``, its powers by products (an error of p ulps, never
+    growing along the record).
     """
     phase = starts * theta
     first = np.cos(phase) + 1j * np.sin(phase)
@@ -213,8 +379,21 @@ def _outer(theta: float, starts: np.ndarray, orders: int) -> np.ndarray:
 
 
 def sums_at(moments: Moments, theta: float, *, derivative: bool) -> NormalSums:
-    """The sums at ``theta`` from moments taken at ``theta0`` (Taylor's series when they differ); ``derivative``
-    adds the kappa-weighted data sums D[1] (the joint fit of f0, and the trend column: moments of order >= 1).
+    """The sums at ``theta`` from moments taken at ``theta0`` (Taylor's series when they differ).
+
+    Parameters
+    ----------
+    moments : Moments
+        The record's moments.
+    theta : float
+        The fundamental [rad/sample].
+    derivative : bool
+        Add the kappa-weighted data sums D[1] (the joint fit of f0, and the trend column: moments of order >= 1).
+
+    Returns
+    -------
+    NormalSums
+        The sums at ``theta``.
     """
     if derivative and moments.order < 1:
         raise ValueError("kappa-weighted sums need moments of order 1 or more")
@@ -246,7 +425,7 @@ def sums_at(moments: Moments, theta: float, *, derivative: bool) -> NormalSums:
     return NormalSums(D=D, K=K, theta=float(theta), n=n, energy=moments.energy, lo=moments.lo, hi=moments.hi, c=c)
 
 
-def _gram_sums(theta, start, length, n, B, jmax, qs) -> np.ndarray:
+def _gram_sums(theta: float, start: int, length: int, n: int, B: int, jmax: int, qs: int) -> np.ndarray:
     """``K[q, j] = sum_k kappa^q e^{j j theta k}`` over samples start .. start + length, q < qs, j = 0 .. jmax."""
     c = (n - 1) / 2.0
     j = np.arange(jmax + 1, dtype=np.float64)
@@ -257,7 +436,7 @@ def _gram_sums(theta, start, length, n, B, jmax, qs) -> np.ndarray:
         spans.append((start + B * np.arange(a, min(a + _SLICE, whole), dtype=np.float64), B))
     if length > whole * B:
         spans.append((np.array([start + whole * B], dtype=np.float64), length - whole * B))
-    inner_sums = {}
+    inner_sums: dict[int, np.ndarray] = {}
     for starts, size in spans:
         if size not in inner_sums:  # S[r, j] = sum_i i^r e^{j j theta i}, once per block length
             i = np.arange(size, dtype=np.float64)
@@ -275,11 +454,29 @@ def _gram_sums(theta, start, length, n, B, jmax, qs) -> np.ndarray:
 # -- regressor columns as terms Re(w kappa^q e^{j p phi}) ------------------------------------------------------------
 
 
-def design_terms(harmonics: int, offset: bool, detrend: bool, fs: float) -> list[list[tuple[complex, int, int]]]:
-    """The columns of :attr:`shaketable.estimators.Problem.design` as terms: sin, cos of each harmonic, then the
-    offset's ones, then the trend ``t - t_mid = kappa / fs``.
+def design_terms(harmonics: int, offset: bool, detrend: bool, fs: float) -> list[list[Term]]:
+    """The columns of :attr:`shaketable.estimators.Problem.design` as terms ``Re(w kappa^q e^{j p phi})``.
+
+    Sin, cos of each harmonic (harmonics.COLUMN_PHASORS), then the offset's ones, then the trend
+    ``t - t_mid = kappa / fs``.
+
+    Parameters
+    ----------
+    harmonics : int
+        ``N``.
+    offset : bool
+        Whether the design has the offset column.
+    detrend : bool
+        Whether it has the trend column.
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    list of list of (complex, int, int)
+        One list of terms ``(w, q, p)`` per column.
     """
-    cols = []
+    cols: list[list[Term]] = []
     for p in range(1, harmonics + 1):
         for part in (SIN, COS):  # the layout of h(k): sin(p phi) = Re(-j e^{j p phi}), cos(p phi) = Re(e^{j p phi})
             cols.append([(COLUMN_PHASORS[part], 0, p)])
@@ -290,11 +487,26 @@ def design_terms(harmonics: int, offset: bool, detrend: bool, fs: float) -> list
     return cols
 
 
-def f0_terms(weights: np.ndarray, fs: float, c: float) -> list[tuple[complex, int, int]]:
-    """d/df0 of the harmonic model ``sum_p x_sp sin(p phi) + x_cp cos(p phi)``, ``phi = 2 pi f0 k / fs``:
+def f0_terms(weights: np.ndarray, fs: float, c: float) -> list[Term]:
+    """d/df0 of the harmonic model ``sum_p x_sp sin(p phi) + x_cp cos(p phi)``, ``phi = 2 pi f0 k / fs``.
+
     ``sum_p Re(2 pi p (x_sp + j x_cp) / fs * (kappa + c) e^{j p phi})``.
+
+    Parameters
+    ----------
+    weights : numpy.ndarray
+        The harmonic weights.
+    fs : float
+        Sampling frequency [Hz].
+    c : float
+        The centre kappa is taken about.
+
+    Returns
+    -------
+    list of (complex, int, int)
+        The column's terms.
     """
-    terms = []
+    terms: list[Term] = []
     phasors = weights_to_phasors(weights)  # each harmonic Re(z_p e^{j p phi}); d/dphi: Re(j p z_p e^{j p phi})
     for p in range(1, weights.size // 2 + 1):
         w = 2.0 * math.pi * p * (1j * phasors[p - 1]) / fs
@@ -302,17 +514,33 @@ def f0_terms(weights: np.ndarray, fs: float, c: float) -> list[tuple[complex, in
     return terms
 
 
-def _k(K, q, j):
+def _k(K: np.ndarray, q: int, j: int) -> complex:
     return K[q, j] if j >= 0 else np.conj(K[q, -j])
 
 
-def gram(sums: NormalSums, cols) -> np.ndarray:
-    """The Gram matrix of ``cols`` (lists of terms) over the record."""
+def gram(sums: NormalSums, cols: list[list[Term]]) -> np.ndarray:
+    """The Gram matrix of ``cols`` (lists of terms) over the record.
+
+    Each entry is :func:`shaketable.harmonics.product_to_sum` of the Gram sums, the formula the compiled
+    Dirichlet-kernel Gram (``shaketable._kernels.projection``) uses too.
+
+    Parameters
+    ----------
+    sums : NormalSums
+        The record's sums.
+    cols : list of list of (complex, int, int)
+        The columns as terms.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``H'H``.
+    """
     m = len(cols)
     G = np.empty((m, m))
     for a in range(m):
         for b in range(a, m):
-            v = 0.0
+            v: float = 0.0
             for w1, q1, p1 in cols[a]:
                 for w2, q2, p2 in cols[b]:
                     q = q1 + q2
@@ -321,27 +549,111 @@ def gram(sums: NormalSums, cols) -> np.ndarray:
     return G
 
 
-def data(sums: NormalSums, cols) -> np.ndarray:
-    """``H'a`` of ``cols``."""
+def data(sums: NormalSums, cols: list[list[Term]]) -> np.ndarray:
+    """``H'a`` of ``cols``.
+
+    Parameters
+    ----------
+    sums : NormalSums
+        The record's sums.
+    cols : list of list of (complex, int, int)
+        The columns as terms.
+
+    Returns
+    -------
+    numpy.ndarray
+        One inner product with the record per column.
+    """
     return np.array([sum((w * sums.D[q, p]).real for w, q, p in col) for col in cols])
 
 
-def normal_equations(sums: NormalSums, harmonics: int, offset: bool, detrend: bool, fs: float):
-    """(G, b, c) over the design's columns (as :attr:`Problem.normal_equations` gives them)."""
+def normal_equations(sums: NormalSums, harmonics: int, offset: bool, detrend: bool,
+                     fs: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """(G, b, c) over the design's columns (as :attr:`Problem.normal_equations` gives them).
+
+    Parameters
+    ----------
+    sums : NormalSums
+        The record's sums.
+    harmonics : int
+        ``N``.
+    offset : bool
+        Whether the design has the offset column.
+    detrend : bool
+        Whether it has the trend column.
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    G, b : numpy.ndarray
+        ``H'H`` and ``H'a``.
+    c : float
+        ``a'a``.
+    """
     cols = design_terms(harmonics, offset, detrend, fs)
     return gram(sums, cols), data(sums, cols), sums.energy
 
 
-def augmented_gram(sums: NormalSums, weights, harmonics: int, offset: bool, detrend: bool, fs: float):
-    """The Gram matrix of the design's columns and d/df0 at ``weights`` (the uncertainty's J'J)."""
+def augmented_gram(sums: NormalSums, weights: ArrayLike, harmonics: int, offset: bool, detrend: bool,
+                   fs: float) -> np.ndarray:
+    """The Gram matrix of the design's columns and d/df0 at ``weights`` (the uncertainty's J'J).
+
+    Parameters
+    ----------
+    sums : NormalSums
+        The record's sums (with ``derivative``).
+    weights : array_like
+        The harmonic weights the derivative is taken at.
+    harmonics : int
+        ``N``.
+    offset : bool
+        Whether the design has the offset column.
+    detrend : bool
+        Whether it has the trend column.
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``J'J``, the f0 column last.
+    """
     cols = design_terms(harmonics, offset, detrend, fs) + [f0_terms(np.asarray(weights), fs, sums.c)]
     return gram(sums, cols)
 
 
 def gauss_newton(moments: Moments, f0: float, fs: float, *, harmonics: int, offset: bool, detrend: bool,
-                 max_iter: int = 30):
-    """Polish f0 jointly with the linear terms on the moments (as :func:`shaketable.frequency.gauss_newton_f0`
-    on the whole regressor). Returns ``(f0, iterations, reach)``, ``reach`` the final :func:`taylor_reach`.
+                 max_iter: int = 30) -> tuple[float, int, float]:
+    """Polish f0 jointly with the linear terms on the moments.
+
+    As :func:`shaketable.frequency.gauss_newton_f0` does on the whole regressor.
+
+    Parameters
+    ----------
+    moments : Moments
+        The record's moments (order >= 1).
+    f0 : float
+        The start [Hz].
+    fs : float
+        Sampling frequency [Hz].
+    harmonics : int
+        ``N``.
+    offset : bool
+        Whether the design has the offset column.
+    detrend : bool
+        Whether it has the trend column.
+    max_iter : int, optional
+        The most iterations.
+
+    Returns
+    -------
+    f0 : float
+        The fitted fundamental [Hz].
+    iterations : int
+        Iterations taken.
+    reach : float
+        The final :func:`taylor_reach`.
     """
     cols = design_terms(harmonics, offset, detrend, fs)
     m = 2 * harmonics
@@ -362,9 +674,24 @@ def gauss_newton(moments: Moments, f0: float, fs: float, *, harmonics: int, offs
     return float(f0), it, taylor_reach(moments, 2 * math.pi * f0 / fs)
 
 
-def linearised_step(normal, rhs, rss: float, n: int) -> tuple[float, float]:
-    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``, the
-    residual's sum of squares ``rss`` over ``n`` samples giving sigma^2.
+def linearised_step(normal: np.ndarray, rhs: np.ndarray, rss: float, n: int) -> tuple[float, float]:
+    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``.
+
+    Parameters
+    ----------
+    normal : numpy.ndarray
+        ``J'J``, the f0 column last.
+    rhs : numpy.ndarray
+        ``J'r``.
+    rss : float
+        The residual's sum of squares (giving sigma^2).
+    n : int
+        Samples.
+
+    Returns
+    -------
+    step, std : float
+        The step in the last unknown and its standard deviation (0 and inf when ``normal`` is singular).
     """
     p = normal.shape[0]
     scale = np.sqrt(np.diag(normal))
@@ -383,9 +710,31 @@ def linearised_step(normal, rhs, rss: float, n: int) -> tuple[float, float]:
     return float(solution[-1]), math.sqrt(max(sigma2 * var, 0.0))
 
 
-def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, detrend: bool, fs: float):
-    """``(step, std)`` [Hz]: the Gauss-Newton step in f0 from the fit ``solution`` (over the design's columns) and
-    its standard deviation, over the whole record (:func:`shaketable.checks.f0_offset`'s, exactly).
+def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, detrend: bool,
+            fs: float) -> tuple[float, float]:
+    """The Gauss-Newton step in f0 from a fit, and its standard deviation, over the whole record.
+
+    :func:`shaketable.checks.f0_offset`'s, exactly.
+
+    Parameters
+    ----------
+    sums : NormalSums
+        The record's sums (with ``derivative``).
+    solution : numpy.ndarray
+        The fit over the design's columns.
+    harmonics : int
+        ``N``.
+    offset : bool
+        Whether the design has the offset column.
+    detrend : bool
+        Whether it has the trend column.
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    step, std : float
+        [Hz].
     """
     cols = design_terms(harmonics, offset, detrend, fs)
     full = cols + [f0_terms(np.asarray(solution)[: 2 * harmonics], fs, sums.c)]
@@ -396,13 +745,32 @@ def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool
     return linearised_step(normal, rhs, rss, sums.n)
 
 
-def drift(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, fs: float):
-    """``(slope, std)`` [signal units / s]: the residual's linear slope over the whole record from the fit
-    ``solution`` (no trend column) and its standard deviation (:func:`shaketable.checks.drift`'s, over every
-    sample): ``sum u r / sum u^2`` with ``u = kappa / fs``, ``sum u r = sum u a - sum u h' x``.
+def drift(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, fs: float) -> tuple[float, float]:
+    """The residual's linear slope over the whole record from a fit, and its standard deviation.
+
+    :func:`shaketable.checks.drift`'s, over every sample: ``sum u r / sum u^2`` with ``u = kappa / fs``,
+    ``sum u r = sum u a - sum u h' x``.
+
+    Parameters
+    ----------
+    sums : NormalSums
+        The record's sums (with ``derivative``).
+    solution : numpy.ndarray
+        The fit over the design's columns (no trend column).
+    harmonics : int
+        ``N``.
+    offset : bool
+        Whether the design has the offset column.
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    slope, std : float
+        [signal units / s].
     """
     cols = design_terms(harmonics, offset, False, fs)
-    ramp = [(1.0 / fs + 0j, 1, 0)]
+    ramp: list[Term] = [(1.0 / fs + 0j, 1, 0)]
     x = np.asarray(solution, dtype=np.float64)
     both = gram(sums, cols + [ramp])
     uu = float(both[-1, -1])
