@@ -13,7 +13,7 @@ import contextlib
 _controller = None
 
 
-def single_thread():
+def single_thread() -> contextlib.AbstractContextManager[object]:
     """A context in which numpy's BLAS/LAPACK run on one thread (no-op if that cannot be set)."""
     global _controller
     try:
@@ -26,7 +26,7 @@ def single_thread():
         return contextlib.nullcontext()
 
 
-def all_cores():
+def all_cores() -> contextlib.AbstractContextManager[object]:
     """A context in which numpy's BLAS runs on every core (inside :func:`single_thread` too): for the one large
     matrix product of a long record's block moments (:mod:`shaketable.blocksums`).
     """

@@ -5,18 +5,27 @@ table of one estimate (``estimate --table``, the report), numbers to significant
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import InvalidParameterError
 from .units import label
 
+if TYPE_CHECKING:
+    import os
+
+    import pandas as pd
+
+    from .harmonics import HarmonicEstimate
+
 SUFFIXES = (".csv", ".parquet")
 DIGITS = 5  # significant digits of the numbers a report shows (files keep every digit)
 
 
-def significant(value, digits: int = DIGITS) -> str:
+def significant(value: float, digits: int = DIGITS) -> str:
     """``value`` to ``digits`` significant digits: positional from 1e-5 up to ``10**digits`` (``4.0002``,
     ``0.000040123``, ``22.219``), scientific outside (``4.0123e-06``); ``"n/a"`` for NaN or None, ``"inf"``
     and ``"-inf"``. Trailing zeros are kept: they are significant digits too (``4.0000``).
@@ -42,7 +51,7 @@ def significant(value, digits: int = DIGITS) -> str:
     return ("-" if v < 0 else "") + text
 
 
-def harmonic_table(est):
+def harmonic_table(est: HarmonicEstimate) -> pd.DataFrame:
     """One row per harmonic of a :class:`~shaketable.harmonics.HarmonicEstimate`, the headers bearing their units:
     ``order, frequency [Hz], amplitude [UNIT], amplitude_u [UNIT], percent_of_a1 [%], dbc [dB], phase [deg],
     phase_u [deg], relative_phase [deg]`` (``_u``: standard uncertainties, k = 1; NaN when not computed).
@@ -73,14 +82,14 @@ def harmonic_table(est):
     return frame
 
 
-def harmonic_columns(amplitudes, phases) -> dict:
+def harmonic_columns(amplitudes: Iterable[float], phases: Iterable[float]) -> dict[str, float]:
     """``{"A1": .., "AN": .., "phi1": .., "phiN": ..}`` of one row."""
     row = {f"A{n + 1}": float(a) for n, a in enumerate(amplitudes)}
     row.update({f"phi{n + 1}": float(p) for n, p in enumerate(phases)})
     return row
 
 
-def check_table_path(path) -> Path:
+def check_table_path(path: str | os.PathLike[str]) -> Path:
     """The path of a table to write, refused unless it ends in .csv or .parquet."""
     path = Path(path)
     if path.suffix.lower() not in SUFFIXES:
@@ -88,7 +97,7 @@ def check_table_path(path) -> Path:
     return path
 
 
-def write_table(frame, path) -> None:
+def write_table(frame: pd.DataFrame, path: str | os.PathLike[str]) -> None:
     """A pandas DataFrame as CSV or Parquet, by the file's suffix."""
     path = check_table_path(path)
     if path.suffix.lower() == ".parquet":

@@ -24,7 +24,7 @@ MAX_REGRESSOR_ELEMENTS = 100_000_000
 MAX_WORK = 10_000_000_000
 
 
-def positive_float(value, name: str, unit: str = "") -> float:
+def positive_float(value: object, name: str, unit: str = "") -> float:
     """Return ``value`` as a float that is finite and > 0."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidTypeError(f"{name}={value!r} is not a number; {name} must be a finite real > 0")
@@ -38,7 +38,7 @@ def positive_float(value, name: str, unit: str = "") -> float:
     return value
 
 
-def integer(value, name: str, *, minimum: int, maximum: int | None = None) -> int:
+def integer(value: object, name: str, *, minimum: int, maximum: int | None = None) -> int:
     """Return ``value`` as an int within ``[minimum, maximum]``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise InvalidTypeError(f"{name}={value!r} is not an integer")
@@ -49,7 +49,7 @@ def integer(value, name: str, *, minimum: int, maximum: int | None = None) -> in
     return value
 
 
-def signal_array(signal, name: str = "signal") -> np.ndarray:
+def signal_array(signal: object, name: str = "signal") -> np.ndarray:
     """Return ``signal`` as a 1-D float64 array of finite samples."""
     try:
         array = np.asarray(signal)
@@ -117,7 +117,7 @@ def signal_length(n_samples: int, unknowns: int) -> None:
         )
 
 
-def seed_value(seed) -> int:
+def seed_value(seed: object) -> int:
     """Turn a user seed into the non-negative 64-bit integer the kernels use.
 
     ``None`` draws fresh entropy; an int is used as it is; a

@@ -11,7 +11,9 @@ amplitudes ``A_n = hypot(x_n1, x_n2)`` and phases ``phi_n = atan2(x_n2, x_n1)`` 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,10 +23,14 @@ from .estimation import estimate
 from .harmonics import amplitude_phase_to_weights, regressor, sample_times
 from .tracking import tracker
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["crb", "crb_study", "CrbStudy", "STUDY_METHODS"]
 
 
-def crb(amplitudes, phases, *, f0, fs, n_samples, noise_std, offset=True, f0_known=True):
+def crb(amplitudes: ArrayLike, phases: ArrayLike, *, f0: float, fs: float, n_samples: int, noise_std: float,
+        offset: bool = True, f0_known: bool = True) -> tuple[Any, ...]:
     """Cramer-Rao bound standard deviations ``(amplitude_std, phase_std[, f0_std])``.
 
     ``phases`` in the sine convention with the origin at the first sample; ``noise_std`` the
@@ -77,14 +83,14 @@ TARGET = 1.1  # error std / CRB std, for sa and ls
 class CrbStudy:
     """Ratios of error standard deviation to the bound: ``ratios[case][snr][method] = (amp[], phase[])``."""
 
-    ratios: dict
+    ratios: dict[str, dict[float, dict[str, tuple[np.ndarray, np.ndarray]]]]
     trials: int
     seed: int
-    snrs: tuple
-    f0: dict
-    crb: dict
+    snrs: tuple[float, ...]
+    f0: dict[str, float]
+    crb: dict[str, dict[str, dict[str, list[float]]]]
 
-    def worst(self, case, snr, method) -> tuple[float, float]:
+    def worst(self, case: str, snr: float, method: str) -> tuple[float, float]:
         amp, ph = self.ratios[case][snr][method]
         return float(np.max(amp)), float(np.max(ph))
 
@@ -92,7 +98,7 @@ class CrbStudy:
         return all(max(self.worst(case, snr, m)) <= TARGET for case in self.ratios for snr in self.snrs
                    for m in ("sa", "ls") if m in self.ratios[case][snr])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "trials": self.trials, "seed": self.seed, "snr_db": list(self.snrs), "f0": self.f0, "target": TARGET,
             "holds": self.holds(),
@@ -106,7 +112,7 @@ class CrbStudy:
         }
 
 
-def _run(method, a, fs, f0, seed, case):
+def _run(method: str, a: np.ndarray, fs: float, f0: float, seed: int, case: str) -> tuple[np.ndarray, np.ndarray]:
     if method.endswith("tracker"):
         name = method.split()[0]
         options = {"forgetting": 1.0} | ({"seed": seed} if name == "sa" else {})
@@ -117,8 +123,9 @@ def _run(method, a, fs, f0, seed, case):
     return est.amplitudes, est.phases
 
 
-def crb_study(*, trials=1000, snrs=(10.0, 20.0, 40.0), seed=0, unknown_f0=5.07, methods=None,
-              progress=None) -> CrbStudy:
+def crb_study(*, trials: int = 1000, snrs: Iterable[float] = (10.0, 20.0, 40.0), seed: int = 0,
+              unknown_f0: float = 5.07, methods: dict[str, tuple[str, ...]] | None = None,
+              progress: Callable[[int, int], object] | None = None) -> CrbStudy:
     """Monte Carlo on the paper's section-5 signal: each estimator's error scatter over its bound.
 
     Known f0: the paper's 5 Hz, 1 s at 1 kHz (whole periods). Unknown f0: the same harmonics at
@@ -137,7 +144,8 @@ def crb_study(*, trials=1000, snrs=(10.0, 20.0, 40.0), seed=0, unknown_f0=5.07, 
     power = float(np.sum(amps**2) / 2)
     f0s = {"known": paper.TABLE2_F0, "unknown": unknown_f0}
     t = sample_times(n, fs)
-    ratios, bounds = {}, {}
+    ratios: dict[str, dict[float, dict[str, tuple[np.ndarray, np.ndarray]]]] = {}
+    bounds: dict[str, dict[str, dict[str, list[float]]]] = {}
     steps = sum(len(methods[c]) for c in methods) * len(snrs) * trials
     done = 0
     for case, names in methods.items():
@@ -148,7 +156,7 @@ def crb_study(*, trials=1000, snrs=(10.0, 20.0, 40.0), seed=0, unknown_f0=5.07, 
             sigma = math.sqrt(power / 10 ** (snr / 10))
             bound = crb(amps, phases, f0=f0, fs=fs, n_samples=n, noise_std=sigma, f0_known=case == "known")
             bounds[case][str(snr)] = {"amplitude_std": bound[0].tolist(), "phase_std": bound[1].tolist()}
-            errors = {m: ([], []) for m in names}
+            errors: dict[str, tuple[list[np.ndarray], list[np.ndarray]]] = {m: ([], []) for m in names}
             for trial in range(trials):
                 rng = np.random.default_rng([seed, int(round(snr * 1000)), trial, case == "known"])
                 a = clean + rng.normal(0.0, sigma, n)

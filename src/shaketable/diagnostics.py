@@ -10,6 +10,7 @@ text; the CLI prints the messages, ``--json`` gives both. The README lists every
 from __future__ import annotations
 
 import enum
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 __all__ = ["WarningCode", "Diagnostic", "codes", "as_json", "as_text", "merge"]
@@ -70,7 +71,7 @@ class Diagnostic:
     code: WarningCode
     message: str
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "code", WarningCode(self.code))
 
     def __str__(self) -> str:
@@ -80,12 +81,12 @@ class Diagnostic:
         return {"code": self.code.value, "message": self.message}
 
 
-def codes(warnings) -> set[WarningCode]:
+def codes(warnings: Iterable[Diagnostic]) -> set[WarningCode]:
     """The codes among ``warnings``."""
     return {w.code for w in warnings}
 
 
-def merge(*groups) -> tuple[Diagnostic, ...]:
+def merge(*groups: Iterable[Diagnostic]) -> tuple[Diagnostic, ...]:
     """The warnings of several groups, in order, each once."""
     out: list[Diagnostic] = []
     for group in groups:
@@ -95,11 +96,11 @@ def merge(*groups) -> tuple[Diagnostic, ...]:
     return tuple(out)
 
 
-def as_json(warnings) -> list[dict]:
+def as_json(warnings: Iterable[Diagnostic]) -> list[dict[str, str]]:
     """``[{"code", "message"}, ...]`` for ``--json``."""
     return [w.to_dict() for w in warnings]
 
 
-def as_text(warnings) -> str:
+def as_text(warnings: Iterable[Diagnostic]) -> str:
     """One cell of a table (batch's ``warnings`` column): ``code: message; code: message``."""
     return "; ".join(f"{w.code.value}: {w.message}" for w in warnings)

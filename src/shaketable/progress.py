@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import sys
+from typing import TextIO
 
 
 class Progress:
     """``step(label)`` advances one of ``total`` steps; draws on stderr when it is a terminal."""
 
-    def __init__(self, total: int, *, quiet: bool = False, stream=None, width: int = 30):
+    def __init__(self, total: int, *, quiet: bool = False, stream: TextIO | None = None, width: int = 30) -> None:
         self.total = max(int(total), 1)
         self.done = 0
         self.stream = sys.stderr if stream is None else stream
@@ -39,7 +40,8 @@ class JobProgress:
     ``force=True`` draws on any stream (tests, logs).
     """
 
-    def __init__(self, *, unit: str = "jobs", quiet: bool = False, stream=None, force: bool = False, width: int = 30):
+    def __init__(self, *, unit: str = "jobs", quiet: bool = False, stream: TextIO | None = None, force: bool = False,
+                 width: int = 30) -> None:
         import time
 
         self._clock = time.monotonic

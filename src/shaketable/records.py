@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _validate
 from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["segment", "check_record", "clipping", "clipping_from_counts"]
 
@@ -20,7 +24,7 @@ CLIP_FRACTION = 0.02
 MIN_CLIP_SAMPLES = 5
 
 
-def clipping(signal):
+def clipping(signal: ArrayLike) -> tuple[int, float, float] | None:
     """``(samples, fraction, value)`` of the flattened extreme when ``signal`` looks clipped, else None."""
     a = _validate.signal_array(signal)
     if a.size < 2 * MIN_CLIP_SAMPLES:
@@ -31,7 +35,7 @@ def clipping(signal):
     return clipping_from_counts(a.size, lo, hi, int(np.count_nonzero(a == lo)), int(np.count_nonzero(a == hi)))
 
 
-def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int):
+def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int) -> tuple[int, float, float] | None:
     """:func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
     read a chunk at a time counts them chunk by chunk).
     """
@@ -43,7 +47,7 @@ def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int):
     return None
 
 
-def check_record(signal, *, allow_clipped: bool = False) -> tuple:
+def check_record(signal: ArrayLike, *, allow_clipped: bool = False) -> tuple[Diagnostic, ...]:
     """Refuse a record with nothing to analyse (constant) or, unless allowed, a clipped one.
 
     A clipped record's harmonics are mostly those of the clipping (sensor or converter at its
@@ -56,7 +60,7 @@ def check_record(signal, *, allow_clipped: bool = False) -> tuple:
     return clipped_outcome(clipping(a), allow_clipped=allow_clipped)
 
 
-def clipped_outcome(clipped, *, allow_clipped: bool) -> tuple:
+def clipped_outcome(clipped: tuple[int, float, float] | None, *, allow_clipped: bool) -> tuple[Diagnostic, ...]:
     """What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
     refuse the record.
     """
@@ -74,7 +78,7 @@ def clipped_outcome(clipped, *, allow_clipped: bool) -> tuple:
     return ()
 
 
-def segment(signal, fs, *, start=None, end=None):
+def segment(signal: ArrayLike, fs: float, *, start: float | None = None, end: float | None = None) -> np.ndarray:
     """Samples of ``signal`` from ``start`` to ``end`` seconds after its first sample.
 
     ``start`` is inclusive and ``end`` exclusive, both rounded to the nearest sample;
@@ -101,7 +105,7 @@ def segment(signal, fs, *, start=None, end=None):
     return a[first:last]
 
 
-def _seconds(value, name: str) -> float:
+def _seconds(value: Any, name: str) -> float:
     if isinstance(value, bool):
         raise InvalidParameterError(f"{name}={value!r} must be a time in seconds >= 0")
     try:

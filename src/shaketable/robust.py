@@ -22,12 +22,17 @@ Its covariance is Huber's (1981, eq. 7.6.5): ``K^2 [sum psi^2 / (n - p)] / [mean
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import InvalidParameterError
 from .harmonics import f0_derivative
+
+if TYPE_CHECKING:
+    from .estimators import Problem
 
 __all__ = ["ESTIMATORS", "RobustFit", "irls", "robust_sigma"]
 
@@ -59,7 +64,7 @@ class RobustFit:
                 "tuning": {"c": HUBER_C} if self.estimator == "huber" else dict(zip("abc", HAMPEL))}
 
 
-def check_estimator(name) -> str:
+def check_estimator(name: object) -> str:
     if name not in ESTIMATORS:
         raise InvalidParameterError(f"robust={name!r} is not an M-estimator shaketable has; choose one of "
                                     f"{', '.join(ESTIMATORS)} (or None for least squares)")
@@ -117,7 +122,8 @@ def _scale(residual: np.ndarray, floor: float) -> float:
     return max(robust_sigma(residual), floor)
 
 
-def _run(problem_at, a, f0, solution, estimator, floor, *, fit_f0):
+def _run(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, solution: np.ndarray, estimator: str,
+         floor: float, *, fit_f0: bool) -> tuple[np.ndarray, float, np.ndarray, float, int, bool]:
     """IRLS from ``solution``: each iteration the weights of the current residual, then weighted least squares
     (with ``fit_f0``, a weighted Gauss-Newton step in the linear terms and f0 together).
     """
@@ -151,7 +157,7 @@ def _run(problem_at, a, f0, solution, estimator, floor, *, fit_f0):
     return solution, f0, weights, scale, MAX_ITERATIONS, False
 
 
-def irls(problem_at, a: np.ndarray, f0: float, start: np.ndarray, estimator: str, *,
+def irls(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, start: np.ndarray, estimator: str, *,
             fit_f0: bool = True) -> tuple[RobustFit, float]:
     """The M-estimate from ``start`` (Hampel after Huber): of the linear terms at ``f0``, or with ``fit_f0`` of them
     and f0 together; ``problem_at(f)`` gives the problem (its design) at frequency f. Returns the fit at the final
@@ -173,7 +179,8 @@ def irls(problem_at, a: np.ndarray, f0: float, start: np.ndarray, estimator: str
     return fit, f0
 
 
-def _finish(design, a, solution, weights, scale, iterations, converged, estimator) -> RobustFit:
+def _finish(design: np.ndarray, a: np.ndarray, solution: np.ndarray, weights: np.ndarray, scale: float,
+            iterations: int, converged: bool, estimator: str) -> RobustFit:
     """The fit with Huber's covariance factor."""
     u = (a - design @ solution) / scale
     n, p = design.shape

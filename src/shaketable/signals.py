@@ -9,6 +9,7 @@ over the power of the noise, in dB.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,13 +17,16 @@ from . import _validate, paper
 from .errors import InvalidParameterError
 from .harmonics import amplitude_phase_to_weights, synthesize
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["harmonic_signal", "paper_signal", "noise_rms_for_snr"]
 
 # The generator refuses records longer than this (800 MB of samples).
 MAX_SAMPLES = 100_000_000
 
 
-def noise_rms_for_snr(amplitudes, snr_db: float) -> float:
+def noise_rms_for_snr(amplitudes: ArrayLike, snr_db: float) -> float:
     """Noise RMS that gives ``snr_db`` against harmonics of peak ``amplitudes``."""
     snr_db = float(snr_db)
     if not math.isfinite(snr_db):
@@ -31,8 +35,9 @@ def noise_rms_for_snr(amplitudes, snr_db: float) -> float:
     return math.sqrt(power / 10.0 ** (snr_db / 10.0))
 
 
-def harmonic_signal(amplitudes, phases, *, f0, fs, duration, offset=0.0, trend=0.0, noise_rms=0.0, snr_db=None,
-                    seed=None):
+def harmonic_signal(amplitudes: ArrayLike, phases: ArrayLike, *, f0: float, fs: float, duration: float,
+                    offset: float = 0.0, trend: float = 0.0, noise_rms: float = 0.0, snr_db: float | None = None,
+                    seed: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Sample ``offset + trend t + sum_n A_n sin(2 pi n f0 t + phi_n)`` plus white Gaussian noise.
 
     Returns ``(t, a)`` with ``t = k / fs`` for ``k = 0 .. round(duration fs) - 1``; the
@@ -83,7 +88,8 @@ def harmonic_signal(amplitudes, phases, *, f0, fs, duration, offset=0.0, trend=0
     return t, a
 
 
-def paper_signal(*, f0=paper.TABLE2_F0, fs=paper.TABLE2_FS, duration=paper.TABLE2_DURATION, **noise):
+def paper_signal(*, f0: float = paper.TABLE2_F0, fs: float = paper.TABLE2_FS, duration: float = paper.TABLE2_DURATION,
+                 **noise: Any) -> tuple[np.ndarray, np.ndarray]:
     """The six-harmonic signal of the paper's section 5 (Table 2), as ``(t, a)``.
 
     ``f0`` moves the fundamental (the paper's is 5 Hz); ``noise`` takes the keyword

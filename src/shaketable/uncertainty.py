@@ -95,7 +95,7 @@ def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int
                             spur_amplitude=spur_a)
 
 
-def _line(windowed, gain, power, i, bin_hz):
+def _line(windowed: np.ndarray, gain: float, power: np.ndarray, i: int, bin_hz: float) -> tuple[float, float]:
     """Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
     parabola through the log powers of three bins, then the windowed DTFT there, which for a tone is free of the
     up-to-1.4 dB scalloping of the bin itself.
@@ -130,7 +130,7 @@ class Uncertainty:
     phase_at_f0: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        def clean(values):
+        def clean(values: np.ndarray) -> list[float | None]:
             return [float(v) if math.isfinite(v) else None for v in values]
 
         return {"method": self.method, "coverage": "standard uncertainty, k = 1", "dof": self.dof,
@@ -142,7 +142,7 @@ def _widening(spectrum: ResidualSpectrum | None, harmonics: int) -> tuple[np.nda
     if spectrum is None:
         return np.full(harmonics, np.nan), math.nan
 
-    def factor(ratio, bins):
+    def factor(ratio: float, bins: int) -> float:
         if not math.isfinite(ratio):
             return math.nan
         return math.sqrt(ratio) if ratio > 1.0 + _SIGNIFICANCE * math.sqrt(_BINS_PER_DOF / max(bins, 1)) else 1.0
@@ -194,7 +194,8 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
     )
 
 
-def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
+def propagate(cov: np.ndarray, weights: np.ndarray,
+              harmonics: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """(u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
     entries are the weights (GUM first order). Each gradient touches one harmonic's two weights, so only the
     2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2.
@@ -209,7 +210,7 @@ def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
     idx = np.arange(harmonics)
     diag = blocks[idx, :, idx, :]  # (N, 2, 2)
 
-    def quad(g, h, block):
+    def quad(g: np.ndarray, h: np.ndarray, block: np.ndarray) -> np.ndarray:
         return np.einsum("ni,nij,nj->n", g, block, h)
 
     var_a = quad(ga, ga, diag)
@@ -237,7 +238,7 @@ def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
     return np.sqrt(np.maximum(var_a, 0.0)), u_p, u_r, thd_u
 
 
-def _widening_note(spectrum, per) -> str:
+def _widening_note(spectrum: ResidualSpectrum | None, per: np.ndarray) -> str:
     if spectrum is None:
         return "not widened for correlated residuals (a record this long is held as sums only)"
     if not np.isfinite(per).any():
@@ -246,5 +247,5 @@ def _widening_note(spectrum, per) -> str:
     return "widened per harmonic by the residual's spectral density near n f0"
 
 
-def _amplitude_phase(weights):
+def _amplitude_phase(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return weights_to_amplitude_phase(weights)

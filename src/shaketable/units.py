@@ -37,7 +37,7 @@ def _squeeze(unit: str) -> str:
     return u
 
 
-def canonical(unit) -> str:
+def canonical(unit: str | None) -> str:
     """The canonical name of an acceleration unit (``"m/s²"`` -> ``"m/s^2"``, ``"gn"`` -> ``"g"``);
     any other unit stripped, as written; ``""`` for no unit.
     """
@@ -57,17 +57,17 @@ def canonical(unit) -> str:
     return text
 
 
-def is_acceleration(unit) -> bool:
+def is_acceleration(unit: str | None) -> bool:
     """Whether ``unit`` is one of the acceleration units (any spelling)."""
     return canonical(unit) in ACCELERATION_UNITS
 
 
-def factor(source, target) -> float:
+def factor(source: str | None, target: str | None) -> float:
     """The number that turns samples in ``source`` into samples in ``target`` (both acceleration units)."""
     return ACCELERATION_UNITS[canonical(source)] / ACCELERATION_UNITS[canonical(target)]
 
 
-def label(unit) -> str:
+def label(unit: str | None) -> str:
     """A unit for an axis label or a column header: ``" [m/s^2]"``, or ``""`` when there is none."""
     u = canonical(unit)
     return f" [{u}]" if u else ""
