@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +34,15 @@ from .diagnostics import Diagnostic, WarningCode
 from .frequency import find_f0
 from .harmonics import f0_derivative, regressor
 from .robust import robust_sigma
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .harmonics import HarmonicEstimate
+    from .io.stream import RecordStream
+
+    # A record in memory, or one read on demand (only the spans a check asks for).
+    Record = ArrayLike | RecordStream
 
 __all__ = ["f0_offset", "f0_check", "beyond_n", "beyond_n_check", "drift", "drift_check", "model_residual"]
 
@@ -63,7 +74,7 @@ F0_SAMPLES = 1 << 18
 F0_BLOCKS = 64
 
 
-def _samples(signal):
+def _samples(signal: Record) -> Any:
     """The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
     RecordStream`, which reads only the spans asked for).
     """
@@ -76,12 +87,12 @@ def _blocks(n: int) -> list[tuple[int, int]]:
     return [(int(s), int(s) + size) for s in np.linspace(0, n - size, F0_BLOCKS).round()]
 
 
-def _chunks(n: int):
+def _chunks(n: int) -> Iterator[tuple[int, int]]:
     for start in range(0, n, _CHUNK):
         yield start, min(start + _CHUNK, n)
 
 
-def model_residual(signal, est, start: int = 0, stop: int | None = None) -> np.ndarray:
+def model_residual(signal: Record, est: HarmonicEstimate, start: int = 0, stop: int | None = None) -> np.ndarray:
     """``a(k) - a_hat(k)`` over samples ``start:stop`` of the record ``est`` was fitted to."""
     a = _samples(signal)
     stop = a.size if stop is None else stop
@@ -89,7 +100,8 @@ def model_residual(signal, est, start: int = 0, stop: int | None = None) -> np.n
     return a[start:stop] - est.reconstruct(t)
 
 
-def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[float, float]:
+def f0_offset(signal: Record, est: HarmonicEstimate, *, design: np.ndarray | None = None,
+              residual: np.ndarray | None = None, gram: np.ndarray | None = None) -> tuple[float, float]:
     """``(step, std)``: the Gauss-Newton step in f0 [Hz] from ``est`` and its standard deviation.
 
     Solves the linearised joint fit of the linear terms and f0 around ``est`` (IEEE 1057's
@@ -133,18 +145,20 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
     return linearised_step(normal, rhs, rss, n)
 
 
-def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None, step=None) -> Diagnostic | None:
+def f0_check(signal: Record, est: HarmonicEstimate, *, seed: int | None = None, design: np.ndarray | None = None,
+             residual: np.ndarray | None = None, gram: np.ndarray | None = None,
+             step: tuple[float, float] | None = None) -> Diagnostic | None:
     """The F0_OFF warning when the given f0 is not the record's fundamental, else None; ``step`` is
     ``(step, std)`` when the caller has it (a long record's, from its block moments).
     """
     if est.f0_source != "given" or est.fundamental_missing:
         return None
-    step, std = f0_offset(signal, est, design=design, residual=residual, gram=gram) if step is None else step
-    drift = 2.0 * math.pi * abs(step) * est.duration
-    if not (math.isfinite(step) and abs(step) > F0_SIGNIFICANCE * std and drift > F0_DRIFT):
+    off, std = f0_offset(signal, est, design=design, residual=residual, gram=gram) if step is None else step
+    drift = 2.0 * math.pi * abs(off) * est.duration
+    if not (math.isfinite(off) and abs(off) > F0_SIGNIFICANCE * std and drift > F0_DRIFT):
         return None
-    found = est.f0 + step
-    if np.size(signal) <= F0_SAMPLES:  # a better value than one linearised step, when the search finds one
+    found = est.f0 + off
+    if _samples(signal).size <= F0_SAMPLES:  # a better value than one linearised step, when the search finds one
         try:  # (beyond F0_SAMPLES the search would build the whole regressor: the step is said instead)
             found = find_f0(signal, est.fs, nominal=est.f0, harmonics=est.harmonics, offset=True,
                             detrend=bool(est.trend), seed=seed).f0
@@ -158,7 +172,7 @@ def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None, s
     )
 
 
-def drift(signal, est, *, residual=None) -> tuple[float, float]:
+def drift(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray | None = None) -> tuple[float, float]:
     """``(slope, std)``: the residual's linear slope [signal units / s] and its standard deviation.
 
     From the whole residual when given, else from at most SPECTRUM_SAMPLES samples taken evenly
@@ -184,26 +198,27 @@ def drift(signal, est, *, residual=None) -> tuple[float, float]:
     return slope, math.sqrt(float(left @ left) / (k.size - 2) / uu)
 
 
-def drift_check(signal, est, *, residual=None, slope=None) -> Diagnostic | None:
+def drift_check(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray | None = None,
+                slope: tuple[float, float] | None = None) -> Diagnostic | None:
     """The DRIFT warning when the residual drifts materially and the model has no trend, else None; ``slope`` is
     ``(slope, std)`` when the caller has it (a long record's, from its block moments).
     """
     if est.trend or est.fundamental_missing:
         return None  # a trend was fitted (detrend): there is nothing left to say
-    slope, std = drift(signal, est, residual=residual) if slope is None else slope
-    rms = abs(slope) * est.duration / math.sqrt(12.0)  # of a ramp over the record
+    rate, std = drift(signal, est, residual=residual) if slope is None else slope
+    rms = abs(rate) * est.duration / math.sqrt(12.0)  # of a ramp over the record
     fundamental = est.amplitudes[0] / math.sqrt(2.0)
-    if not (abs(slope) > DRIFT_SIGNIFICANCE * std and rms > DRIFT_FRACTION * fundamental):
+    if not (abs(rate) > DRIFT_SIGNIFICANCE * std and rms > DRIFT_FRACTION * fundamental):
         return None
     unit = f" {est.unit}" if est.unit else ""
     return Diagnostic(
         WarningCode.DRIFT,
-        f"the record drifts by {slope:.3g}{unit}/s ({100 * rms / fundamental:.3g} % of the fundamental's RMS over the "
+        f"the record drifts by {rate:.3g}{unit}/s ({100 * rms / fundamental:.3g} % of the fundamental's RMS over the "
         "record), which the model without a trend partly takes for harmonics: use --detrend (detrend=True)",
     )
 
 
-def _padded_spectrum(x: np.ndarray):
+def _padded_spectrum(x: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
     """(|X|, FFT size, window) of ``x`` less its mean, Hann-windowed and zero-padded to at least twice its length."""
     n = x.size
     window = _hann(n)
@@ -211,7 +226,7 @@ def _padded_spectrum(x: np.ndarray):
     return np.abs(np.fft.rfft((x - x.mean()) * window, size)), size, window
 
 
-def _peaks_at(spectrum, size, fs, frequencies) -> np.ndarray:
+def _peaks_at(spectrum: np.ndarray, size: int, fs: float, frequencies: np.ndarray) -> np.ndarray:
     """The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
     quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB).
     """
@@ -240,7 +255,8 @@ def _hann(n: int) -> np.ndarray:
     return window
 
 
-def beyond_n(signal, est, *, residual=None) -> tuple[np.ndarray, np.ndarray]:
+def beyond_n(signal: Record, est: HarmonicEstimate, *,
+             residual: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(orders, amplitudes)`` of the harmonics above N that stand out of the residual's noise."""
     a = _samples(signal)
     top = int(math.floor(0.98 * est.fs / 2.0 / est.f0))  # clear of Nyquist
@@ -269,7 +285,7 @@ def _holding(power: np.ndarray) -> tuple[int, float]:
     return int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2, float(rss[-1])
 
 
-def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
+def tracking_beyond_n_check(signal: Record, est: HarmonicEstimate) -> Diagnostic | None:
     """For a tracker: HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
     (RSS) and those above N exceed TRACKING_FLOOR of A1: they stay in its error and keep its estimates
     rippling. Every harmonic up to 0.98 Nyquist is measured once from the spectrum of the record itself (its
@@ -305,7 +321,8 @@ def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
     )
 
 
-def beyond_n_check(signal, est, *, residual=None) -> Diagnostic | None:
+def beyond_n_check(signal: Record, est: HarmonicEstimate, *,
+                   residual: np.ndarray | None = None) -> Diagnostic | None:
     """The HARMONICS_BEYOND_N warning when harmonics above N hold more distortion than 2..N, else None."""
     if est.fundamental_missing:
         return None

@@ -21,8 +21,10 @@ and said to be so (``uncertainty.widening`` is empty).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,7 +45,12 @@ from .fitting import (
     to_estimate,
     with_uncertainty,
 )
-from .frequency import NoFundamentalError, find_f0, nominal_band
+from .frequency import F0Estimate, NoFundamentalError, find_f0, nominal_band
+
+if TYPE_CHECKING:
+    from .estimators import Estimator
+    from .harmonics import HarmonicEstimate
+    from .io.stream import RecordStream
 
 __all__ = ["estimate_stream", "CHUNK_SAMPLES"]
 
@@ -62,22 +69,42 @@ class StreamedProblem(Problem):
 
     @property
     def n_samples(self) -> int:
+        """Samples of the record (held only as moments)."""
         return self.count
 
     @property
     def large(self) -> bool:
+        """Always: a streamed record is held only as sums."""
         return True
 
     @cached_property
     def sums(self) -> blocksums.NormalSums:
-        return blocksums.sums_at(self.moments, 2.0 * math.pi * self.f0 / self.fs,
-                                 derivative=self.moments.order >= 1)
+        """The record's sums at f0, from its moments."""
+        return blocksums.sums_at(self._moments, 2.0 * math.pi * self.f0 / self.fs,
+                                 derivative=self._moments.order >= 1)
 
-    def f0_step(self, solution: np.ndarray):
-        return super().f0_step(solution) if self.moments.order >= 1 else None
+    @property
+    def _moments(self) -> blocksums.Moments:
+        assert self.moments is not None, "a StreamedProblem is built with its moments"
+        return self.moments
+
+    def f0_step(self, solution: np.ndarray) -> tuple[float, float] | None:
+        """The f0 step from the moments (None when they are of order 0).
+
+        Parameters
+        ----------
+        solution : numpy.ndarray
+            A solution over the design's columns.
+
+        Returns
+        -------
+        (float, float) or None
+            The step and its standard deviation [Hz].
+        """
+        return super().f0_step(solution) if self._moments.order >= 1 else None
 
     @cached_property
-    def normal_equations(self):
+    def normal_equations(self) -> tuple[np.ndarray, np.ndarray, float]:
         return blocksums.normal_equations(self.sums, self.harmonics, self.offset, self.detrend, self.fs)
 
     @cached_property
@@ -86,13 +113,15 @@ class StreamedProblem(Problem):
 
     @property
     def signal_range(self) -> tuple[float, float]:
-        return self.moments.lo, self.moments.hi
+        """The record's smallest and largest sample, from its moments."""
+        return self._moments.lo, self._moments.hi
 
     def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
         return blocksums.augmented_gram(self.sums, weights, self.harmonics, self.offset, self.detrend, self.fs)
 
 
-def _checked(record, x, a: int, theta0, harmonics, order, block, table, extremes):
+def _checked(record: RecordStream, x: np.ndarray, a: int, theta0: float, harmonics: int, order: int, block: int,
+             table: np.ndarray, extremes: bool) -> blocksums.Moments:
     """The moments of samples ``x`` read at ``a``, refused (naming the first bad sample) unless finite."""
     m = blocksums.chunk_moments(x, a, record.n, theta0, harmonics, order, block, table=table, extremes=extremes)
     if not math.isfinite(m.energy):
@@ -102,8 +131,8 @@ def _checked(record, x, a: int, theta0, harmonics, order, block, table, extremes
     return m
 
 
-def _moments_of(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
-                extremes: bool, progress=None):
+def _moments_of(record: RecordStream, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
+                extremes: bool, progress: Callable[..., object] | None = None) -> blocksums.Moments:
     """The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
     while this one's matrix product runs (here, and as a Dask task, which opens the record itself).
     """
@@ -129,8 +158,9 @@ def _moments_of(record, start: int, stop: int, theta0: float, harmonics: int, or
     return into.moments()
 
 
-def record_moments(record, theta0: float, harmonics: int, order: int, *, extremes: bool = True, client=None,
-                   progress=None):
+def record_moments(record: RecordStream, theta0: float, harmonics: int, order: int, *, extremes: bool = True,
+                   client: Any = None,
+                   progress: Callable[[int, int], object] | None = None) -> tuple[blocksums.Moments, int]:
     """The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
     (``client``), one task per chunk, each reading its own range; the same numbers either way.
     """
@@ -163,7 +193,8 @@ def record_moments(record, theta0: float, harmonics: int, order: int, *, extreme
     return blocksums.concatenate(parts), len(spans)
 
 
-def _search_start(record, f0, *, search: bool, harmonics, offset, detrend, band, seed):
+def _search_start(record: RecordStream, f0: float | str, *, search: bool, harmonics: int, offset: bool,
+                  detrend: bool, band: tuple[float, float] | None, seed: int) -> F0Estimate:
     """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record)."""
     nominal = None if search else f0
     length = SEARCH_SAMPLES if nominal is None else max(SEARCH_SAMPLES, int(SEARCH_PERIODS * record.fs / nominal))
@@ -173,8 +204,10 @@ def _search_start(record, f0, *, search: bool, harmonics, offset, detrend, band,
     return found
 
 
-def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
-                    band=None, client=None, progress=None):
+def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6, method: str | Estimator = "sa",
+                    seed: int | None = None, offset: bool = True, refine: bool = False, detrend: bool = False,
+                    band: tuple[float, float] | None = None, client: Any = None,
+                    progress: Callable[[int, int], object] | None = None) -> HarmonicEstimate:
     """Estimate a long record held as a :class:`~shaketable.io.stream.RecordStream` (see the module's text).
 
     Returns the :class:`~shaketable.harmonics.HarmonicEstimate` :func:`shaketable.estimate` returns; its
