@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,21 +32,29 @@ from .fitting import (
     waveform,
     with_uncertainty,
 )
-from .frequency import find_f0, residual_tone
+from .frequency import F0Estimate, find_f0, residual_tone
 from .harmonics import HarmonicEstimate, wrap_phase
 from .io import Channel, read_signal
 from .io.stream import RAW_SUFFIXES, STREAM_SAMPLES, RecordStream, open_stream, streamable
 from .longrecord import estimate_stream
-from .robust import check_estimator, irls
+from .robust import RobustFit, check_estimator, irls
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .estimators import Estimator
 
 # make_problem, least_squares, waveform, check_nyquist and MAX_HARMONICS live in shaketable.fitting (below
 # shaketable.longrecord, which this module calls); their names here are kept for the callers that use them.
 __all__ = ["estimate", "make_problem", "least_squares", "waveform", "check_nyquist", "check_reference",
            "against_reference", "streamed_record", "MAX_HARMONICS"]
 
-def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
-             band=None, channel=None, reference=None, robust=None, dtype=None, header_bytes=0, stream=None,
-             scheduler=None, timeout=10.0, progress=None) -> HarmonicEstimate:
+def estimate(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | None = None, *, f0: float | str,
+             harmonics: int = 6, method: str | Estimator = "sa", seed: int | None = None, offset: bool = True,
+             refine: bool = False, detrend: bool = False, band: tuple[float, float] | None = None,
+             channel: str | int | None = None, reference: ArrayLike | Channel | None = None, robust: str | None = None,
+             dtype: str | None = None, header_bytes: int = 0, stream: bool | None = None, scheduler: str | None = None,
+             timeout: float = 10.0, progress: Callable[[int, int], object] | None = None) -> HarmonicEstimate:
     """Estimate amplitude and phase of every harmonic of ``f0`` in a record.
 
     Parameters
@@ -137,7 +147,7 @@ def estimate(signal, fs=None, *, f0, harmonics=6, method="sa", seed=None, offset
     return est
 
 
-def check_reference(reference, *, fs, n_samples):
+def check_reference(reference: ArrayLike | Channel, *, fs: float, n_samples: int) -> tuple[str | None, np.ndarray]:
     """``(name, samples)`` of a reference channel (a Channel or an array; name None for an array), refused unless
     it is sampled with the signal: at ``fs`` [Hz], ``n_samples`` long.
     """
@@ -154,7 +164,8 @@ def check_reference(reference, *, fs, n_samples):
     return name, r
 
 
-def against_reference(est, reference, *, n_samples=None) -> dict:
+def against_reference(est: HarmonicEstimate, reference: ArrayLike | Channel, *,
+                      n_samples: int | None = None) -> dict[str, Any]:
     """``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
     same f0 over the same samples (least squares, offset included).
     """
@@ -177,7 +188,9 @@ def against_reference(est, reference, *, n_samples=None) -> dict:
     return out
 
 
-def streamed_record(signal, fs, channel, *, dtype=None, header_bytes=0, stream=None, scheduler=None):
+def streamed_record(signal: Any, fs: float | None, channel: str | int | None, *, dtype: str | None = None,
+                    header_bytes: int = 0, stream: bool | None = None,
+                    scheduler: str | None = None) -> RecordStream | Channel | None:
     """The record as a RecordStream when it is to be read a chunk at a time, a Channel (a raw binary file short
     enough to hold), or None (an array, or a file read whole by read_signal).
     """
@@ -215,7 +228,8 @@ def streamed_record(signal, fs, channel, *, dtype=None, header_bytes=0, stream=N
     return None
 
 
-def _estimate_streamed(record, *, scheduler, timeout, **options) -> HarmonicEstimate:
+def _estimate_streamed(record: RecordStream, *, scheduler: str | None, timeout: float,
+                       **options: Any) -> HarmonicEstimate:
     client = None
     if scheduler is not None:
         from .batch._execute import connect
@@ -231,7 +245,7 @@ def _estimate_streamed(record, *, scheduler, timeout, **options) -> HarmonicEsti
                    warnings=merge(record.warnings, est.warnings))
 
 
-def _record(signal, fs, channel):
+def _record(signal: Any, fs: float | None, channel: str | int | None) -> Channel | None:
     """The record as a Channel when it is one or a path to read (None for an array)."""
     if isinstance(signal, (str, os.PathLike)):
         return read_signal(signal, column=channel, fs=fs)
@@ -246,7 +260,9 @@ def _record(signal, fs, channel):
     return None
 
 
-def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detrend, band, robust=None) -> HarmonicEstimate:
+def _estimate(signal: ArrayLike, fs: float, *, f0: float | str, harmonics: int, method: str | Estimator,
+              seed: int | None, offset: bool, refine: bool, detrend: bool, band: tuple[float, float] | None,
+              robust: str | None = None) -> HarmonicEstimate:
     if robust is not None:
         robust = check_estimator(robust)
     a = _validate.signal_array(signal)
@@ -289,7 +305,8 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
                                 sigma2=robust_fit.scale**2, scale=robust_fit.covariance_scale,
                                 how=f"{robust} M-estimate (Huber's covariance)")
         # The noise is what the M-estimate measures it to be (its scale): the rejected spikes are not the
-        # record's noise, and SNR, SINAD, ENOB and the distortion would otherwise count them (robust["residual_rms_all"]).
+        # record's noise, and SNR, SINAD, ENOB and the distortion would otherwise count them
+        # (robust["residual_rms_all"]).
         est = replace(est, residual_rms=robust_fit.scale,
                       robust={**robust_fit.summary(estimator.name), "residual_rms_all": est.residual_rms})
     if found is not None:
@@ -317,7 +334,8 @@ def _estimate(signal, fs, *, f0, harmonics, method, seed, offset, refine, detren
     return replace(est, warnings=est.warnings + tuple(notes)) if notes else est
 
 
-def _robust_fit(problem: Problem, fit, robust: str, *, found):
+def _robust_fit(problem: Problem, fit: Fit, robust: str, *,
+                found: F0Estimate | None) -> tuple[Problem, Fit, RobustFit, F0Estimate | None]:
     """The M-estimate from the estimator's ``fit``: at the problem's f0, or, when f0 was searched (``found``), of f0
     and the linear terms together (IRLS with a weighted Gauss-Newton step, from the f0 the search found: the
     spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found).
@@ -327,13 +345,14 @@ def _robust_fit(problem: Problem, fit, robust: str, *, found):
             f"robust= needs the record's whole regressor; {problem.n_samples} samples x {problem.unknowns} unknowns "
             f"is beyond {LARGE_REGRESSOR:g} elements: analyse a shorter segment")
 
-    def problem_at(f):
+    def problem_at(f: float) -> Problem:
         if f == problem.f0:
             return problem
         return make_problem(problem.signal, problem.fs, f0=f, harmonics=problem.harmonics, offset=problem.offset,
                             detrend=problem.detrend)
 
-    start = np.concatenate([fit.weights, [fit.offset] if problem.offset else [], [fit.trend] if problem.detrend else []])
+    start = np.concatenate([fit.weights, [fit.offset] if problem.offset else [],
+                            [fit.trend] if problem.detrend else []])
     rf, f0 = irls(problem_at, problem.signal, problem.f0, start, robust, fit_f0=found is not None)
     if found is not None:
         lo, hi = found.band
@@ -346,7 +365,7 @@ def _robust_fit(problem: Problem, fit, robust: str, *, found):
     return problem, Fit(weights=weights, offset=off, trend=trend, warnings=_robust_notes(fit, rf, robust)), rf, found
 
 
-def _robust_notes(start_fit, rf, robust: str) -> tuple:
+def _robust_notes(start_fit: Fit, rf: RobustFit, robust: str) -> tuple[Diagnostic, ...]:
     if rf.converged:
         return tuple(start_fit.warnings)
     return tuple(start_fit.warnings) + (Diagnostic(
