@@ -8,7 +8,9 @@ __all__ = ["with_uncertainty"]
 
 
 def with_uncertainty(value: float, u: float | None, *, digits: int = 2, _scaled: bool = False) -> str:
-    """``value +- u`` with u to ``digits`` significant digits and the value to the same decimal place
+    """``value +- u`` rounded as GUM 7.2.6 asks.
+
+    ``value +- u`` with u to ``digits`` significant digits and the value to the same decimal place
     (GUM 7.2.6): ``with_uncertainty(4.000237, 0.000312)`` is ``"4.00024 +- 0.00031"``. Without a finite,
     positive u the value alone, to 6 significant digits; a u below about 1e-9 of the value (a noiseless record)
     after the value to 10 significant digits.

@@ -1,4 +1,6 @@
-"""Result tables: harmonic columns shared by the point-by-point analyses (sweep points, dwells), the harmonic
+"""Result tables.
+
+Result tables: harmonic columns shared by the point-by-point analyses (sweep points, dwells), the harmonic
 table of one estimate (``estimate --table``, the report), numbers to significant digits, and table files.
 """
 
@@ -26,7 +28,9 @@ DIGITS = 5  # significant digits of the numbers a report shows (files keep every
 
 
 def significant(value: float, digits: int = DIGITS) -> str:
-    """``value`` to ``digits`` significant digits: positional from 1e-5 up to ``10**digits`` (``4.0002``,
+    """``value`` to ``digits`` significant digits.
+
+    ``value`` to ``digits`` significant digits: positional from 1e-5 up to ``10**digits`` (``4.0002``,
     ``0.000040123``, ``22.219``), scientific outside (``4.0123e-06``); ``"n/a"`` for NaN or None, ``"inf"``
     and ``"-inf"``. Trailing zeros are kept: they are significant digits too (``4.0000``).
     """
@@ -52,7 +56,9 @@ def significant(value: float, digits: int = DIGITS) -> str:
 
 
 def harmonic_table(est: HarmonicEstimate) -> pd.DataFrame:
-    """One row per harmonic of a :class:`~shaketable.harmonics.HarmonicEstimate`, the headers bearing their units:
+    """One row per harmonic of an estimate, the headers bearing their units.
+
+    One row per harmonic of a :class:`~shaketable.harmonics.HarmonicEstimate`, the headers bearing their units:
     ``order, frequency [Hz], amplitude [UNIT], amplitude_u [UNIT], percent_of_a1 [%], dbc [dB], phase [deg],
     phase_u [deg], relative_phase [deg]`` (``_u``: standard uncertainties, k = 1; NaN when not computed).
 

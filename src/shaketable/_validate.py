@@ -76,7 +76,8 @@ def signal_array(signal: object, name: str = "signal") -> np.ndarray:
         finite = np.isfinite(array)
         k = int(np.flatnonzero(~finite)[0])
         raise InvalidSignalError(
-            f"{name} holds {array[k]} at sample {k} ({int((~finite).sum())} non-finite samples); all samples must be finite"
+            f"{name} holds {array[k]} at sample {k} ({int((~finite).sum())} non-finite samples); all samples must "
+            "be finite"
         )
     if max(hi, -lo) > MAX_ABS_SAMPLE:
         k = int(np.argmax(np.abs(array)))
@@ -88,7 +89,9 @@ def signal_array(signal: object, name: str = "signal") -> np.ndarray:
 
 
 def work(n_samples: int, unknowns: int, *, moments: bool = False) -> None:
-    """Refuse a model whose normal equations would take minutes to build: samples x unknowns^2 multiply-adds
+    """Refuse a model whose normal equations would take minutes to build.
+
+    Refuse a model whose normal equations would take minutes to build: samples x unknowns^2 multiply-adds
     for the whole regressor, samples x 2 unknowns for block moments (``moments``, :mod:`shaketable.blocksums`).
     """
     cost, how = (n_samples * 2 * unknowns, "2 unknowns") if moments else (n_samples * unknowns**2, "unknowns^2")

@@ -91,14 +91,44 @@ class CrbStudy:
     crb: dict[str, dict[str, dict[str, list[float]]]]
 
     def worst(self, case: str, snr: float, method: str) -> tuple[float, float]:
+        """The largest amplitude and phase ratio of one method.
+
+        Parameters
+        ----------
+        case : str
+            ``"known"`` or ``"unknown"`` f0.
+        snr : float
+            The SNR [dB].
+        method : str
+            The method's name.
+
+        Returns
+        -------
+        amplitude, phase : float
+            The worst ratios over the harmonics.
+        """
         amp, ph = self.ratios[case][snr][method]
         return float(np.max(amp)), float(np.max(ph))
 
     def holds(self) -> bool:
+        """Whether sa and ls keep every ratio within TARGET.
+
+        Returns
+        -------
+        bool
+            True when they do.
+        """
         return all(max(self.worst(case, snr, m)) <= TARGET for case in self.ratios for snr in self.snrs
                    for m in ("sa", "ls") if m in self.ratios[case][snr])
 
     def to_dict(self) -> dict[str, Any]:
+        """The study as a JSON-ready dictionary.
+
+        Returns
+        -------
+        dict
+            Trials, seed, SNRs, f0, target, whether it holds, the ratios and the bounds.
+        """
         return {
             "trials": self.trials, "seed": self.seed, "snr_db": list(self.snrs), "f0": self.f0, "target": TARGET,
             "holds": self.holds(),

@@ -75,7 +75,9 @@ F0_BLOCKS = 64
 
 
 def _samples(signal: Record) -> Any:
-    """The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
+    """The record as the checks index it.
+
+    The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
     RecordStream`, which reads only the spans asked for).
     """
     return signal if hasattr(signal, "read") else np.asarray(signal, dtype=np.float64)
@@ -148,7 +150,9 @@ def f0_offset(signal: Record, est: HarmonicEstimate, *, design: np.ndarray | Non
 def f0_check(signal: Record, est: HarmonicEstimate, *, seed: int | None = None, design: np.ndarray | None = None,
              residual: np.ndarray | None = None, gram: np.ndarray | None = None,
              step: tuple[float, float] | None = None) -> Diagnostic | None:
-    """The F0_OFF warning when the given f0 is not the record's fundamental, else None; ``step`` is
+    """The F0_OFF warning when the given f0 is not the record's fundamental, else None.
+
+    The F0_OFF warning when the given f0 is not the record's fundamental, else None; ``step`` is
     ``(step, std)`` when the caller has it (a long record's, from its block moments).
     """
     if est.f0_source != "given" or est.fundamental_missing:
@@ -200,7 +204,9 @@ def drift(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray | None 
 
 def drift_check(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray | None = None,
                 slope: tuple[float, float] | None = None) -> Diagnostic | None:
-    """The DRIFT warning when the residual drifts materially and the model has no trend, else None; ``slope`` is
+    """The DRIFT warning when the residual drifts materially and the model has no trend, else None.
+
+    The DRIFT warning when the residual drifts materially and the model has no trend, else None; ``slope`` is
     ``(slope, std)`` when the caller has it (a long record's, from its block moments).
     """
     if est.trend or est.fundamental_missing:
@@ -227,7 +233,9 @@ def _padded_spectrum(x: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
 
 
 def _peaks_at(spectrum: np.ndarray, size: int, fs: float, frequencies: np.ndarray) -> np.ndarray:
-    """The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
+    """The largest of the bins nearest each frequency and their neighbours.
+
+    The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
     quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB).
     """
     bins = np.rint(np.asarray(frequencies) * size / fs).astype(np.int64)
@@ -236,7 +244,9 @@ def _peaks_at(spectrum: np.ndarray, size: int, fs: float, frequencies: np.ndarra
 
 
 def _line_amplitudes(residual: np.ndarray, fs: float, f0: float, orders: np.ndarray) -> tuple[np.ndarray, float]:
-    """Peak amplitudes of ``residual`` at ``orders * f0`` (Hann window, 2x zero padding) and the
+    """Peak amplitudes of ``residual`` at ``orders * f0`` and the noise's expectation.
+
+    Peak amplitudes of ``residual`` at ``orders * f0`` (Hann window, 2x zero padding) and the
     expected squared amplitude of one order from white noise of the residual's power.
     """
     n = residual.size
@@ -278,7 +288,9 @@ def beyond_n(signal: Record, est: HarmonicEstimate, *,
 
 
 def _holding(power: np.ndarray) -> tuple[int, float]:
-    """(the harmonic count whose harmonics 2..k hold HOLD_FRACTION of the distortion, the RSS of harmonics
+    """The harmonic count that holds HOLD_FRACTION of the distortion, and the distortion's RSS.
+
+    (the harmonic count whose harmonics 2..k hold HOLD_FRACTION of the distortion, the RSS of harmonics
     2..M) from ``power`` = A_n^2, n = 1..M.
     """
     rss = np.sqrt(np.cumsum(power[1:]))  # RSS of harmonics 2..k, k = 2, 3, ...
@@ -286,7 +298,9 @@ def _holding(power: np.ndarray) -> tuple[int, float]:
 
 
 def tracking_beyond_n_check(signal: Record, est: HarmonicEstimate) -> Diagnostic | None:
-    """For a tracker: HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
+    """For a tracker: HARMONICS_BEYOND_N when harmonics above N hold the distortion, else None.
+
+    For a tracker: HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
     (RSS) and those above N exceed TRACKING_FLOOR of A1: they stay in its error and keep its estimates
     rippling. Every harmonic up to 0.98 Nyquist is measured once from the spectrum of the record itself (its
     central SPECTRUM_SAMPLES), each line's noise expectation (from the bins between the harmonics) taken off,
@@ -354,7 +368,9 @@ OUTLIER_SHARE = 0.1
 
 
 def outlier_check(residual: np.ndarray, level: float) -> Diagnostic | None:
-    """Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
+    """The OUTLIERS warning when spikes hold much of the residual's power, else None.
+
+    Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
     power (a noiseless record's rounding, below 1e-9 of ``level``, is never one).
     """
     sigma = robust_sigma(residual)

@@ -77,7 +77,14 @@ class Diagnostic:
     def __str__(self) -> str:
         return self.message
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, str]:
+        """``{"code", "message"}``, for JSON.
+
+        Returns
+        -------
+        dict
+            The code's value and the message.
+        """
         return {"code": self.code.value, "message": self.message}
 
 

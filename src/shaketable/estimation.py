@@ -148,7 +148,9 @@ def estimate(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | N
 
 
 def check_reference(reference: ArrayLike | Channel, *, fs: float, n_samples: int) -> tuple[str | None, np.ndarray]:
-    """``(name, samples)`` of a reference channel (a Channel or an array; name None for an array), refused unless
+    """``(name, samples)`` of a reference channel, refused unless sampled with the signal.
+
+    ``(name, samples)`` of a reference channel (a Channel or an array; name None for an array), refused unless
     it is sampled with the signal: at ``fs`` [Hz], ``n_samples`` long.
     """
     name = None
@@ -166,7 +168,9 @@ def check_reference(reference: ArrayLike | Channel, *, fs: float, n_samples: int
 
 def against_reference(est: HarmonicEstimate, reference: ArrayLike | Channel, *,
                       n_samples: int | None = None) -> dict[str, Any]:
-    """``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
+    """``est``'s fundamental against a reference channel's: gain and phase.
+
+    ``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
     same f0 over the same samples (least squares, offset included).
     """
     name, r = check_reference(reference, fs=est.fs, n_samples=est.n_samples if n_samples is None else n_samples)
@@ -191,7 +195,9 @@ def against_reference(est: HarmonicEstimate, reference: ArrayLike | Channel, *,
 def streamed_record(signal: Any, fs: float | None, channel: str | int | None, *, dtype: str | None = None,
                     header_bytes: int = 0, stream: bool | None = None,
                     scheduler: str | None = None) -> RecordStream | Channel | None:
-    """The record as a RecordStream when it is to be read a chunk at a time, a Channel (a raw binary file short
+    """The record as a RecordStream, a Channel, or None, as it is to be read.
+
+    The record as a RecordStream when it is to be read a chunk at a time, a Channel (a raw binary file short
     enough to hold), or None (an array, or a file read whole by read_signal).
     """
     if stream is not None and not isinstance(stream, (bool, np.bool_)):
@@ -336,7 +342,9 @@ def _estimate(signal: ArrayLike, fs: float, *, f0: float | str, harmonics: int, 
 
 def _robust_fit(problem: Problem, fit: Fit, robust: str, *,
                 found: F0Estimate | None) -> tuple[Problem, Fit, RobustFit, F0Estimate | None]:
-    """The M-estimate from the estimator's ``fit``: at the problem's f0, or, when f0 was searched (``found``), of f0
+    """The M-estimate from the estimator's ``fit``.
+
+    The M-estimate from the estimator's ``fit``: at the problem's f0, or, when f0 was searched (``found``), of f0
     and the linear terms together (IRLS with a weighted Gauss-Newton step, from the f0 the search found: the
     spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found).
     """

@@ -133,7 +133,9 @@ def _checked(record: RecordStream, x: np.ndarray, a: int, theta0: float, harmoni
 
 def _moments_of(record: RecordStream, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
                 extremes: bool, progress: Callable[..., object] | None = None) -> blocksums.Moments:
-    """The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
+    """The moments of samples start .. stop of ``record``, read a chunk at a time.
+
+    The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
     while this one's matrix product runs (here, and as a Dask task, which opens the record itself).
     """
     from concurrent.futures import ThreadPoolExecutor
@@ -161,7 +163,9 @@ def _moments_of(record: RecordStream, start: int, stop: int, theta0: float, harm
 def record_moments(record: RecordStream, theta0: float, harmonics: int, order: int, *, extremes: bool = True,
                    client: Any = None,
                    progress: Callable[[int, int], object] | None = None) -> tuple[blocksums.Moments, int]:
-    """The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
+    """The block moments of the whole record at ``theta0``, and the chunks read.
+
+    The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
     (``client``), one task per chunk, each reading its own range; the same numbers either way.
     """
     block = blocksums.block_length(record.n, blocksums.MAX_BLOCKS if order < 2 else blocksums.MAX_BLOCKS // 2)

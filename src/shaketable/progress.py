@@ -17,6 +17,13 @@ class Progress:
         self.width = width
 
     def step(self, label: str = "") -> None:
+        """Advance one step and redraw.
+
+        Parameters
+        ----------
+        label : str, optional
+            What the step was.
+        """
         self.done = min(self.done + 1, self.total)
         if not self.enabled:
             return
@@ -53,11 +60,27 @@ class JobProgress:
         self._t0 = self._drawn = 0.0
 
     def start(self, total: int, already: int = 0) -> None:
+        """Start counting ``total`` jobs, ``already`` of them done before.
+
+        Parameters
+        ----------
+        total : int
+            Jobs in all.
+        already : int, optional
+            Jobs done before (a resumed batch).
+        """
         self.total, self.already, self.done = int(total), int(already), int(already)
         self._t0 = self._clock()
         self._draw(final=self.done >= self.total)
 
     def advance(self, n: int = 1) -> None:
+        """Count ``n`` more jobs done and redraw (at most ten times a second).
+
+        Parameters
+        ----------
+        n : int, optional
+            Jobs done.
+        """
         self.done = min(self.done + int(n), self.total)
         now = self._clock()
         if self.done >= self.total or now - self._drawn >= 0.1:

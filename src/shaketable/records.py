@@ -36,7 +36,9 @@ def clipping(signal: ArrayLike) -> tuple[int, float, float] | None:
 
 
 def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int) -> tuple[int, float, float] | None:
-    """:func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
+    """:func:`clipping`'s rule from a record's extremes and the samples at each.
+
+    :func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
     read a chunk at a time counts them chunk by chunk).
     """
     if n < 2 * MIN_CLIP_SAMPLES or lo == hi:
@@ -56,12 +58,15 @@ def check_record(signal: ArrayLike, *, allow_clipped: bool = False) -> tuple[Dia
     """
     a = _validate.signal_array(signal)
     if a.size and float(a.min()) == float(a.max()):
-        raise InvalidSignalError(f"the record is constant (every sample is {a[0]:g}): it holds no harmonics to estimate")
+        raise InvalidSignalError(f"the record is constant (every sample is {a[0]:g}): it holds no harmonics to "
+                                 "estimate")
     return clipped_outcome(clipping(a), allow_clipped=allow_clipped)
 
 
 def clipped_outcome(clipped: tuple[int, float, float] | None, *, allow_clipped: bool) -> tuple[Diagnostic, ...]:
-    """What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
+    """What :func:`check_record` does with :func:`clipping`'s finding.
+
+    What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
     refuse the record.
     """
     if clipped is not None and allow_clipped:

@@ -11,9 +11,9 @@ influence ``psi(u)`` of its scaled residual ``u = r / s``:
   ``c s`` has no influence at all.
 
 The scale ``s`` is the residuals' median absolute value / 0.6745 (a standard deviation on Gaussian
-noise; about zero, the fit being the centre), re-taken at each iteration. Hampel's psi redescends, so it starts from Huber's solution (itself
-started from the plain fit). The iteration stops when no weight moves the solution by more than 1e-10 of
-its size, or after 100 iterations (then the result says so).
+noise; about zero, the fit being the centre), re-taken at each iteration. Hampel's psi redescends, so it starts
+from Huber's solution (itself started from the plain fit). The iteration stops when no weight moves the
+solution by more than 1e-10 of its size, or after 100 iterations (then the result says so).
 
 Its covariance is Huber's (1981, eq. 7.6.5): ``K^2 [sum psi^2 / (n - p)] / [mean psi']^2 s^2 (H'H)^-1``,
 ``K = 1 + (p / n) var(psi') / mean(psi')^2``.
@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -56,7 +56,19 @@ class RobustFit:
     covariance_scale: float  # multiplies s^2 (H'H)^-1
     estimator: str
 
-    def summary(self, start: str) -> dict:
+    def summary(self, start: str) -> dict[str, Any]:
+        """What the M-estimator did, for the estimate's ``robust``.
+
+        Parameters
+        ----------
+        start : str
+            The estimator whose fit it started from.
+
+        Returns
+        -------
+        dict
+            Its name, the start, the scale and the samples down-weighted and rejected.
+        """
         return {"estimator": self.estimator, "start": start, "scale": self.scale,
                 "downweighted": int(np.count_nonzero(self.weights < 1.0)),
                 "rejected": int(np.count_nonzero(self.weights == 0.0)),
@@ -95,7 +107,9 @@ def _weights(u: np.ndarray, estimator: str) -> np.ndarray:
 
 
 def robust_sigma(residual: np.ndarray) -> float:
-    """The residuals' standard deviation as outliers leave it: median |r| / 0.6745, about zero, not about the
+    """The residuals' standard deviation as outliers leave it.
+
+    The residuals' standard deviation as outliers leave it: median |r| / 0.6745, about zero, not about the
     residuals' median, since the fit is the centre (a record with an offset the model has no term for is then
     not "all outliers").
     """
@@ -103,7 +117,9 @@ def robust_sigma(residual: np.ndarray) -> float:
 
 
 def _median(x: np.ndarray) -> float:
-    """``float(np.median(x))``, by numpy's own steps (the same partition, the mean of the same
+    """``float(np.median(x))`` without numpy.ma's import.
+
+    ``float(np.median(x))``, by numpy's own steps (the same partition, the mean of the same
     middle slice, NaN when the partition's last element is NaN) but for the masked-array test of its NaN
     check, whose first call imports numpy.ma: ~18 ms of a fresh process's small estimate (issue 16).
     """
@@ -124,7 +140,9 @@ def _scale(residual: np.ndarray, floor: float) -> float:
 
 def _run(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, solution: np.ndarray, estimator: str,
          floor: float, *, fit_f0: bool) -> tuple[np.ndarray, float, np.ndarray, float, int, bool]:
-    """IRLS from ``solution``: each iteration the weights of the current residual, then weighted least squares
+    """IRLS from ``solution``.
+
+    IRLS from ``solution``: each iteration the weights of the current residual, then weighted least squares
     (with ``fit_f0``, a weighted Gauss-Newton step in the linear terms and f0 together).
     """
     weights = np.ones(a.size)
@@ -159,7 +177,9 @@ def _run(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, solut
 
 def irls(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, start: np.ndarray, estimator: str, *,
             fit_f0: bool = True) -> tuple[RobustFit, float]:
-    """The M-estimate from ``start`` (Hampel after Huber): of the linear terms at ``f0``, or with ``fit_f0`` of them
+    """The M-estimate from ``start`` (Hampel after Huber).
+
+    The M-estimate from ``start`` (Hampel after Huber): of the linear terms at ``f0``, or with ``fit_f0`` of them
     and f0 together; ``problem_at(f)`` gives the problem (its design) at frequency f. Returns the fit at the final
     f0, and that f0.
     """
@@ -168,7 +188,8 @@ def irls(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, start
     if n < 2 * p:
         raise InvalidParameterError(f"robust= needs at least twice as many samples as unknowns ({2 * p}); the record "
                                     f"has {n}: its median residual would not measure the noise")
-    floor = max(float(np.sqrt(np.mean(a * a))), 1e-300) * 1e-13  # a noiseless record's scale: its residuals are rounding
+    # a noiseless record's scale: its residuals are rounding
+    floor = max(float(np.sqrt(np.mean(a * a))), 1e-300) * 1e-13
     solution, f0, weights, scale, iterations, converged = _run(problem_at, a, f0, np.asarray(start, float), "huber",
                                                                floor, fit_f0=fit_f0)
     if estimator == "hampel":

@@ -60,7 +60,8 @@ def harmonic_signal(amplitudes: ArrayLike, phases: ArrayLike, *, f0: float, fs: 
     amplitudes = np.atleast_1d(np.asarray(amplitudes, dtype=np.float64))
     phases = np.atleast_1d(np.asarray(phases, dtype=np.float64))
     if amplitudes.ndim != 1 or amplitudes.shape != phases.shape:
-        raise InvalidParameterError(f"amplitudes {amplitudes.shape} and phases {phases.shape} must be vectors of one length")
+        raise InvalidParameterError(f"amplitudes {amplitudes.shape} and phases {phases.shape} must be vectors of one "
+                                    "length")
     if (amplitudes < 0).any() or not np.isfinite(amplitudes).all() or not np.isfinite(phases).all():
         raise InvalidParameterError(f"amplitudes {amplitudes.tolist()} must be finite and >= 0, phases finite")
     if amplitudes.size * f0 >= fs / 2.0:

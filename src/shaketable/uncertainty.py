@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -67,6 +68,24 @@ class ResidualSpectrum:
 
 
 def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int) -> ResidualSpectrum:
+    """The :class:`ResidualSpectrum` of a fit's residual.
+
+    Parameters
+    ----------
+    residual : numpy.ndarray
+        The fit's residual.
+    fs : float
+        Sampling frequency [Hz].
+    f0 : float
+        The fundamental [Hz].
+    harmonics : int
+        ``N``.
+
+    Returns
+    -------
+    ResidualSpectrum
+        Its power density near each harmonic and at DC, and its largest line.
+    """
     n = residual.size
     window = np.hanning(n + 2)[1:-1]  # no zero end points: every sample counts
     spectrum = np.fft.rfft(residual * window)
@@ -96,7 +115,9 @@ def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int
 
 
 def _line(windowed: np.ndarray, gain: float, power: np.ndarray, i: int, bin_hz: float) -> tuple[float, float]:
-    """Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
+    """Frequency and peak amplitude of the line at bin ``i``.
+
+    Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
     parabola through the log powers of three bins, then the windowed DTFT there, which for a tone is free of the
     up-to-1.4 dB scalloping of the bin itself.
     """
@@ -129,7 +150,15 @@ class Uncertainty:
     # analysed at the same f0 is uncertain by, f0's error shifting both alike. Equal to ``phase`` for a given f0.
     phase_at_f0: np.ndarray | None = None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The uncertainties as a JSON-ready dictionary (non-finite values as ``None``).
+
+        Returns
+        -------
+        dict
+            One list per quantity.
+        """
+
         def clean(values: np.ndarray) -> list[float | None]:
             return [float(v) if math.isfinite(v) else None for v in values]
 
@@ -196,7 +225,9 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
 
 def propagate(cov: np.ndarray, weights: np.ndarray,
               harmonics: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
+    """Standard uncertainties of A_n, phi_n, phi_n - n phi_1 and THD_F from a covariance.
+
+    (u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
     entries are the weights (GUM first order). Each gradient touches one harmonic's two weights, so only the
     2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2.
     """

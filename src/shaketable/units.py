@@ -38,7 +38,9 @@ def _squeeze(unit: str) -> str:
 
 
 def canonical(unit: str | None) -> str:
-    """The canonical name of an acceleration unit (``"m/s²"`` -> ``"m/s^2"``, ``"gn"`` -> ``"g"``);
+    """The canonical name of a unit.
+
+    The canonical name of an acceleration unit (``"m/s²"`` -> ``"m/s^2"``, ``"gn"`` -> ``"g"``);
     any other unit stripped, as written; ``""`` for no unit.
     """
     if unit is None:
