@@ -101,7 +101,9 @@ def estimate(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | N
 
     dtype : str, optional
         The sample type of a raw binary file (``float64``, ``<f4``, ``int16`` ...; a ``.bin``, ``.raw``, ``.f32``,
-        ``.f64`` file, or any file when given); ``fs`` is then required. ``header_bytes`` are skipped first.
+        ``.f64`` file, or any file when given); ``fs`` is then required.
+    header_bytes : int, optional
+        Bytes skipped at the start of a raw binary file.
     stream : None or bool, optional
         Read a ``.npy``, raw binary, HDF5 or TDMS file a chunk at a time and keep only its block moments
         (:mod:`shaketable.longrecord`): memory independent of the record's length, the same numbers as in
@@ -109,7 +111,9 @@ def estimate(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | N
     scheduler : str, optional
         ``tcp://HOST:PORT`` of a Dask scheduler: the record's chunks are read and reduced to moments by its
         workers (each reads its own range; the file must be at the same path there); the same result as
-        here. ``timeout`` [s] to wait for it.
+        here.
+    timeout : float, optional
+        Seconds to wait for the scheduler.
     progress : callable, optional
         ``progress(done, total)`` in chunks, for a record read a chunk at a time.
 
