@@ -95,7 +95,22 @@ def _chunks(n: int) -> Iterator[tuple[int, int]]:
 
 
 def model_residual(signal: Record, est: HarmonicEstimate, start: int = 0, stop: int | None = None) -> np.ndarray:
-    """``a(k) - a_hat(k)`` over samples ``start:stop`` of the record ``est`` was fitted to."""
+    """``a(k) - a_hat(k)`` over samples ``start:stop`` of the record ``est`` was fitted to.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    start, stop : int, optional
+        The samples (default: the whole record).
+
+    Returns
+    -------
+    numpy.ndarray
+        The residual there.
+    """
     a = _samples(signal)
     stop = a.size if stop is None else stop
     t = np.arange(start, stop) / est.fs
@@ -115,6 +130,24 @@ def f0_offset(signal: Record, est: HarmonicEstimate, *, design: np.ndarray | Non
     blocks at the full rate, so no harmonic aliases onto another). ``design`` (the estimator's
     regressor, harmonic columns first) and ``residual`` save building them again when the
     caller has them.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    design : numpy.ndarray, optional
+        The estimator's regressor.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+    gram : numpy.ndarray, optional
+        ``design' design``, when the fit built it.
+
+    Returns
+    -------
+    step, std : float
+        [Hz].
     """
     a = _samples(signal)
     n, m = a.size, 2 * est.harmonics
@@ -152,8 +185,23 @@ def f0_check(signal: Record, est: HarmonicEstimate, *, seed: int | None = None, 
              step: tuple[float, float] | None = None) -> Diagnostic | None:
     """The F0_OFF warning when the given f0 is not the record's fundamental, else None.
 
-    The F0_OFF warning when the given f0 is not the record's fundamental, else None; ``step`` is
-    ``(step, std)`` when the caller has it (a long record's, from its block moments).
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    seed : int, optional
+        The seed of the f0 search that names the record's fundamental.
+    design, residual, gram : numpy.ndarray, optional
+        As :func:`f0_offset` takes them.
+    step : (float, float), optional
+        ``(step, std)`` when the caller has it (a long record's, from its block moments).
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
     """
     if est.f0_source != "given" or est.fundamental_missing:
         return None
@@ -181,6 +229,20 @@ def drift(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray | None 
 
     From the whole residual when given, else from at most SPECTRUM_SAMPLES samples taken evenly
     through the record (the model evaluated only there: memory and time independent of n).
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+
+    Returns
+    -------
+    slope, std : float
+        [signal units / s].
     """
     a = _samples(signal)
     n = a.size
@@ -206,8 +268,21 @@ def drift_check(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray |
                 slope: tuple[float, float] | None = None) -> Diagnostic | None:
     """The DRIFT warning when the residual drifts materially and the model has no trend, else None.
 
-    The DRIFT warning when the residual drifts materially and the model has no trend, else None; ``slope`` is
-    ``(slope, std)`` when the caller has it (a long record's, from its block moments).
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+    slope : (float, float), optional
+        ``(slope, std)`` when the caller has it (a long record's, from its block moments).
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
     """
     if est.trend or est.fundamental_missing:
         return None  # a trend was fitted (detrend): there is nothing left to say
@@ -267,7 +342,22 @@ def _hann(n: int) -> np.ndarray:
 
 def beyond_n(signal: Record, est: HarmonicEstimate, *,
              residual: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """``(orders, amplitudes)`` of the harmonics above N that stand out of the residual's noise."""
+    """``(orders, amplitudes)`` of the harmonics above N that stand out of the residual's noise.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+
+    Returns
+    -------
+    orders, amplitudes : numpy.ndarray
+        The harmonics' orders and peak amplitudes.
+    """
     a = _samples(signal)
     top = int(math.floor(0.98 * est.fs / 2.0 / est.f0))  # clear of Nyquist
     orders = np.arange(est.harmonics + 1, top + 1)
@@ -300,12 +390,24 @@ def _holding(power: np.ndarray) -> tuple[int, float]:
 def tracking_beyond_n_check(signal: Record, est: HarmonicEstimate) -> Diagnostic | None:
     """For a tracker: HARMONICS_BEYOND_N when harmonics above N hold the distortion, else None.
 
-    For a tracker: HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
+    HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
     (RSS) and those above N exceed TRACKING_FLOOR of A1: they stay in its error and keep its estimates
     rippling. Every harmonic up to 0.98 Nyquist is measured once from the spectrum of the record itself (its
     central SPECTRUM_SAMPLES), each line's noise expectation (from the bins between the harmonics) taken off,
     so the count it names, the one that holds HOLD_FRACTION, is the same whatever N was given (and there the
     check is silent); its cost is an FFT whatever the sampling rate.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record the tracker ran over.
+    est : HarmonicEstimate
+        The tracker's final estimate.
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
     """
     if est.fundamental_missing or est.duration * est.f0 < 3:
         return None
@@ -337,7 +439,22 @@ def tracking_beyond_n_check(signal: Record, est: HarmonicEstimate) -> Diagnostic
 
 def beyond_n_check(signal: Record, est: HarmonicEstimate, *,
                    residual: np.ndarray | None = None) -> Diagnostic | None:
-    """The HARMONICS_BEYOND_N warning when harmonics above N hold more distortion than 2..N, else None."""
+    """The HARMONICS_BEYOND_N warning when harmonics above N hold more distortion than 2..N, else None.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
+    """
     if est.fundamental_missing:
         return None
     orders, amplitudes = beyond_n(signal, est, residual=residual)
@@ -372,6 +489,18 @@ def outlier_check(residual: np.ndarray, level: float) -> Diagnostic | None:
 
     Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
     power (a noiseless record's rounding, below 1e-9 of ``level``, is never one).
+
+    Parameters
+    ----------
+    residual : numpy.ndarray
+        The fit's residual.
+    level : float
+        The record's RMS (the scale of rounding).
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
     """
     sigma = robust_sigma(residual)
     threshold = max(OUTLIER_SIGMAS * sigma, 1e-9 * level)
