@@ -154,8 +154,26 @@ def estimate(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | N
 def check_reference(reference: ArrayLike | Channel, *, fs: float, n_samples: int) -> tuple[str | None, np.ndarray]:
     """``(name, samples)`` of a reference channel, refused unless sampled with the signal.
 
-    ``(name, samples)`` of a reference channel (a Channel or an array; name None for an array), refused unless
-    it is sampled with the signal: at ``fs`` [Hz], ``n_samples`` long.
+    Parameters
+    ----------
+    reference : array_like or Channel
+        The reference channel.
+    fs : float
+        The signal's sampling frequency [Hz] (a Channel's must agree).
+    n_samples : int
+        The signal's length (the reference's must agree).
+
+    Returns
+    -------
+    name : str or None
+        The channel's name (None for an array).
+    samples : numpy.ndarray
+        Its samples.
+
+    Raises
+    ------
+    InvalidParameterError
+        If it is sampled at another rate or has another length.
     """
     name = None
     if isinstance(reference, Channel):
@@ -174,8 +192,26 @@ def against_reference(est: HarmonicEstimate, reference: ArrayLike | Channel, *,
                       n_samples: int | None = None) -> dict[str, Any]:
     """``est``'s fundamental against a reference channel's: gain and phase.
 
-    ``{"channel", "gain", "phase"}``: ``est``'s fundamental against the reference's, which is fitted at the
-    same f0 over the same samples (least squares, offset included).
+    The reference's fundamental is fitted at the same f0 over the same samples (least squares, offset included).
+
+    Parameters
+    ----------
+    est : HarmonicEstimate
+        The signal's estimate.
+    reference : array_like or Channel
+        The reference channel.
+    n_samples : int, optional
+        The signal's length (default: ``est.n_samples``).
+
+    Returns
+    -------
+    dict
+        ``{"channel", "gain", "phase"}``, and ``gain_u``, ``phase_u`` when ``est`` has uncertainties.
+
+    Raises
+    ------
+    InvalidSignalError
+        If the reference has no fundamental at f0.
     """
     name, r = check_reference(reference, fs=est.fs, n_samples=est.n_samples if n_samples is None else n_samples)
     ref = least_squares(r, est.fs, f0=est.f0, harmonics=1, uncertainty=True)
@@ -201,8 +237,21 @@ def streamed_record(signal: Any, fs: float | None, channel: str | int | None, *,
                     scheduler: str | None = None) -> RecordStream | Channel | None:
     """The record as a RecordStream, a Channel, or None, as it is to be read.
 
-    The record as a RecordStream when it is to be read a chunk at a time, a Channel (a raw binary file short
-    enough to hold), or None (an array, or a file read whole by read_signal).
+    Parameters
+    ----------
+    signal, fs, channel, dtype, header_bytes, stream, scheduler
+        As :func:`estimate` takes them.
+
+    Returns
+    -------
+    RecordStream, Channel or None
+        A RecordStream when the record is to be read a chunk at a time, a Channel (a raw binary file short
+        enough to hold), or None (an array, or a file read whole by read_signal).
+
+    Raises
+    ------
+    InvalidParameterError
+        If the options do not go together (``scheduler=`` or ``stream=True`` without a streamable file, ...).
     """
     if stream is not None and not isinstance(stream, (bool, np.bool_)):
         raise InvalidTypeError(f"stream={stream!r} must be True, False or None")
