@@ -15,7 +15,6 @@ import numpy as np
 
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 
-
 # Samples larger than this would overflow when squared in eq. (11); no instrument records them.
 MAX_ABS_SAMPLE = 1e150
 # A regressor larger than this many elements (8 bytes each, 800 MB) is refused where it
@@ -25,7 +24,7 @@ MAX_REGRESSOR_ELEMENTS = 100_000_000
 MAX_WORK = 10_000_000_000
 
 
-def positive_float(value, name: str, unit: str = "") -> float:
+def positive_float(value: object, name: str, unit: str = "") -> float:
     """Return ``value`` as a float that is finite and > 0."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidTypeError(f"{name}={value!r} is not a number; {name} must be a finite real > 0")
@@ -39,7 +38,7 @@ def positive_float(value, name: str, unit: str = "") -> float:
     return value
 
 
-def integer(value, name: str, *, minimum: int, maximum: int | None = None) -> int:
+def integer(value: object, name: str, *, minimum: int, maximum: int | None = None) -> int:
     """Return ``value`` as an int within ``[minimum, maximum]``."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise InvalidTypeError(f"{name}={value!r} is not an integer")
@@ -50,7 +49,7 @@ def integer(value, name: str, *, minimum: int, maximum: int | None = None) -> in
     return value
 
 
-def signal_array(signal, name: str = "signal") -> np.ndarray:
+def signal_array(signal: object, name: str = "signal") -> np.ndarray:
     """Return ``signal`` as a 1-D float64 array of finite samples."""
     try:
         array = np.asarray(signal)
@@ -77,7 +76,8 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
         finite = np.isfinite(array)
         k = int(np.flatnonzero(~finite)[0])
         raise InvalidSignalError(
-            f"{name} holds {array[k]} at sample {k} ({int((~finite).sum())} non-finite samples); all samples must be finite"
+            f"{name} holds {array[k]} at sample {k} ({int((~finite).sum())} non-finite samples); all samples must "
+            "be finite"
         )
     if max(hi, -lo) > MAX_ABS_SAMPLE:
         k = int(np.argmax(np.abs(array)))
@@ -89,8 +89,11 @@ def signal_array(signal, name: str = "signal") -> np.ndarray:
 
 
 def work(n_samples: int, unknowns: int, *, moments: bool = False) -> None:
-    """Refuse a model whose normal equations would take minutes to build: samples x unknowns^2 multiply-adds
-    for the whole regressor, samples x 2 unknowns for block moments (``moments``, :mod:`shaketable.blocksums`)."""
+    """Refuse a model whose normal equations would take minutes to build.
+
+    Refuse a model whose normal equations would take minutes to build: samples x unknowns^2 multiply-adds
+    for the whole regressor, samples x 2 unknowns for block moments (``moments``, :mod:`shaketable.blocksums`).
+    """
     cost, how = (n_samples * 2 * unknowns, "2 unknowns") if moments else (n_samples * unknowns**2, "unknowns^2")
     if cost > MAX_WORK:
         raise InvalidParameterError(
@@ -117,7 +120,7 @@ def signal_length(n_samples: int, unknowns: int) -> None:
         )
 
 
-def seed_value(seed) -> int:
+def seed_value(seed: object) -> int:
     """Turn a user seed into the non-negative 64-bit integer the kernels use.
 
     ``None`` draws fresh entropy; an int is used as it is; a

@@ -24,11 +24,25 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .blocksums import linearised_step
 from .diagnostics import Diagnostic, WarningCode
-from .harmonics import regressor
+from .frequency import find_f0
+from .harmonics import f0_derivative, regressor
+from .robust import robust_sigma
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .harmonics import HarmonicEstimate
+    from .io.stream import RecordStream
+
+    # A record in memory, or one read on demand (only the spans a check asks for).
+    Record = ArrayLike | RecordStream
 
 __all__ = ["f0_offset", "f0_check", "beyond_n", "beyond_n_check", "drift", "drift_check", "model_residual"]
 
@@ -60,9 +74,12 @@ F0_SAMPLES = 1 << 18
 F0_BLOCKS = 64
 
 
-def _samples(signal):
-    """The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
-    RecordStream`, which reads only the spans asked for)."""
+def _samples(signal: Record) -> Any:
+    """The record as the checks index it.
+
+    The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
+    RecordStream`, which reads only the spans asked for).
+    """
     return signal if hasattr(signal, "read") else np.asarray(signal, dtype=np.float64)
 
 
@@ -72,27 +89,36 @@ def _blocks(n: int) -> list[tuple[int, int]]:
     return [(int(s), int(s) + size) for s in np.linspace(0, n - size, F0_BLOCKS).round()]
 
 
-def _chunks(n: int):
+def _chunks(n: int) -> Iterator[tuple[int, int]]:
     for start in range(0, n, _CHUNK):
         yield start, min(start + _CHUNK, n)
 
 
-def model_residual(signal, est, start: int = 0, stop: int | None = None) -> np.ndarray:
-    """``a(k) - a_hat(k)`` over samples ``start:stop`` of the record ``est`` was fitted to."""
+def model_residual(signal: Record, est: HarmonicEstimate, start: int = 0, stop: int | None = None) -> np.ndarray:
+    """``a(k) - a_hat(k)`` over samples ``start:stop`` of the record ``est`` was fitted to.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    start, stop : int, optional
+        The samples (default: the whole record).
+
+    Returns
+    -------
+    numpy.ndarray
+        The residual there.
+    """
     a = _samples(signal)
     stop = a.size if stop is None else stop
     t = np.arange(start, stop) / est.fs
     return a[start:stop] - est.reconstruct(t)
 
 
-def _f0_derivative(h, w, t) -> np.ndarray:
-    """d/df0 of sum x_n1 sin(2 pi n f0 t) + x_n2 cos(...) = 2 pi t sum n (x_n1 cos - x_n2 sin)."""
-    m = w.size
-    orders = np.arange(1, m // 2 + 1)
-    return (2.0 * math.pi * t) * ((h[:, 1:m:2] * w[0:m:2] - h[:, 0:m:2] * w[1:m:2]) @ orders)
-
-
-def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[float, float]:
+def f0_offset(signal: Record, est: HarmonicEstimate, *, design: np.ndarray | None = None,
+              residual: np.ndarray | None = None, gram: np.ndarray | None = None) -> tuple[float, float]:
     """``(step, std)``: the Gauss-Newton step in f0 [Hz] from ``est`` and its standard deviation.
 
     Solves the linearised joint fit of the linear terms and f0 around ``est`` (IEEE 1057's
@@ -104,12 +130,30 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
     blocks at the full rate, so no harmonic aliases onto another). ``design`` (the estimator's
     regressor, harmonic columns first) and ``residual`` save building them again when the
     caller has them.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    design : numpy.ndarray, optional
+        The estimator's regressor.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+    gram : numpy.ndarray, optional
+        ``design' design``, when the fit built it.
+
+    Returns
+    -------
+    step, std : float
+        [Hz].
     """
     a = _samples(signal)
     n, m = a.size, 2 * est.harmonics
     w = est.weights
     if design is not None and residual is not None:
-        j = _f0_derivative(design, w, np.arange(n) / est.fs)
+        j = f0_derivative(design, w, np.arange(n) / est.fs)
         p = design.shape[1] + 1
         normal, rhs = np.empty((p, p)), np.empty(p)
         normal[:-1, :-1] = design.T @ design if gram is None else gram
@@ -129,47 +173,45 @@ def f0_offset(signal, est, *, design=None, residual=None, gram=None) -> tuple[fl
             h = regressor(t, est.f0, est.harmonics)
             r = a[start:stop] - (h @ w + est.offset + (est.trend * (t - t_mid) if detrend else 0.0))
             columns = [h, np.ones((t.size, 1))] + ([(t - t_mid)[:, None]] if detrend else [])
-            x = np.hstack(columns + [_f0_derivative(h, w, t)[:, None]])
+            x = np.hstack(columns + [f0_derivative(h, w, t)[:, None]])
             normal += x.T @ x
             rhs += x.T @ r
             rss += float(r @ r)
     return linearised_step(normal, rhs, rss, n)
 
 
-def linearised_step(normal, rhs, rss: float, n: int) -> tuple[float, float]:
-    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``, the
-    residual's sum of squares ``rss`` over ``n`` samples giving sigma^2."""
-    p = normal.shape[0]
-    scale = np.sqrt(np.diag(normal))
-    if not np.all(scale > 0):
-        return 0.0, math.inf
-    scaled = normal / np.outer(scale, scale)  # equilibrated: a small, well-scaled solve
-    both = np.zeros((p, 2))
-    both[:, 0], both[-1, 1] = rhs / scale, 1.0  # the step, and the f0 row of the inverse
-    try:
-        solved = np.linalg.solve(scaled, both)
-    except np.linalg.LinAlgError:
-        return 0.0, math.inf
-    solution = solved[:, 0] / scale
-    var = float(solved[-1, 1]) / scale[-1] ** 2
-    sigma2 = max(rss - float(solution @ rhs), 0.0) / max(n - p, 1)
-    return float(solution[-1]), math.sqrt(max(sigma2 * var, 0.0))
+def f0_check(signal: Record, est: HarmonicEstimate, *, seed: int | None = None, design: np.ndarray | None = None,
+             residual: np.ndarray | None = None, gram: np.ndarray | None = None,
+             step: tuple[float, float] | None = None) -> Diagnostic | None:
+    """The F0_OFF warning when the given f0 is not the record's fundamental, else None.
 
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    seed : int, optional
+        The seed of the f0 search that names the record's fundamental.
+    design, residual, gram : numpy.ndarray, optional
+        As :func:`f0_offset` takes them.
+    step : (float, float), optional
+        ``(step, std)`` when the caller has it (a long record's, from its block moments).
 
-def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None, step=None) -> Diagnostic | None:
-    """The F0_OFF warning when the given f0 is not the record's fundamental, else None; ``step`` is
-    ``(step, std)`` when the caller has it (a long record's, from its block moments)."""
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
+    """
     if est.f0_source != "given" or est.fundamental_missing:
         return None
-    step, std = f0_offset(signal, est, design=design, residual=residual, gram=gram) if step is None else step
-    drift = 2.0 * math.pi * abs(step) * est.duration
-    if not (math.isfinite(step) and abs(step) > F0_SIGNIFICANCE * std and drift > F0_DRIFT):
+    off, std = f0_offset(signal, est, design=design, residual=residual, gram=gram) if step is None else step
+    drift = 2.0 * math.pi * abs(off) * est.duration
+    if not (math.isfinite(off) and abs(off) > F0_SIGNIFICANCE * std and drift > F0_DRIFT):
         return None
-    found = est.f0 + step
-    if np.size(signal) <= F0_SAMPLES:  # a better value than one linearised step, when the search finds one
+    found = est.f0 + off
+    if _samples(signal).size <= F0_SAMPLES:  # a better value than one linearised step, when the search finds one
         try:  # (beyond F0_SAMPLES the search would build the whole regressor: the step is said instead)
-            from .frequency import find_f0
-
             found = find_f0(signal, est.fs, nominal=est.f0, harmonics=est.harmonics, offset=True,
                             detrend=bool(est.trend), seed=seed).f0
         except ValueError:
@@ -182,11 +224,25 @@ def f0_check(signal, est, *, seed=None, design=None, residual=None, gram=None, s
     )
 
 
-def drift(signal, est, *, residual=None) -> tuple[float, float]:
+def drift(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray | None = None) -> tuple[float, float]:
     """``(slope, std)``: the residual's linear slope [signal units / s] and its standard deviation.
 
     From the whole residual when given, else from at most SPECTRUM_SAMPLES samples taken evenly
     through the record (the model evaluated only there: memory and time independent of n).
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+
+    Returns
+    -------
+    slope, std : float
+        [signal units / s].
     """
     a = _samples(signal)
     n = a.size
@@ -208,25 +264,42 @@ def drift(signal, est, *, residual=None) -> tuple[float, float]:
     return slope, math.sqrt(float(left @ left) / (k.size - 2) / uu)
 
 
-def drift_check(signal, est, *, residual=None, slope=None) -> Diagnostic | None:
-    """The DRIFT warning when the residual drifts materially and the model has no trend, else None; ``slope`` is
-    ``(slope, std)`` when the caller has it (a long record's, from its block moments)."""
+def drift_check(signal: Record, est: HarmonicEstimate, *, residual: np.ndarray | None = None,
+                slope: tuple[float, float] | None = None) -> Diagnostic | None:
+    """The DRIFT warning when the residual drifts materially and the model has no trend, else None.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+    slope : (float, float), optional
+        ``(slope, std)`` when the caller has it (a long record's, from its block moments).
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
+    """
     if est.trend or est.fundamental_missing:
         return None  # a trend was fitted (detrend): there is nothing left to say
-    slope, std = drift(signal, est, residual=residual) if slope is None else slope
-    rms = abs(slope) * est.duration / math.sqrt(12.0)  # of a ramp over the record
+    rate, std = drift(signal, est, residual=residual) if slope is None else slope
+    rms = abs(rate) * est.duration / math.sqrt(12.0)  # of a ramp over the record
     fundamental = est.amplitudes[0] / math.sqrt(2.0)
-    if not (abs(slope) > DRIFT_SIGNIFICANCE * std and rms > DRIFT_FRACTION * fundamental):
+    if not (abs(rate) > DRIFT_SIGNIFICANCE * std and rms > DRIFT_FRACTION * fundamental):
         return None
     unit = f" {est.unit}" if est.unit else ""
     return Diagnostic(
         WarningCode.DRIFT,
-        f"the record drifts by {slope:.3g}{unit}/s ({100 * rms / fundamental:.3g} % of the fundamental's RMS over the "
+        f"the record drifts by {rate:.3g}{unit}/s ({100 * rms / fundamental:.3g} % of the fundamental's RMS over the "
         "record), which the model without a trend partly takes for harmonics: use --detrend (detrend=True)",
     )
 
 
-def _padded_spectrum(x: np.ndarray):
+def _padded_spectrum(x: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
     """(|X|, FFT size, window) of ``x`` less its mean, Hann-windowed and zero-padded to at least twice its length."""
     n = x.size
     window = _hann(n)
@@ -234,17 +307,23 @@ def _padded_spectrum(x: np.ndarray):
     return np.abs(np.fft.rfft((x - x.mean()) * window, size)), size, window
 
 
-def _peaks_at(spectrum, size, fs, frequencies) -> np.ndarray:
-    """The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
-    quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB)."""
+def _peaks_at(spectrum: np.ndarray, size: int, fs: float, frequencies: np.ndarray) -> np.ndarray:
+    """The largest of the bins nearest each frequency and their neighbours.
+
+    The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
+    quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB).
+    """
     bins = np.rint(np.asarray(frequencies) * size / fs).astype(np.int64)
     bins = np.minimum(np.maximum(bins, 1), spectrum.size - 2)  # the neighbours stay inside the spectrum
     return np.maximum(np.maximum(spectrum[bins - 1], spectrum[bins]), spectrum[bins + 1])
 
 
 def _line_amplitudes(residual: np.ndarray, fs: float, f0: float, orders: np.ndarray) -> tuple[np.ndarray, float]:
-    """Peak amplitudes of ``residual`` at ``orders * f0`` (Hann window, 2x zero padding) and the
-    expected squared amplitude of one order from white noise of the residual's power."""
+    """Peak amplitudes of ``residual`` at ``orders * f0`` and the noise's expectation.
+
+    Peak amplitudes of ``residual`` at ``orders * f0`` (Hann window, 2x zero padding) and the
+    expected squared amplitude of one order from white noise of the residual's power.
+    """
     n = residual.size
     spectrum, size, window = _padded_spectrum(residual)
     amplitudes = 2.0 * _peaks_at(spectrum, size, fs, orders * f0) / window.sum()
@@ -261,8 +340,24 @@ def _hann(n: int) -> np.ndarray:
     return window
 
 
-def beyond_n(signal, est, *, residual=None) -> tuple[np.ndarray, np.ndarray]:
-    """``(orders, amplitudes)`` of the harmonics above N that stand out of the residual's noise."""
+def beyond_n(signal: Record, est: HarmonicEstimate, *,
+             residual: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(orders, amplitudes)`` of the harmonics above N that stand out of the residual's noise.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+
+    Returns
+    -------
+    orders, amplitudes : numpy.ndarray
+        The harmonics' orders and peak amplitudes.
+    """
     a = _samples(signal)
     top = int(math.floor(0.98 * est.fs / 2.0 / est.f0))  # clear of Nyquist
     orders = np.arange(est.harmonics + 1, top + 1)
@@ -283,19 +378,37 @@ def beyond_n(signal, est, *, residual=None) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _holding(power: np.ndarray) -> tuple[int, float]:
-    """(the harmonic count whose harmonics 2..k hold HOLD_FRACTION of the distortion, the RSS of harmonics
-    2..M) from ``power`` = A_n^2, n = 1..M."""
+    """The harmonic count that holds HOLD_FRACTION of the distortion, and the distortion's RSS.
+
+    (the harmonic count whose harmonics 2..k hold HOLD_FRACTION of the distortion, the RSS of harmonics
+    2..M) from ``power`` = A_n^2, n = 1..M.
+    """
     rss = np.sqrt(np.cumsum(power[1:]))  # RSS of harmonics 2..k, k = 2, 3, ...
     return int(np.argmax(rss >= HOLD_FRACTION * rss[-1])) + 2, float(rss[-1])
 
 
-def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
-    """For a tracker: HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
+def tracking_beyond_n_check(signal: Record, est: HarmonicEstimate) -> Diagnostic | None:
+    """For a tracker: HARMONICS_BEYOND_N when harmonics above N hold the distortion, else None.
+
+    HARMONICS_BEYOND_N when harmonics 2..N hold less than HOLD_FRACTION of the distortion
     (RSS) and those above N exceed TRACKING_FLOOR of A1: they stay in its error and keep its estimates
     rippling. Every harmonic up to 0.98 Nyquist is measured once from the spectrum of the record itself (its
     central SPECTRUM_SAMPLES), each line's noise expectation (from the bins between the harmonics) taken off,
     so the count it names, the one that holds HOLD_FRACTION, is the same whatever N was given (and there the
-    check is silent); its cost is an FFT whatever the sampling rate."""
+    check is silent); its cost is an FFT whatever the sampling rate.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record the tracker ran over.
+    est : HarmonicEstimate
+        The tracker's final estimate.
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
+    """
     if est.fundamental_missing or est.duration * est.f0 < 3:
         return None
     a = np.asarray(signal, dtype=np.float64)
@@ -324,8 +437,24 @@ def tracking_beyond_n_check(signal, est) -> Diagnostic | None:
     )
 
 
-def beyond_n_check(signal, est, *, residual=None) -> Diagnostic | None:
-    """The HARMONICS_BEYOND_N warning when harmonics above N hold more distortion than 2..N, else None."""
+def beyond_n_check(signal: Record, est: HarmonicEstimate, *,
+                   residual: np.ndarray | None = None) -> Diagnostic | None:
+    """The HARMONICS_BEYOND_N warning when harmonics above N hold more distortion than 2..N, else None.
+
+    Parameters
+    ----------
+    signal : array_like or RecordStream
+        The record ``est`` was fitted to.
+    est : HarmonicEstimate
+        The estimate.
+    residual : numpy.ndarray, optional
+        The fit's residual, when the caller has it.
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
+    """
     if est.fundamental_missing:
         return None
     orders, amplitudes = beyond_n(signal, est, residual=residual)
@@ -356,10 +485,23 @@ OUTLIER_SHARE = 0.1
 
 
 def outlier_check(residual: np.ndarray, level: float) -> Diagnostic | None:
-    """Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
-    power (a noiseless record's rounding, below 1e-9 of ``level``, is never one)."""
-    from .robust import robust_sigma
+    """The OUTLIERS warning when spikes hold much of the residual's power, else None.
 
+    Spikes: samples more than 10 robust standard deviations from the fit that hold >= 10 % of the residual's
+    power (a noiseless record's rounding, below 1e-9 of ``level``, is never one).
+
+    Parameters
+    ----------
+    residual : numpy.ndarray
+        The fit's residual.
+    level : float
+        The record's RMS (the scale of rounding).
+
+    Returns
+    -------
+    Diagnostic or None
+        The warning.
+    """
     sigma = robust_sigma(residual)
     threshold = max(OUTLIER_SIGMAS * sigma, 1e-9 * level)
     far = np.abs(residual) > threshold

@@ -16,15 +16,34 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _validate
-from .diagnostics import as_json
+from .diagnostics import Diagnostic, as_json
 from .distortion import decibels, enob, sfdr_db, sinad_db, snr_db, thd_f, thd_r
 from .errors import InvalidParameterError
 
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    import pandas as pd
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
+
+    from .uncertainty import Uncertainty
+
 __all__ = [
+    "SIN",
+    "COS",
+    "COLUMN_PHASORS",
+    "column",
+    "phasors_to_weights",
+    "weights_to_phasors",
+    "product_to_sum",
+    "f0_derivative",
     "sample_times",
     "regressor",
     "weights_to_amplitude_phase",
@@ -36,14 +55,171 @@ __all__ = [
 ]
 
 
+# -- the column layout of h(k), eq. (9) ------------------------------------------------------------------------------
+# Harmonic n (1-based) owns columns 2 (n - 1) + SIN and 2 (n - 1) + COS of h(k) and of the weight vector. Every
+# other implementation of the regressor (the compiled kernels' rows, the closed-form Gram sums, the block moments'
+# design terms, the FFT's bins) takes its order from these names, or is checked against :func:`regressor` in
+# tests/test_harmonics.py.
+SIN = 0
+COS = 1
+# Column 2 (n - 1) + i of h(k) as the real part of a phasor times e^{j n theta}: sin(n theta) = Re(-j e^{j n theta}),
+# cos(n theta) = Re(e^{j n theta}) (indexed by SIN and COS).
+COLUMN_PHASORS: tuple[complex, complex] = (-1j, 1.0 + 0j)
+
+
+def column(n: int, part: int) -> int:
+    """The column of h(k) (and entry of the weight vector) that holds harmonic ``n``'s sine or cosine.
+
+    Parameters
+    ----------
+    n : int
+        Harmonic order, 1-based.
+    part : int
+        :data:`SIN` or :data:`COS`.
+
+    Returns
+    -------
+    int
+        ``2 (n - 1) + part``.
+
+    Examples
+    --------
+    >>> column(1, SIN), column(1, COS), column(3, COS)
+    (0, 1, 5)
+    """
+    return 2 * (n - 1) + part
+
+
+def weights_to_phasors(weights: ArrayLike) -> np.ndarray:
+    """The complex phasors ``z_n`` with ``x_n1 sin(n theta) + x_n2 cos(n theta) = Re(z_n e^{j n theta})``.
+
+    ``z_n = sum_i x_ni COLUMN_PHASORS[i]`` (``x_n2 - j x_n1``).
+
+    Parameters
+    ----------
+    weights : array_like
+        Weight vectors ``[x11, x12, ..., xN1, xN2]`` along the last axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, the last axis of length ``N``.
+
+    Examples
+    --------
+    >>> weights_to_phasors([3.0, 4.0])
+    array([4.-3.j])
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    return w[..., SIN::2] * COLUMN_PHASORS[SIN] + w[..., COS::2] * COLUMN_PHASORS[COS]
+
+
+def phasors_to_weights(phasors: ArrayLike) -> np.ndarray:
+    """The weight vector from phasors ``z_n`` (the inverse of :func:`weights_to_phasors`).
+
+    ``x_ni = Re(conj(COLUMN_PHASORS[i]) z_n)``. An FFT bin ``sum_k a(k) e^{-j n theta k}`` of a record of ``n``
+    samples over whole periods is ``(n / 2) z_n``: ``2 / n`` times its weights are the least-squares ones.
+
+    Parameters
+    ----------
+    phasors : array_like
+        Complex ``z_n`` along the last axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Weights ``[x11, x12, ..., xN1, xN2]``, the last axis twice as long.
+
+    Examples
+    --------
+    >>> phasors_to_weights([4.0 - 3.0j])
+    array([3., 4.])
+    """
+    z = np.asarray(phasors, dtype=np.complex128)
+    w = np.empty(z.shape[:-1] + (2 * z.shape[-1],), dtype=np.float64)
+    for part in (SIN, COS):
+        w[..., part::2] = (np.conj(COLUMN_PHASORS[part]) * z).real
+    return w
+
+
+def product_to_sum(w1: complex, w2: complex, s_sum: complex, s_diff: complex) -> float:
+    """The sum over k of ``Re(w1 e^{j phi1 k}) Re(w2 e^{j phi2 k})`` from the sums of the exponentials.
+
+    ``Re(u) Re(v) = Re(u v + u conj(v)) / 2``: the Gram entry of two columns written as phasors (e.g.
+    :data:`COLUMN_PHASORS`), the one formula of both Gram implementations (the compiled Dirichlet-kernel sums
+    of ``shaketable._kernels.projection`` and the block moments of :mod:`shaketable.blocksums`).
+
+    Parameters
+    ----------
+    w1, w2 : complex
+        The columns' phasors (with any weight they carry).
+    s_sum, s_diff : complex
+        ``sum_k e^{j (phi1 + phi2) k}`` and ``sum_k e^{j (phi1 - phi2) k}`` (weighted alike).
+
+    Returns
+    -------
+    float
+        The inner product of the two columns.
+
+    Examples
+    --------
+    >>> float(product_to_sum(1.0, 1.0, 0.0, 10.0))  # cos against cos over whole periods: n / 2
+    5.0
+    """
+    return 0.5 * (w1 * w2 * s_sum + w1 * np.conj(w2) * s_diff).real
+
+
+def f0_derivative(h: np.ndarray, weights: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The model's derivative in f0 at ``weights``: the column of the joint fit of f0 with the weights.
+
+    d/df0 of ``sum_n x_n1 sin(2 pi n f0 t) + x_n2 cos(2 pi n f0 t)`` is
+    ``2 pi t sum_n n (x_n1 cos(2 pi n f0 t) - x_n2 sin(2 pi n f0 t))``, read from the regressor's columns.
+
+    Parameters
+    ----------
+    h : numpy.ndarray
+        The regressor at ``t`` (:func:`regressor`; further columns after its ``2N`` are ignored).
+    weights : numpy.ndarray
+        The weights ``[x11, x12, ..., xN1, xN2]``.
+    t : numpy.ndarray
+        The sample times [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        One value per sample [signal units / Hz].
+    """
+    m = weights.size
+    orders = np.arange(1, m // 2 + 1)
+    return (2.0 * math.pi * t) * ((h[:, COS:m:2] * weights[SIN:m:2] - h[:, SIN:m:2] * weights[COS:m:2]) @ orders)
+
+
 def sample_times(n_samples: int, fs: float) -> np.ndarray:
-    """Times ``t_k = k / fs`` [s] of ``n_samples`` samples, origin at the first one."""
+    """Times ``t_k = k / fs`` [s] of ``n_samples`` samples, origin at the first one.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples (>= 0).
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    numpy.ndarray
+        The times [s].
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``n_samples`` is negative or ``fs`` not a positive finite frequency.
+    """
     n_samples = _validate.integer(n_samples, "n_samples", minimum=0)
     fs = _validate.positive_float(fs, "fs", "Hz")
     return np.arange(n_samples) / fs
 
 
-def regressor(t, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarray:
+def regressor(t: ArrayLike, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarray:
     """The regressor of eq. (9), one row ``h(k)`` per time in ``t``.
 
     Parameters
@@ -70,22 +246,38 @@ def regressor(t, f0: float, harmonics: int, *, offset: bool = False) -> np.ndarr
     return phase_regressor((2.0 * math.pi * f0) * t, harmonics, offset=offset)
 
 
-def phase_regressor(theta, harmonics: int, *, offset: bool = False) -> np.ndarray:
-    """:func:`regressor` for any phase of the fundamental, ``theta(k)`` [rad] (a swept sine's, say):
-    columns ``[sin theta, cos theta, ..., sin N theta, cos N theta]`` (and ones with ``offset``)."""
+def phase_regressor(theta: ArrayLike, harmonics: int, *, offset: bool = False) -> np.ndarray:
+    """:func:`regressor` for any phase of the fundamental, ``theta(k)`` [rad] (a swept sine's, say).
+
+    Parameters
+    ----------
+    theta : array_like
+        The fundamental's phase at each sample [rad].
+    harmonics : int
+        Number of harmonics ``N`` (>= 1).
+    offset : bool, optional
+        Append a column of ones (the last).
+
+    Returns
+    -------
+    numpy.ndarray
+        Columns ``[sin theta, cos theta, ..., sin N theta, cos N theta]`` (and ones with ``offset``),
+        Fortran-ordered.
+    """
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1)
     theta = np.asarray(theta, dtype=np.float64).reshape(-1)
     # Harmonic n+1 from harmonic n by the angle-addition formulas: one sin/cos per
     # sample, each further order adds about one rounding error (|err| <= N eps).
     s1, c1 = np.sin(theta), np.cos(theta)
     rows = np.empty((2 * harmonics + int(bool(offset)), theta.size))  # one row per column of h
-    rows[0], rows[1] = s1, c1
+    rows[column(1, SIN)], rows[column(1, COS)] = s1, c1
     for n in range(1, harmonics):
-        s_prev, c_prev = rows[2 * n - 2], rows[2 * n - 1]
-        np.multiply(s_prev, c1, out=rows[2 * n])
-        rows[2 * n] += c_prev * s1  # sin((n+1) wt) = sin(n wt) cos(wt) + cos(n wt) sin(wt)
-        np.multiply(c_prev, c1, out=rows[2 * n + 1])
-        rows[2 * n + 1] -= s_prev * s1  # cos((n+1) wt) = cos(n wt) cos(wt) - sin(n wt) sin(wt)
+        s_prev, c_prev = rows[column(n, SIN)], rows[column(n, COS)]
+        s_next, c_next = rows[column(n + 1, SIN)], rows[column(n + 1, COS)]
+        np.multiply(s_prev, c1, out=s_next)
+        s_next += c_prev * s1  # sin((n+1) wt) = sin(n wt) cos(wt) + cos(n wt) sin(wt)
+        np.multiply(c_prev, c1, out=c_next)
+        c_next -= s_prev * s1  # cos((n+1) wt) = cos(n wt) cos(wt) - sin(n wt) sin(wt)
     if offset:
         rows[-1] = 1.0
     h = rows.T  # built row-wise for speed; a Fortran-ordered view
@@ -97,35 +289,102 @@ def trend_column(n_samples: int, fs: float) -> np.ndarray:
 
     With a trend estimated, ``offset`` is the level at the midpoint and ``trend`` the
     slope in signal units per second.
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples.
+    fs : float
+        Sampling frequency [Hz].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``t_k - t_mid`` [s].
     """
     return (np.arange(n_samples) - (n_samples - 1) / 2.0) / fs
 
 
-def wrap_phase(phase):
-    """Wrap phases [rad] to the interval (-pi, pi]."""
+def wrap_phase(phase: ArrayLike) -> np.ndarray | float:
+    """Wrap phases [rad] to the interval (-pi, pi].
+
+    Parameters
+    ----------
+    phase : array_like
+        Phases [rad].
+
+    Returns
+    -------
+    numpy.ndarray or float
+        The wrapped phases (a float for a scalar).
+
+    Examples
+    --------
+    >>> wrap_phase(3 * np.pi) == np.pi, wrap_phase(-np.pi) == np.pi
+    (True, True)
+    """
     wrapped = np.pi - np.mod(np.pi - np.asarray(phase, dtype=np.float64), 2.0 * np.pi)
     return wrapped if np.ndim(wrapped) else float(wrapped)
 
 
-def weights_to_amplitude_phase(weights) -> tuple[np.ndarray, np.ndarray]:
+def weights_to_amplitude_phase(weights: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Amplitudes and phases from the weight vector, eq. (12).
 
     The paper prints ``phi_n = tan(x_n2 / x_n1)``; the quadrant-safe reading used
     here is ``phi_n = atan2(x_n2, x_n1)``, wrapped to (-pi, pi].
+
+    Parameters
+    ----------
+    weights : array_like
+        Weight vectors ``[x11, x12, ..., xN1, xN2]`` along the last axis.
+
+    Returns
+    -------
+    amplitudes, phases : numpy.ndarray
+        ``A_n`` (signal units) and ``phi_n`` [rad], the last axis of length ``N``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the last axis is not of even length >= 2.
+
+    Examples
+    --------
+    >>> a, p = weights_to_amplitude_phase([0.0, 2.0])  # 2 cos(w t) = 2 sin(w t + pi / 2)
+    >>> float(a[0]), float(p[0]) == np.pi / 2
+    (2.0, True)
     """
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim < 1 or w.shape[-1] % 2 or w.shape[-1] == 0:
         raise InvalidParameterError(f"weights have shape {w.shape}; the last axis must have even length 2N >= 2")
-    x1 = w[..., 0::2]
-    x2 = w[..., 1::2]
+    x1 = w[..., SIN::2]
+    x2 = w[..., COS::2]
     amplitudes = np.hypot(x1, x2)  # eq. (12): A_n = sqrt(x_n1^2 + x_n2^2)
     phases = np.arctan2(x2, x1)  # eq. (12), corrected: atan2, not tan
     phases = np.where(phases == -np.pi, np.pi, phases)  # (-pi, pi]: atan2 gives -pi for x2 = -0.0
     return amplitudes, phases
 
 
-def amplitude_phase_to_weights(amplitudes, phases) -> np.ndarray:
-    """The weight vector ``[x11, x12, x21, x22, ...]`` from amplitudes and phases."""
+def amplitude_phase_to_weights(amplitudes: ArrayLike, phases: ArrayLike) -> np.ndarray:
+    """The weight vector ``[x11, x12, x21, x22, ...]`` from amplitudes and phases (eq. 12 inverted).
+
+    Parameters
+    ----------
+    amplitudes : array_like
+        Peak amplitudes ``A_n`` along the last axis.
+    phases : array_like
+        Phases ``phi_n`` [rad], sine convention, of the same shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``x_n1 = A_n cos(phi_n)``, ``x_n2 = A_n sin(phi_n)``, the last axis twice as long.
+
+    Raises
+    ------
+    InvalidParameterError
+        If the shapes differ or are empty.
+    """
     a = np.asarray(amplitudes, dtype=np.float64)
     p = np.asarray(phases, dtype=np.float64)
     if a.shape != p.shape or a.ndim < 1 or a.shape[-1] == 0:
@@ -133,12 +392,12 @@ def amplitude_phase_to_weights(amplitudes, phases) -> np.ndarray:
             f"amplitudes {a.shape} and phases {p.shape} must have the same non-empty shape"
         )
     w = np.empty(a.shape[:-1] + (2 * a.shape[-1],), dtype=np.float64)
-    w[..., 0::2] = a * np.cos(p)  # x_n1 = A_n cos(phi_n)
-    w[..., 1::2] = a * np.sin(p)  # x_n2 = A_n sin(phi_n)
+    w[..., SIN::2] = a * np.cos(p)  # x_n1 = A_n cos(phi_n)
+    w[..., COS::2] = a * np.sin(p)  # x_n2 = A_n sin(phi_n)
     return w
 
 
-def _orders_mask(order, harmonics: int) -> np.ndarray:
+def _orders_mask(order: int | Sequence[int] | np.ndarray, harmonics: int) -> np.ndarray:
     """Boolean mask over harmonic orders 1..N selected by ``order``."""
     orders = np.atleast_1d(np.asarray(order))
     if orders.dtype == bool or not np.issubdtype(orders.dtype, np.integer):
@@ -151,12 +410,44 @@ def _orders_mask(order, harmonics: int) -> np.ndarray:
     return mask
 
 
-def synthesize(t, weights, f0: float, *, offset: float = 0.0, trend: float = 0.0, t_mid: float = 0.0,
-               order=None) -> np.ndarray:
+def synthesize(t: ArrayLike, weights: ArrayLike, f0: float, *, offset: float = 0.0, trend: float = 0.0,
+               t_mid: float = 0.0, order: int | Sequence[int] | None = None) -> np.ndarray:
     """Evaluate the model at times ``t`` [s]: eq. (10), or eq. (13) for single orders.
 
     With ``order=None`` the whole signal including ``offset + trend (t - t_mid)`` is
     returned; with an integer (or a sequence of integers) only those harmonics.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s], origin at the first sample of the record.
+    weights : array_like
+        The weight vector ``[x11, x12, ..., xN1, xN2]``.
+    f0 : float
+        Fundamental frequency [Hz].
+    offset : float, optional
+        The offset (DC) term (whole signal only).
+    trend : float, optional
+        Slope of a linear trend [signal units / s] (whole signal only).
+    t_mid : float, optional
+        The time the trend is taken about [s].
+    order : int or sequence of int, optional
+        Harmonic orders 1..N to return alone (None: the whole signal).
+
+    Returns
+    -------
+    numpy.ndarray
+        The model at ``t``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``weights`` is not a vector of even length or ``order`` is out of 1..N.
+
+    Examples
+    --------
+    >>> synthesize([0.0, 0.05], [1.0, 0.0], 5.0, offset=0.5).round(12)  # 0.5 + sin(2 pi 5 t)
+    array([0.5, 1.5])
     """
     w = np.asarray(weights, dtype=np.float64)
     if w.ndim != 1 or w.size % 2 or w.size == 0:
@@ -178,7 +469,7 @@ FUNDAMENTAL_FLOOR = 0.01
 NOISE_STANDARD_ERRORS = 3.0
 
 
-def _json_float(value: float):
+def _json_float(value: float) -> float | None:
     """A float for JSON: NaN and infinities become ``None``."""
     value = float(value)
     return value if math.isfinite(value) else None
@@ -209,7 +500,7 @@ class HarmonicEstimate:
         Name of the estimator that produced it.
     seed : int or None
         The seed a stochastic estimator used (``None`` for deterministic ones).
-    warnings : tuple of str
+    warnings : tuple of Diagnostic
         Anything that limits the accuracy of the estimate.
     f0_source : str
         ``"given"`` (f0 taken as exact), ``"refined"`` (from a nominal value) or ``"found"``.
@@ -230,6 +521,9 @@ class HarmonicEstimate:
         Frequency [Hz] and peak amplitude of the largest line of the residual (for SFDR).
     robust : dict or None
         What the M-estimator did with ``robust=`` (its name, scale, samples down-weighted).
+    streamed : dict or None
+        How a record read a chunk at a time was read (passes, chunks, the f0 of each pass); ``None``: held in
+        memory.
     """
 
     weights: np.ndarray
@@ -241,7 +535,7 @@ class HarmonicEstimate:
     total_rms: float = math.nan
     method: str = ""
     seed: int | None = None
-    warnings: tuple[str, ...] = field(default=())
+    warnings: tuple[Diagnostic, ...] = field(default=())
     trend: float = 0.0
     f0_source: str = "given"
     f0_nominal: float | None = None
@@ -250,12 +544,12 @@ class HarmonicEstimate:
     file: str = ""
     channel: str = ""
     reference: dict | None = None  # {"channel", "gain", "phase"}: the fundamental against a reference channel's
-    uncertainty: object | None = None  # shaketable.uncertainty.Uncertainty (None: not computed)
+    uncertainty: Uncertainty | None = None  # shaketable.uncertainty.Uncertainty (None: not computed)
     spur: tuple[float, float] | None = None  # (frequency, peak amplitude) of the residual's largest line
     robust: dict | None = None  # what an M-estimator did (None: plain least squares)
     streamed: dict | None = None  # how a record read a chunk at a time was read (None: held in memory)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.f0_source not in ("given", "refined", "found"):
             raise InvalidParameterError(f"f0_source={self.f0_source!r} must be 'given', 'refined' or 'found'")
         w = np.array(self.weights, dtype=np.float64)
@@ -306,7 +600,8 @@ class HarmonicEstimate:
                     "not the record's fundamental")
         u = self.residual_rms * math.sqrt(2.0 / self.n_samples) if math.isfinite(self.residual_rms) else 0.0
         if a[0] < NOISE_STANDARD_ERRORS * u or a[0] == 0.0:
-            return f"A1 = {a[0]:.3g} is within the noise (standard error {u:.3g}): there is no fundamental at {self.f0:g} Hz"
+            return (f"A1 = {a[0]:.3g} is within the noise (standard error {u:.3g}): there is no fundamental at "
+                    f"{self.f0:g} Hz")
         return ""
 
     @property
@@ -337,8 +632,11 @@ class HarmonicEstimate:
 
     @property
     def noise_power(self) -> float:
-        """Mean square of what the model does not explain, ``RSS / (n - p)`` (``residual_rms^2`` when the
-        model's size is not known; NaN when n <= p). With ``robust=``, the M-estimate's scale squared."""
+        """Mean square of what the model does not explain, ``RSS / (n - p)``.
+
+        ``residual_rms^2`` when the model's size is not known; NaN when n <= p. With ``robust=``, the
+        M-estimate's scale squared.
+        """
         if not math.isfinite(self.residual_rms):
             return math.nan
         rss = self.residual_rms**2 * self.n_samples
@@ -352,8 +650,10 @@ class HarmonicEstimate:
 
     @property
     def amplitudes_dbc(self) -> np.ndarray:
-        """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)`` (0 for the fundamental; NaN
-        when the fundamental is missing)."""
+        """Each harmonic in dB relative to the fundamental, ``20 log10(A_n / A_1)``.
+
+        0 for the fundamental; NaN when the fundamental is missing.
+        """
         if self.fundamental_missing:
             return np.full(self.harmonics, math.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -381,7 +681,7 @@ class HarmonicEstimate:
         """Effective number of bits, ``(SINAD - 1.76) / 6.02``."""
         return enob(self.sinad_db)
 
-    def _u(self, name):
+    def _u(self, name: str) -> Any:
         return None if self.uncertainty is None else getattr(self.uncertainty, name)
 
     @property
@@ -409,12 +709,21 @@ class HarmonicEstimate:
         """Length of the record [s], ``n_samples / fs``."""
         return self.n_samples / self.fs
 
-    def reconstruct(self, t=None, order=None) -> np.ndarray:
+    def reconstruct(self, t: ArrayLike | None = None, order: int | Sequence[int] | None = None) -> np.ndarray:
         """The estimated signal at times ``t`` [s from the first sample].
 
-        ``t=None`` means the record's own sample times. ``order=None`` gives the
-        whole signal with its offset (eq. 10); an integer or a sequence of
-        integers gives only those harmonics (eq. 13).
+        Parameters
+        ----------
+        t : array_like, optional
+            Times [s]; None means the record's own sample times.
+        order : int or sequence of int, optional
+            None gives the whole signal with its offset and trend (eq. 10); an integer or a sequence of
+            integers only those harmonics (eq. 13).
+
+        Returns
+        -------
+        numpy.ndarray
+            The estimated signal at ``t``.
         """
         if t is None:
             t = np.arange(self.n_samples) / self.fs
@@ -423,12 +732,20 @@ class HarmonicEstimate:
 
     @property
     def relative_phases(self) -> np.ndarray:
-        """phi_n - n phi_1 wrapped to (-pi, pi]: each harmonic's phase against the fundamental, the waveform's
-        shape whatever the record's start."""
+        """``phi_n - n phi_1`` wrapped to (-pi, pi]: each harmonic's phase against the fundamental.
+
+        The waveform's shape whatever the record's start.
+        """
         return np.asarray(wrap_phase(self.phases - self.orders * self.phases[0]), dtype=np.float64)
 
     def to_dict(self) -> dict:
-        """A JSON-ready dictionary (fractions, not percent; NaN/inf as ``None``)."""
+        """A JSON-ready dictionary (fractions, not percent; NaN/inf as ``None``).
+
+        Returns
+        -------
+        dict
+            Every field and derived measure, and one dictionary per harmonic under ``"harmonics"``.
+        """
         return {
             "file": self.file,
             "channel": self.channel,
@@ -477,9 +794,14 @@ class HarmonicEstimate:
             rows.append(row)
         return rows
 
-    def to_dataframe(self):
-        """One row per harmonic: ``order, frequency, amplitude, phase`` (a pandas DataFrame, ``attrs``
-        holding f0, unit, THD and the warnings)."""
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per harmonic: ``order, frequency, amplitude, phase``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``attrs`` holds f0, the unit, THD_F, THD_R, the distortion and the warnings.
+        """
         import pandas as pd
 
         frame = pd.DataFrame({"order": self.orders, "frequency": self.frequencies, "amplitude": self.amplitudes,
@@ -514,9 +836,24 @@ class HarmonicEstimate:
                 f"<table><tr><th>order</th><th>frequency [Hz]</th><th>amplitude{unit}</th><th>phase [rad]</th></tr>"
                 f"{rows}</table>" + (f"<ul>{notes}</ul>" if notes else ""))
 
-    def plot(self, signal=None, *, ax=None, path=None):
-        """Plot the estimate (and the record, if given); ``path`` writes the full figure there instead
-        (record, reconstruction, harmonics, spectrum). See :mod:`shaketable.plotting`."""
+    def plot(self, signal: ArrayLike | None = None, *, ax: Axes | None = None,
+             path: str | os.PathLike[str] | None = None) -> Any:
+        """Plot the estimate (and the record, if given). See :mod:`shaketable.plotting`.
+
+        Parameters
+        ----------
+        signal : array_like, optional
+            The record the estimate was made from.
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw into (new ones when None).
+        path : str or path-like, optional
+            Write the full figure there instead (record, reconstruction, harmonics, spectrum).
+
+        Returns
+        -------
+        object
+            The axes drawn into, or what :func:`shaketable.plotting.save_estimate_figure` returns with ``path``.
+        """
         from . import plotting
 
         if path is not None:

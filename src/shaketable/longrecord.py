@@ -21,16 +21,36 @@ and said to be so (``uncertainty.widening`` is empty).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _validate, blocksums
+from ._blas import all_cores
 from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
 from .estimators import Problem, get_estimator
-from .frequency import NoFundamentalError
+from .fitting import (
+    F0_STREAM,
+    MAX_HARMONICS,
+    MIN_RECORD_PERIODS,
+    SHORT_RECORD_PERIODS,
+    check_nyquist,
+    f0_search,
+    flag,
+    residual_checks,
+    to_estimate,
+    with_uncertainty,
+)
+from .frequency import F0Estimate, NoFundamentalError, find_f0, nominal_band
+
+if TYPE_CHECKING:
+    from .estimators import Estimator
+    from .harmonics import HarmonicEstimate
+    from .io.stream import RecordStream
 
 __all__ = ["estimate_stream", "CHUNK_SAMPLES"]
 
@@ -49,22 +69,42 @@ class StreamedProblem(Problem):
 
     @property
     def n_samples(self) -> int:
+        """Samples of the record (held only as moments)."""
         return self.count
 
     @property
     def large(self) -> bool:
+        """Always: a streamed record is held only as sums."""
         return True
 
     @cached_property
     def sums(self) -> blocksums.NormalSums:
-        return blocksums.sums_at(self.moments, 2.0 * math.pi * self.f0 / self.fs,
-                                 derivative=self.moments.order >= 1)
+        """The record's sums at f0, from its moments."""
+        return blocksums.sums_at(self._moments, 2.0 * math.pi * self.f0 / self.fs,
+                                 derivative=self._moments.order >= 1)
 
-    def f0_step(self, solution: np.ndarray):
-        return super().f0_step(solution) if self.moments.order >= 1 else None
+    @property
+    def _moments(self) -> blocksums.Moments:
+        assert self.moments is not None, "a StreamedProblem is built with its moments"
+        return self.moments
+
+    def f0_step(self, solution: np.ndarray) -> tuple[float, float] | None:
+        """The f0 step from the moments (None when they are of order 0).
+
+        Parameters
+        ----------
+        solution : numpy.ndarray
+            A solution over the design's columns.
+
+        Returns
+        -------
+        (float, float) or None
+            The step and its standard deviation [Hz].
+        """
+        return super().f0_step(solution) if self._moments.order >= 1 else None
 
     @cached_property
-    def normal_equations(self):
+    def normal_equations(self) -> tuple[np.ndarray, np.ndarray, float]:
         return blocksums.normal_equations(self.sums, self.harmonics, self.offset, self.detrend, self.fs)
 
     @cached_property
@@ -73,13 +113,15 @@ class StreamedProblem(Problem):
 
     @property
     def signal_range(self) -> tuple[float, float]:
-        return self.moments.lo, self.moments.hi
+        """The record's smallest and largest sample, from its moments."""
+        return self._moments.lo, self._moments.hi
 
     def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
         return blocksums.augmented_gram(self.sums, weights, self.harmonics, self.offset, self.detrend, self.fs)
 
 
-def _checked(record, x, a: int, theta0, harmonics, order, block, table, extremes):
+def _checked(record: RecordStream, x: np.ndarray, a: int, theta0: float, harmonics: int, order: int, block: int,
+             table: np.ndarray, extremes: bool) -> blocksums.Moments:
     """The moments of samples ``x`` read at ``a``, refused (naming the first bad sample) unless finite."""
     m = blocksums.chunk_moments(x, a, record.n, theta0, harmonics, order, block, table=table, extremes=extremes)
     if not math.isfinite(m.energy):
@@ -89,13 +131,14 @@ def _checked(record, x, a: int, theta0, harmonics, order, block, table, extremes
     return m
 
 
-def _moments_of(record, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
-                extremes: bool, progress=None):
-    """The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
-    while this one's matrix product runs (here, and as a Dask task, which opens the record itself)."""
-    from concurrent.futures import ThreadPoolExecutor
+def _moments_of(record: RecordStream, start: int, stop: int, theta0: float, harmonics: int, order: int, block: int,
+                extremes: bool, progress: Callable[..., object] | None = None) -> blocksums.Moments:
+    """The moments of samples start .. stop of ``record``, read a chunk at a time.
 
-    from ._blas import all_cores
+    The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
+    while this one's matrix product runs (here, and as a Dask task, which opens the record itself).
+    """
+    from concurrent.futures import ThreadPoolExecutor
 
     spans = [(a, min(a + CHUNK_SAMPLES, stop)) for a in range(start, stop, CHUNK_SAMPLES)]
     table = blocksums.table_for(theta0, harmonics, order, block)
@@ -117,10 +160,14 @@ def _moments_of(record, start: int, stop: int, theta0: float, harmonics: int, or
     return into.moments()
 
 
-def record_moments(record, theta0: float, harmonics: int, order: int, *, extremes: bool = True, client=None,
-                   progress=None):
-    """The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
-    (``client``), one task per chunk, each reading its own range; the same numbers either way."""
+def record_moments(record: RecordStream, theta0: float, harmonics: int, order: int, *, extremes: bool = True,
+                   client: Any = None,
+                   progress: Callable[[int, int], object] | None = None) -> tuple[blocksums.Moments, int]:
+    """The block moments of the whole record at ``theta0``, and the chunks read.
+
+    The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
+    (``client``), one task per chunk, each reading its own range; the same numbers either way.
+    """
     block = blocksums.block_length(record.n, blocksums.MAX_BLOCKS if order < 2 else blocksums.MAX_BLOCKS // 2)
     if CHUNK_SAMPLES % block:
         raise ValueError(f"chunks of {CHUNK_SAMPLES} samples do not hold whole blocks of {block}")  # a setting's bug
@@ -150,10 +197,9 @@ def record_moments(record, theta0: float, harmonics: int, order: int, *, extreme
     return blocksums.concatenate(parts), len(spans)
 
 
-def _search_start(record, f0, *, search: bool, harmonics, offset, detrend, band, seed):
+def _search_start(record: RecordStream, f0: float | str, *, search: bool, harmonics: int, offset: bool,
+                  detrend: bool, band: tuple[float, float] | None, seed: int) -> F0Estimate:
     """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record)."""
-    from .frequency import find_f0
-
     nominal = None if search else f0
     length = SEARCH_SAMPLES if nominal is None else max(SEARCH_SAMPLES, int(SEARCH_PERIODS * record.fs / nominal))
     segment = record.read(0, min(record.n, length))
@@ -162,21 +208,20 @@ def _search_start(record, f0, *, search: bool, harmonics, offset, detrend, band,
     return found
 
 
-def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=True, refine=False, detrend=False,
-                    band=None, client=None, progress=None):
+def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6, method: str | Estimator = "sa",
+                    seed: int | None = None, offset: bool = True, refine: bool = False, detrend: bool = False,
+                    band: tuple[float, float] | None = None, client: Any = None,
+                    progress: Callable[[int, int], object] | None = None) -> HarmonicEstimate:
     """Estimate a long record held as a :class:`~shaketable.io.stream.RecordStream` (see the module's text).
 
     Returns the :class:`~shaketable.harmonics.HarmonicEstimate` :func:`shaketable.estimate` returns; its
     ``streamed`` says how the record was read (passes, chunks, the f0 of each pass's moments, the scheduler).
     """
-    from .estimation import (_F0_STREAM, MAX_HARMONICS, MIN_RECORD_PERIODS, SHORT_RECORD_PERIODS, _checks, _flag,
-                             _to_estimate, _with_uncertainty, check_nyquist, f0_search)
-
     fs = record.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
-    refine = _flag(refine, "refine")
-    detrend = _flag(detrend, "detrend")
-    offset = _flag(offset, "offset")
+    refine = flag(refine, "refine")
+    detrend = flag(detrend, "detrend")
+    offset = flag(offset, "offset")
     estimator = get_estimator(method)
     if estimator.name not in ("ls", "sa"):
         raise InvalidParameterError(f"method={estimator.name!r} needs the whole record in memory; a record read a "
@@ -190,10 +235,8 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     at = []
     if search or refine:
         found = _search_start(record, f0, search=search, harmonics=harmonics, offset=offset, detrend=detrend,
-                              band=band, seed=(seed_used + _F0_STREAM) % (1 << 64))
+                              band=band, seed=(seed_used + F0_STREAM) % (1 << 64))
         if not search:
-            from .frequency import nominal_band
-
             found = replace(found, band=nominal_band(f0, fs, harmonics, record.n))
         f0 = start = found.f0
         passes = 0
@@ -227,11 +270,11 @@ def estimate_stream(record, *, f0, harmonics=6, method="sa", seed=None, offset=T
     if problem.cycles < MIN_RECORD_PERIODS:
         raise InvalidSignalError(f"the record holds only {problem.cycles:.3g} periods of f0={f0:g} Hz")
     fit = estimator.fit(problem, seed_used if estimator.stochastic else None)
-    est, _ = _to_estimate(problem, estimator.name, fit, seed_used)
-    est = _with_uncertainty(problem, est, None, f0_estimated=found is not None)
+    est, _ = to_estimate(problem, estimator.name, fit, seed_used)
+    est = with_uncertainty(problem, est, None, f0_estimated=found is not None)
     if found is not None:
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
-    notes = list(_checks(record, est, seed_used, problem, None))
+    notes = list(residual_checks(record, est, seed_used, problem, None))
     if problem.cycles < SHORT_RECORD_PERIODS:
         notes.append(Diagnostic(WarningCode.SHORT_RECORD, f"the record holds only {problem.cycles:.3g} periods of f0"))
     if found is not None and reach > blocksums.TAYLOR_LIMIT:

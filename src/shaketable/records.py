@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _validate
+from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["segment", "check_record", "clipping", "clipping_from_counts"]
 
@@ -19,7 +24,7 @@ CLIP_FRACTION = 0.02
 MIN_CLIP_SAMPLES = 5
 
 
-def clipping(signal):
+def clipping(signal: ArrayLike) -> tuple[int, float, float] | None:
     """``(samples, fraction, value)`` of the flattened extreme when ``signal`` looks clipped, else None."""
     a = _validate.signal_array(signal)
     if a.size < 2 * MIN_CLIP_SAMPLES:
@@ -30,9 +35,12 @@ def clipping(signal):
     return clipping_from_counts(a.size, lo, hi, int(np.count_nonzero(a == lo)), int(np.count_nonzero(a == hi)))
 
 
-def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int):
-    """:func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
-    read a chunk at a time counts them chunk by chunk)."""
+def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int) -> tuple[int, float, float] | None:
+    """:func:`clipping`'s rule from a record's extremes and the samples at each.
+
+    :func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
+    read a chunk at a time counts them chunk by chunk).
+    """
     if n < 2 * MIN_CLIP_SAMPLES or lo == hi:
         return None
     count, value = max(((at_hi, hi), (at_lo, lo)), key=lambda c: c[0])
@@ -41,7 +49,7 @@ def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int):
     return None
 
 
-def check_record(signal, *, allow_clipped: bool = False) -> tuple:
+def check_record(signal: ArrayLike, *, allow_clipped: bool = False) -> tuple[Diagnostic, ...]:
     """Refuse a record with nothing to analyse (constant) or, unless allowed, a clipped one.
 
     A clipped record's harmonics are mostly those of the clipping (sensor or converter at its
@@ -50,16 +58,18 @@ def check_record(signal, *, allow_clipped: bool = False) -> tuple:
     """
     a = _validate.signal_array(signal)
     if a.size and float(a.min()) == float(a.max()):
-        raise InvalidSignalError(f"the record is constant (every sample is {a[0]:g}): it holds no harmonics to estimate")
+        raise InvalidSignalError(f"the record is constant (every sample is {a[0]:g}): it holds no harmonics to "
+                                 "estimate")
     return clipped_outcome(clipping(a), allow_clipped=allow_clipped)
 
 
-def clipped_outcome(clipped, *, allow_clipped: bool) -> tuple:
-    """What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
-    refuse the record."""
-    if clipped is not None and allow_clipped:
-        from .diagnostics import Diagnostic, WarningCode
+def clipped_outcome(clipped: tuple[int, float, float] | None, *, allow_clipped: bool) -> tuple[Diagnostic, ...]:
+    """What :func:`check_record` does with :func:`clipping`'s finding.
 
+    What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
+    refuse the record.
+    """
+    if clipped is not None and allow_clipped:
         count, fraction, value = clipped
         return (Diagnostic(WarningCode.CLIPPED, f"the record looks clipped ({count} samples, {100 * fraction:.1f} %, "
                            f"sit exactly at {value:g}), analysed as asked: its harmonics include the clipping's"),)
@@ -73,7 +83,7 @@ def clipped_outcome(clipped, *, allow_clipped: bool) -> tuple:
     return ()
 
 
-def segment(signal, fs, *, start=None, end=None):
+def segment(signal: ArrayLike, fs: float, *, start: float | None = None, end: float | None = None) -> np.ndarray:
     """Samples of ``signal`` from ``start`` to ``end`` seconds after its first sample.
 
     ``start`` is inclusive and ``end`` exclusive, both rounded to the nearest sample;
@@ -100,7 +110,7 @@ def segment(signal, fs, *, start=None, end=None):
     return a[first:last]
 
 
-def _seconds(value, name: str) -> float:
+def _seconds(value: Any, name: str) -> float:
     if isinstance(value, bool):
         raise InvalidParameterError(f"{name}={value!r} must be a time in seconds >= 0")
     try:

@@ -30,8 +30,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+
+from .frequency import _interpolated_peak
+from .harmonics import weights_to_amplitude_phase
 
 __all__ = ["Uncertainty", "ResidualSpectrum", "residual_spectrum", "fit_uncertainty", "propagate"]
 
@@ -64,6 +68,24 @@ class ResidualSpectrum:
 
 
 def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int) -> ResidualSpectrum:
+    """The :class:`ResidualSpectrum` of a fit's residual.
+
+    Parameters
+    ----------
+    residual : numpy.ndarray
+        The fit's residual.
+    fs : float
+        Sampling frequency [Hz].
+    f0 : float
+        The fundamental [Hz].
+    harmonics : int
+        ``N``.
+
+    Returns
+    -------
+    ResidualSpectrum
+        Its power density near each harmonic and at DC, and its largest line.
+    """
     n = residual.size
     window = np.hanning(n + 2)[1:-1]  # no zero end points: every sample counts
     spectrum = np.fft.rfft(residual * window)
@@ -92,12 +114,13 @@ def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int
                             spur_amplitude=spur_a)
 
 
-def _line(windowed, gain, power, i, bin_hz):
-    """Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
-    parabola through the log powers of three bins, then the windowed DTFT there, which for a tone is free of the
-    up-to-1.4 dB scalloping of the bin itself."""
-    from .frequency import _interpolated_peak
+def _line(windowed: np.ndarray, gain: float, power: np.ndarray, i: int, bin_hz: float) -> tuple[float, float]:
+    """Frequency and peak amplitude of the line at bin ``i``.
 
+    Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
+    parabola through the log powers of three bins, then the windowed DTFT there, which for a tone is free of the
+    up-to-1.4 dB scalloping of the bin itself.
+    """
     k = _interpolated_peak(power, i)
     omega = 2.0 * math.pi * k / windowed.size
     value = windowed @ np.exp(-1j * omega * np.arange(windowed.size))
@@ -127,8 +150,16 @@ class Uncertainty:
     # analysed at the same f0 is uncertain by, f0's error shifting both alike. Equal to ``phase`` for a given f0.
     phase_at_f0: np.ndarray | None = None
 
-    def to_dict(self) -> dict:
-        def clean(values):
+    def to_dict(self) -> dict[str, Any]:
+        """The uncertainties as a JSON-ready dictionary (non-finite values as ``None``).
+
+        Returns
+        -------
+        dict
+            One list per quantity.
+        """
+
+        def clean(values: np.ndarray) -> list[float | None]:
             return [float(v) if math.isfinite(v) else None for v in values]
 
         return {"method": self.method, "coverage": "standard uncertainty, k = 1", "dof": self.dof,
@@ -140,7 +171,7 @@ def _widening(spectrum: ResidualSpectrum | None, harmonics: int) -> tuple[np.nda
     if spectrum is None:
         return np.full(harmonics, np.nan), math.nan
 
-    def factor(ratio, bins):
+    def factor(ratio: float, bins: int) -> float:
         if not math.isfinite(ratio):
             return math.nan
         return math.sqrt(ratio) if ratio > 1.0 + _SIGNIFICANCE * math.sqrt(_BINS_PER_DOF / max(bins, 1)) else 1.0
@@ -192,10 +223,14 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
     )
 
 
-def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
-    """(u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
+def propagate(cov: np.ndarray, weights: np.ndarray,
+              harmonics: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Standard uncertainties of A_n, phi_n, phi_n - n phi_1 and THD_F from a covariance.
+
+    (u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
     entries are the weights (GUM first order). Each gradient touches one harmonic's two weights, so only the
-    2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2."""
+    2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2.
+    """
     m = 2 * harmonics
     blocks = cov[:m, :m].reshape(harmonics, 2, harmonics, 2)
     w = np.asarray(weights, dtype=np.float64).reshape(harmonics, 2)
@@ -206,7 +241,7 @@ def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
     idx = np.arange(harmonics)
     diag = blocks[idx, :, idx, :]  # (N, 2, 2)
 
-    def quad(g, h, block):
+    def quad(g: np.ndarray, h: np.ndarray, block: np.ndarray) -> np.ndarray:
         return np.einsum("ni,nij,nj->n", g, block, h)
 
     var_a = quad(ga, ga, diag)
@@ -234,7 +269,7 @@ def propagate(cov: np.ndarray, weights: np.ndarray, harmonics: int):
     return np.sqrt(np.maximum(var_a, 0.0)), u_p, u_r, thd_u
 
 
-def _widening_note(spectrum, per) -> str:
+def _widening_note(spectrum: ResidualSpectrum | None, per: np.ndarray) -> str:
     if spectrum is None:
         return "not widened for correlated residuals (a record this long is held as sums only)"
     if not np.isfinite(per).any():
@@ -243,7 +278,5 @@ def _widening_note(spectrum, per) -> str:
     return "widened per harmonic by the residual's spectral density near n f0"
 
 
-def _amplitude_phase(weights):
-    from .harmonics import weights_to_amplitude_phase
-
+def _amplitude_phase(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return weights_to_amplitude_phase(weights)

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..harmonics import trend_column
 from ..diagnostics import Diagnostic, WarningCode
+from ..harmonics import phasors_to_weights, trend_column
 from ._base import Fit, Problem
 
 # A record counts as whole periods when n f0 / fs is within this of an integer.
@@ -23,21 +23,45 @@ COHERENCE_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class FourierBins:
-    """Spectral estimator: FFT bins for coherent records, Hann window otherwise."""
+    """Spectral estimator: FFT bins for coherent records, Hann window otherwise.
+
+    Attributes
+    ----------
+    name : str
+        ``"fft"``.
+    stochastic : bool
+        False.
+    """
 
     name: str = "fft"
     stochastic: bool = False
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
-        signal, trend, notes = problem.signal, 0.0, ()
+        """Estimate the weights (and offset, trend) of ``problem``.
+
+        Parameters
+        ----------
+        problem : Problem
+            The validated record and model.
+        seed : int or None, optional
+            Unused (a deterministic estimator).
+
+        Returns
+        -------
+        Fit
+            The solution and notes on it.
+        """
+        signal, trend = problem.signal, 0.0
+        notes: tuple[Diagnostic, ...] = ()
         if problem.detrend:
             # A straight-line fit removed before the transform; it ignores the harmonics,
             # so it is only approximate for a record of partial periods.
             u = trend_column(problem.n_samples, problem.fs)
             trend = float(u @ signal / (u @ u))
             signal = signal - trend * u
-            notes = (Diagnostic(WarningCode.FFT_TREND, "fft removes the trend by a straight-line fit before the transform, which takes part of "
-                     "the harmonics with it (strongly on short records); use method 'ls' or 'sa' for a joint fit"),)
+            notes = (Diagnostic(WarningCode.FFT_TREND, "fft removes the trend by a straight-line fit before the "
+                                "transform, which takes part of the harmonics with it (strongly on short records); "
+                                "use method 'ls' or 'sa' for a joint fit"),)
         cycles = problem.cycles
         whole = round(cycles)
         if whole >= 1 and abs(cycles - whole) <= COHERENCE_TOLERANCE * max(1.0, cycles):
@@ -51,10 +75,8 @@ class FourierBins:
         n = problem.n_samples
         spectrum = np.fft.rfft(signal)
         bins = spectrum[cycles * np.arange(1, problem.harmonics + 1)]
-        weights = np.empty(2 * problem.harmonics)
-        # x1 sin + x2 cos puts (n/2)(x2 - j x1) in the bin.
-        weights[0::2] = -2.0 * bins.imag / n
-        weights[1::2] = 2.0 * bins.real / n
+        # x1 sin + x2 cos = Re(z e^{j w k}) puts (n/2) z in the bin (z = x2 - j x1: harmonics.weights_to_phasors).
+        weights = 2.0 * phasors_to_weights(bins) / n
         offset = float(spectrum[0].real / n) if problem.offset else 0.0
         return Fit(weights=weights, offset=offset)
 
