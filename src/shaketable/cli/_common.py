@@ -1,80 +1,72 @@
-"""Shared pieces of the CLI: the usage error, printing, and early checks of output paths."""
+"""Shared pieces of the commands: the verdict options' Spec, reading INPUT, printing, and early checks of output paths.
+
+The options themselves are :mod:`._arguments`' (re-exported here: ``add_verdict_arguments`` and ``build_spec`` are
+documented together in docs/verdict.md).
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
+import shlex
 import sys
+from collections.abc import Iterable, Mapping
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
 
-EXIT_FAIL = 1  # a limit of the verdict options (or --spec) was not met
-EXIT_USAGE = 2
+from .._tables import SUFFIXES
+from ..diagnostics import Diagnostic
+from ..errors import InvalidParameterError
+from ..io import Channel, read_signal
+from ..records import check_record
+from ..verdict import Spec, Verdict
+from ._arguments import (
+    EXIT_FAIL,
+    EXIT_USAGE,
+    _UsageError,
+    add_channel_options,
+    add_input_arguments,
+    add_test_arguments,
+    add_verdict_arguments,
+)
 
-
-def add_input_arguments(p) -> None:
-    """INPUT and the options every command that reads a file takes: channel, sampling, unit, segment."""
-    p.add_argument("input", metavar="INPUT", help="a recording: CSV/TSV/text, .npy, .npz, .mat, HDF5, TDMS or WAV "
-                                                   "(see 'shaketable channels')")
-    add_channel_options(p, column_help="signal column or channel (default: the first non-time one)",
-                        clipped_help="analyse a record that looks clipped (more than 2 %% of its samples at its max "
-                                     "or min)")
-    p.add_argument("--start", type=float, metavar="S", help="segment start, seconds from the first sample")
-    p.add_argument("--end", type=float, metavar="S", help="segment end, seconds from the first sample")
-
-
-def add_channel_options(p, *, column_help: str, clipped_help: str) -> None:
-    """How a channel is picked and read from a file: for one INPUT and for a batch alike."""
-    p.add_argument("--column", "--channel", dest="column", metavar="NAME|INDEX", help=column_help)
-    p.add_argument("--time-column", metavar="NAME|INDEX",
-                   help="tables, MATLAB .mat and LabVIEW .lvm files: the column, variable or channel holding the time")
-    p.add_argument("--fs", type=float, metavar="HZ", help="sampling frequency [Hz] when the file gives none")
-    p.add_argument("--unit", choices=("g", "m/s^2", "mm/s^2"),
-                   help="the unit the samples are in, when the file declares none (or V); converted to m/s^2 unless "
-                        "--output-unit; refused if the file declares another acceleration unit")
-    p.add_argument("--output-unit", choices=("g", "m/s^2", "mm/s^2"),
-                   help="the unit of the numbers reported (default: the file's)")
-    p.add_argument("--scale", type=float, metavar="X", help="WAV files only: digital full scale in physical units")
-    p.add_argument("--skip-rows", type=int, metavar="N",
-                   help="tables: lines to skip before the header (a preamble is found automatically)")
-    p.add_argument("--allow-clipped", action="store_true", help=clipped_help)
+__all__ = [
+    "EXIT_FAIL", "EXIT_USAGE", "_UsageError", "add_channel_options", "add_input_arguments",
+    "add_test_arguments", "add_verdict_arguments", "build_spec", "verdict_lines", "read_input", "read_companion",
+    "check_table_output", "check_distinct_outputs", "command_line", "print_warnings", "check_not_input",
+]
 
 
-def add_test_arguments(p) -> None:
-    """The test's metadata a report shows."""
-    p.add_argument("--test-id", metavar="ID", help="the test's identifier, shown in the report")
-    p.add_argument("--operator", metavar="NAME", help="who ran the test, shown in the report")
-    p.add_argument("--notes", metavar="TEXT", help="free text shown in the report (newlines kept)")
+def build_spec(args: argparse.Namespace, *, reference: bool | None = None) -> Spec | None:
+    """The Spec of ``add_verdict_arguments``' options, or None when none is given.
 
+    It is checked before any work: a harmonic above --harmonics, a phase without --reference, a spec file that an
+    output would replace.
 
-def add_verdict_arguments(p) -> None:
-    """The limits of a test (``shaketable.verdict.Spec``): each is a check, and the exit status is 1 when one fails."""
-    g = p.add_argument_group("tolerances and a verdict",
-                             "each limit given is a check (measured value, limit, pass or fail); the exit status is 0 "
-                             "when all pass, 1 when one fails, 2 on bad input (docs/verdict.md)")
-    g.add_argument("--spec", metavar="FILE.toml",
-                   help="a test specification: the keys expect_amplitude, amplitude_tolerance, max_thd, max_harmonic, "
-                        "phase_tolerance, expect_phase (an option may not set a key the file sets)")
-    g.add_argument("--expect-amplitude", type=float, metavar="A",
-                   help="expected A1, in the unit of the numbers reported (with --amplitude-tolerance)")
-    g.add_argument("--amplitude-tolerance", type=float, metavar="PCT", help="A1 within PCT %% of --expect-amplitude")
-    g.add_argument("--max-thd", type=float, metavar="PCT", help="THD_F (eq. 14) at most PCT %%")
-    g.add_argument("--max-harmonic", action="append", metavar="N=LIMIT[%]",
-                   help="harmonic N at most LIMIT (in the signal's unit) or LIMIT %% of A1; repeatable")
-    g.add_argument("--phase-tolerance", type=float, metavar="DEG",
-                   help="the fundamental's phase against --reference CH within DEG degrees of --expect-phase")
-    g.add_argument("--expect-phase", type=float, metavar="DEG",
-                   help="the expected phase against the reference [deg] (default 0)")
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (with ``add_verdict_arguments``' options and ``harmonics``).
+    reference : bool, optional
+        Whether a reference phase is measured (default: whether ``args.reference`` is given).
 
+    Returns
+    -------
+    Spec or None
+        The limits, or None when no limit is given.
 
-def build_spec(args, *, reference: bool | None = None):
-    """The Spec of ``add_verdict_arguments``' options, or None when none is given; checked before any work (a
-    harmonic above --harmonics, a phase without --reference, a spec file that an output would replace)."""
+    Raises
+    ------
+    InvalidParameterError
+        A limit the command cannot check, or an output that is the spec file.
+    """
     if args.spec is None and not args.max_harmonic and all(
             v is None for v in (args.expect_amplitude, args.amplitude_tolerance, args.max_thd, args.phase_tolerance,
                                 args.expect_phase)):
-        return None  # no limit given (what Spec.from_options would find, without importing the verdict)
-    from ..verdict import Spec
-
+        return None  # no limit given (what Spec.from_options would find)
     spec = Spec.from_options(expect_amplitude=args.expect_amplitude, amplitude_tolerance=args.amplitude_tolerance,
                              max_thd=args.max_thd, max_harmonic=args.max_harmonic or (),
                              phase_tolerance=args.phase_tolerance, expect_phase=args.expect_phase, spec=args.spec)
@@ -88,9 +80,21 @@ def build_spec(args, *, reference: bool | None = None):
     return spec
 
 
-def verdict_lines(verdict) -> list[str]:
-    """Every check (measured value, limit, outcome; a part's under its label) and the verdict line."""
-    def rows(checks, indent):
+def verdict_lines(verdict: Verdict) -> list[str]:
+    """Every check (measured value, limit, outcome; a part's under its label) and the verdict line.
+
+    Parameters
+    ----------
+    verdict : Verdict
+        What ``shaketable.verdict.evaluate`` found.
+
+    Returns
+    -------
+    list of str
+        The lines to print, the verdict's last.
+    """
+
+    def rows(checks: Iterable[Any], indent: str) -> list[str]:
         out = []
         for c in checks:
             note = f"  ({c.note})" if c.note else ""
@@ -107,11 +111,21 @@ def verdict_lines(verdict) -> list[str]:
     return lines
 
 
-def read_input(args):
-    """The channel named by ``add_input_arguments``' options, and its chosen segment (a Channel too)."""
-    from ..io import read_signal
-    from ..records import check_record
+def read_input(args: argparse.Namespace) -> tuple[Channel, Channel]:
+    """The channel named by ``add_input_arguments``' options, and its chosen segment (a Channel too).
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (INPUT and ``add_input_arguments``' options).
+
+    Returns
+    -------
+    channel : Channel
+        The whole channel read.
+    part : Channel
+        Its segment ``--start`` .. ``--end``, with what checking it found among its warnings.
+    """
     channel = getattr(args, "raw_channel", None)  # a raw binary file estimate has read already (--dtype)
     if channel is None:
         channel = read_signal(args.input, column=args.column, fs=args.fs, scale=args.scale,
@@ -120,18 +134,35 @@ def read_input(args):
     part = channel.segment(args.start, args.end)
     found = check_record(part.values, allow_clipped=args.allow_clipped)
     if found:
-        from dataclasses import replace
-
         part = replace(part, warnings=part.warnings + found)
     return channel, part
 
 
-def read_companion(args, name, part, option, *, segment=True):
-    """Another channel of INPUT (a drive or a reference, named by ``option``), read with the same options and
-    (unless ``segment=False``: the whole record, for a caller that cuts it) segment as the analysed channel
-    ``part``; refused when it names ``part`` itself."""
-    from ..io import read_signal
+def read_companion(args: argparse.Namespace, name: str, part: Channel, option: str, *,
+                   segment: bool = True) -> Channel:
+    """Another channel of INPUT (a drive or a reference, named by ``option``), read as the analysed channel.
 
+    It is read with the same options and (unless ``segment=False``: the whole record, for a caller that cuts it)
+    segment as the analysed channel ``part``; refused when it names ``part`` itself.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+    name : str
+        The other channel's name or index.
+    part : Channel
+        The analysed channel.
+    option : str
+        The option that named it (``--drive``, ``--reference``), for the error.
+    segment : bool, optional
+        Cut the same segment as ``part`` (default True).
+
+    Returns
+    -------
+    Channel
+        The other channel.
+    """
     other = read_signal(args.input, column=name, fs=args.fs, scale=args.scale, time_column=args.time_column,
                         skip_rows=args.skip_rows)
     if segment:
@@ -141,17 +172,24 @@ def read_companion(args, name, part, option, *, segment=True):
     return other
 
 
-def check_table_output(args, dest="output") -> None:
-    """Fail before any work unless ``args.<dest>`` (``-o``, or ``--table``; when given) is a .csv or .parquet file
-    that can be written."""
+def check_table_output(args: argparse.Namespace, dest: str = "output") -> None:
+    """Fail before any work unless ``args.<dest>`` (when given) is a .csv or .parquet file that can be written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+    dest : str, optional
+        The option's attribute: ``output`` (``-o``, the default) or ``table`` (``--table``).
+
+    Raises
+    ------
+    InvalidParameterError
+        The path is a directory, or no file can be created there.
+    """
     path = getattr(args, dest)
     if path is None:
         return
-    from pathlib import Path
-
-    from .._tables import SUFFIXES
-    from ..errors import InvalidParameterError
-
     option = "output" if dest == "output" else f"--{dest}"
     if Path(path).suffix.lower() not in SUFFIXES:
         raise _UsageError(f"shaketable {args.command}: {option} {path}: give a .csv or .parquet file name")
@@ -160,11 +198,17 @@ def check_table_output(args, dest="output") -> None:
     _check_output_parent(path, inputs=[args.input])
 
 
-def check_distinct_outputs(args, outputs: dict) -> None:
-    """Fail before any work if two of the ``outputs`` (option -> path, None when not given) are one file."""
-    from pathlib import Path
+def check_distinct_outputs(args: argparse.Namespace, outputs: Mapping[str, str | None]) -> None:
+    """Fail before any work if two of the ``outputs`` are one file.
 
-    seen = {}
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+    outputs : mapping of str to str or None
+        Option -> path (None when not given).
+    """
+    seen: dict[Path, str] = {}
     for option, path in outputs.items():
         if path is None:
             continue
@@ -175,46 +219,68 @@ def check_distinct_outputs(args, outputs: dict) -> None:
         seen[key] = option
 
 
-def command_line(args) -> str:
-    """The command line as given (``main`` keeps its argv on ``args``), quoted for a shell."""
-    import shlex
+def command_line(args: argparse.Namespace) -> str:
+    """The command line as given (``main`` keeps its argv on ``args``), quoted for a shell.
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    str
+        ``shaketable ...`` as a shell would take it.
+    """
     return shlex.join(["shaketable", *map(str, getattr(args, "argv", None) or [])])
 
 
-def print_warnings(warnings) -> None:
-    """Each warning on stderr as one line: its message and its code."""
+def print_warnings(warnings: Iterable[Diagnostic]) -> None:
+    """Each warning on stderr as one line: its message and its code.
+
+    Parameters
+    ----------
+    warnings : iterable of Diagnostic
+        What a result carries.
+    """
     for w in warnings:
         print(f"shaketable: warning: {w.message} [{w.code.value}]", file=sys.stderr)
 
 
-class _UsageError(Exception):
-    pass
-
-
 def _percent(value: float) -> str:
+    """A fraction as a percentage with two decimals, ``n/a`` when not finite."""
     return "n/a" if not math.isfinite(value) else f"{100.0 * value:.2f} %"
 
 
-def _print_json(obj) -> None:
+def _pct(value: float | None) -> str:
+    """A fraction as a percentage with three decimals (the tables of trend, sweep and dwells), ``n/a`` when None or
+    not finite.
+    """
+    return "n/a" if value is None or not math.isfinite(value) else f"{100 * value:.3f} %"
+
+
+def _print_json(obj: object) -> None:
+    """``obj`` as indented JSON on stdout (no NaN: the results give None instead)."""
     print(json.dumps(obj, indent=2, allow_nan=False))
 
 
-def _plant_file(path):
-    if path is None:
-        return None
-    from ..plant.calibration import load
+def check_not_input(path: str | os.PathLike[str] | None, inputs: Iterable[str | os.PathLike[str] | None]) -> None:
+    """Fail before any work if the output ``path`` is one of the command's ``inputs``.
 
-    return load(path)
+    The same file by another name or link counts: writing it would replace the user's recording or plant file.
 
+    Parameters
+    ----------
+    path : str or path-like, optional
+        The output (nothing is checked when None).
+    inputs : iterable of str or path-like or None
+        The command's input files (None entries are skipped).
 
-def check_not_input(path, inputs) -> None:
-    """Fail before any work if the output ``path`` is one of the command's ``inputs`` (the same file by
-    another name or link included): writing it would replace the user's recording or plant file."""
-    from pathlib import Path
-
-    from ..errors import InvalidParameterError
-
+    Raises
+    ------
+    InvalidParameterError
+        ``path`` is one of ``inputs``.
+    """
     if path is None:
         return
     out = Path(path)
@@ -231,12 +297,9 @@ def check_not_input(path, inputs) -> None:
                                         "choose another output name")
 
 
-def _check_plot_path(path, inputs=()) -> None:
+def _check_plot_path(path: str | os.PathLike[str] | None,
+                     inputs: Iterable[str | os.PathLike[str] | None] = ()) -> None:
     """Fail before any work if a figure could not be written to ``path`` (or would replace an input)."""
-    from pathlib import Path
-
-    from ..errors import InvalidParameterError
-
     if path is None:
         return
     path = Path(path)
@@ -248,12 +311,9 @@ def _check_plot_path(path, inputs=()) -> None:
     _check_output_parent(path, inputs)
 
 
-def _check_output_parent(path, inputs=()) -> None:
+def _check_output_parent(path: str | os.PathLike[str],
+                         inputs: Iterable[str | os.PathLike[str] | None] = ()) -> None:
     """Fail before any work if no file can be created at ``path`` (or it would replace an input)."""
-    from pathlib import Path
-
-    from ..errors import InvalidParameterError
-
     check_not_input(path, inputs)
     for parent in Path(path).parents:
         if parent.exists():

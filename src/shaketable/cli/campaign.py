@@ -2,37 +2,33 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+from ..batch import BatchResult, batch, thd_map
+from ..errors import MissingFileError
+from ..plant import Nonlinearities
+from ..progress import JobProgress
 from ._common import (
     EXIT_FAIL,
-    _UsageError,
     _check_output_parent,
     _check_plot_path,
     _percent,
-    _plant_file,
     _print_json,
+    _UsageError,
     build_spec,
     print_warnings,
 )
+from ._plantfile import _plant_file
+
+if TYPE_CHECKING:
+    from distributed.security import Security
 
 
-def add_execution_arguments(p) -> None:
-    """Where the jobs run and how the run reports itself; shared by ``batch`` and ``map``."""
-    p.add_argument("-o", "--output", required=True, metavar="FILE.parquet|FILE.csv",
-                   help="the result table; rerunning the same command completes it")
-    p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster: tcp://HOST:PORT or tls://HOST:PORT")
-    p.add_argument("--timeout", type=float, default=10.0, metavar="S",
-                   help="seconds to wait for the scheduler (default 10)")
-    p.add_argument("--tls-ca-file", metavar="FILE", help="tls://: certificate authority of the cluster")
-    p.add_argument("--tls-cert", metavar="FILE", help="tls://: this client's certificate")
-    p.add_argument("--tls-key", metavar="FILE", help="tls://: this client's private key")
-    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
-    p.add_argument("--json", action="store_true", help="print a JSON summary instead of a table")
-
-
-def _security(args):
+def _security(args: argparse.Namespace) -> Security | None:
+    """The TLS certificates of ``--tls-*`` for a ``tls://`` scheduler, or None without them."""
     given = [args.tls_ca_file, args.tls_cert, args.tls_key]
     if not any(given):
         return None
@@ -40,9 +36,6 @@ def _security(args):
         raise _UsageError("shaketable: --tls-ca-file, --tls-cert and --tls-key need --scheduler tls://HOST:PORT")
     if not all(given):
         raise _UsageError("shaketable: give all three of --tls-ca-file, --tls-cert and --tls-key")
-    from pathlib import Path
-
-    from ..errors import MissingFileError
 
     for path in given:
         if not Path(path).is_file():
@@ -53,16 +46,16 @@ def _security(args):
                     require_encryption=True)
 
 
-def _execution(args, unit: str) -> dict:
-    from ..progress import JobProgress
-
+def _execution(args: argparse.Namespace, unit: str) -> dict[str, Any]:
+    """Where the jobs run (``--workers``, ``--scheduler``) and their progress bar, as keywords of batch and thd_map."""
     if args.workers is not None and args.scheduler is not None:
         raise _UsageError("shaketable: --workers is for the local pool; a Dask cluster has its own workers")
     return {"workers": args.workers, "scheduler": args.scheduler, "timeout": args.timeout,
             "security": _security(args), "progress": JobProgress(unit=unit, quiet=args.quiet)}
 
 
-def _summary(result, what: str) -> str:
+def _summary(result: BatchResult, what: str) -> str:
+    """What a run wrote and computed, and its first error rows."""
     d = result.to_dict()
     errors = f"{d['errors']} error" + ("" if d["errors"] == 1 else "s")
     lines = [f"wrote {d['output']}: {d['rows']} rows ({d['ok']} ok, {errors}) from {what}",
@@ -80,13 +73,13 @@ def _summary(result, what: str) -> str:
     return "\n".join(lines)
 
 
-def _warn(result) -> None:
+def _warn(result: BatchResult) -> None:
+    """The run's warnings on stderr."""
     print_warnings(result.warnings)
 
 
-def _cmd_batch(args) -> int:
-    from ..batch import batch
-
+def _cmd_batch(args: argparse.Namespace) -> int:
+    """``shaketable batch``."""
     if args.refine and args.f0 == "auto":
         raise _UsageError("shaketable batch: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     if args.band is not None and args.f0 != "auto":
@@ -112,7 +105,8 @@ def _cmd_batch(args) -> int:
     return EXIT_FAIL if result.verdict == "fail" else 0
 
 
-def _verdict_summary(result) -> str:
+def _verdict_summary(result: BatchResult) -> str:
+    """How many rows pass the limits, and the first that fail."""
     t = result.table
     failed = t[t["verdict"] == "fail"]
     passed = int((t["verdict"] == "pass").sum())
@@ -125,10 +119,8 @@ def _verdict_summary(result) -> str:
     return "\n".join(lines)
 
 
-def _cmd_map(args) -> int:
-    from ..batch import thd_map
-    from ..plant import Nonlinearities
-
+def _cmd_map(args: argparse.Namespace) -> int:
+    """``shaketable map``."""
     if args.linear and args.plant:
         raise _UsageError("shaketable map: --linear and --plant exclude each other")
     _check_plot_path(args.plot, inputs=[args.plant])

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-import math
+import argparse
 import os
 import sys
 
+from ..batch._execute import SchedulerError
+from ..progress import JobProgress
+from ..trends import trend
 from ._common import (
-    _UsageError,
     _check_plot_path,
+    _pct,
     _print_json,
+    _UsageError,
     check_distinct_outputs,
     check_table_output,
     print_warnings,
@@ -17,40 +21,7 @@ from ._common import (
 )
 
 
-def add_trend_parser(commands, add_input_arguments, f0_value) -> None:
-    p = commands.add_parser(
-        "trend",
-        help="THD and every harmonic over time, window by window (endurance runs, long dwells)",
-        description="Fit f0 and harmonics 1..N in every window of a long record (f0 followed from window to "
-                    "window) and write THD_F, the distortion and each harmonic against time. A .npy file (with "
-                    "--fs) or an HDF5 dataset (with --channel and --fs) is read a chunk at a time, by local worker "
-                    "processes (--workers) or by the workers of a Dask cluster (--scheduler). With -o, the windows "
-                    "done are journalled: after Ctrl-C the same command continues.",
-    )
-    add_input_arguments(p)
-    p.add_argument("--f0", type=f0_value, required=True, metavar="HZ|auto",
-                   help="the fundamental where the record starts [Hz], or 'auto' to find it in the first 10 s")
-    p.add_argument("--window", type=float, default=1.0, metavar="S", help="window length [s] (default 1)")
-    p.add_argument("--hop", type=float, metavar="S", help="step between windows [s] (default: the window)")
-    p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
-    p.add_argument("--fixed-f0", action="store_true", help="keep f0 as given instead of following it")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the f0 search of --f0 auto")
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    p.add_argument("-o", "--output", metavar="FILE", help="write the window table (.csv or .parquet)")
-    p.add_argument("--plot", metavar="FILE.png", help="THD, each harmonic and f0 against time")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="processes that fit the windows, each a contiguous range of them (default 1: this process "
-                        "alone; --workers 2 on a 2-core machine: 1.7x as fast, about 100 MB more; a record of fewer than 4 chunks of 2^21 samples a process has fewer)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="fit on a Dask cluster: tcp://HOST:PORT or tls://HOST:PORT; its workers read their own chunks "
-                        "of INPUT (a .npy with --fs, or HDF5 with --channel and --fs, at the same path there)")
-    p.add_argument("--timeout", type=float, default=10.0, metavar="S",
-                   help="seconds to wait for the scheduler (default 10)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
-    p.set_defaults(handler=_cmd_trend)
-
-
-def _streamable(args) -> bool:
+def _streamable(args: argparse.Namespace) -> bool:
     """Whether the input can be read a chunk at a time (nothing asked that needs the whole record)."""
     suffix = str(args.input).lower()
     whole = (args.start, args.end, args.unit, args.output_unit, args.scale, args.time_column, args.skip_rows)
@@ -61,11 +32,8 @@ def _streamable(args) -> bool:
     return suffix.endswith((".h5", ".hdf5")) and args.fs is not None and args.column is not None
 
 
-def _cmd_trend(args) -> int:
-    from ..batch._execute import SchedulerError
-    from ..progress import JobProgress
-    from ..trends import trend
-
+def _cmd_trend(args: argparse.Namespace) -> int:
+    """``shaketable trend``."""
     if args.scheduler is not None:
         if args.workers is not None:
             raise _UsageError("shaketable: --workers is for the local pool; a Dask cluster has its own workers")
@@ -83,7 +51,7 @@ def _cmd_trend(args) -> int:
         fs = channel = None
     bar = JobProgress(unit="windows", quiet=args.quiet)
 
-    def progress(done, total):
+    def progress(done: int, total: int) -> None:
         if bar.total != total:
             bar.start(total)
         bar.advance(done - bar.done)
@@ -134,7 +102,3 @@ def _cmd_trend(args) -> int:
     if args.plot:
         result.plot(path=args.plot)
     return 0
-
-
-def _pct(v) -> str:
-    return "n/a" if not math.isfinite(v) else f"{100 * v:.3f} %"

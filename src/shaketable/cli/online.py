@@ -1,41 +1,34 @@
-"""Commands of the online trackers: ``track`` and ``compare``."""
+"""Commands of the online trackers: ``track`` and ``compare``.
+
+Neither prints a time: a tracker's cost per sample is a benchmark's figure (benchmarks/bench_tracking.py, its
+median over repeated runs against padasip), not a property of one run's result.
+"""
 
 from __future__ import annotations
 
-from ._common import (
-    _UsageError,
-    _check_plot_path,
-    _percent,
-    _print_json,
-    add_input_arguments,
-    print_warnings,
-    read_input,
-)
-from .analysis import _estimate_table, _f0_value
+import argparse
+from dataclasses import replace
+from typing import Any
+
+from ..diagnostics import merge
+from ..estimation import estimate
+from ..io import Channel
+from ..tracking import TRACKERS, Track, track
+from ._common import _check_plot_path, _percent, _print_json, _UsageError, print_warnings, read_input
+from .estimate import _estimate_table, _f0_line
 
 
-def _add_track_arguments(p) -> None:
-    add_input_arguments(p)
-    p.add_argument("--f0", type=_f0_value, required=True, metavar="HZ|auto",
-                   help="fundamental frequency [Hz], or 'auto' to find it first (as estimate does)")
-    p.add_argument("--refine", action="store_true", help="take --f0 as nominal and find it within +-10 %% first")
-    p.add_argument("--band", type=float, nargs=2, metavar=("LO", "HI"), help="with --f0 auto: band to search [Hz]")
-    p.add_argument("--harmonics", type=int, default=6, metavar="N", help="number of harmonics (default 6)")
-    p.add_argument("--seed", type=int, metavar="S", help="seed of the sa tracker")
-    p.add_argument("--no-offset", dest="offset", action="store_false", help="do not track an offset (DC) term")
-    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    p.add_argument("--plot", metavar="FILE.png", help="write amplitudes, phases, TVE and error against time")
-
-
-def _check_f0_options(args, command: str) -> None:
+def _check_f0_options(args: argparse.Namespace, command: str) -> None:
+    """Refuse ``--refine`` with ``--f0 auto`` and ``--band`` without it."""
     if args.refine and args.f0 == "auto":
         raise _UsageError(f"shaketable {command}: --refine needs --f0 HZ (a nominal frequency), not --f0 auto")
     if args.band is not None and args.f0 != "auto":
         raise _UsageError(f"shaketable {command}: --band is for --f0 auto; with --refine the band is f0 +-10 %")
 
 
-def _tracker_options(method: str, args) -> dict:
-    options = {"offset": args.offset, "refine": args.refine, "band": args.band, "seed": args.seed}
+def _tracker_options(method: str, args: argparse.Namespace) -> dict[str, Any]:
+    """The keywords of ``track`` the command line gives for tracker ``method``."""
+    options: dict[str, Any] = {"offset": args.offset, "refine": args.refine, "band": args.band, "seed": args.seed}
     if getattr(args, "forgetting", None) is not None:
         if method not in ("sa", "rls"):
             raise _UsageError(f"shaketable track: --forgetting applies to sa and rls, not {method}")
@@ -43,9 +36,8 @@ def _tracker_options(method: str, args) -> dict:
     return options
 
 
-def _cmd_track(args) -> int:
-    from ..tracking import track
-
+def _cmd_track(args: argparse.Namespace) -> int:
+    """``shaketable track``."""
     _check_f0_options(args, "track")
     _check_plot_path(args.plot, inputs=[args.input])
     channel, part = read_input(args)
@@ -58,8 +50,9 @@ def _cmd_track(args) -> int:
         return 0
     tc = tr.convergence_time
     print(f"record        {channel.source}, column '{channel.name}': {part.n_samples} samples at {channel.fs:g} Hz")
-    print(f"tracker       {tr.method}   {tr.per_sample_us:.3f} us per sample")
-    print(f"convergence   {'never (TVE stays above 1 %)' if tc is None else f'{tc:.4f} s'}   (TVE <= 1 % against batch LS)")
+    print(f"tracker       {tr.method}")
+    print(f"convergence   {'never (TVE stays above 1 %)' if tc is None else f'{tc:.4f} s'}   "
+          "(TVE <= 1 % against batch LS)")
     if tc is not None:
         print(f"worst amplitude error at convergence  {tr.amplitude_error_at_convergence:.4g}")
     print()
@@ -70,9 +63,8 @@ def _cmd_track(args) -> int:
     return 0
 
 
-def _cmd_compare(args) -> int:
-    from ..tracking import TRACKERS, track
-
+def _cmd_compare(args: argparse.Namespace) -> int:
+    """``shaketable compare``."""
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     unknown = [m for m in methods if m not in TRACKERS]
     if not methods or unknown:
@@ -83,24 +75,18 @@ def _cmd_compare(args) -> int:
     channel, part = read_input(args)
     found = None
     if args.f0 == "auto" or args.refine:  # find f0 once, then every tracker runs at it
-        from ..estimation import estimate
-
         found = estimate(part, f0=args.f0, refine=args.refine, band=args.band, harmonics=args.harmonics,
                          method="ls", seed=args.seed, offset=args.offset)
         args.f0, args.refine, args.band = found.f0, False, None
     tracks = [track(part, f0=args.f0, method=m, harmonics=args.harmonics, **_tracker_options(m, args))
               for m in methods]
     if found is not None:  # each tracker ran at the f0 found once: say how it was found
-        from dataclasses import replace
-
         tracks = [replace(tr, f0_source=found.f0_source, final=replace(
             tr.final, f0_source=found.f0_source, f0_nominal=found.f0_nominal, f0_std=found.f0_std)) for tr in tracks]
     if args.json:
         _print_json({"tracks": [tr.to_dict() for tr in tracks]})
     else:
         _compare_table(tracks, channel)
-    from ..diagnostics import merge
-
     print_warnings(merge(*(tr.warnings for tr in tracks)))
     if args.plot:
         from ..plotting import track_figure
@@ -109,15 +95,14 @@ def _cmd_compare(args) -> int:
     return 0
 
 
-def _compare_table(tracks, channel) -> None:
-    from .analysis import _f0_line
-
+def _compare_table(tracks: list[Track], channel: Channel) -> None:
+    """The trackers side by side: convergence time, amplitude error then, final THD."""
     print(f"record  {channel.source}, column '{channel.name}': {channel.n_samples} samples at {channel.fs:g} Hz")
     print(f"f0      {_f0_line(tracks[0].final)}")
     print()
-    print(f"{'method':>8}  {'convergence [s]':>15}  {'amp. error':>10}  {'us/sample':>9}  {'final THD':>9}")
+    print(f"{'method':>8}  {'convergence [s]':>15}  {'amp. error':>10}  {'final THD':>9}")
     for tr in tracks:
         tc = tr.convergence_time
         err = tr.amplitude_error_at_convergence
         print(f"{tr.method:>8}  {'never' if tc is None else f'{tc:.4f}':>15}  {'-' if err is None else f'{err:.3g}':>10}  "
-              f"{tr.per_sample_us:>9.3f}  {_percent(tr.final.thd):>9}")
+              f"{_percent(tr.final.thd):>9}")

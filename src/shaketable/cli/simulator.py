@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from ..diagnostics import as_json
-from ._common import print_warnings, _UsageError, _check_output_parent, _check_plot_path, _plant_file, _print_json
+from ._common import print_warnings, _UsageError, _check_output_parent, _check_plot_path, _print_json
+from ._plantfile import _plant_file
 
 
 def _cmd_simulate(args) -> int:
