@@ -1,5 +1,7 @@
 """The CLI through main([...]): output formats and every bad input."""
 
+import ast
+import importlib
 import json
 import subprocess
 import sys
@@ -119,6 +121,31 @@ def test_help_loads_no_compiler():
     assert proc.stdout.strip().splitlines()[-1] == "False"
 
 
+def test_every_command_has_its_module_and_handler():
+    from shaketable.cli import COMMANDS
+    from shaketable.cli._parser import build_parser
+
+    parser = build_parser()
+    (commands,) = [a for a in parser._actions if a.dest == "command"]
+    assert set(commands.choices) == set(COMMANDS)
+    for command, module in COMMANDS.items():
+        assert callable(getattr(importlib.import_module(f"shaketable.cli.{module}"), f"_cmd_{command}"))
+
+
+def test_a_command_loads_only_its_own_modules(record):
+    # estimate's process imports no other command's module, and none of the simulator, trackers or reports.
+    code = ("import sys; from shaketable.cli import main; main(['estimate', sys.argv[1], '--f0', '5', '--method', "
+            "'ls']); print(sorted(m for m in sys.modules if m.startswith('shaketable')))")
+    proc = subprocess.run([sys.executable, "-c", code, str(record)], capture_output=True, text=True, check=True)
+    loaded = set(ast.literal_eval(proc.stdout.strip().splitlines()[-1]))
+    assert "shaketable.cli.estimate" in loaded
+    assert not {m for m in loaded if m.startswith("shaketable.cli.")} - {
+        "shaketable.cli._arguments", "shaketable.cli._parser", "shaketable.cli._common", "shaketable.cli.estimate"}
+    for heavy in ("shaketable.plant", "shaketable.tracking", "shaketable.report", "shaketable.batch",
+                  "shaketable.plotting", "shaketable.cancellation", "shaketable.reproduce"):
+        assert heavy not in loaded
+
+
 def test_python_dash_m(record):
     proc = subprocess.run([sys.executable, "-m", "shaketable", "estimate", str(record), "--f0", "5", "--method", "ls",
                            "--json"], capture_output=True, text=True)
@@ -225,7 +252,9 @@ def test_estimate_detrend(capsys, tmp_path):
 def test_track_json_and_table(capsys, record, tmp_path):
     code, out, _ = run(capsys, "track", str(record), "--f0", "5", "--method", "rls", "--json")
     d = json.loads(out)
-    assert code == 0 and set(d) >= {"method", "convergence_time", "per_sample_us", "final"}
+    # What the result holds, and no wall-clock figure (a tracker's cost is bench_tracking's).
+    assert code == 0 and set(d) == {"method", "f0", "f0_source", "unit", "convergence_time",
+                                    "amplitude_error_at_convergence", "n_samples", "final", "warnings"}
     assert d["method"] == "rls" and 0 < d["convergence_time"] < 0.3
     assert d["final"]["harmonics"][0]["amplitude"] == pytest.approx(paper.TABLE3_AMPLITUDES[0], rel=1e-6)
     png = tmp_path / "t.png"

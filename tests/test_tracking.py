@@ -1,5 +1,6 @@
 """Online trackers: the streaming protocol, references, and the bad-input rules."""
 
+import inspect
 import math
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 from shaketable import amplitude_phase_to_weights, estimate, paper, regressor
 from shaketable.errors import InvalidParameterError, InvalidSignalError
 from shaketable.signals import paper_signal
-from shaketable.tracking import TRACKERS, convergence_time, total_vector_error, track, tracker
+from shaketable.tracking import TRACKERS, convergence_time, total_vector_error, track, tracker, tracker_options
 
 FS, F0 = 1000.0, 5.0
 TRUTH = amplitude_phase_to_weights(paper.TABLE2_AMPLITUDES, paper.TABLE2_PHASES)
@@ -161,8 +162,8 @@ def test_track_history_and_harmonics():
     np.testing.assert_allclose(total[-1], a[-1], atol=1e-9)
     np.testing.assert_allclose(tr.reference, estimate(a, FS, f0=F0, method="ls", offset=False).weights)
     d = tr.to_dict()
-    assert {"method", "convergence_time", "per_sample_us", "final"} <= set(d)
-    assert d["final"]["method"] == "rls" and d["per_sample_us"] > 0
+    assert {"method", "convergence_time", "final"} <= set(d) and "per_sample_us" not in d
+    assert d["final"]["method"] == "rls" and d["n_samples"] == 1000
 
 
 def test_convergence_time_definition():
@@ -205,6 +206,29 @@ def test_convergence_after_a_step():
 def test_bad_tracker_options(method, options, match):
     with pytest.raises(InvalidParameterError, match=match):
         tracker(method, fs=FS, f0=F0, **options)
+
+
+@pytest.mark.parametrize("method", sorted(TRACKERS))
+def test_every_declared_option_is_taken_and_an_unknown_one_named(method):
+    # The options are the class's keyword parameters: each one given its default builds the same tracker.
+    cls = TRACKERS[method]
+    defaults = {name: p.default for name, p in inspect.signature(cls).parameters.items() if name in tracker_options(cls)}
+    assert set(defaults) == set(tracker_options(cls)) and "offset" in defaults
+    assert isinstance(tracker(method, fs=FS, f0=F0, **defaults), cls)
+    with pytest.raises(InvalidParameterError, match=r"no option 'bogus'; its options are offset, ") as err:
+        tracker(method, fs=FS, f0=F0, bogus=1)
+    assert all(name in str(err.value) for name in tracker_options(cls))
+
+
+def test_track_refuses_an_unknown_option_before_any_work(monkeypatch):
+    import shaketable.tracking.history as history
+
+    def no_estimate(*args, **kwargs):
+        raise AssertionError("the batch estimate ran before the options were checked")
+
+    monkeypatch.setattr(history, "estimate", no_estimate)
+    with pytest.raises(InvalidParameterError, match="tracker 'nlms' has no option 'forgetting'"):
+        track(np.ones(100), FS, f0=F0, method="nlms", forgetting=0.99)
 
 
 def test_harmonics_above_nyquist():
