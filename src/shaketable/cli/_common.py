@@ -253,9 +253,7 @@ def _percent(value: float) -> str:
 
 
 def _pct(value: float | None) -> str:
-    """A fraction as a percentage with three decimals (the tables of trend, sweep and dwells), ``n/a`` when None or
-    not finite.
-    """
+    """A fraction as a percentage with three decimals (trend, sweep, dwells); ``n/a`` when None or not finite."""
     return "n/a" if value is None or not math.isfinite(value) else f"{100 * value:.3f} %"
 
 
@@ -305,7 +303,8 @@ def _check_plot_path(path: str | os.PathLike[str] | None,
     path = Path(path)
     formats = ("png", "pdf", "svg", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp", "pgf", "raw", "rgba", "svgz")
     if path.suffix.lstrip(".").lower() not in formats:
-        raise InvalidParameterError(f"plot file {path}: format {path.suffix or '(none)'!r} is not one of {', '.join(formats)}")
+        raise InvalidParameterError(f"plot file {path}: format {path.suffix or '(none)'!r} is not one of "
+                                    f"{', '.join(formats)}")
     if path.is_dir():
         raise InvalidParameterError(f"plot file {path} is a directory")
     _check_output_parent(path, inputs)

@@ -194,7 +194,8 @@ def _add_commands(commands: _Commands) -> None:
         "map",
         help="the simulated table's THD over a grid of frequency x amplitude",
         description="Simulate the table at every (f0, amplitude) of the grid and write THD_F, THD_R and each "
-                    "harmonic to a Parquet or CSV table, with a heat map. GRID is START:STOP:COUNT, A,B,C or one value.",
+                    "harmonic to a Parquet or CSV table, with a heat map. GRID is START:STOP:COUNT, A,B,C or one "
+                    "value.",
     )
     mp.add_argument("--f0", required=True, metavar="GRID", help="command frequencies [Hz], e.g. 1:50:50")
     mp.add_argument("--amplitude", required=True, metavar="GRID", help="command amplitudes [m/s^2], e.g. 0.5:10:20")
@@ -219,7 +220,8 @@ def _add_commands(commands: _Commands) -> None:
     cal.add_argument("-o", "--output", default="build/calibrated-plant.json", metavar="FILE",
                      help="plant file to write (default build/calibrated-plant.json)")
     cal.add_argument("--json", action="store_true", help="print the fitted parameters and amplitudes as JSON")
-    cal.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
+    cal.add_argument("--quiet", action="store_true",
+                     help="no progress bar (there is none when stderr is not a terminal)")
 
     can = commands.add_parser(
         "cancel",
@@ -236,7 +238,8 @@ def _add_commands(commands: _Commands) -> None:
                      help="the highest frequency to drive (default: the loop's -3 dB bandwidth)")
     can.add_argument("--target", type=float, default=3.0, metavar="PCT",
                      help="total distortion [%%] the settling time is measured against (default 3)")
-    can.add_argument("--mu", type=float, default=0.7, help="adaptation gain per fundamental period, (0, 1] (default 0.7)")
+    can.add_argument("--mu", type=float, default=0.7,
+                     help="adaptation gain per fundamental period, (0, 1] (default 0.7)")
     can.add_argument("--plant", metavar="FILE", help="plant file (default: the Table 3 calibration)")
     can.add_argument("--seed", type=int, metavar="S", help="seed of the measurement noise")
     can.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -259,10 +262,12 @@ def _add_commands(commands: _Commands) -> None:
     rpt.add_argument("--reference", metavar="NAME|INDEX",
                      help="a reference channel of the same file: the fundamental's gain and phase against its own")
     add_test_arguments(rpt)
-    rpt.add_argument("-o", "--output", default="report.html", metavar="FILE.html", help="report file (default report.html)")
+    rpt.add_argument("-o", "--output", default="report.html", metavar="FILE.html",
+                     help="report file (default report.html)")
     rpt.add_argument("--table", metavar="FILE.csv", help="also write the harmonic table (.csv or .parquet)")
     rpt.add_argument("--figures", metavar="DIR", help="also write every figure as PNG into DIR")
-    rpt.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
+    rpt.add_argument("--quiet", action="store_true",
+                     help="no progress bar (there is none when stderr is not a terminal)")
     add_verdict_arguments(rpt)
 
     chs = commands.add_parser(
@@ -278,7 +283,8 @@ def _add_commands(commands: _Commands) -> None:
     gen = commands.add_parser(
         "generate",
         help="write a test signal (the paper's, or any harmonic set) to a file",
-        description="Write offset + trend t + sum A_n sin(2 pi n f0 t + phi_n) + noise to a CSV (time,accel) or .npy file.",
+        description="Write offset + trend t + sum A_n sin(2 pi n f0 t + phi_n) + noise to a CSV (time,accel) or .npy "
+                    "file.",
     )
     gen.add_argument("output", metavar="OUTPUT", help="file to write: .csv (with a time column) or .npy")
     gen.add_argument("--amplitudes", type=float, nargs="+", metavar="A",
@@ -306,7 +312,8 @@ def _add_commands(commands: _Commands) -> None:
                      help="which table, the figures, or the experiment of section 6 in simulation")
     rep.add_argument("--plant", metavar="FILE",
                      help="experiment, cancellation: plant file (default: the shipped Table 3 calibration)")
-    rep.add_argument("--out", default="build/figures", metavar="DIR", help="figures: output folder (default build/figures)")
+    rep.add_argument("--out", default="build/figures", metavar="DIR",
+                     help="figures: output folder (default build/figures)")
     rep.add_argument("--method", default="sa", metavar="NAME", help="estimator for table2 (default sa)")
     rep.add_argument("--seed", type=int, default=0, metavar="S", help="seed for table2 (default 0)")
     rep.add_argument("--trials", type=int, metavar="N", help="crb: noisy records per SNR (default 1000)")
@@ -315,7 +322,7 @@ def _add_commands(commands: _Commands) -> None:
 
 
 
-def _add_sweep_parser(commands) -> None:
+def _add_sweep_parser(commands: _Commands) -> None:
     p = commands.add_parser(
         "sweep",
         help="amplitude and phase of every harmonic through a swept sine",
@@ -345,7 +352,7 @@ def _add_sweep_parser(commands) -> None:
     add_verdict_arguments(p)
 
 
-def _add_dwells_parser(commands) -> None:
+def _add_dwells_parser(commands: _Commands) -> None:
     p = commands.add_parser(
         "dwells",
         help="find the dwells of a stepped-sine record and estimate each one",
@@ -370,7 +377,7 @@ def _add_dwells_parser(commands) -> None:
     add_verdict_arguments(p)
 
 
-def _add_trend_parser(commands) -> None:
+def _add_trend_parser(commands: _Commands) -> None:
     p = commands.add_parser(
         "trend",
         help="THD and every harmonic over time, window by window (endurance runs, long dwells)",
@@ -393,7 +400,8 @@ def _add_trend_parser(commands) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="THD, each harmonic and f0 against time")
     p.add_argument("--workers", type=int, metavar="N",
                    help="processes that fit the windows, each a contiguous range of them (default 1: this process "
-                        "alone; --workers 2 on a 2-core machine: 1.7x as fast, about 100 MB more; a record of fewer than 4 chunks of 2^21 samples a process has fewer)")
+                        "alone; --workers 2 on a 2-core machine: 1.7x as fast, about 100 MB more; a record of fewer "
+                        "than 4 chunks of 2^21 samples a process has fewer)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="fit on a Dask cluster: tcp://HOST:PORT or tls://HOST:PORT; its workers read their own chunks "
                         "of INPUT (a .npy with --fs, or HDF5 with --channel and --fs, at the same path there)")

@@ -23,7 +23,8 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     else:
         phases = args.phases
     if len(phases) != len(amplitudes):
-        raise InvalidParameterError(f"{len(amplitudes)} amplitudes but {len(phases)} phases; give one phase per amplitude")
+        raise InvalidParameterError(f"{len(amplitudes)} amplitudes but {len(phases)} phases; give one phase per "
+                                    "amplitude")
     out = Path(args.output)
     if out.suffix.lower() not in (".csv", ".npy"):
         raise InvalidParameterError(f"output {out}: give a .csv or .npy file name")
@@ -45,7 +46,8 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             raise InvalidParameterError(f"--unit {args.unit!r}: a unit for a CSV header cannot hold , [ ] or a newline")
         header = f"time [s],accel [{unit}]" if unit else "time,accel"
         np.savetxt(out, np.column_stack([t, a]), delimiter=",", header=header, comments="", fmt="%.17g")
-    noise = f", SNR {args.snr:g} dB" if args.snr is not None else (f", noise RMS {args.noise_rms:g}" if args.noise_rms else "")
+    noise = (f", SNR {args.snr:g} dB" if args.snr is not None
+             else (f", noise RMS {args.noise_rms:g}" if args.noise_rms else ""))
     print(f"wrote {out}: {t.size} samples at {args.fs:g} Hz, f0 {args.f0:g} Hz, {len(amplitudes)} harmonics{noise}")
     return 0
 

@@ -54,14 +54,16 @@ def _cmd_dwells(args: argparse.Namespace) -> int:
         unit = result.unit or ""
         print(f"{channel.source}, channel '{channel.name}': {len(result.dwells)} dwells")
         shown = min(result.harmonics, 6)
-        print(f"{'start [s]':>9}  {'end [s]':>8}  {'f0 [Hz]':>10}  " + "  ".join(f"{f'A{n + 1}':>9}" for n in range(shown))
+        print(f"{'start [s]':>9}  {'end [s]':>8}  {'f0 [Hz]':>10}  "
+              + "  ".join(f"{f'A{n + 1}':>9}" for n in range(shown))
               + f"  {'THD_F':>8}  {'distortion':>10}" + (f"  {'gain':>8}  {'phase [deg]':>11}" if reference else "")
               + (f"   (amplitudes in {unit})" if unit else ""))
         for d in result.dwells:
             e = d.estimate
             ref = (f"  {e.reference['gain']:>8.4g}  {math.degrees(e.reference['phase']):>11.3f}" if e.reference
                    else (f"  {'-':>8}  {'-':>11}" if reference else ""))
-            print(f"{d.start:>9.3f}  {d.end:>8.3f}  {e.f0:>10.5f}  " + "  ".join(f"{a:>9.4g}" for a in e.amplitudes[:shown])
+            print(f"{d.start:>9.3f}  {d.end:>8.3f}  {e.f0:>10.5f}  "
+                  + "  ".join(f"{a:>9.4g}" for a in e.amplitudes[:shown])
                   + f"  {_pct(e.thd):>8}  {_pct(e.distortion):>10}" + ref)
         if verdict is not None:
             print("\n" + "\n".join(verdict_lines(verdict)))

@@ -73,13 +73,15 @@ def _estimate_table(est: HarmonicEstimate, source: str) -> str:
     if est.robust is not None:
         r = est.robust
         lines.append(f"robust          {r['estimator']} M-estimate from {r['start']}: {r['downweighted']} samples "
-                     f"down-weighted, {r['rejected']} rejected, scale {r['scale']:.4g}{unit}, {r['iterations']} iterations")
+                     f"down-weighted, {r['rejected']} rejected, scale {r['scale']:.4g}{unit}, {r['iterations']} "
+                     "iterations")
     if u is not None:
         lines.append("uncertainties   standard (k = 1), GUM first order; see docs/conventions.md")
     if est.reference is not None:
         ref = est.reference
         gain = with_uncertainty(ref["gain"], ref.get("gain_u"))
-        phase = with_uncertainty(math.degrees(ref["phase"]), None if "phase_u" not in ref else math.degrees(ref["phase_u"]))
+        phase = with_uncertainty(math.degrees(ref["phase"]),
+                                 None if "phase_u" not in ref else math.degrees(ref["phase_u"]))
         lines.append(f"reference       '{ref['channel']}': gain {gain}, phase {phase} deg "
                      "(the fundamental against the reference's)")
     return "\n".join(lines)
@@ -120,10 +122,13 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
 
 
 def _streamed_clipping(est: HarmonicEstimate, *, allow: bool) -> HarmonicEstimate:
-    """The clipping rule of ``check_record`` on a record read a chunk at a time (its extremes and the samples at
-    each, counted chunk by chunk): refused unless ``allow``, then the CLIPPED warning.
+    """The clipping rule of ``check_record`` on a record read a chunk at a time.
+
+    Its extremes and the samples at each are counted chunk by chunk: refused unless ``allow``, then the CLIPPED
+    warning.
     """
     s = est.streamed
+    assert s is not None  # an estimate of a record read a chunk at a time
     if s["min"] == s["max"]:
         raise InvalidSignalError(f"the record is constant (every sample is {s['min']:g}): it holds no harmonics to "
                                  "estimate")
@@ -158,9 +163,10 @@ _WHOLE_RECORD_OPTIONS = {"start": "--start", "end": "--end", "reference": "--ref
 
 
 def _long_record(args: argparse.Namespace) -> RecordStream | None:
-    """The input as a RecordStream when it is read a chunk at a time (``--stream``, ``--scheduler``, a long
-    .npy/raw/HDF5/TDMS file), else None (read whole as any file; a short raw binary file as a Channel is
-    analysed from memory like the others, through its samples).
+    """The input as a RecordStream when it is read a chunk at a time, else None.
+
+    A chunk at a time: ``--stream``, ``--scheduler``, a long .npy/raw/HDF5/TDMS file. Else it is read whole as any
+    file; a short raw binary file as a Channel is analysed from memory like the others, through its samples.
     """
     record = streamed_record(args.input, args.fs, args.column, dtype=args.dtype, header_bytes=args.header_bytes,
                              stream=args.stream, scheduler=args.scheduler)
@@ -191,6 +197,7 @@ def _estimate_long(args: argparse.Namespace, record: RecordStream, spec: Spec | 
                    band=args.band, dtype=args.dtype, header_bytes=args.header_bytes, stream=True,
                    scheduler=args.scheduler, timeout=args.timeout, progress=progress)
     s = est.streamed
+    assert s is not None  # stream=True
     est = _streamed_clipping(est, allow=args.allow_clipped)
     verdict = _print_estimate(args, est, spec, f"{est.file}, channel '{est.channel}' ({est.n_samples} samples read in "
                               f"{s['chunks']} chunks, {s['passes']} pass(es)"

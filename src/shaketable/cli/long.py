@@ -75,18 +75,20 @@ def _cmd_trend(args: argparse.Namespace) -> int:
         if journal is not None and not resumed and os.path.exists(journal):
             os.remove(journal)
         raise
-    if args.output is not None:
+    if args.output is not None and journal is not None:
         result.write(args.output)
         os.remove(journal)
     if args.json:
         _print_json(result.to_dict())
     else:
         print(f"{result.file or 'record'}, channel '{result.channel}': {len(result)} windows of {result.window:g} s "
-              f"every {result.hop:g} s, f0 from {result.f0_nominal:g} Hz" + (" (followed)" if not args.fixed_f0 else ""))
+              f"every {result.hop:g} s, f0 from {result.f0_nominal:g} Hz"
+              + (" (followed)" if not args.fixed_f0 else ""))
         shown = min(result.harmonics, 6)
         head = f"{'start [s]':>10}  {'f0 [Hz]':>10}  " + "  ".join(f"{'A' + str(n + 1):>9}" for n in range(shown))
-        print(head + f"  {'THD_F':>8}  {'distortion':>10}" + (f"   (amplitudes in {result.unit})" if result.unit else ""))
-        rows = range(len(result))
+        print(head + f"  {'THD_F':>8}  {'distortion':>10}"
+              + (f"   (amplitudes in {result.unit})" if result.unit else ""))
+        rows: list[int | None] = list(range(len(result)))
         if len(result) > 40:  # the first and last 20; the whole table is -o's
             rows = list(range(20)) + [None] + list(range(len(result) - 20, len(result)))
         for i in rows:

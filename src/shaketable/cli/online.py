@@ -104,5 +104,5 @@ def _compare_table(tracks: list[Track], channel: Channel) -> None:
     for tr in tracks:
         tc = tr.convergence_time
         err = tr.amplitude_error_at_convergence
-        print(f"{tr.method:>8}  {'never' if tc is None else f'{tc:.4f}':>15}  {'-' if err is None else f'{err:.3g}':>10}  "
-              f"{_percent(tr.final.thd):>9}")
+        print(f"{tr.method:>8}  {'never' if tc is None else f'{tc:.4f}':>15}  "
+              f"{'-' if err is None else f'{err:.3g}':>10}  {_percent(tr.final.thd):>9}")

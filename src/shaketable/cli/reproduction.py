@@ -1,4 +1,7 @@
-"""The ``reproduce`` command: the paper's tables and figures, the experiment and the cancellation in simulation, the accuracy against the CRB."""
+"""The ``reproduce`` command: the paper's tables and figures, its experiment and the cancellation in simulation.
+
+And the accuracy against the Cramer-Rao bound (``reproduce crb``).
+"""
 
 from __future__ import annotations
 
@@ -34,7 +37,8 @@ def _table2_text(result: reproduce.Table2) -> str:
         )
     lines += [
         "",
-        f"max amplitude error  ours {result.amplitude_errors.max():.2e}   paper {result.paper_amplitude_errors.max():.2e}",
+        f"max amplitude error  ours {result.amplitude_errors.max():.2e}   "
+        f"paper {result.paper_amplitude_errors.max():.2e}",
         f"max phase error      ours {result.phase_errors.max():.2e}   paper {result.paper_phase_errors.max():.2e} rad",
     ]
     return "\n".join(lines)
@@ -82,9 +86,10 @@ def _cancellation_table(result: dict[str, Any]) -> str:
     for row in result["runs"]:
         st = row["settling_time"]
         lines.append(
-            f"{row['f0']:>7g}  {row['amplitude']:>9g}  {100 * row['thd_before']:>9.2f}%  {100 * row['thd_after']:>8.2f}%  "
-            f"{100 * row['thd_after_driven']:>10.2f}%  {'-' if st is None else f'{st:.1f}':>12}  "
-            f"{100 * row['fundamental_amplitude_error']:>+7.3f}%  {math.degrees(row['fundamental_phase_error']):>+11.3f}"
+            f"{row['f0']:>7g}  {row['amplitude']:>9g}  {100 * row['thd_before']:>9.2f}%  "
+            f"{100 * row['thd_after']:>8.2f}%  {100 * row['thd_after_driven']:>10.2f}%  "
+            f"{'-' if st is None else f'{st:.1f}':>12}  {100 * row['fundamental_amplitude_error']:>+7.3f}%  "
+            f"{math.degrees(row['fundamental_phase_error']):>+11.3f}"
         )
     lines.append("")
     lines += [f"{name:6s} {path}" for name, path in result["files"].items()]
@@ -162,13 +167,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                 print(f"convergence {name:14s} {'never' if tc is None else f'{tc:.3f} s'} (TVE <= 1 %)")
         return 0
     if args.table == "table2":
-        result = reproduce.table2(method=args.method, seed=args.seed)
-        text = _table2_text
-    else:
-        result = reproduce.table3()
-        text = _table3_text
+        table2 = reproduce.table2(method=args.method, seed=args.seed)
+        if args.json:
+            _print_json(table2.to_dict())
+        else:
+            print(_table2_text(table2))
+        return 0
+    table3 = reproduce.table3()
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(table3.to_dict())
     else:
-        print(text(result))
+        print(_table3_text(table3))
     return 0

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Mapping
-from functools import cache
 from typing import Any
 
 from ..errors import InvalidParameterError, InvalidTypeError
@@ -55,7 +54,6 @@ def tracker_class(method: str) -> type[Tracker]:
         ) from None
 
 
-@cache
 def tracker_options(cls: type[Tracker]) -> tuple[str, ...]:
     """The options ``cls`` declares: the keyword parameters of its constructor but fs, f0 and harmonics.
 

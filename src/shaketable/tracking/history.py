@@ -229,7 +229,8 @@ class Track:
 
     def __repr__(self) -> str:
         tc = self.convergence_time
-        return (f"Track({self.method}): {self.t.size} samples at {self.fs:g} Hz, f0 {self.f0:.9g} Hz ({self.f0_source}), "
+        return (f"Track({self.method}): {self.t.size} samples at {self.fs:g} Hz, "
+                f"f0 {self.f0:.9g} Hz ({self.f0_source}), "
                 f"{'never converges' if tc is None else f'converged at {tc:.4g} s'} (TVE <= 1 %), "
                 f"{len(self.warnings)} warning(s)")
 
@@ -326,7 +327,9 @@ def track(signal: ArrayLike | Channel, fs: float | None = None, *, f0: float | s
         raise InvalidParameterError("the signal is empty; tracking needs at least one sample")
     if method == "sa" and seed is not None:
         options.setdefault("seed", seed)
-    found, checked, batch = "given", (), None
+    found: str = "given"
+    checked: tuple[Diagnostic, ...] = ()
+    batch: HarmonicEstimate | None = None
     if reference is None or isinstance(f0, str) or refine:
         batch = estimate(a, fs, f0=f0, harmonics=harmonics, method="ls", offset=options.get("offset", True),
                          refine=refine, band=band, seed=seed)
