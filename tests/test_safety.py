@@ -171,10 +171,7 @@ def test_ctrl_c_is_one_line_and_exit_130(monkeypatch, capsys):
     def interrupted(args):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(analysis, "_cmd_generate", interrupted)
-    from shaketable import cli
-
-    monkeypatch.setattr(cli, "_cmd_generate", interrupted)
+    monkeypatch.setattr(analysis, "_cmd_generate", interrupted)  # main finds a command's handler when it runs
     assert main(["generate", "x.csv"]) == 130
     assert capsys.readouterr().err == "shaketable: interrupted\n"
 
