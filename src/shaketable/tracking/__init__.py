@@ -4,6 +4,8 @@
 ``update(samples)`` takes one sample or a block and returns the current
 :class:`~shaketable.harmonics.HarmonicEstimate`; ``track(signal, fs, f0=...,
 method=...)`` runs a whole record and returns a :class:`Track` with the history.
+A tracker's options are its class's keyword parameters (``tracker_options(cls)``); an
+option it does not declare is refused by name, with the ones it does.
 """
 
 from __future__ import annotations
