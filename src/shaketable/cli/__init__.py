@@ -1,7 +1,9 @@
 """Command line: ``shaketable COMMAND``, one module of this package per command (``COMMANDS``).
 
 The commands: estimate, sweep, dwells, trend, batch, track, compare, simulate, map, calibrate, cancel, report,
-channels, generate, reproduce.
+channels, generate, reproduce. A new command is its parser in ``_parser`` and a ``_cmd_<name>`` in the module
+``COMMANDS`` names.
+
 A thin layer over the public API: parse, call, print. ``main(argv) -> int``; errors are one line on stderr and
 exit status 2. The parser (``_parser``) imports argparse only; each command lives in a module of its own
 (``COMMANDS``), which imports what the command needs at its top and is imported only when that command runs:
