@@ -160,7 +160,8 @@ def _bad(tmp_path, name, text):
 
 BAD_CASES = {
     "nan sample": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,nan\n0.2,3\n"), "--f0", "1"], "finite"),
-    "too few samples": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.001,2\n0.002,3\n"), "--f0", "5"], "unknowns"),
+    "too few samples": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.001,2\n0.002,3\n"), "--f0", "5"],
+                        "unknowns"),
     "f0 zero": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,2\n"), "--f0", "0"], "f0="),
     "f0 negative": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n0.1,2\n"), "--f0", "-3"], "f0="),
     "f0 not a number": (lambda d: ["estimate", _bad(d, "a.csv", "t,a\n0,1\n"), "--f0", "five"], "--f0"),
@@ -395,7 +396,8 @@ BAD_CASES.update({
                                             _bad(d, "s.json", '{"nonlinearities": {"contact_stiffness": 1e30}}'),
                                             "-o", str(d / "x.csv"), "--allow-out-of-range"], "diverged"),
     "simulate out-of-range plant": (lambda d: ["simulate", "--f0", "5", "--amplitude", "4", "--duration", "1",
-                                               "--plant", _bad(d, "o.json", '{"nonlinearities": {"flow_asymmetry": 0.3}}'),
+                                               "--plant",
+                                               _bad(d, "o.json", '{"nonlinearities": {"flow_asymmetry": 0.3}}'),
                                                "-o", str(d / "x.csv")], "flow_asymmetry=0.3"),
     "cancel limit at Nyquist": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--limit", "500"], "Nyquist"),
     "cancel output onto plant": (lambda d: ["cancel", "--f0", "5", "--amplitude", "4", "--plant",
@@ -433,7 +435,8 @@ BAD_CASES.update({
     "generate too long": (lambda d: ["generate", str(d / "g.csv"), "--fs", "1e9", "--duration", "1"], "at most"),
     "auto on pure noise": (lambda d: ["estimate", _noise(d), "--fs", "1000", "--f0", "auto"],
                            "no fundamental found in the searched band"),
-    "auto on a constant": (lambda d: ["estimate", _bad(d, "c.csv", "a\n" + "3\n" * 500), "--fs", "1000", "--f0", "auto"],
+    "auto on a constant": (lambda d: ["estimate", _bad(d, "c.csv", "a\n" + "3\n" * 500), "--fs", "1000", "--f0",
+                                      "auto"],
                            "constant"),
     "refine without f0": (lambda d: ["estimate", _ramp(d), "--f0", "auto", "--refine"], "--refine needs --f0 HZ"),
     "start beyond record": (lambda d: ["estimate", _ramp(d), "--f0", "1", "--start", "5"], "beyond the record"),
@@ -462,14 +465,16 @@ def test_bad_input_is_one_line_on_stderr_and_exit_2(capsys, tmp_path, case):
 
 
 def test_unwritable_plot_is_one_line_and_exit_2(capsys, record):
-    code, out, err = run(capsys, "estimate", str(record), "--f0", "5", "--method", "ls", "--plot", "/proc/no/such/x.png")
+    code, out, err = run(capsys, "estimate", str(record), "--f0", "5", "--method", "ls", "--plot",
+                         "/proc/no/such/x.png")
     assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert "order" in out  # the result was printed before the figure failed
 
 
 def test_generate_keeps_full_precision(capsys, tmp_path):
     p = tmp_path / "p.csv"
-    assert main(["generate", str(p), "--offset", "1e6", "--amplitudes", "0.001", "0.0001", "--phases", "0.3", "1.0"]) == 0
+    assert main(["generate", str(p), "--offset", "1e6", "--amplitudes", "0.001", "0.0001", "--phases", "0.3",
+                 "1.0"]) == 0
     capsys.readouterr()
     code, out, _ = run(capsys, "estimate", str(p), "--f0", "5", "--harmonics", "2", "--method", "ls", "--json")
     d = json.loads(out)

@@ -183,7 +183,8 @@ def test_convergence_after_a_step():
     amps = np.array(paper.TABLE2_AMPLITUDES)
     stepped = amps.copy()
     stepped[4] *= 1.5
-    w1, w2 = amplitude_phase_to_weights(amps, paper.TABLE2_PHASES), amplitude_phase_to_weights(stepped, paper.TABLE2_PHASES)
+    w1 = amplitude_phase_to_weights(amps, paper.TABLE2_PHASES)
+    w2 = amplitude_phase_to_weights(stepped, paper.TABLE2_PHASES)
     from shaketable.harmonics import synthesize
 
     a = np.where(t < 1.0, synthesize(t, w1, F0), synthesize(t, w2, F0))
@@ -212,7 +213,8 @@ def test_bad_tracker_options(method, options, match):
 def test_every_declared_option_is_taken_and_an_unknown_one_named(method):
     # The options are the class's keyword parameters: each one given its default builds the same tracker.
     cls = TRACKERS[method]
-    defaults = {name: p.default for name, p in inspect.signature(cls).parameters.items() if name in tracker_options(cls)}
+    signature = inspect.signature(cls).parameters
+    defaults = {name: p.default for name, p in signature.items() if name in tracker_options(cls)}
     assert set(defaults) == set(tracker_options(cls)) and "offset" in defaults
     assert isinstance(tracker(method, fs=FS, f0=F0, **defaults), cls)
     with pytest.raises(InvalidParameterError, match=r"no option 'bogus'; its options are offset, ") as err:
