@@ -216,7 +216,7 @@ def streamed_record(signal, fs, channel, *, dtype=None, header_bytes=0, stream=N
     if stream is not None and not isinstance(stream, (bool, np.bool_)):
         raise InvalidTypeError(f"stream={stream!r} must be True, False or None")
     if scheduler is not None:
-        from .batch._execute import check_address
+        from ._cluster import check_address
 
         check_address(scheduler)
         if stream is False:
@@ -258,7 +258,7 @@ def _estimate_streamed(record, *, scheduler, timeout, **options) -> HarmonicEsti
 
     client = None
     if scheduler is not None:
-        from .batch._execute import connect
+        from ._cluster import connect
 
         client = connect(scheduler, timeout=_validate.positive_float(timeout, "timeout", "s"))
     try:

@@ -130,7 +130,7 @@ def record_moments(record, theta0: float, harmonics: int, order: int, *, extreme
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
-    from .batch._execute import SchedulerError, _one_line
+    from ._cluster import SchedulerError, one_line as _one_line
 
     futures = [client.submit(_moments_of, record, a, b, theta0, harmonics, order, block, extremes, pure=False)
                for a, b in spans]

@@ -168,7 +168,7 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     from .io.stream import open_stream
 
     if scheduler is not None:
-        from .batch._execute import check_address
+        from ._cluster import check_address
 
         if workers is not None:
             raise InvalidParameterError(f"workers={workers!r} is for the local process pool; a Dask cluster "
@@ -215,7 +215,7 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     windows = _Windows(layout)
     client = None
     if scheduler is not None:  # before anything is written: a scheduler that does not answer leaves nothing
-        from .batch._execute import connect
+        from ._cluster import connect
 
         client = connect(scheduler, timeout=timeout, security=security)
     log = None
@@ -252,7 +252,7 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
 def _cluster_threads(client, address, timeout) -> int:
     """The worker threads of the cluster (one range each), waiting up to ``timeout`` for a first worker (an
     adaptive cluster may start with none)."""
-    from .batch._execute import SchedulerError
+    from ._cluster import SchedulerError
 
     if not client.nthreads():
         try:
@@ -533,7 +533,7 @@ class _Pool(_InProcess):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        from .batch._execute import _main_without_script, one_thread_per_worker
+        from ._cluster import main_without_script as _main_without_script, one_thread_per_worker
 
         pool = None
         try:
@@ -684,7 +684,7 @@ class _Dask:
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
-        from .batch._execute import SchedulerError, _one_line
+        from ._cluster import SchedulerError, one_line as _one_line
 
         flight = {}
 
@@ -803,7 +803,7 @@ def _worker_init(parent: int) -> None:
     """A pool worker: ends with the process that made it, ignores Ctrl-C (batch's rule), loads the kernel."""
     import multiprocessing
 
-    from .batch._jobs import worker_init
+    from ._cluster import worker_init
 
     worker_init(parent)
     # numba guards its threading layer's start with a multiprocessing lock when processes are forked ("fork" is in

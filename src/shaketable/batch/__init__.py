@@ -13,14 +13,23 @@ import glob
 import numbers
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .. import _validate
+from .._cluster import SchedulerError, check_address, connect, default_workers
 from ..diagnostics import as_json
 from ..errors import InputFileError, InvalidParameterError, InvalidTypeError, MissingFileError
-from . import _jobs
-from ._execute import SchedulerError, default_workers
+from ..estimators import get_estimator
+from ..io import READERS, UNITS
+from ..plant import ControllerParameters, Nonlinearities, PlantParameters
+from ..plant.calibration import table3_model
+from ..plant.simulation import MAX_OVERDRIVE
+from ..verdict import Spec
+from . import _execute, _jobs
+from ._store import ResultStore
 
 __all__ = ["batch", "thd_map", "BatchResult", "discover", "grid", "SchedulerError", "default_workers"]
 
@@ -87,12 +96,6 @@ class BatchResult:
 # -- inputs ------------------------------------------------------------------------------------
 
 
-def _readable_suffixes() -> set:
-    from ..io import READERS
-
-    return set(READERS)
-
-
 def discover(inputs, *, exclude=(), unreadable=None) -> list[Path]:
     """Files named by ``inputs`` (files, folders searched recursively, glob patterns), in order, once each.
 
@@ -106,7 +109,7 @@ def discover(inputs, *, exclude=(), unreadable=None) -> list[Path]:
     inputs = list(inputs)
     if not inputs:
         raise InvalidParameterError("no INPUT given: name files, folders or glob patterns")
-    suffixes = _readable_suffixes()
+    suffixes = set(READERS)
     skip = {os.path.abspath(p) for p in exclude}
     seen, out = set(), []
 
@@ -218,9 +221,6 @@ def _check_seed(seed) -> int:
 
 def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, time_column, seed, offset, detrend,
                  band, allow_clipped, output_unit=None, skip_rows=None, reference=None, spec=None) -> dict:
-    from ..estimators import get_estimator
-    from ..io import UNITS
-
     if isinstance(f0, str) and f0.strip().lower() == "auto":
         f0 = "auto"
         if refine:
@@ -251,8 +251,6 @@ def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, tim
                                         "against itself")
     harmonics = _check_harmonics(harmonics)
     if spec is not None:
-        from ..verdict import Spec
-
         if not isinstance(spec, Spec):
             raise InvalidTypeError(f"spec={spec!r} is not a shaketable.verdict.Spec")
         spec.require(harmonics=harmonics, reference=reference is not None)
@@ -289,8 +287,6 @@ def _check_not_an_input(output: Path, inputs) -> None:
 
 def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, security, progress, checkpoint):
     """Run the jobs not yet in ``store``; returns (computed, reused, warnings)."""
-    from ._execute import chunk_size, connect, run_dask, run_pool, run_serial
-
     keys = [k for k, _ in keyed_jobs]
     todo = [(k, j) for k, j in keyed_jobs if not store.done(k)]
     reused = len(keyed_jobs) - len(todo)
@@ -316,11 +312,11 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
                 pass  # everything was done by an earlier run
             elif client is not None:
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-                run_dask(kind, jobs, params, done, client, chunk_size(len(jobs), n_workers))
+                _execute.run_dask(kind, jobs, params, done, client, _execute.chunk_size(len(jobs), n_workers))
             elif workers == 1:
-                run_serial(kind, jobs, params, done, chunk_size(len(jobs), 1))
+                _execute.run_serial(kind, jobs, params, done, _execute.chunk_size(len(jobs), 1))
             else:
-                warnings += run_pool(kind, jobs, params, done, workers, chunk_size(len(jobs), workers))
+                warnings += _execute.run_pool(kind, jobs, params, done, workers, _execute.chunk_size(len(jobs), workers))
         finally:
             if client is not None:
                 client.close()
@@ -329,8 +325,6 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
 
 def _check_scheduler(scheduler) -> None:
     if scheduler is not None:
-        from ._execute import check_address
-
         check_address(scheduler)
 
 
@@ -383,8 +377,6 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
         Seconds to wait for the scheduler before giving up (:class:`SchedulerError`).
     progress : object with ``start(total, already)`` and ``advance(n)``, optional
     """
-    from ._store import ResultStore
-
     t0 = time.perf_counter()
     params = _file_params(f0=f0, refine=refine, harmonics=harmonics, method=method, channel=channel, fs=fs,
                           unit=unit, scale=scale, time_column=time_column, seed=seed, offset=offset,
@@ -412,8 +404,6 @@ MAX_GRID = 100_000
 
 def grid(spec, name: str, unit: str) -> list[float]:
     """``"START:STOP:COUNT"`` (COUNT values, both ends included), ``"A,B,C"``, a number or a sequence."""
-    import numpy as np
-
     if isinstance(spec, str):
         text = spec.strip()
         try:
@@ -446,9 +436,6 @@ def grid(spec, name: str, unit: str) -> list[float]:
 
 def _check_envelope(f0s, amps) -> None:
     """Values no table could run are bad input; points merely outside this table's range are error rows."""
-    from ..plant import ControllerParameters, PlantParameters
-    from ..plant.simulation import MAX_OVERDRIVE
-
     nyquist = ControllerParameters().rate / 2
     limit = MAX_OVERDRIVE * PlantParameters().max_acceleration
     if max(f0s) >= nyquist:
@@ -471,19 +458,12 @@ def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, 
     run (above its 50 Hz range, a diverging model) is an error row, a point that saturates it
     is a row with ``saturated`` True and the flags that say how.
     """
-    from dataclasses import asdict
-
-    from ..plant import Nonlinearities
-    from ._store import ResultStore
-
     t0 = time.perf_counter()
     f0s, amps = grid(f0, "f0", "Hz"), grid(amplitude, "amplitude", "m/s^2")
     _check_envelope(f0s, amps)
     if len(f0s) * len(amps) > MAX_GRID:
         raise InvalidParameterError(f"the grid has {len(f0s) * len(amps)} points; at most {MAX_GRID} are allowed")
     if nonlinearities is None:
-        from ..plant.calibration import table3_model
-
         nonlinearities = table3_model()
     if not isinstance(nonlinearities, Nonlinearities):
         raise InvalidTypeError(f"nonlinearities={nonlinearities!r} is not a Nonlinearities")

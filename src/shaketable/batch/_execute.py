@@ -12,28 +12,16 @@ order; the caller records and orders them. Nothing is lost when a worker dies:
 
 from __future__ import annotations
 
-import contextlib
+import multiprocessing
 import os
-import re
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from ..errors import InvalidParameterError
+from .._cluster import main_without_script, one_line, one_thread_per_worker, worker_init
 from ..diagnostics import Diagnostic, WarningCode
-from ._jobs import run_chunk, worker_init
+from ._jobs import KINDS, run_chunk
 
 CRASH = "the worker process died while analysing this job"
-
-
-class SchedulerError(InvalidParameterError):
-    """The Dask scheduler cannot be reached, or refused the work."""
-
-
-def default_workers() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def chunks(jobs: list, size: int) -> list[list]:
@@ -50,39 +38,16 @@ def run_serial(kind, jobs, params, done, size) -> None:
         done(chunk, run_chunk(kind, chunk, params))
 
 
-@contextlib.contextmanager
-def one_thread_per_worker():
-    """The environment in which worker processes (and a fork server) start with one thread each: numpy's BLAS
-    and numba would otherwise each take every core. Restored on the way out."""
-    saved = {k: os.environ.get(k) for k in _THREAD_VARIABLES}
-    os.environ.update({k: "1" for k in _THREAD_VARIABLES})
-    try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
 def run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
     """Run on ``workers`` local processes; returns warnings (a fall-back to this process)."""
     with one_thread_per_worker():
         return _run_pool(kind, jobs, params, done, workers, size)
 
 
-_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
-
-
 def _run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
     """The pool loop. When a worker dies the pool breaks and every chunk in flight is suspect:
     suspects are split into single jobs and rerun one at a time on a fresh pool, so the job that
     kills its worker is found exactly; killing a lone worker makes it an error row."""
-    import multiprocessing
-
-    from ._jobs import KINDS
-
     error_row = KINDS[kind][1]
     pending = [(c, False) for c in chunks(jobs, size)]  # (chunk, suspect)
     context = multiprocessing.get_context("forkserver")
@@ -105,7 +70,7 @@ def _run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
             else:
                 pending.extend(([job], True) for job in chunk)
 
-        with _main_without_script(), ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init,
+        with main_without_script(), ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init,
                                                          initargs=(os.getpid(),)) as pool, _stop_on_interrupt(pool):
             running = {}
             while queue or running:
@@ -170,65 +135,9 @@ class _stop_on_interrupt:
         return False
 
 
-class _main_without_script:
-    """Hide ``__main__.__file__`` when it names no file (``python -`` reading stdin), which
-    the fork server would otherwise try to run in every worker."""
-
-    def __enter__(self):
-        import sys
-
-        self.main = sys.modules.get("__main__")
-        self.file = getattr(self.main, "__file__", None)
-        if self.file is not None and not os.path.isfile(self.file):
-            del self.main.__file__
-        else:
-            self.file = None
-        return self
-
-    def __exit__(self, *exc):
-        if self.file is not None:
-            self.main.__file__ = self.file
-        return False
-
-
-_ADDRESS = re.compile(r"^(tcp|tls)://\[?[A-Za-z0-9_.:-]+\]?:\d{1,5}$")
-
-
-def check_address(address: str) -> str:
-    if not isinstance(address, str) or not _ADDRESS.match(address.strip()):
-        raise SchedulerError(f"scheduler {address!r} is not an address; give tcp://HOST:PORT or tls://HOST:PORT")
-    return address.strip()
-
-
-def connect(address: str, *, timeout: float, security=None):
-    """A ``distributed.Client`` on ``address``, or a :class:`SchedulerError` within ``timeout`` seconds."""
-    address = check_address(address)
-    try:
-        from distributed import Client
-    except ImportError:  # pragma: no cover - a declared dependency
-        raise SchedulerError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
-    if address.startswith("tls://") and security is None:
-        from distributed.security import Security
-
-        security = Security()  # certificates from the Dask configuration (distributed.comm.tls.*)
-    try:
-        return Client(address, timeout=f"{timeout}s", security=security, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise SchedulerError(f"scheduler {address} did not answer within {timeout:g} s ({_one_line(exc)})") from None
-    except Exception as exc:  # TLS configuration errors and the like
-        raise SchedulerError(f"scheduler {address}: cannot connect ({type(exc).__name__}: {_one_line(exc)})") from None
-
-
-def _one_line(exc) -> str:
-    text = str(exc).strip().splitlines()
-    return text[0] if text else type(exc).__name__
-
-
 def run_dask(kind, jobs, params, done, client, size: int) -> None:
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
-
-    from ._jobs import KINDS
 
     error_row = KINDS[kind][1]
     chunk_of, submitted = {}, []
@@ -249,6 +158,6 @@ def run_dask(kind, jobs, params, done, client, size: int) -> None:
                            for job in chunk]
             done(chunk, results)
     except (OSError, TimeoutError) as exc:
-        raise SchedulerError(f"lost the Dask scheduler mid-run ({_one_line(exc)}); what finished is saved, "
+        raise SchedulerError(f"lost the Dask scheduler mid-run ({one_line(exc)}); what finished is saved, "
                              "run the same command again to complete the rest") from None
 

@@ -9,12 +9,18 @@ gives at least one row; a job that fails gives one row whose ``status`` is the e
 from __future__ import annotations
 
 import hashlib
-from dataclasses import replace
 import json
 import math
 import os
+from dataclasses import replace
 
-from ..diagnostics import as_text
+from ..diagnostics import WarningCode, as_text, codes
+from ..errors import InvalidParameterError, ShaketableError
+from ..estimation import estimate
+from ..io import list_channels, read_signal
+from ..plant import Nonlinearities, Sine, simulate
+from ..records import check_record
+from ..verdict import Spec, evaluate
 
 NAN = float("nan")
 
@@ -91,8 +97,6 @@ def file_error_row(job: dict, params: dict, message: str, channel: str = "", war
 
 
 def _channels(path: str, selected, params: dict):
-    from ..io import list_channels
-
     is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
     timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES
     names = [c["name"] for c in list_channels(path, time_column=params["time_column"] if timed else None,
@@ -106,8 +110,6 @@ def _channels(path: str, selected, params: dict):
 
 def analyse_file(job: dict, params: dict) -> list[dict]:
     """Rows for every (or the chosen) channel of one recording."""
-    from ..errors import ShaketableError
-
     path = job["path"]
     if "error" in job:  # found unreadable while the batch listed its inputs
         return [file_error_row(job, params, job["error"])]
@@ -150,8 +152,6 @@ def analyse_file(job: dict, params: dict) -> list[dict]:
 def _read(path: str, column, params: dict, *, convert: bool = True):
     """One channel of ``path`` as the settings say; ``convert=False`` (a reference channel, as ``--reference``
     reads it in ``estimate``) leaves its unit alone."""
-    from ..io import read_signal
-
     is_wav = path.lower().endswith(".wav")
     is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
     timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES
@@ -164,11 +164,6 @@ def _read(path: str, column, params: dict, *, convert: bool = True):
 
 
 def _analyse_channel(job: dict, params: dict, column, reference=None) -> dict:
-    from ..diagnostics import WarningCode, codes
-    from ..errors import InvalidParameterError, ShaketableError
-    from ..estimation import estimate
-    from ..records import check_record
-
     name, ch = str(column), None
     path = job["path"]
     try:
@@ -200,8 +195,6 @@ def _analyse_channel(job: dict, params: dict, column, reference=None) -> dict:
            "reference_gain": NAN if est.reference is None else float(est.reference["gain"]),
            "reference_phase": NAN if est.reference is None else float(est.reference["phase"])}
     if params.get("spec") is not None:
-        from ..verdict import Spec, evaluate
-
         row["verdict"] = evaluate(est, Spec.from_dict(params["spec"])).outcome
     return _measures(_harmonics(row, params["harmonics"], est.amplitudes, est.phases), params["harmonics"], est)
 
@@ -217,10 +210,6 @@ def map_error_row(job: dict, params: dict, message: str) -> dict:
 
 def map_point(job: dict, params: dict) -> list[dict]:
     """The simulated table's steady-state harmonics at one (f0, amplitude)."""
-    from ..errors import ShaketableError
-    from ..estimation import estimate
-    from ..plant import Nonlinearities, Sine, simulate
-
     f0, amplitude = job["f0"], job["amplitude"]
     try:
         nonlinearities = Nonlinearities(**params["nonlinearities"])
@@ -259,29 +248,3 @@ def run_chunk(kind: str, jobs: list[dict], params: dict) -> list[list[dict]]:
             except Exception as exc:  # a bug must not stop the batch; the row names it
                 out.append([error_row(job, params, f"internal error ({type(exc).__name__}): {one_line(exc)}")])
     return out
-
-
-def worker_init(batch_pid: int | None = None) -> None:
-    """Pool workers end with the batch process that made them (Linux), so a killed batch leaves no orphans.
-
-    The workers are children of the fork server, not of the batch, so a parent-death signal
-    would not fire; a daemon thread waits on a pid file descriptor of the batch instead.
-    """
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the batch's to handle: it ends the workers
-    if batch_pid is None or not hasattr(os, "pidfd_open"):
-        return
-    import select
-    import threading
-
-    try:
-        fd = os.pidfd_open(batch_pid)
-    except OSError:  # already gone
-        os._exit(1)
-
-    def watch():
-        select.select([fd], [], [])
-        os._exit(1)
-
-    threading.Thread(target=watch, name="shaketable-batch-watchdog", daemon=True).start()

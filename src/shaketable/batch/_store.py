@@ -23,6 +23,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError, InvalidParameterError
 
 FORMATS = (".parquet", ".csv")
@@ -114,8 +115,6 @@ class ResultStore:
                     except (TypeError, ValueError):  # a key column of the wrong type
                         ignored += 1
             if ignored:
-                from ..diagnostics import Diagnostic, WarningCode
-
                 self.warnings.append(Diagnostic(
                     WarningCode.JOURNAL_LINE_IGNORED,
                     f"{ignored} line(s) of the journal {self.journal} are not results of ours (torn by a crash, or "

@@ -62,7 +62,7 @@ def _streamable(args) -> bool:
 
 
 def _cmd_trend(args) -> int:
-    from ..batch._execute import SchedulerError
+    from .._cluster import SchedulerError
     from ..progress import JobProgress
     from ..trends import trend
 

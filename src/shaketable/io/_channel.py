@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+
+from ..records import segment
+from ..units import canonical
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,17 +54,11 @@ class Channel:
     @property
     def unit(self) -> str:
         """The unit of ``values`` (canonical for acceleration units, as the file writes it otherwise)."""
-        from ..units import canonical
-
         return canonical(self.unit_str)
 
     def segment(self, start=None, end=None) -> "Channel":
         """The samples from ``start`` to ``end`` seconds after the first one, as a channel
         (``t0`` moved to the segment's first sample; see :func:`shaketable.records.segment`)."""
-        from dataclasses import replace
-
-        from ..records import segment
-
         if start is None and end is None:
             return self
         values = segment(self.values, self.fs, start=start, end=end)

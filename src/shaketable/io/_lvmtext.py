@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputFileError
+from ._files import check_exists
 from ._messages import describe
 
 MAGIC, END = "LabVIEW Measurement", "***End_of_Header***"
@@ -56,8 +57,6 @@ def split(line: str, sep: str) -> list[str]:
 
 
 def read_text(path: Path) -> str:
-    from . import check_exists
-
     check_exists(path)
     try:
         raw = path.read_bytes()

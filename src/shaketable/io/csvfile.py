@@ -47,6 +47,7 @@ from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
 from . import _tabletext as tabletext
 from ._channel import Channel
+from ._files import check_exists
 from ._messages import quote
 
 TIME_NAMES = ("time", "t")
@@ -83,8 +84,6 @@ class _Table:
 
 
 def _read_text(path: Path) -> tuple[str, str]:
-    from . import check_exists
-
     check_exists(path)
     try:
         raw = path.read_bytes()

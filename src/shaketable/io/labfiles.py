@@ -11,7 +11,7 @@ from pathlib import Path
 from ..errors import InputFileError
 from ._channel import Channel
 from ._messages import quote, reason
-from .containers import _numeric_1d, fs_from_increment, from_channels
+from ._table import TableEntry, fs_from_increment, from_channels, numeric_1d
 from .lvm import lvm_channels, read_lvm
 
 __all__ = ["uff_channels", "read_uff", "lvm_channels", "read_lvm"]
@@ -31,12 +31,12 @@ def uff_channels(path: Path) -> dict:
     for i, s in enumerate(sets):
         if s.get("type") != 58:
             continue
-        data = _numeric_1d(s.get("data"))
+        data = numeric_1d(s.get("data"))
         if data is None:
             continue
         name = str(s.get("id1") or f"dataset {i}").strip() or f"dataset {i}"
         fs = fs_from_increment(s.get("abscissa_inc"), path, f"dataset {quote(name)} abscissa_inc")
-        channels[name] = (data, fs, str(s.get("ordinate_axis_units_lab", "") or "").strip())
+        channels[name] = TableEntry(data, fs, str(s.get("ordinate_axis_units_lab", "") or "").strip())
     return channels
 
 

@@ -69,7 +69,7 @@ from ..errors import InputFileError
 from . import _lvmtext
 from ._channel import Channel
 from ._messages import quote
-from .containers import _pick, fs_from_increment, from_channels
+from ._table import TableEntry, fs_from_increment, from_channels, pick
 from .csvfile import TIME_NAMES, fs_from_times
 
 # A time channel or X column whose step differs from Delta_X by more than this is reported.
@@ -304,7 +304,7 @@ def _columns(path: Path) -> dict:
 
 def lvm_channels(path) -> dict:
     """Channels of an ``.lvm`` file as name -> (samples, fs or None, unit, warnings)."""
-    return {name: (c.values, c.fs, c.unit, tuple(c.warnings) + tuple(d for _, d in c.steps))
+    return {name: TableEntry(c.values, c.fs, c.unit, tuple(c.warnings) + tuple(d for _, d in c.steps))
             for name, c in _columns(Path(path)).items()}
 
 
@@ -332,11 +332,11 @@ def read_lvm(path, *, column=None, fs=None, time_column=None) -> Channel:
     clock_name = None
     if time_column is not None:
         # an X_Value column is never a channel: the name means the channel's own X column
-        clock_name = "X_Value" if time_column == "X_Value" else _pick(columns, time_column, path)
+        clock_name = "X_Value" if time_column == "X_Value" else pick(columns, time_column, path)
     if column is None:
         usable = [n for n, c in columns.items() if n != clock_name and c.values.size]
         column = next((n for n in usable if columns[n].label.lower() not in TIME_NAMES), usable[0] if usable else None)
-    name = _pick(columns, column, path)
+    name = pick(columns, column, path)
     col = columns[name]
     if name == clock_name:
         raise InputFileError(f"{path}: channel {quote(name)} is the time column, not a signal")
@@ -363,7 +363,7 @@ def read_lvm(path, *, column=None, fs=None, time_column=None) -> Channel:
             raise InputFileError(f"{path}: --fs {float(fs):g} Hz disagrees with time column {quote(clock_name)} "
                                  f"({file_fs:.6g} Hz)")
     warnings = tuple(col.warnings) + tuple(d for _, d in steps)
-    channel = from_channels({name: (col.values, file_fs, col.unit, warnings)}, name, fs, path)
+    channel = from_channels({name: TableEntry(col.values, file_fs, col.unit, warnings)}, name, fs, path)
     if not col.values.size:
         raise InputFileError(f"{path}: channel {quote(name)} holds no samples")
     return replace(channel, t0=t0)

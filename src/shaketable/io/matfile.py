@@ -25,7 +25,12 @@ from ..errors import InputFileError
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
 from ._messages import quote, reason
-from .containers import _columns, _numeric_1d, _pick, last_part_matches, stored_fs, table_channel
+from . import _matv5
+from ._files import check_exists
+from ._hdf5guard import SIGNATURE
+from ._table import TableEntry, last_part_matches, matrix_columns, numeric_1d, pick, stored_fs, table_channel
+from .containers import _Heaps, _h5_attr, h5_numeric, h5_open, h5_text_attr
+from .csvfile import fs_from_times
 
 FS_NAMES = frozenset({"fs", "samplerate", "sample_rate"})  # compared in lower case
 TIME_NAMES = frozenset({"t", "time"})
@@ -65,8 +70,6 @@ def _mat_errors() -> tuple:
 
 def _is_hdf5(raw: bytes) -> bool:
     """HDF5's superblock signature at offset 0, 512, 1024, 2048, ... (where HDF5 looks for it)."""
-    from ._hdf5guard import SIGNATURE
-
     offset = 0
     while offset + 8 <= len(raw):
         if raw[offset : offset + 8] == SIGNATURE:
@@ -77,8 +80,6 @@ def _is_hdf5(raw: bytes) -> bool:
 
 def _variables(path: Path) -> tuple[list[_Variable], tuple]:
     """Every variable of a MATLAB file (struct fields flattened), and what the library warned."""
-    from . import _matv5, check_exists
-
     check_exists(path)
     try:
         raw = path.read_bytes()  # parsed from memory: a declared size gives the bytes there are, not a buffer
@@ -155,8 +156,6 @@ def _variables_v73(path: Path) -> tuple[list[_Variable], tuple]:
     uint16) and empty arrays (stored as their dimensions, marked ``MATLAB_empty``). A file
     attribute ``fs`` counts as a top-level ``fs``.
     """
-    from .containers import _Heaps, _h5_attr, h5_numeric, h5_open, h5_text_attr
-
     f = h5_open(path)
     heaps = _Heaps(path)
     out: list[_Variable] = []
@@ -196,8 +195,6 @@ def _uniform(values: np.ndarray) -> bool:
 
 def _fs_of(times: np.ndarray, name: str, path: Path) -> float:
     """1 / the step of a time base, checked uniform as a table's time column is (csvfile.fs_from_times)."""
-    from .csvfile import fs_from_times
-
     where = f"{path}: time variable {quote(name)}"
     if not np.isfinite(times).all():
         k = int(np.flatnonzero(~np.isfinite(times))[0])
@@ -226,7 +223,7 @@ def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[d
         else:
             others.append(v)
     for v in others:  # after every rate is known: a ramp that disagrees with its scope's rate is a channel
-        one = _numeric_1d(v.value)
+        one = numeric_1d(v.value)
         if one is not None and (v.last.lower() in TIME_NAMES or _time_like(one, v.scope, rates)):
             times[v.name] = _TimeBase(v.name, one, v.last.lower() in TIME_NAMES)
         else:
@@ -238,7 +235,7 @@ def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[d
         vectors = [v for v in vectors if v.name != chosen.name]
     channels = {}
     for v in vectors:
-        columns = _columns(v.name, v.value)
+        columns = matrix_columns(v.name, v.value)
         if len(columns) > 1:  # a matrix [t, a, ...]: a column of times is its time base, not a channel
             for name, array in columns:
                 if name not in times and (chosen is None or chosen.name != name) and _time_like(array, v.scope, rates):
@@ -271,7 +268,7 @@ def _time_like(values: np.ndarray, scope: str, rates: dict) -> bool:
     return step > 0 and abs(1.0 / step - rate) <= FS_TOLERANCE * rate
 
 
-def _base_entry(base: _TimeBase, rates: dict, path: Path) -> tuple:
+def _base_entry(base: _TimeBase, rates: dict, path: Path) -> TableEntry:
     """A time base read as a channel: its own time base."""
     return _entry(base.name, base.times, _Variable(base.name, base.times), rates, {base.name: base}, base, path)
 
@@ -279,7 +276,7 @@ def _base_entry(base: _TimeBase, rates: dict, path: Path) -> tuple:
 def _time_variable(column: str, times: dict, vectors: list[_Variable], path: Path) -> _TimeBase:
     """The vector ``time_column`` names (exactly or by the unique last part of its name)."""
     candidates = {t: times[t].times for t in times}
-    candidates.update((v.name, a) for v in vectors if (a := _numeric_1d(v.value)) is not None)
+    candidates.update((v.name, a) for v in vectors if (a := numeric_1d(v.value)) is not None)
     found = [column] if column in candidates else last_part_matches(list(candidates), column)
     if len(found) != 1:
         what = "is ambiguous among" if found else "names none of"
@@ -288,7 +285,7 @@ def _time_variable(column: str, times: dict, vectors: list[_Variable], path: Pat
     return _TimeBase(found[0], candidates[found[0]], True)
 
 
-def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict, chosen, path: Path) -> tuple:
+def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict, chosen, path: Path) -> TableEntry:
     """(samples, fs, unit, warnings, t0) of one channel: fs from its own attribute or the nearest scope's
     rate, else from its time base; t0 from the time base."""
     stored, source = (stored_fs(v.fs, path, f"variable {quote(v.name)} attribute"), "its fs attribute")
@@ -302,7 +299,7 @@ def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict,
         scope = scope.rpartition(".")[0]
     base = _time_base(array.size, v.scope, times, chosen)
     if base is None:
-        return array, stored, v.unit, (), 0.0
+        return TableEntry(array, stored, v.unit, (), 0.0)
     warnings = []
     try:
         fs_t = _fs_of(base.times, base.name, path)
@@ -317,7 +314,7 @@ def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict,
         warnings.append(Diagnostic(WarningCode.TIME_STEP_MISMATCH, f"channel {quote(name)}: its time variable "
                                    f"{quote(base.name)} steps by {1 / fs_t:.6g} s ({fs_t:.6g} Hz) but {source} gives "
                                    f"{stored:g} Hz; {stored:g} Hz is used"))
-    return array, stored if stored is not None else fs_t, v.unit, tuple(warnings), float(base.times[0])
+    return TableEntry(array, stored if stored is not None else fs_t, v.unit, tuple(warnings), float(base.times[0]))
 
 
 def _time_base(n: int, scope: str, times: dict, chosen) -> _TimeBase | None:
@@ -357,7 +354,7 @@ def read_mat(path, *, column=None, fs=None, time_column=None) -> Channel:
     if not channels and bases:
         raise InputFileError(f"{path}: no numeric channel in the file besides the time base(s) "
                              f"{', '.join(map(quote, bases))}")
-    name = _pick(channels, column, path)
+    name = pick(channels, column, path)
     samples = channels[name][0].size
     if chosen is not None and chosen.times.size != samples:
         raise InputFileError(f"{path}: the time variable {quote(chosen.name)} has {chosen.times.size} samples, "
@@ -378,5 +375,5 @@ def _with(table: dict, warnings: tuple) -> dict:
     """The table with the file's warnings added to every entry's own."""
     if not warnings:
         return table
-    return {n: (a, fs, unit, warnings + w, t0) for n, (a, fs, unit, w, t0) in table.items()}
+    return {n: e._replace(warnings=warnings + e.warnings) for n, e in table.items()}
 

@@ -10,7 +10,9 @@ import numpy as np
 
 from ..errors import InputFileError
 from ._channel import Channel
+from ._files import check_exists
 from ._messages import reason
+from ._table import MAX_MATRIX_CHANNELS, TableEntry, from_channels
 
 # What numpy's .npy header parser raises on a corrupt header besides ValueError: tokenize.TokenError
 # (an unterminated Python-2 style header), SyntaxError (numpy.dtype parsing a descr string such as
@@ -55,9 +57,6 @@ def npy_channels(path) -> dict:
     """The channels of a ``.npy`` file as name -> (samples, None, ""): a 1-D array is one channel named
     after the file, a 2-D array one per column ``name[0]``, ``name[1]``, ... (the longer axis being
     time, as for the matrices of other containers). Never unpickles."""
-    from . import check_exists
-    from .containers import MAX_MATRIX_CHANNELS
-
     path = Path(path)
     check_exists(path)
     size = path.stat().st_size
@@ -83,19 +82,17 @@ def npy_channels(path) -> dict:
     if array.size == 0:
         raise InputFileError(f"{path}: array holds no samples")
     if array.ndim == 1:
-        return {path.stem: (array.astype(np.float64), None, "")}
+        return {path.stem: TableEntry(array.astype(np.float64), None, "")}
     if array.shape[0] < array.shape[1]:
         array = array.T  # rows as channels, as MATLAB users often store them
     if array.shape[1] > MAX_MATRIX_CHANNELS:
         raise InputFileError(f"{path}: array has shape {array.shape}: {array.shape[1]} channels side by side is more "
                              f"than {MAX_MATRIX_CHANNELS}; is it one channel per column (or per row)?")
-    return {f"{path.stem}[{j}]": (array[:, j].astype(np.float64), None, "") for j in range(array.shape[1])}
+    return {f"{path.stem}[{j}]": TableEntry(array[:, j].astype(np.float64), None, "") for j in range(array.shape[1])}
 
 
 def read_npy(path, *, column=None, fs=None) -> Channel:
     """One channel of a ``.npy`` file (see :func:`npy_channels`), by name (``name[1]``) or index; ``fs``
     is required (a .npy file carries no sampling)."""
-    from .containers import from_channels
-
     path = Path(path)
     return from_channels(npy_channels(path), column, fs, path)

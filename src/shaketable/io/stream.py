@@ -21,6 +21,10 @@ import numpy as np
 
 from .. import _validate
 from ..errors import InputFileError, InvalidParameterError, InvalidSignalError
+from ._channel import Channel
+from ._files import check_exists
+from ._tdmslayout import segments_end
+from .reading import read_signal
 
 __all__ = ["RecordStream", "open_stream", "streamable", "RAW_SUFFIXES", "STREAM_SAMPLES"]
 
@@ -185,8 +189,6 @@ def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) ->
     """
     if isinstance(signal, (str, os.PathLike)):
         path = Path(signal)
-        from . import check_exists
-
         check_exists(path)
         suffix = path.suffix.lower()
         if dtype is not None or suffix in RAW_SUFFIXES:
@@ -199,14 +201,10 @@ def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) ->
             return _hdf5(path, fs, channel)
         if suffix == ".tdms":
             return _tdms(path, fs, channel)
-        from . import read_signal
-
         signal = read_signal(path, column=channel, fs=fs)
         fs = None
     elif channel is not None:
         raise InvalidParameterError("channel= names a channel of a file; give the file's path as the signal")
-    from ._channel import Channel
-
     unit = file = name = ""
     warnings = ()
     if isinstance(signal, Channel):
@@ -312,8 +310,6 @@ def _hdf5(path, fs, channel) -> RecordStream:
 
 def _tdms(path, fs, channel) -> RecordStream:
     from nptdms import TdmsFile
-
-    from .tdmsfile import segments_end
 
     with open(path, "rb") as f:
         how, where = segments_end(f, os.fstat(f.fileno()).st_size)

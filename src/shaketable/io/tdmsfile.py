@@ -22,11 +22,10 @@ from ..errors import InputFileError
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
 from ._messages import quote, reason
-from .containers import _numeric_1d, fs_from_increment, from_channels
+from ._files import check_exists
+from ._table import TableEntry, fs_from_increment, from_channels, numeric_1d
+from ._tdmslayout import segments_end
 
-LEAD_IN = 28
-UNSET = 0xFFFFFFFFFFFFFFFF  # the segment length LabVIEW leaves when it stops writing
-BIG_ENDIAN = 1 << 6  # kTocBigEndian
 # npTDMS's log lines about a cut file (what the TRUNCATED warning says instead).
 _CUT_MESSAGES = ("less data than expected", "is not a multiple of the chunk size", "Cropping data",
                  "metadata is incomplete")
@@ -67,32 +66,6 @@ def _cut(raw: bytes) -> tuple[str, int | None]:
     return segments_end(io.BytesIO(raw), len(raw))
 
 
-def segments_end(f, size: int) -> tuple[str, int | None]:
-    """How the chain of segments of a file of ``size`` bytes ends, read from its lead-ins alone (``f`` seekable):
-    ("", None) complete; ("lead-in", offset), ("metadata", offset) or ("unset", offset) for a last segment cut in
-    its lead-in, cut in its metadata, or never closed; ("data", declared end) for one whose data are cut short."""
-    pos = 0
-    while pos < size:
-        f.seek(pos)
-        lead = f.read(LEAD_IN)
-        if len(lead) < LEAD_IN:
-            return "lead-in", pos
-        tag, toc = lead[:4], struct.unpack("<i", lead[4:8])[0]
-        if tag != b"TDSm":
-            return "", None  # npTDMS refuses the file itself
-        order = ">" if toc & BIG_ENDIAN else "<"
-        length, meta = struct.unpack(order + "QQ", lead[12:LEAD_IN])
-        if pos + LEAD_IN + meta > size:
-            return "metadata", pos
-        if length == UNSET:
-            return "unset", pos
-        end = pos + LEAD_IN + length
-        if end > size:
-            return "data", end
-        pos = end
-    return "", None
-
-
 def _promised(raw: bytes, end: int) -> dict:
     """(group, channel) -> the number of samples the metadata promise when the file is ``end`` bytes
     long ({} if npTDMS cannot tell)."""
@@ -108,8 +81,6 @@ def _promised(raw: bytes, end: int) -> dict:
 
 def tdms_channels(path: Path) -> dict:
     """Channels of a TDMS file as 'group/channel' -> (data, fs from wf_increment, unit_string, warnings)."""
-    from . import check_exists
-
     path = Path(path)
     check_exists(path)
     try:
@@ -134,12 +105,12 @@ def tdms_channels(path: Path) -> dict:
         if file_note:
             notes.append(file_note)
         cut = (Diagnostic(WarningCode.TRUNCATED, "the TDMS file is cut short: " + "; ".join(notes)),) if notes else ()
-        channels[f"{group}/{name}"] = (array, fs, unit, cut + library)
+        channels[f"{group}/{name}"] = TableEntry(array, fs, unit, cut + library)
     for (group, name), count in promised.items():  # channels the cut took every sample of: listed, not readable
         if (group, name) not in held and count > skipped.get((group, name), 0):
             # the file's note names every channel the cut emptied (the same words as the others' warnings)
             note = file_note or f"channel {quote(f'{group}/{name}')} holds none of the {count} samples its header promised"
-            channels[f"{group}/{name}"] = (np.empty(0), None, "", (Diagnostic(
+            channels[f"{group}/{name}"] = TableEntry(np.empty(0), None, "", (Diagnostic(
                 WarningCode.TRUNCATED, "the TDMS file is cut short: " + note),) + library)
     return channels
 
@@ -159,7 +130,7 @@ def _read(raw: bytes, path: Path) -> tuple[dict, dict, list]:
                     except Exception as exc:  # the same parser, decoding this channel's raw data
                         raise InputFileError(f"{path}: channel {quote(ch.path)} cannot be decoded "
                                              f"({type(exc).__name__}: {reason(exc)})") from None
-                    array = _numeric_1d(data)
+                    array = numeric_1d(data)
                     if array is None:
                         skipped[(group.name, ch.name)] = int(np.size(data))
                         continue

@@ -18,6 +18,7 @@ from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
+from ._files import check_exists
 from ._messages import reason
 
 # What scipy.io.wavfile raises on a malformed file besides ValueError: struct.error on a
@@ -78,8 +79,6 @@ def _cut_short(raw: bytes):
 def load(path: Path) -> tuple[float, np.ndarray, tuple]:
     """(sample rate, samples as a 2-D array, one column per channel, warnings) of a WAV file, checked."""
     from scipy.io import wavfile
-
-    from . import check_exists
 
     check_exists(path)
     try:
