@@ -58,7 +58,8 @@ class BatchResult:
 
     def __repr__(self) -> str:
         return (f"BatchResult: {self.path}, {self.rows} rows ({self.rows - self.errors} ok, {self.errors} not), "
-                f"computed {self.computed}, reused {self.reused}, {self.seconds:.3g} s, {len(self.warnings)} warning(s)")
+                f"computed {self.computed}, reused {self.reused}, {self.seconds:.3g} s, "
+                f"{len(self.warnings)} warning(s)")
 
     def to_dataframe(self):
         """The table (one row per channel or grid point), as written."""
@@ -76,7 +77,8 @@ class BatchResult:
     @property
     def verdict(self) -> str | None:
         """``"fail"`` when any row's verdict fails, ``"pass"`` when some pass and none fails, None without limits
-        (error rows have none: they are counted in ``errors``)."""
+        (error rows have none: they are counted in ``errors``).
+        """
         if "verdict" not in self.table.columns:
             return None
         given = self.table["verdict"][self.table["verdict"] != ""]
@@ -163,7 +165,8 @@ def _walk(folder: str, suffixes: set, unreadable=None) -> list[str]:
 
 def display_name(path) -> str:
     """A path as text that any table, JSON line and terminal takes: bytes of a name that are not
-    UTF-8 (kept by the OS as surrogate escapes) are written as ``\\xNN``."""
+    UTF-8 (kept by the OS as surrogate escapes) are written as ``\\xNN``.
+    """
     text = os.fspath(path)
     try:
         text.encode("utf-8")
@@ -316,7 +319,8 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
             elif workers == 1:
                 _execute.run_serial(kind, jobs, params, done, _execute.chunk_size(len(jobs), 1))
             else:
-                warnings += _execute.run_pool(kind, jobs, params, done, workers, _execute.chunk_size(len(jobs), workers))
+                size = _execute.chunk_size(len(jobs), workers)
+                warnings += _execute.run_pool(kind, jobs, params, done, workers, size)
         finally:
             if client is not None:
                 client.close()
@@ -338,8 +342,9 @@ def _complete(kind, keyed, params, store, t0, **execution) -> BatchResult:
 
 
 def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
-          scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, allow_clipped=False, workers=None,
-          scheduler=None, timeout=10.0, security=None, progress=None, output_unit=None, skip_rows=None,
+          scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, allow_clipped=False,
+          workers=None, scheduler=None, timeout=10.0, security=None, progress=None, output_unit=None,
+          skip_rows=None,
           reference=None, spec=None, checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
     """Estimate the harmonics of every channel of every recording named by ``inputs``.
 

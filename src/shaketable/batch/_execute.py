@@ -17,7 +17,7 @@ import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from .._cluster import main_without_script, one_line, one_thread_per_worker, worker_init
+from .._cluster import SchedulerError, main_without_script, one_line, one_thread_per_worker, worker_init
 from ..diagnostics import Diagnostic, WarningCode
 from ._jobs import KINDS, run_chunk
 
@@ -47,7 +47,8 @@ def run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
 def _run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
     """The pool loop. When a worker dies the pool breaks and every chunk in flight is suspect:
     suspects are split into single jobs and rerun one at a time on a fresh pool, so the job that
-    kills its worker is found exactly; killing a lone worker makes it an error row."""
+    kills its worker is found exactly; killing a lone worker makes it an error row.
+    """
     error_row = KINDS[kind][1]
     pending = [(c, False) for c in chunks(jobs, size)]  # (chunk, suspect)
     context = multiprocessing.get_context("forkserver")
@@ -119,7 +120,8 @@ def _run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
 
 class _stop_on_interrupt:
     """On Ctrl-C, end the pool's workers at once (they ignore SIGINT, see ``worker_init``) instead of
-    waiting for their chunks: what is finished is in the journal, and a rerun resumes."""
+    waiting for their chunks: what is finished is in the journal, and a rerun resumes.
+    """
 
     def __init__(self, pool):
         self.pool = pool

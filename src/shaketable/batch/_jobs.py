@@ -89,8 +89,9 @@ def _harmonics(row: dict, n: int, amplitudes=None, phases=None) -> dict:
 
 
 def file_error_row(job: dict, params: dict, message: str, channel: str = "", warnings: str = "") -> dict:
-    row = {"file": job.get("name", job["path"]), "channel": channel, "f0": NAN, "fs": NAN, "n_samples": None, "thd": NAN,
-           "thd_r": NAN, "status": message, "verdict": "", "reference_gain": NAN, "reference_phase": NAN, "unit": "",
+    row = {"file": job.get("name", job["path"]), "channel": channel, "f0": NAN, "fs": NAN, "n_samples": None,
+           "thd": NAN, "thd_r": NAN, "status": message, "verdict": "", "reference_gain": NAN, "reference_phase": NAN,
+           "unit": "",
            "offset": NAN, "residual_rms": NAN, "f0_source": "", "warnings": warnings, "size": job["size"],
            "mtime_ns": job["mtime_ns"], "config": params["config"]}
     return _measures(_harmonics(row, params["harmonics"]), params["harmonics"])
@@ -151,7 +152,8 @@ def analyse_file(job: dict, params: dict) -> list[dict]:
 
 def _read(path: str, column, params: dict, *, convert: bool = True):
     """One channel of ``path`` as the settings say; ``convert=False`` (a reference channel, as ``--reference``
-    reads it in ``estimate``) leaves its unit alone."""
+    reads it in ``estimate``) leaves its unit alone.
+    """
     is_wav = path.lower().endswith(".wav")
     is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
     timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES

@@ -132,7 +132,8 @@ class ResultStore:
                 frame = pd.read_csv(self.path, keep_default_na=False, na_values=[""], dtype=text)
         except Exception as exc:  # pyarrow and pandas raise many types for a damaged file
             raise InputFileError(
-                f"output {self.path} exists but cannot be read ({type(exc).__name__}); move it away or choose another name"
+                f"output {self.path} exists but cannot be read ({type(exc).__name__}); "
+                "move it away or choose another name"
             ) from None
         missing = [c for c in self.key_columns + ["status"] if c not in frame.columns]
         if missing:

@@ -58,7 +58,8 @@ class Channel:
 
     def segment(self, start=None, end=None) -> "Channel":
         """The samples from ``start`` to ``end`` seconds after the first one, as a channel
-        (``t0`` moved to the segment's first sample; see :func:`shaketable.records.segment`)."""
+        (``t0`` moved to the segment's first sample; see :func:`shaketable.records.segment`).
+        """
         if start is None and end is None:
             return self
         values = segment(self.values, self.fs, start=start, end=end)

@@ -135,7 +135,8 @@ def heap_problem(path: Path) -> str | None:
 def _references_problem(data, at: int, objects: dict, sb: _Superblock) -> str | None:
     """A variable-length element referring to the collection at ``at`` and declaring more elements than
     the object holds bytes. Such an element is 4 bytes of length, the collection's address and a
-    4-byte object index; the address is searched for in the whole file."""
+    4-byte object index; the address is searched for in the whole file.
+    """
     if at < sb.base:
         return None
     address = (at - sb.base).to_bytes(sb.offsets, "little")

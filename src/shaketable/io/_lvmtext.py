@@ -97,7 +97,8 @@ def skip_special(lines: list, i: int, sep: str, path: Path) -> int:
 
 def segment_header(lines: list, i: int, st: Settings, path: Path) -> tuple[dict, list, int, bool]:
     """A segment header from ``lines[i]``: its tags, the channel-name row, the index after that row, and
-    whether the header ended as the spec says."""
+    whether the header ended as the spec says.
+    """
     header = {}
     while i < len(lines):
         cells = split(lines[i], st.sep)
@@ -195,7 +196,8 @@ def count(cell: str, where: str, path: Path) -> int | None:
 
 def decimal_mark(seg: Segment, chans: list) -> str:
     """The decimal mark: the file header's, else ',' if the segment's numbers are written so (spec: the
-    default is the writing system's mark), else '.'."""
+    default is the writing system's mark), else '.'.
+    """
     if seg.settings.decimal:
         return seg.settings.decimal
     rows = [seg.header.get("Delta_X", []), seg.header.get("X0", [])] + [row for _, row in seg.rows[:5]]

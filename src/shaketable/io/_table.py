@@ -49,7 +49,8 @@ class TableEntry(NamedTuple):
 def pick(channels: dict, column, path: Path) -> str:
     """The name of the chosen channel among ``channels`` (name -> array): the exact name, a 0-based
     index, or the unique channel whose name ends in ``/column`` or ``.column`` (a TDMS or HDF5 path
-    ``group/acc``, a MATLAB struct field ``rec.acc``)."""
+    ``group/acc``, a MATLAB struct field ``rec.acc``).
+    """
     names = list(channels)
     if not names:
         raise InputFileError(f"{path}: no numeric channel in the file")
@@ -70,15 +71,18 @@ def pick(channels: dict, column, path: Path) -> str:
             how = "it is the last part of" if parts else "the file holds"
             raise InputFileError(f"{path}: channel {column!r} is ambiguous: {how} "
                                  f"{', '.join(map(quote, found))}; give the full name") from None
-        raise InputFileError(f"{path}: no channel named {column!r}; the channels are {', '.join(map(repr, names))}") from None
+        raise InputFileError(f"{path}: no channel named {column!r}; the channels are "
+                             f"{', '.join(map(repr, names))}") from None
     if not 0 <= index < len(names):
-        raise InputFileError(f"{path}: channel index {index} is out of range; the file has channels 0..{len(names) - 1}")
+        raise InputFileError(f"{path}: channel index {index} is out of range; the file has channels "
+                             f"0..{len(names) - 1}")
     return names[index]
 
 
 def holds_samples(entry) -> bool:
     """Whether a channel-table entry (a tuple whose first item is the samples, or an object with
-    ``values``) holds any sample."""
+    ``values``) holds any sample.
+    """
     return np.size(entry.values if isinstance(entry, TableEntry) else getattr(entry, "values", entry)) > 0
 
 
@@ -102,7 +106,8 @@ def numeric_1d(value) -> np.ndarray | None:
 
 def matrix_columns(name: str, value) -> list[tuple[str, np.ndarray]]:
     """The channels one stored array holds: itself if 1-D, its columns ``name[j]`` if a 2-D matrix
-    (the longer axis being time), nothing otherwise."""
+    (the longer axis being time), nothing otherwise.
+    """
     one = numeric_1d(value)
     if one is not None:
         return [(name, one)]
@@ -213,12 +218,14 @@ def make_channel(array, fs, name, path: Path, unit="", *, warnings=(), t0=0.0) -
         raise InputFileError(f"{path}: channel {quote(name)} holds no samples" + (f" ({cut})" if cut else ""))
     if fs is None:
         raise InputFileError(f"{path}: channel {quote(name)} carries no sampling; give the sampling frequency (fs)")
-    fs = _validate.positive_float(fs, "fs", "Hz") if not isinstance(fs, str) else stored_fs(fs, path, f"channel {quote(name)}")
+    fs = (_validate.positive_float(fs, "fs", "Hz") if not isinstance(fs, str)
+          else stored_fs(fs, path, f"channel {quote(name)}"))
     if isinstance(unit, bytes):
         unit = unit.decode("utf-8", "replace")
     if not np.isfinite(array).all():
         k = int(np.flatnonzero(~np.isfinite(array))[0])
-        raise InputFileError(f"{path}: channel {quote(name)} holds {array[k]} at sample {k}; all samples must be finite")
+        raise InputFileError(f"{path}: channel {quote(name)} holds {array[k]} at sample {k}; "
+                             "all samples must be finite")
     if not math.isfinite(t0):
         t0 = 0.0  # a time base of huge values: its first time is no time
     return Channel(values=array, fs=fs, name=name, t0=t0, source=str(path), unit_str=str(unit), warnings=warnings)

@@ -122,7 +122,8 @@ _SLASHED = re.compile(r"(?P<name>[^/]*?\S)\s*/\s*(?P<unit>\S.*)", re.S)
 
 def split_cell(cell: str) -> tuple[str, str]:
     """A header cell as (name, unit): ``"Accel (g)"`` -> ``("Accel", "g")``, ``"t/s"`` -> ``("t", "s")``,
-    ``"accel"`` -> ``("accel", "")``."""
+    ``"accel"`` -> ``("accel", "")``.
+    """
     text = cell.strip()
     m = _BRACKETED.fullmatch(text)
     if m:
@@ -184,7 +185,8 @@ def _shape(line: str):
 
 def cells(line: str, sep: str) -> list[str]:
     """A line's cells under ``sep`` (quotes honoured as pandas does; in white-space tables a
-    bracketed unit standing alone, ``Time (s)``, stays with its name)."""
+    bracketed unit standing alone, ``Time (s)``, stays with its name).
+    """
     if sep == WHITESPACE:
         out: list[str] = []
         for token in line.split():
@@ -247,7 +249,8 @@ def _first_numbers(lines: list[str]) -> int | None:
 def find_table(lines: list[str]) -> tuple[int, bool | None]:
     """Where the table starts among the content lines (no blank or comment lines), found as the
     module docstring says: (index of its first line, whether that line is a header; None when
-    no line of numbers was found and the caller decides from the line's cells)."""
+    no line of numbers was found and the caller decides from the line's cells).
+    """
     data = _first_numbers(lines)
     if data is None:
         return 0, None
@@ -305,7 +308,8 @@ MAX_RATE_LINE = 200  # characters: a line stating a rate is short; longer ones a
 
 def preamble_rate(lines) -> tuple[float, str] | None:
     """The first sampling rate a preamble line states (``Sample rate: 1000 Hz``, ``fs=2000``,
-    ``Sampling Frequency;500``, ``Scan rate: 2 kHz``) in Hz, with the line; None if none does."""
+    ``Sampling Frequency;500``, ``Scan rate: 2 kHz``) in Hz, with the line; None if none does.
+    """
     for line in lines:
         if len(line) > MAX_RATE_LINE:
             continue

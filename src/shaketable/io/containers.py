@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import errno
 import lzma
-import math
 import struct
 import zipfile
 import zlib
@@ -27,7 +26,6 @@ from ._hdf5guard import heap_problem, superblock_problem
 from ._messages import quote, reason
 from ._table import TableEntry, from_channels, matrix_columns, stored_fs
 from .npyfile import NPY_ERRORS, check_declared_size, npy_reason
-
 
 # What reading a zip member raises on a corrupt archive besides BadZipFile (a ValueError would
 # come from numpy's .npy header): zlib.error, lzma.LZMAError and OSError (bzip2) from the
@@ -69,7 +67,8 @@ def npz_channels(path: Path) -> dict:
                     raise InputFileError(f"{path}: not a readable .npz archive (entry {quote(key)} is at an "
                                          "invalid offset)") from None
             fs = stored_fs(archive["fs"], path, "entry") if "fs" in archive.files else None
-            return {n: TableEntry(a, fs, "") for k in archive.files if k != "fs" for n, a in matrix_columns(k, archive[k])}
+            return {n: TableEntry(a, fs, "") for k in archive.files if k != "fs"
+                    for n, a in matrix_columns(k, archive[k])}
     except InputFileError:
         raise
     except NPY_ERRORS + _ZIP_ERRORS as exc:
@@ -177,7 +176,8 @@ def h5_text_attr(obj, key: str, path: Path, where: str, heaps: _Heaps) -> str | 
 def hdf5_channels(path: Path) -> dict:
     """Numeric datasets of an HDF5 file; fs from the dataset's ``fs`` attribute, else the file's
     (or a 1x1 ``fs`` dataset, as MATLAB v7.3 stores it); unit from a ``unit`` attribute. What h5py
-    warns while reading is one READER_WARNING on every channel."""
+    warns while reading is one READER_WARNING on every channel.
+    """
     f = h5_open(path)
     heaps = _Heaps(path)
     with f, library_messages("h5py") as said:
@@ -194,7 +194,8 @@ def hdf5_channels(path: Path) -> dict:
         if file_fs is None and "fs" in scalars:
             file_fs = stored_fs(scalars["fs"], path, "dataset")
     warnings = reader_warning("h5py", said)
-    return {name: TableEntry(array, fs if fs is not None else file_fs, unit, warnings) for name, array, fs, unit in found}
+    return {name: TableEntry(array, fs if fs is not None else file_fs, unit, warnings)
+            for name, array, fs, unit in found}
 
 
 def read_hdf5(path, *, column=None, fs=None) -> Channel:

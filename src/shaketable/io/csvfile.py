@@ -143,7 +143,8 @@ def _locate(content, skip_rows, path: Path) -> tuple[int, bool | None]:
 
 def _dialect(rows, head: str | None) -> tuple[str, str, bool]:
     """(separator, decimal mark, whether '.' groups thousands) from the header line (None without
-    one) and the first data rows."""
+    one) and the first data rows.
+    """
     data = rows[1:] if head is not None else rows
     # the first line of numbers (below a units row, if any) speaks for the data
     data_line = next((ln for _, ln in data[:2] if tabletext.numeric_line(ln)), data[0][1] if data else rows[0][1])
@@ -195,7 +196,8 @@ class _Frame:
 def _split(rows, sep: str, has_head: bool):
     """The table's lines split into cells, as pandas' C engine splits them, or None when this cannot
     be sure to (a quote anywhere, a row of another width than the first, a white-space table's row
-    that is not numbers apart by spaces and tabs, more than ``SPLIT_LINES`` lines): pandas reads those."""
+    that is not numbers apart by spaces and tabs, more than ``SPLIT_LINES`` lines): pandas reads those.
+    """
     if len(rows) > SPLIT_LINES:
         return None
     texts = [ln for _, ln in rows]
@@ -220,7 +222,8 @@ def _split(rows, sep: str, has_head: bool):
 
 def _parse(rows, sep: str, has_head: bool, path: Path):
     """The table's lines as rows of strings: split here when ``_split`` can, else by pandas' C engine
-    (fast on a million rows)."""
+    (fast on a million rows).
+    """
     cells = _split(rows, sep, has_head)
     if cells is not None:
         return cells
@@ -334,7 +337,8 @@ def _numeric(table: _Table, index: int, path: Path) -> np.ndarray:
 
 def _ungroup(values: np.ndarray, table: _Table, index: int, path: Path) -> np.ndarray:
     """Cells with the thousands' dots taken out; a dot that does not group thousands is refused
-    (1.5 in a table written 1.000,5 is not a number of that locale)."""
+    (1.5 in a table written 1.000,5 is not a number of that locale).
+    """
     dotted = np.flatnonzero(np.char.find(values, ".") >= 0)
     for r in dotted:
         if not _GROUPED.fullmatch(str(values[r])):
@@ -391,7 +395,8 @@ MIN_TIME_SAMPLES = 16
 
 def looks_like_time(values: np.ndarray) -> bool:
     """Whether a column is a time base or a sample counter by its values (uniform and increasing, at
-    least MIN_TIME_SAMPLES samples): such a column is never the default signal, and not listed."""
+    least MIN_TIME_SAMPLES samples): such a column is never the default signal, and not listed.
+    """
     if values.size < MIN_TIME_SAMPLES:
         return False
     try:
@@ -413,7 +418,8 @@ def _rate_check(table: _Table, fs: float, what: str) -> tuple:
 def list_columns(path, *, skip_rows=None, time_column=None) -> list[dict]:
     """The signal columns of a table as ``list_channels`` entries, from one parse of the file (fs from
     the time column, else the preamble's rate, else None); the error of the last unreadable column
-    if none is readable."""
+    if none is readable.
+    """
     path = Path(path)
     table = _table(path) if skip_rows is None else _table(path, skip_rows)
     time_index = _time_index(table, time_column, path)

@@ -11,7 +11,7 @@ from pathlib import Path
 from ..errors import InputFileError
 from ._channel import Channel
 from ._messages import quote, reason
-from ._table import TableEntry, fs_from_increment, from_channels, numeric_1d
+from ._table import TableEntry, from_channels, fs_from_increment, numeric_1d
 from .lvm import lvm_channels, read_lvm
 
 __all__ = ["uff_channels", "read_uff", "lvm_channels", "read_lvm"]

@@ -69,7 +69,7 @@ from ..errors import InputFileError
 from . import _lvmtext
 from ._channel import Channel
 from ._messages import quote
-from ._table import TableEntry, fs_from_increment, from_channels, pick
+from ._table import TableEntry, from_channels, fs_from_increment, pick
 from .csvfile import TIME_NAMES, fs_from_times
 
 # A time channel or X column whose step differs from Delta_X by more than this is reported.
@@ -207,7 +207,8 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
 
 def _check_steps(columns: list, multi: bool, note: str) -> None:
     """TIME_STEP_MISMATCH warnings: X columns (Multi: each channel's own; One: the X column, which
-    belongs to the first longest channel, for the channels sampled as that one) and a time channel."""
+    belongs to the first longest channel, for the channels sampled as that one) and a time channel.
+    """
     timed = [c for c in columns if c.fs]
     owner = max(columns, key=lambda c: c.values.size, default=None)
     for col in timed:
@@ -229,7 +230,8 @@ def _check_steps(columns: list, multi: bool, note: str) -> None:
 
 def _lvm_read(text: str, labels: list, chans: list, nrows: int) -> dict | None:
     """Channel column -> samples as lvm-read reads them (from the text: no pickle cache), or None if it
-    fails or disagrees with the layout read here."""
+    fails or disagrees with the layout read here.
+    """
     import lvm_read
 
     try:

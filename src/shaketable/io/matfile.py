@@ -22,14 +22,14 @@ import numpy as np
 
 from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
+from . import _matv5
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
-from ._messages import quote, reason
-from . import _matv5
 from ._files import check_exists
 from ._hdf5guard import SIGNATURE
+from ._messages import quote, reason
 from ._table import TableEntry, last_part_matches, matrix_columns, numeric_1d, pick, stored_fs, table_channel
-from .containers import _Heaps, _h5_attr, h5_numeric, h5_open, h5_text_attr
+from .containers import _h5_attr, _Heaps, h5_numeric, h5_open, h5_text_attr
 from .csvfile import fs_from_times
 
 FS_NAMES = frozenset({"fs", "samplerate", "sample_rate"})  # compared in lower case
@@ -61,7 +61,8 @@ class _Variable:
 def _mat_errors() -> tuple:
     """What scipy.io.loadmat raises on a malformed file: MatReadError (an Exception), ValueError, TypeError,
     KeyError (an unknown v4 type code), IndexError, OSError/EOFError (data missing), zlib.error,
-    OverflowError, NotImplementedError, UnicodeDecodeError (a ValueError: a field name not UTF-8)."""
+    OverflowError, NotImplementedError, UnicodeDecodeError (a ValueError: a field name not UTF-8).
+    """
     from scipy.io.matlab import MatReadError
 
     return (MatReadError, ValueError, TypeError, KeyError, IndexError, OSError, EOFError, zlib.error, OverflowError,
@@ -118,9 +119,10 @@ def _variables(path: Path) -> tuple[list[_Variable], tuple]:
 
 
 def _loadmat(raw: bytes, names, structs: list[str]) -> tuple[dict, tuple]:
-    """loadmat of the variables ``names`` and ``structs`` (structs as dicts); if a struct makes scipy
+    """Loadmat of the variables ``names`` and ``structs`` (structs as dicts); if a struct makes scipy
     raise (a field name that is not UTF-8, data that do not fill a field's shape), the others alone,
-    with a warning that says which were left out."""
+    with a warning that says which were left out.
+    """
     import scipy.io
 
     wanted = None if names is None else names + structs
@@ -209,7 +211,8 @@ def _fs_of(times: np.ndarray, name: str, path: Path) -> float:
 def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[dict, dict, _TimeBase | None, dict]:
     """(channels as name -> (samples, fs, unit, warnings, t0), time bases by name, the time base
     ``time_column`` names, the stored rates by scope). The time bases are not channels (not listed,
-    never the default) but can be read by name (:func:`_base_entry`)."""
+    never the default) but can be read by name (:func:`_base_entry`).
+    """
     rates: dict[str, tuple[float, str]] = {}  # scope -> (fs, name of the variable it comes from)
     vectors, times, others = [], {}, []
     for v in variables:
@@ -258,7 +261,8 @@ def _scope_rate(scope: str, rates: dict):
 
 def _time_like(values: np.ndarray, scope: str, rates: dict) -> bool:
     """A vector that is a time base by its values: uniform and increasing, and, where a rate is stored
-    for its scope, stepping at that rate (a ramp at another rate is a signal, not the time)."""
+    for its scope, stepping at that rate (a ramp at another rate is a signal, not the time).
+    """
     if not _uniform(values):
         return False
     rate = _scope_rate(scope, rates)
@@ -287,7 +291,8 @@ def _time_variable(column: str, times: dict, vectors: list[_Variable], path: Pat
 
 def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict, chosen, path: Path) -> TableEntry:
     """(samples, fs, unit, warnings, t0) of one channel: fs from its own attribute or the nearest scope's
-    rate, else from its time base; t0 from the time base."""
+    rate, else from its time base; t0 from the time base.
+    """
     stored, source = (stored_fs(v.fs, path, f"variable {quote(v.name)} attribute"), "its fs attribute")
     scope = v.scope
     while stored is None:
@@ -319,7 +324,8 @@ def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict,
 
 def _time_base(n: int, scope: str, times: dict, chosen) -> _TimeBase | None:
     """The time base of a channel of ``n`` samples in ``scope``: the one given (time_column), else one of
-    the same length in the nearest enclosing scope, a ``t`` or ``time`` before one found by its values."""
+    the same length in the nearest enclosing scope, a ``t`` or ``time`` before one found by its values.
+    """
     if chosen is not None and chosen.times.size == n:
         return chosen
     while True:
@@ -333,7 +339,8 @@ def _time_base(n: int, scope: str, times: dict, chosen) -> _TimeBase | None:
 
 def mat_channels(path: Path) -> dict:
     """The channels of a MATLAB file, name -> (samples, fs or None, unit, warnings, t0); time bases are
-    not among them."""
+    not among them.
+    """
     path = Path(path)
     variables, warnings = _variables(path)
     return _with(_tables(variables, path)[0], warnings)
@@ -341,7 +348,8 @@ def mat_channels(path: Path) -> dict:
 
 def read_mat(path, *, column=None, fs=None, time_column=None) -> Channel:
     """A channel of a ``.mat`` file (see the module docstring); ``fs`` from the call overrides the file's,
-    ``time_column`` names the time variable (full name, or the unique last part of it)."""
+    ``time_column`` names the time variable (full name, or the unique last part of it).
+    """
     path = Path(path)
     variables, warnings = _variables(path)
     channels, bases, chosen, rates = _tables(variables, path, time_column)

@@ -21,7 +21,7 @@ NPY_ERRORS = (ValueError, OSError, EOFError, tokenize.TokenError, SyntaxError, T
 
 
 def npy_reason(exc: BaseException) -> str:
-    """numpy's error on a .npy/.npz as one line; its advice to unpickle a file is not given (never do it)."""
+    """Numpy's error on a .npy/.npz as one line; its advice to unpickle a file is not given (never do it)."""
     text = reason(exc)
     if "pickled" in text or "allow_pickle" in text:  # object arrays: numpy would have them unpickled
         return "it holds pickled Python objects, which are never loaded: save the samples as numbers"
@@ -56,7 +56,8 @@ def check_declared_size(fp, available: int, where: str) -> None:
 def npy_channels(path) -> dict:
     """The channels of a ``.npy`` file as name -> (samples, None, ""): a 1-D array is one channel named
     after the file, a 2-D array one per column ``name[0]``, ``name[1]``, ... (the longer axis being
-    time, as for the matrices of other containers). Never unpickles."""
+    time, as for the matrices of other containers). Never unpickles.
+    """
     path = Path(path)
     check_exists(path)
     size = path.stat().st_size
@@ -93,6 +94,7 @@ def npy_channels(path) -> dict:
 
 def read_npy(path, *, column=None, fs=None) -> Channel:
     """One channel of a ``.npy`` file (see :func:`npy_channels`), by name (``name[1]``) or index; ``fs``
-    is required (a .npy file carries no sampling)."""
+    is required (a .npy file carries no sampling).
+    """
     path = Path(path)
     return from_channels(npy_channels(path), column, fs, path)

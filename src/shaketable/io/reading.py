@@ -113,7 +113,8 @@ class Listing(list):  # type: ignore[type-arg]  # a list of dicts, as callers an
 
 
 def _unknown(path: Path) -> InputFileError:
-    return InputFileError(f"{path}: unknown file type {path.suffix or '(none)'!r}; readable: {', '.join(sorted(READERS))}")
+    return InputFileError(f"{path}: unknown file type {path.suffix or '(none)'!r}; "
+                          f"readable: {', '.join(sorted(READERS))}")
 
 
 def list_channels(path: str | Path, *, time_column: str | int | None = None, skip_rows: int | None = None) -> Listing:
@@ -277,7 +278,8 @@ def apply_units(channel: Channel, *, unit: str | None = None, output_unit: str |
         if declared and not is_acceleration(declared) and declared.lower() not in RAW_UNITS:
             raise InputFileError(
                 f"{channel.source}: channel {name} is declared in {declared!r} in the file, which is not an "
-                f"acceleration, nor a voltage or count a sensor's scale turns into one: --unit {unit} cannot make it one"
+                f"acceleration, nor a voltage or count a sensor's scale turns into one: "
+                f"--unit {unit} cannot make it one"
             )
         if is_acceleration(declared) and declared != unit:
             raise InputFileError(

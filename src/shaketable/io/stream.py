@@ -66,7 +66,8 @@ class RecordStream:
     # -- reading -----------------------------------------------------------------------------------------------
     def read(self, start: int, stop: int, *, check: bool = True) -> np.ndarray:
         """Samples ``start .. stop - 1`` as float64 (a copy), refused unless finite (``check=False``: the caller
-        checks, with :meth:`refuse_nonfinite` when its own sums are not finite)."""
+        checks, with :meth:`refuse_nonfinite` when its own sums are not finite).
+        """
         start, stop = max(0, int(start)), min(self.n, int(stop))
         if stop <= start:
             return np.empty(0)
@@ -141,7 +142,8 @@ class RecordStream:
 
     def stamp(self):
         """What a journal must agree with to be of this record: a digest of samples held in memory, or the size
-        and modification time of a file."""
+        and modification time of a file.
+        """
         if self._values is not None:
             import hashlib
 

@@ -12,7 +12,6 @@ as long as the last lead-in says (the missing bytes read as zeros: metadata neve
 from __future__ import annotations
 
 import io
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -21,9 +20,9 @@ from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
-from ._messages import quote, reason
 from ._files import check_exists
-from ._table import TableEntry, fs_from_increment, from_channels, numeric_1d
+from ._messages import quote, reason
+from ._table import TableEntry, from_channels, fs_from_increment, numeric_1d
 from ._tdmslayout import segments_end
 
 # npTDMS's log lines about a cut file (what the TRUNCATED warning says instead).
@@ -68,7 +67,8 @@ def _cut(raw: bytes) -> tuple[str, int | None]:
 
 def _promised(raw: bytes, end: int) -> dict:
     """(group, channel) -> the number of samples the metadata promise when the file is ``end`` bytes
-    long ({} if npTDMS cannot tell)."""
+    long ({} if npTDMS cannot tell).
+    """
     from nptdms import TdmsFile
 
     try:
@@ -109,7 +109,8 @@ def tdms_channels(path: Path) -> dict:
     for (group, name), count in promised.items():  # channels the cut took every sample of: listed, not readable
         if (group, name) not in held and count > skipped.get((group, name), 0):
             # the file's note names every channel the cut emptied (the same words as the others' warnings)
-            note = file_note or f"channel {quote(f'{group}/{name}')} holds none of the {count} samples its header promised"
+            note = file_note or (f"channel {quote(f'{group}/{name}')} holds none of the {count} samples its header "
+                                 "promised")
             channels[f"{group}/{name}"] = TableEntry(np.empty(0), None, "", (Diagnostic(
                 WarningCode.TRUNCATED, "the TDMS file is cut short: " + note),) + library)
     return channels
@@ -169,6 +170,7 @@ def _file_note(how: str, where, size: int, promised: dict, held: dict, skipped: 
 
 def read_tdms(path, *, column=None, fs=None) -> Channel:
     """A channel of a TDMS file (``group/channel``, its unique channel name, or index); fs from
-    ``wf_increment``, unit from ``unit_string``."""
+    ``wf_increment``, unit from ``unit_string``.
+    """
     path = Path(path)
     return from_channels(tdms_channels(path), column, fs, path)

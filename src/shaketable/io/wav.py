@@ -35,7 +35,8 @@ UNSET = 0xFFFFFFFF  # a data size a recorder leaves when it is stopped before cl
 def _data_chunk(raw: bytes):
     """(offset of the samples, size the data chunk declares, bytes per frame) of the first data chunk
     after a fmt chunk, walking the chunks as scipy does; None if the file is not laid out so
-    (scipy then says what is wrong)."""
+    (scipy then says what is wrong).
+    """
     order = _FORMS.get(raw[:4])
     if order is None or raw[8:12] != b"WAVE":
         return None
@@ -132,7 +133,8 @@ def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
     except (TypeError, ValueError):
         raise InputFileError(f"{path}: channel {column!r} must be an index 0..{data.shape[1] - 1}") from None
     if not 0 <= index < data.shape[1]:
-        raise InputFileError(f"{path}: channel index {index} is out of range; the file has channels 0..{data.shape[1] - 1}")
+        raise InputFileError(f"{path}: channel index {index} is out of range; the file has channels "
+                             f"0..{data.shape[1] - 1}")
     x = data[:, index]
     if x.dtype.kind == "u":  # 8-bit WAV is unsigned, centred on 128
         bits = 8 * x.dtype.itemsize
