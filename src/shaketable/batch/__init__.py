@@ -13,14 +13,16 @@ import glob
 import numbers
 import os
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from .. import _validate
 from .._cluster import SchedulerError, check_address, connect, default_workers
-from ..diagnostics import as_json
+from ..diagnostics import Diagnostic, as_json
 from ..errors import InputFileError, InvalidParameterError, InvalidTypeError, MissingFileError
 from ..estimators import get_estimator
 from ..io import READERS, UNITS
@@ -31,6 +33,39 @@ from ..verdict import Spec
 from . import _execute, _jobs
 from ._store import ResultStore
 
+if TYPE_CHECKING:
+    import pandas
+
+
+# What names inputs: a path or glob pattern, or a sequence of them.
+Inputs = str | os.PathLike[str] | Iterable[str | os.PathLike[str]]
+# A grid: "START:STOP:COUNT", "A,B,C", one number or a sequence of them.
+GridSpec = str | float | Iterable[float]
+
+
+class _Progress(Protocol):
+    """What a batch tells of its progress (:class:`shaketable.progress` bars have this shape)."""
+
+    def start(self, total: int, already: int = 0) -> None:
+        """The run begins.
+
+        Parameters
+        ----------
+        total : int
+            Jobs in all.
+        already : int
+            Jobs done by an earlier run.
+        """
+
+    def advance(self, n: int) -> None:
+        """``n`` more jobs are done.
+
+        Parameters
+        ----------
+        n : int
+            Jobs just finished.
+        """
+
 __all__ = ["batch", "thd_map", "BatchResult", "discover", "grid", "SchedulerError", "default_workers"]
 
 MAX_HARMONICS = 200  # two columns each
@@ -39,21 +74,39 @@ CHECKPOINT_SECONDS = 5.0
 
 @dataclass(frozen=True)
 class BatchResult:
-    """The table written, and what this run did."""
+    """The table written, and what this run did.
 
-    table: "pandas.DataFrame"  # noqa: F821
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The table, one row per channel (a batch) or grid point (a map), as written.
+    path : Path
+        Where it was written.
+    computed : int
+        Jobs run now.
+    reused : int
+        Jobs found done by an earlier run.
+    seconds : float
+        The run's wall time [s].
+    warnings : tuple of Diagnostic
+        What the run found (journal lines ignored, a pool that could not start, ...).
+    """
+
+    table: pandas.DataFrame
     path: Path
-    computed: int  # jobs run now
-    reused: int  # jobs found done by an earlier run
+    computed: int
+    reused: int
     seconds: float
-    warnings: tuple = ()
+    warnings: tuple[Diagnostic, ...] = ()
 
     @property
     def errors(self) -> int:
+        """The number of rows whose status is not ``ok``."""
         return int((self.table["status"] != "ok").sum())
 
     @property
     def rows(self) -> int:
+        """The number of rows."""
         return len(self.table)
 
     def __repr__(self) -> str:
@@ -61,12 +114,29 @@ class BatchResult:
                 f"computed {self.computed}, reused {self.reused}, {self.seconds:.3g} s, "
                 f"{len(self.warnings)} warning(s)")
 
-    def to_dataframe(self):
-        """The table (one row per channel or grid point), as written."""
+    def to_dataframe(self) -> pandas.DataFrame:
+        """The table (one row per channel or grid point), as written.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``table``.
+        """
         return self.table
 
-    def plot(self, *, path=None):
-        """THD of every ok row (a batch: per file and channel; a map: the heat map over f0 x amplitude)."""
+    def plot(self, *, path: str | os.PathLike[str] | None = None) -> Any:
+        """THD of every ok row (a batch: per file and channel; a map: the heat map over f0 x amplitude).
+
+        Parameters
+        ----------
+        path : str or PathLike, optional
+            Save the figure there instead of returning it.
+
+        Returns
+        -------
+        matplotlib.figure.Figure or Path
+            The figure, or where it was saved.
+        """
         from .. import plotting
 
         if "amplitude" in self.table.columns and "file" not in self.table.columns:
@@ -84,7 +154,15 @@ class BatchResult:
         given = self.table["verdict"][self.table["verdict"] != ""]
         return None if given.empty else ("fail" if (given == "fail").any() else "pass")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """What the run did, as the CLI's JSON output gives it.
+
+        Returns
+        -------
+        dict
+            ``output``, ``rows``, ``ok``, ``errors``, ``computed``, ``reused``, ``seconds``, ``warnings``
+            and, with limits, ``verdict``, ``passed``, ``failed``.
+        """
         out = {"output": str(self.path), "rows": self.rows, "ok": self.rows - self.errors, "errors": self.errors,
                "computed": self.computed, "reused": self.reused, "seconds": self.seconds,
                "warnings": as_json(self.warnings)}
@@ -98,13 +176,39 @@ class BatchResult:
 # -- inputs ------------------------------------------------------------------------------------
 
 
-def discover(inputs, *, exclude=(), unreadable=None) -> list[Path]:
+def discover(inputs: Inputs, *, exclude: Iterable[str | os.PathLike[str]] = (),
+             unreadable: list[tuple[str, str]] | None = None) -> list[Path]:
     """Files named by ``inputs`` (files, folders searched recursively, glob patterns), in order, once each.
 
     Folders give only files of a readable type (hidden files skipped, symbolic links to
     folders not followed, so a link loop cannot trap the walk); a file named directly is
     taken whatever its type, and is reported as an error row if it cannot be read. Folders
     that cannot be listed are appended to ``unreadable`` (a list) as ``(path, reason)``.
+
+    Parameters
+    ----------
+    inputs : path, glob pattern, or an iterable of them
+        What to look for.
+    exclude : iterable of path
+        Files never taken (the output and its journal).
+    unreadable : list, optional
+        Filled with ``(folder, reason)`` for folders that cannot be listed.
+
+    Returns
+    -------
+    list of Path
+        Absolute paths, in order, once each.
+
+    Raises
+    ------
+    InvalidParameterError
+        When ``inputs`` is empty.
+    InvalidTypeError
+        When an input is not a path.
+    MissingFileError
+        When an input names nothing.
+    InputFileError
+        When a folder holds no readable recording or a pattern matches no file.
     """
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
@@ -163,9 +267,20 @@ def _walk(folder: str, suffixes: set, unreadable=None) -> list[str]:
     return found
 
 
-def display_name(path) -> str:
-    """A path as text that any table, JSON line and terminal takes: bytes of a name that are not
-    UTF-8 (kept by the OS as surrogate escapes) are written as ``\\xNN``.
+def display_name(path: str | os.PathLike[str]) -> str:
+    """A path as text that any table, JSON line and terminal takes.
+
+    Bytes of a name that are not UTF-8 (kept by the OS as surrogate escapes) are written as ``\\xNN``.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A path.
+
+    Returns
+    -------
+    str
+        Its text, undecodable bytes as ``\\xNN``.
     """
     text = os.fspath(path)
     try:
@@ -341,11 +456,14 @@ def _complete(kind, keyed, params, store, t0, **execution) -> BatchResult:
                        tuple(store.warnings) + tuple(warnings))
 
 
-def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
-          scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, allow_clipped=False,
-          workers=None, scheduler=None, timeout=10.0, security=None, progress=None, output_unit=None,
-          skip_rows=None,
-          reference=None, spec=None, checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
+def batch(inputs: Inputs, output: str | os.PathLike[str], *, f0: float | str = "auto", refine: bool = False,
+          harmonics: int = 6, method: str = "sa", channel: str | int | None = None, fs: float | None = None,
+          unit: str | None = None, scale: float | None = None, time_column: str | int | None = None, seed: int = 0,
+          offset: bool = True, detrend: bool = False, band: Sequence[float] | None = None, allow_clipped: bool = False,
+          workers: int | None = None, scheduler: str | None = None, timeout: float = 10.0, security: Any = None,
+          progress: _Progress | None = None, output_unit: str | None = None, skip_rows: int | None = None,
+          reference: str | int | None = None, spec: Spec | None = None,
+          checkpoint: float = CHECKPOINT_SECONDS) -> BatchResult:
     """Estimate the harmonics of every channel of every recording named by ``inputs``.
 
     Parameters
@@ -380,7 +498,26 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
         must see the files at the same paths. ``security`` is a ``distributed.Security``.
     timeout : float
         Seconds to wait for the scheduler before giving up (:class:`SchedulerError`).
+    security : distributed.Security, optional
+        TLS settings for a ``tls://`` scheduler.
     progress : object with ``start(total, already)`` and ``advance(n)``, optional
+        Told how many jobs there are and as they finish.
+    checkpoint : float
+        Seconds between writes of the table while the run goes on [s].
+
+    Returns
+    -------
+    BatchResult
+        The table written and what this run did.
+
+    Raises
+    ------
+    InvalidParameterError, InvalidTypeError
+        A bad setting, refused before any work.
+    MissingFileError, InputFileError
+        An input that names nothing, or a folder without a readable recording.
+    SchedulerError
+        When the Dask scheduler cannot be reached.
     """
     t0 = time.perf_counter()
     params = _file_params(f0=f0, refine=refine, harmonics=harmonics, method=method, channel=channel, fs=fs,
@@ -407,8 +544,28 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
 MAX_GRID = 100_000
 
 
-def grid(spec, name: str, unit: str) -> list[float]:
-    """``"START:STOP:COUNT"`` (COUNT values, both ends included), ``"A,B,C"``, a number or a sequence."""
+def grid(spec: GridSpec, name: str, unit: str) -> list[float]:
+    """``"START:STOP:COUNT"`` (COUNT values, both ends included), ``"A,B,C"``, a number or a sequence.
+
+    Parameters
+    ----------
+    spec : str, float or iterable of float
+        The grid.
+    name : str
+        What it is a grid of (for messages).
+    unit : str
+        Its unit (for messages).
+
+    Returns
+    -------
+    list of float
+        The values, each > 0.
+
+    Raises
+    ------
+    InvalidParameterError
+        When ``spec`` is not a grid, is empty, or holds a value <= 0.
+    """
     if isinstance(spec, str):
         text = spec.strip()
         try:
@@ -451,9 +608,11 @@ def _check_envelope(f0s, amps) -> None:
                                     f"({MAX_OVERDRIVE:g} times the table's maximum acceleration)")
 
 
-def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, settle=1.0, window=1.0,
-            periods=3, workers=None, scheduler=None, timeout=10.0, security=None, progress=None,
-            checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
+def thd_map(f0: GridSpec, amplitude: GridSpec, output: str | os.PathLike[str], *,
+            nonlinearities: Nonlinearities | None = None, harmonics: int = 6, seed: int = 0, settle: float = 1.0,
+            window: float = 1.0, periods: int = 3, workers: int | None = None, scheduler: str | None = None,
+            timeout: float = 10.0, security: Any = None, progress: _Progress | None = None,
+            checkpoint: float = CHECKPOINT_SECONDS) -> BatchResult:
     """The simulated table's THD and harmonics over a grid of command frequency x amplitude.
 
     Each point simulates ``settle`` seconds (the 0.5 s fade-in and the controller settling)
@@ -462,6 +621,41 @@ def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, 
     status, A1..AN, phi1..phiN, saturated, flags, warnings, config``; a point the table cannot
     run (above its 50 Hz range, a diverging model) is an error row, a point that saturates it
     is a row with ``saturated`` True and the flags that say how.
+
+    Parameters
+    ----------
+    f0 : str, float or sequence of float
+        The command frequencies [Hz], as :func:`grid` reads them.
+    amplitude : str, float or sequence of float
+        The command amplitudes [m/s^2], as :func:`grid` reads them.
+    output : path
+        ``.parquet`` or ``.csv``.
+    nonlinearities : shaketable.plant.Nonlinearities, optional
+        The table's model; default Table 3's (``plant.calibration.table3_model()``).
+    harmonics : int
+        Harmonics estimated at each point.
+    seed : int
+        The simulator's seed (the same bits on a rerun or another backend).
+    settle : float
+        Seconds simulated before the window [s].
+    window : float
+        The least window estimated over [s] (whole periods).
+    periods : int
+        The fewest periods estimated over.
+    workers, scheduler, timeout, security, progress, checkpoint
+        As :func:`batch`.
+
+    Returns
+    -------
+    BatchResult
+        The table written and what this run did.
+
+    Raises
+    ------
+    InvalidParameterError, InvalidTypeError
+        A grid no table could run, too many points, or a bad setting.
+    SchedulerError
+        When the Dask scheduler cannot be reached.
     """
     t0 = time.perf_counter()
     f0s, amps = grid(f0, "f0", "Hz"), grid(amplitude, "amplitude", "m/s^2")

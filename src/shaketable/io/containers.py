@@ -16,6 +16,7 @@ import struct
 import zipfile
 import zlib
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,6 +27,11 @@ from ._hdf5guard import heap_problem, superblock_problem
 from ._messages import quote, reason
 from ._table import TableEntry, from_channels, matrix_columns, stored_fs
 from .npyfile import NPY_ERRORS, check_declared_size, npy_reason
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
+
+    import h5py
 
 # What reading a zip member raises on a corrupt archive besides BadZipFile (a ValueError would
 # come from numpy's .npy header): zlib.error, lzma.LZMAError and OSError (bzip2) from the
@@ -45,8 +51,24 @@ def _member_bytes(info: zipfile.ZipInfo, archive_size: int) -> int:
     return min(info.file_size, stored * _MAX_RATIO.get(info.compress_type, 100_000))
 
 
-def npz_channels(path: Path) -> dict:
-    """Arrays of a ``.npz`` archive; a scalar ``fs`` entry gives the sampling."""
+def npz_channels(path: Path) -> dict[str, TableEntry]:
+    """Arrays of a ``.npz`` archive; a scalar ``fs`` entry gives the sampling.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
+    """
     try:
         archive = np.load(path, allow_pickle=False)
     except NPY_ERRORS + _ZIP_ERRORS as exc:
@@ -75,8 +97,28 @@ def npz_channels(path: Path) -> dict:
         raise InputFileError(f"{path}: not a readable .npz archive ({npy_reason(exc)})") from None
 
 
-def read_npz(path, *, column=None, fs=None) -> Channel:
-    """A 1-D numeric array of a ``.npz`` archive (``fs`` given, or a scalar ``fs`` entry)."""
+def read_npz(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
+    """A 1-D numeric array of a ``.npz`` archive (``fs`` given, or a scalar ``fs`` entry).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
+    """
     path = Path(path)
     return from_channels(npz_channels(path), column, fs, path)
 
@@ -135,8 +177,24 @@ def _h5_read(obj, name: str, path: Path):
     return _h5(path, f"dataset {quote(name)}", obj.__getitem__, ())
 
 
-def h5_open(path: Path):
-    """The h5py File of ``path``, after the superblock check (a file HDF5 would misread is refused first)."""
+def h5_open(path: Path) -> h5py.File:
+    """The h5py File of ``path``, after the superblock check (a file HDF5 would misread is refused first).
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    h5py.File
+        The open file (the caller closes it).
+
+    Raises
+    ------
+    InputFileError
+        When the superblock is corrupt or h5py cannot open the file.
+    """
     import h5py
 
     problem = superblock_problem(path)
@@ -148,8 +206,26 @@ def h5_open(path: Path):
         raise InputFileError(f"{path}: not a readable HDF5 file ({reason(exc)})") from None
 
 
-def h5_numeric(f, path: Path):
-    """(name, dataset, data) of every numeric dataset of an open file, in the order h5py visits them."""
+def h5_numeric(f: h5py.File, path: Path) -> Iterator[tuple[str, h5py.Dataset, np.ndarray]]:
+    """(name, dataset, data) of every numeric dataset of an open file, in the order h5py visits them.
+
+    Parameters
+    ----------
+    f : h5py.File
+        An open file.
+    path : Path
+        The file (for messages).
+
+    Yields
+    ------
+    tuple of (str, h5py.Dataset, numpy.ndarray)
+        Name, dataset and data of each numeric dataset.
+
+    Raises
+    ------
+    InputFileError
+        When h5py cannot read an object, or a dataset declares more bytes than it stores.
+    """
     import h5py
 
     names = []
@@ -165,18 +241,59 @@ def h5_numeric(f, path: Path):
             yield name, obj, _h5_read(obj, name, path)
 
 
-def h5_text_attr(obj, key: str, path: Path, where: str, heaps: _Heaps) -> str | None:
-    """A text attribute (bytes decoded as UTF-8), None if absent."""
+def h5_text_attr(obj: Any, key: str, path: Path, where: str, heaps: _Heaps) -> str | None:
+    """A text attribute (bytes decoded as UTF-8), None if absent.
+
+    Parameters
+    ----------
+    obj : h5py.File or h5py.Dataset
+        What holds the attribute.
+    key : str
+        The attribute's name.
+    path : Path
+        The file (for messages).
+    where : str
+        What ``obj`` is (for messages).
+    heaps : _Heaps
+        Whether the file's global heaps may be read (checked once).
+
+    Returns
+    -------
+    str or None
+        The text.
+
+    Raises
+    ------
+    InputFileError
+        When h5py cannot read the attribute or the heap it is stored in is corrupt.
+    """
     value = _h5_attr(obj, key, path, where, heaps)
     if value is None:
         return None
     return value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value)
 
 
-def hdf5_channels(path: Path) -> dict:
-    """Numeric datasets of an HDF5 file; fs from the dataset's ``fs`` attribute, else the file's
-    (or a 1x1 ``fs`` dataset, as MATLAB v7.3 stores it); unit from a ``unit`` attribute. What h5py
-    warns while reading is one READER_WARNING on every channel.
+def hdf5_channels(path: Path) -> dict[str, TableEntry]:
+    """Numeric datasets of an HDF5 file.
+
+    fs from the dataset's ``fs`` attribute, else the file's (or a 1x1 ``fs`` dataset, as MATLAB
+    v7.3 stores it); unit from a ``unit`` attribute. What h5py warns while reading is one
+    READER_WARNING on every channel.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
     """
     f = h5_open(path)
     heaps = _Heaps(path)
@@ -198,7 +315,27 @@ def hdf5_channels(path: Path) -> dict:
             for name, array, fs, unit in found}
 
 
-def read_hdf5(path, *, column=None, fs=None) -> Channel:
-    """A 1-D dataset of an HDF5 file; ``fs`` and ``unit`` from its attributes (or the file's ``fs``)."""
+def read_hdf5(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
+    """A 1-D dataset of an HDF5 file; ``fs`` and ``unit`` from its attributes (or the file's ``fs``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
+    """
     path = Path(path)
     return from_channels(hdf5_channels(path), column, fs, path)

@@ -37,8 +37,10 @@ from __future__ import annotations
 import io
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -235,7 +237,7 @@ def _parse(rows, sep: str, has_head: bool, path: Path):
     try:
         return _Frame(pd.read_csv(io.StringIO("\n".join([first] + [ln for _, ln in rows[1:]])), sep=sep,
                                   header=None, dtype=str, keep_default_na=False, skipinitialspace=True, engine="c"))
-    except (pd.errors.ParserError, ValueError, csv_error()) as exc:
+    except (pd.errors.ParserError, ValueError, _csv_error()) as exc:
         # pandas counts the lines it was given: name the file's line instead.
         reason = re.sub(r"line (\d+)", lambda m: f"line {rows[int(m[1]) - 1][0] if int(m[1]) <= len(rows) else m[1]}",
                         str(exc).splitlines()[0])
@@ -244,19 +246,47 @@ def _parse(rows, sep: str, has_head: bool, path: Path):
         raise InputFileError(f"{path}: not a readable CSV file ({reason}){hint}") from None
 
 
-def csv_error():
+def _csv_error() -> type[Exception]:
+    """The csv module's error type (csv imported when pandas' parser has failed)."""
     import csv
 
     return csv.Error
 
 
-def header(path) -> list[str]:
-    """The header cells of a table as written (0, 1, ... without a header row)."""
+def header(path: str | Path) -> list[str]:
+    """The header cells of a table as written (0, 1, ... without a header row).
+
+    Parameters
+    ----------
+    path : str or Path
+        The table.
+
+    Returns
+    -------
+    list of str
+        The header cells.
+
+    Raises
+    ------
+    InputFileError
+        When the file is not a readable table.
+    """
     return _table(Path(path)).cells
 
 
-def has_time(names) -> bool:
-    """Whether a header (cells or bare names) has a column the reader takes as time."""
+def has_time(names: Iterable[object]) -> bool:
+    """Whether a header (cells or bare names) has a column the reader takes as time.
+
+    Parameters
+    ----------
+    names : iterable
+        Header cells or names.
+
+    Returns
+    -------
+    bool
+        True when one of them names a time column (``time``, ``t``, with or without a unit).
+    """
     return any(tabletext.split_cell(str(n))[0].lower() in TIME_NAMES for n in names)
 
 
@@ -365,7 +395,25 @@ def _times(table: _Table, index: int, path: Path) -> np.ndarray:
 
 
 def fs_from_times(times: np.ndarray, source: str) -> float:
-    """Sampling frequency from sample times, checking that they are uniform."""
+    """Sampling frequency from sample times, checking that they are uniform.
+
+    Parameters
+    ----------
+    times : numpy.ndarray
+        The sample times [s].
+    source : str
+        What they come from (for messages).
+
+    Returns
+    -------
+    float
+        The sampling frequency [Hz].
+
+    Raises
+    ------
+    InputFileError
+        When there are fewer than 2 times, or they do not increase uniformly.
+    """
     if times.size < 2:
         raise InputFileError(f"{source}: a time column needs at least 2 samples to give the sampling")
     if not np.all(np.diff(times) > 0):
@@ -394,8 +442,20 @@ MIN_TIME_SAMPLES = 16
 
 
 def looks_like_time(values: np.ndarray) -> bool:
-    """Whether a column is a time base or a sample counter by its values (uniform and increasing, at
-    least MIN_TIME_SAMPLES samples): such a column is never the default signal, and not listed.
+    """Whether a column is a time base or a sample counter by its values.
+
+    Uniform and increasing, at least MIN_TIME_SAMPLES samples: such a column is never the
+    default signal, and not listed.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        A column's values.
+
+    Returns
+    -------
+    bool
+        True for a uniform, increasing column of at least MIN_TIME_SAMPLES samples.
     """
     if values.size < MIN_TIME_SAMPLES:
         return False
@@ -415,10 +475,30 @@ def _rate_check(table: _Table, fs: float, what: str) -> tuple:
                        f"{rate:.6g} Hz ({line!r}); {fs:.6g} Hz is used"),)
 
 
-def list_columns(path, *, skip_rows=None, time_column=None) -> list[dict]:
-    """The signal columns of a table as ``list_channels`` entries, from one parse of the file (fs from
-    the time column, else the preamble's rate, else None); the error of the last unreadable column
-    if none is readable.
+def list_columns(path: str | Path, *, skip_rows: int | None = None,
+                 time_column: str | int | None = None) -> list[dict[str, Any]]:
+    """The signal columns of a table as ``list_channels`` entries, from one parse of the file.
+
+    fs from the time column, else the preamble's rate, else None.
+
+    Parameters
+    ----------
+    path : str or Path
+        The table.
+    skip_rows : int, optional
+        Lines to skip before the header.
+    time_column : str or int, optional
+        The time column (not listed).
+
+    Returns
+    -------
+    list of dict
+        ``name``, ``fs``, ``samples``, ``unit`` of each signal column.
+
+    Raises
+    ------
+    InputFileError
+        The error of the last unreadable column, if none is readable.
     """
     path = Path(path)
     table = _table(path) if skip_rows is None else _table(path, skip_rows)

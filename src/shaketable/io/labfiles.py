@@ -17,8 +17,24 @@ from .lvm import lvm_channels, read_lvm
 __all__ = ["uff_channels", "read_uff", "lvm_channels", "read_lvm"]
 
 
-def uff_channels(path: Path) -> dict:
-    """Time-series channels (dataset 58) as name -> (data, fs, unit)."""
+def uff_channels(path: Path) -> dict[str, TableEntry]:
+    """Time-series channels (dataset 58) as name -> (data, fs, unit).
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
+    """
     import pyuff
 
     try:
@@ -40,8 +56,28 @@ def uff_channels(path: Path) -> dict:
     return channels
 
 
-def read_uff(path, *, column=None, fs=None) -> Channel:
-    """A dataset-58 channel of a UFF file; fs from ``abscissa_inc``, unit from the ordinate label."""
+def read_uff(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
+    """A dataset-58 channel of a UFF file; fs from ``abscissa_inc``, unit from the ordinate label.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
+    """
     path = Path(path)
     return from_channels(uff_channels(path), column, fs, path)
 

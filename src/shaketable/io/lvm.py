@@ -304,18 +304,36 @@ def _columns(path: Path) -> dict:
     return table
 
 
-def lvm_channels(path) -> dict:
-    """Channels of an ``.lvm`` file as name -> (samples, fs or None, unit, warnings)."""
+def lvm_channels(path: str | Path) -> dict[str, TableEntry]:
+    """Channels of an ``.lvm`` file as name -> (samples, fs or None, unit, warnings).
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
+    """
     return {name: TableEntry(c.values, c.fs, c.unit, tuple(c.warnings) + tuple(d for _, d in c.steps))
             for name, c in _columns(Path(path)).items()}
 
 
-def read_lvm(path, *, column=None, fs=None, time_column=None) -> Channel:
+def read_lvm(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             time_column: str | int | None = None) -> Channel:
     """A channel of a LabVIEW ``.lvm`` file; see the module docstring.
 
     Parameters
     ----------
     path : str or Path
+        The file.
     column : str or int, optional
         Channel name or 0-based index (as ``list_channels`` lists them); default the first
         channel with samples that is not named ``time``/``t`` nor the time column.
@@ -328,6 +346,12 @@ def read_lvm(path, *, column=None, fs=None, time_column=None) -> Channel:
     Returns
     -------
     Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file is not a readable ``.lvm`` file, or the channel is missing or unusable.
     """
     path = Path(path)
     columns = _columns(path)

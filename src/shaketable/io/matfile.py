@@ -337,18 +337,55 @@ def _time_base(n: int, scope: str, times: dict, chosen) -> _TimeBase | None:
         scope = scope.rpartition(".")[0]
 
 
-def mat_channels(path: Path) -> dict:
-    """The channels of a MATLAB file, name -> (samples, fs or None, unit, warnings, t0); time bases are
-    not among them.
+def mat_channels(path: str | Path) -> dict[str, TableEntry]:
+    """The channels of a MATLAB file, name -> (samples, fs or None, unit, warnings, t0); time bases are not among them.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
     """
     path = Path(path)
     variables, warnings = _variables(path)
     return _with(_tables(variables, path)[0], warnings)
 
 
-def read_mat(path, *, column=None, fs=None, time_column=None) -> Channel:
-    """A channel of a ``.mat`` file (see the module docstring); ``fs`` from the call overrides the file's,
-    ``time_column`` names the time variable (full name, or the unique last part of it).
+def read_mat(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             time_column: str | int | None = None) -> Channel:
+    """A channel of a ``.mat`` file (see the module docstring).
+
+    ``fs`` from the call overrides the file's; ``time_column`` names the time variable.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+    time_column : str or int, optional
+        The time variable (full name, or the unique last part of it).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
     """
     path = Path(path)
     variables, warnings = _variables(path)

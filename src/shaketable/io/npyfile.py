@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import tokenize
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -21,19 +22,44 @@ NPY_ERRORS = (ValueError, OSError, EOFError, tokenize.TokenError, SyntaxError, T
 
 
 def npy_reason(exc: BaseException) -> str:
-    """Numpy's error on a .npy/.npz as one line; its advice to unpickle a file is not given (never do it)."""
+    """Numpy's error on a .npy/.npz as one line; its advice to unpickle a file is not given (never do it).
+
+    Parameters
+    ----------
+    exc : BaseException
+        What numpy raised.
+
+    Returns
+    -------
+    str
+        One line for a message.
+    """
     text = reason(exc)
     if "pickled" in text or "allow_pickle" in text:  # object arrays: numpy would have them unpickled
         return "it holds pickled Python objects, which are never loaded: save the samples as numbers"
     return text
 
 
-def check_declared_size(fp, available: int, where: str) -> None:
+def check_declared_size(fp: BinaryIO, available: int, where: str) -> None:
     """Refuse an array whose header declares more data than ``available`` bytes (the file's size).
 
     ``fp`` is at the start of the ``.npy`` data; numpy would otherwise allocate the declared
     size (terabytes for a corrupt shape) before finding the data missing. Headers numpy cannot
     parse are left for ``numpy.load`` to report.
+
+    Parameters
+    ----------
+    fp : file object
+        Positioned at the start of the ``.npy`` data (after the magic string).
+    available : int
+        The most bytes the data may take.
+    where : str
+        What is read (for messages).
+
+    Raises
+    ------
+    InputFileError
+        When the header declares more bytes than ``available``.
     """
     fmt = np.lib.format
     try:
@@ -53,10 +79,27 @@ def check_declared_size(fp, available: int, where: str) -> None:
                              f"({nbytes} bytes) but {max(data, 0)} bytes follow it")
 
 
-def npy_channels(path) -> dict:
-    """The channels of a ``.npy`` file as name -> (samples, None, ""): a 1-D array is one channel named
-    after the file, a 2-D array one per column ``name[0]``, ``name[1]``, ... (the longer axis being
-    time, as for the matrices of other containers). Never unpickles.
+def npy_channels(path: str | Path) -> dict[str, TableEntry]:
+    """The channels of a ``.npy`` file as name -> (samples, None, "").
+
+    A 1-D array is one channel named after the file, a 2-D array one per column ``name[0]``,
+    ``name[1]``, ... (the longer axis being time, as for the matrices of other containers).
+    Never unpickles.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
     """
     path = Path(path)
     check_exists(path)
@@ -92,9 +135,28 @@ def npy_channels(path) -> dict:
     return {f"{path.stem}[{j}]": TableEntry(array[:, j].astype(np.float64), None, "") for j in range(array.shape[1])}
 
 
-def read_npy(path, *, column=None, fs=None) -> Channel:
+def read_npy(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
     """One channel of a ``.npy`` file (see :func:`npy_channels`), by name (``name[1]``) or index; ``fs``
     is required (a .npy file carries no sampling).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
     """
     path = Path(path)
     return from_channels(npy_channels(path), column, fs, path)

@@ -107,6 +107,11 @@ class Listing(list):  # type: ignore[type-arg]  # a list of dicts, as callers an
 
     ``warnings`` is what listing them found (a file cut short, a library's warning), as
     :class:`~shaketable.diagnostics.Diagnostic` values.
+
+    Parameters
+    ----------
+    iterable : iterable of dict
+        The channels: ``name``, ``fs``, ``samples``, ``unit``.
     """
 
     warnings: tuple[Diagnostic, ...] = ()

@@ -15,11 +15,15 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validate
+from ..diagnostics import Diagnostic
 from ..errors import InputFileError, InvalidParameterError, InvalidSignalError
 from ._channel import Channel
 from ._files import check_exists
@@ -33,8 +37,21 @@ RAW_SUFFIXES = (".bin", ".raw", ".f32", ".f64")  # (.dat is a text table: raw on
 _HDF5 = (".h5", ".hdf5")
 
 
-def streamable(path, *, dtype=None) -> bool:
-    """Whether :func:`open_stream` reads ``path`` a chunk at a time (``.npy``, HDF5, TDMS, raw binary)."""
+def streamable(path: str | os.PathLike[str], *, dtype: str | None = None) -> bool:
+    """Whether :func:`open_stream` reads ``path`` a chunk at a time (``.npy``, HDF5, TDMS, raw binary).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file.
+    dtype : str, optional
+        A raw binary file's sample type (any file given one is read as raw binary).
+
+    Returns
+    -------
+    bool
+        True when the file is read a chunk at a time.
+    """
     suffix = Path(path).suffix.lower()
     return dtype is not None or suffix in (".npy", ".tdms") + _HDF5 + RAW_SUFFIXES
 
@@ -52,12 +69,33 @@ def _finite(values: np.ndarray, offset: int, path) -> np.ndarray:
 class RecordStream:
     """One channel of a record, read a chunk at a time (:func:`open_stream` builds it).
 
-    Attributes: ``n`` samples, ``fs`` [Hz], ``unit``, ``file``, ``channel``, ``warnings`` (the reader's),
-    ``kind`` (``"npy"``, ``"raw"``, ``"hdf5"``, ``"tdms"`` or ``"memory"``).
+    Parameters
+    ----------
+    kind : {"npy", "raw", "hdf5", "tdms", "memory"}
+        How the samples are read.
+    n : int
+        Number of samples.
+    fs : float
+        Sampling frequency [Hz].
+    file : str
+        The file ("" for samples in memory).
+    channel : str
+        The dataset or channel of an HDF5 or TDMS file.
+    unit : str
+        The samples' unit.
+    warnings : tuple of Diagnostic
+        What the reader found.
+    values : numpy.ndarray, optional
+        The samples (``"memory"``), or a memory map of them (``"npy"``, ``"raw"``).
+    offset : int
+        Byte offset of the first sample in a raw file.
+    dtype : str or numpy.dtype, optional
+        The sample type of a raw file.
     """
 
-    def __init__(self, kind: str, n: int, fs: float, *, file="", channel="", unit="", warnings=(), values=None,
-                 offset=0, dtype=None):
+    def __init__(self, kind: str, n: int, fs: float, *, file: str = "", channel: str = "", unit: str = "",
+                 warnings: Iterable[Diagnostic] = (), values: np.ndarray | None = None, offset: int = 0,
+                 dtype: Any = None) -> None:
         self.kind, self.n, self.fs = kind, int(n), float(fs)
         self.file, self.channel, self.unit, self.warnings = str(file), str(channel), str(unit), tuple(warnings)
         self._values, self._offset, self._dtype = values, int(offset), dtype
@@ -65,8 +103,25 @@ class RecordStream:
 
     # -- reading -----------------------------------------------------------------------------------------------
     def read(self, start: int, stop: int, *, check: bool = True) -> np.ndarray:
-        """Samples ``start .. stop - 1`` as float64 (a copy), refused unless finite (``check=False``: the caller
-        checks, with :meth:`refuse_nonfinite` when its own sums are not finite).
+        """Samples ``start .. stop - 1`` as float64 (a copy), refused unless finite.
+
+        Parameters
+        ----------
+        start, stop : int
+            The samples' range (clipped to the record).
+        check : bool
+            Refuse a sample that is not finite; False: the caller checks, with :meth:`refuse_nonfinite`
+            when its own sums are not finite.
+
+        Returns
+        -------
+        numpy.ndarray
+            The samples.
+
+        Raises
+        ------
+        InvalidSignalError
+            When ``check`` and a sample is not finite.
         """
         start, stop = max(0, int(start)), min(self.n, int(stop))
         if stop <= start:
@@ -93,10 +148,24 @@ class RecordStream:
         return _finite(values, start, self.file) if check else values
 
     def refuse_nonfinite(self, values: np.ndarray, start: int) -> None:
-        """Raise, naming the sample, if ``values`` (read at ``start`` with ``check=False``) hold one not finite."""
+        """Raise, naming the sample, if ``values`` (read at ``start`` with ``check=False``) hold one not finite.
+
+        Parameters
+        ----------
+        values : numpy.ndarray
+            Samples read with ``check=False``.
+        start : int
+            The index of their first sample in the record.
+
+        Raises
+        ------
+        InvalidSignalError
+            When a sample is not finite.
+        """
         _finite(values, start, self.file or "the record")
 
     def close(self) -> None:
+        """Close the HDF5 or TDMS file the stream opened (it is opened again if read again)."""
         if self._handle is not None:
             self._handle.close()
             self._handle = None
@@ -119,6 +188,7 @@ class RecordStream:
     # -- as an array, for the checks ---------------------------------------------------------------------------
     @property
     def size(self) -> int:
+        """The number of samples (as an array's ``size``)."""
         return self.n
 
     def __len__(self) -> int:
@@ -140,9 +210,13 @@ class RecordStream:
             out[a:b] = self.read(int(k[a]), int(k[b - 1]) + 1)
         return out
 
-    def stamp(self):
-        """What a journal must agree with to be of this record: a digest of samples held in memory, or the size
-        and modification time of a file.
+    def stamp(self) -> str | list[int]:
+        """What a journal must agree with to be of this record.
+
+        Returns
+        -------
+        str or list of int
+            A digest of samples held in memory, or the size and modification time (ns) of a file.
         """
         if self._values is not None:
             import hashlib
@@ -167,7 +241,8 @@ class RecordStream:
         return f"RecordStream({self.kind}, {where}, channel={self.channel!r}, n={self.n}, fs={self.fs:g})"
 
 
-def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) -> RecordStream:
+def open_stream(signal: str | os.PathLike[str] | Channel | ArrayLike, fs: float | None = None, *,
+                channel: str | None = None, dtype: str | None = None, header_bytes: int = 0) -> RecordStream:
     """A :class:`RecordStream` of ``signal``: a path, a :class:`~shaketable.io.Channel` or an array.
 
     Parameters
@@ -183,6 +258,13 @@ def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) ->
         The dataset or channel of an HDF5 or TDMS file (default: the file's only one-dimensional one).
     dtype : str, optional
         The sample type of a raw binary file (``float64``, ``<f4``, ``int16`` ...).
+    header_bytes : int
+        Bytes to skip at the start of a raw binary file.
+
+    Returns
+    -------
+    RecordStream
+        The stream (a context manager: it closes an HDF5 or TDMS file it opened).
 
     Raises
     ------

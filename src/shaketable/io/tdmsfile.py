@@ -79,8 +79,24 @@ def _promised(raw: bytes, end: int) -> dict:
         return {}
 
 
-def tdms_channels(path: Path) -> dict:
-    """Channels of a TDMS file as 'group/channel' -> (data, fs from wf_increment, unit_string, warnings)."""
+def tdms_channels(path: Path) -> dict[str, TableEntry]:
+    """Channels of a TDMS file as 'group/channel' -> (data, fs from wf_increment, unit_string, warnings).
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
+    """
     path = Path(path)
     check_exists(path)
     try:
@@ -168,9 +184,28 @@ def _file_note(how: str, where, size: int, promised: dict, held: dict, skipped: 
     return ""
 
 
-def read_tdms(path, *, column=None, fs=None) -> Channel:
+def read_tdms(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
     """A channel of a TDMS file (``group/channel``, its unique channel name, or index); fs from
     ``wf_increment``, unit from ``unit_string``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
     """
     path = Path(path)
     return from_channels(tdms_channels(path), column, fs, path)

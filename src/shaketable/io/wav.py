@@ -77,8 +77,24 @@ def _cut_short(raw: bytes):
     return raw[: start + frames * frame], (Diagnostic(WarningCode.TRUNCATED, message),)
 
 
-def load(path: Path) -> tuple[float, np.ndarray, tuple]:
-    """(sample rate, samples as a 2-D array, one column per channel, warnings) of a WAV file, checked."""
+def load(path: Path) -> tuple[float, np.ndarray, tuple[Diagnostic, ...]]:
+    """A WAV file's sample rate, samples (a 2-D array, one column per channel) and warnings, checked.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    tuple of (float, numpy.ndarray, tuple of Diagnostic)
+        Sample rate [Hz], samples (one column per channel), warnings.
+
+    Raises
+    ------
+    InputFileError
+        When the file is not a readable WAV file.
+    """
     from scipy.io import wavfile
 
     check_exists(path)
@@ -114,11 +130,33 @@ def load(path: Path) -> tuple[float, np.ndarray, tuple]:
     return float(rate), data, cut + reader_warning("scipy.io.wavfile", said)
 
 
-def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
+def read_wav(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             scale: float | None = None) -> Channel:
     """One channel of a WAV file; ``scale`` is full scale in physical units (required).
 
     A WAV file holds no physical unit: ``scale=8`` with accelerations means digital full
     scale is 8 m/s^2. Float WAV files are taken as already in [-1, 1].
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        0-based index (or the name ``stem[i]`` that ``list_channels`` gives); default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's.
+    scale : float
+        Digital full scale in physical units (required: None is refused).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
     """
     path = Path(path)
     if scale is None:
