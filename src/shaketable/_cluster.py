@@ -16,7 +16,7 @@ import signal
 import sys
 from collections.abc import Iterator
 from types import ModuleType, TracebackType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from .errors import InvalidParameterError
 
@@ -107,7 +107,7 @@ class main_without_script:  # noqa: N801 - used as a context, named as one
         return self
 
     def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
-                 traceback: TracebackType | None) -> bool:
+                 traceback: TracebackType | None) -> Literal[False]:
         if self.file is not None and self.main is not None:
             self.main.__file__ = self.file
         return False

@@ -31,6 +31,7 @@ from ..plant.calibration import table3_model
 from ..plant.simulation import MAX_OVERDRIVE
 from ..verdict import Spec
 from . import _execute, _jobs
+from ._jobs import Job, Key, Params, Row
 from ._store import ResultStore
 
 if TYPE_CHECKING:
@@ -252,10 +253,10 @@ def discover(inputs: Inputs, *, exclude: Iterable[str | os.PathLike[str]] = (),
     return out
 
 
-def _walk(folder: str, suffixes: set, unreadable=None) -> list[str]:
+def _walk(folder: str, suffixes: set[str], unreadable: list[tuple[str, str]] | None = None) -> list[str]:
     found = []
 
-    def refused(error: OSError):  # a sub-folder that cannot be listed: an error row, not a silent skip
+    def refused(error: OSError) -> None:  # a sub-folder that cannot be listed: an error row, not a silent skip
         if unreadable is not None:
             unreadable.append((error.filename, error.strerror or type(error).__name__))
 
@@ -311,11 +312,11 @@ def _folder_job(path: str, reason: str) -> dict:
 # -- settings ----------------------------------------------------------------------------------
 
 
-def _check_harmonics(harmonics) -> int:
+def _check_harmonics(harmonics: object) -> int:
     return _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
 
 
-def _check_workers(workers) -> int:
+def _check_workers(workers: object) -> int:
     if workers is None:
         return default_workers()
     return _validate.integer(workers, "workers", minimum=1, maximum=1024)
@@ -324,14 +325,14 @@ def _check_workers(workers) -> int:
 MAX_TIMEOUT = 3600.0
 
 
-def _check_timeout(timeout) -> float:
+def _check_timeout(timeout: object) -> float:
     timeout = _validate.positive_float(timeout, "timeout", "s")
     if timeout > MAX_TIMEOUT:
         raise InvalidParameterError(f"timeout={timeout:g} s is out of range; 0 < timeout <= {MAX_TIMEOUT:g} s")
     return timeout
 
 
-def _check_seed(seed) -> int:
+def _check_seed(seed: object) -> int:
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise InvalidParameterError(f"seed={seed!r} must be an integer >= 0 (batch results must be repeatable)")
     return int(seed)
@@ -385,7 +386,7 @@ def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, tim
     return params
 
 
-def _check_not_an_input(output: Path, inputs) -> None:
+def _check_not_an_input(output: Path, inputs: Inputs) -> None:
     """Refuse an output that is one of the files named as inputs (it would be replaced by the table)."""
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
@@ -403,7 +404,9 @@ def _check_not_an_input(output: Path, inputs) -> None:
 # -- running -------------------------------------------------------------------------------------
 
 
-def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, security, progress, checkpoint):
+def _run(kind: str, keyed_jobs: list[tuple[Key, Job]], params: Params, store: ResultStore, *, workers: int,
+         scheduler: str | None, timeout: float, security: Any, progress: _Progress | None,
+         checkpoint: float) -> tuple[int, int, tuple[Diagnostic, ...]]:
     """Run the jobs not yet in ``store``; returns (computed, reused, warnings)."""
     keys = [k for k, _ in keyed_jobs]
     todo = [(k, j) for k, j in keyed_jobs if not store.done(k)]
@@ -416,7 +419,7 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
         progress.start(len(keyed_jobs), already=reused)
     with store.open_journal() as journal:
 
-        def done(chunk, results):
+        def done(chunk: list[Job], results: list[list[Row]]) -> None:
             for rows in results:
                 store.add(rows, journal)
             if progress is not None:
@@ -442,12 +445,13 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
     return len(jobs), reused, tuple(warnings)
 
 
-def _check_scheduler(scheduler) -> None:
+def _check_scheduler(scheduler: str | None) -> None:
     if scheduler is not None:
         check_address(scheduler)
 
 
-def _complete(kind, keyed, params, store, t0, **execution) -> BatchResult:
+def _complete(kind: str, keyed: list[tuple[Key, Job]], params: Params, store: ResultStore, t0: float,
+              **execution: Any) -> BatchResult:
     """Read what an earlier run left, run the rest, write the table of ``keyed`` in order."""
     store.load()
     computed, reused, warnings = _run(kind, keyed, params, store, **execution)
@@ -596,7 +600,7 @@ def grid(spec: GridSpec, name: str, unit: str) -> list[float]:
     return values
 
 
-def _check_envelope(f0s, amps) -> None:
+def _check_envelope(f0s: list[float], amps: list[float]) -> None:
     """Values no table could run are bad input; points merely outside this table's range are error rows."""
     nyquist = ControllerParameters().rate / 2
     limit = MAX_OVERDRIVE * PlantParameters().max_acceleration

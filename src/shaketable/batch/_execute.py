@@ -16,10 +16,15 @@ import multiprocessing
 import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from types import TracebackType
+from typing import TYPE_CHECKING, Literal
 
 from .._cluster import SchedulerError, main_without_script, one_line, one_thread_per_worker, worker_init
 from ..diagnostics import Diagnostic, WarningCode
-from ._jobs import KINDS, run_chunk
+from ._jobs import KINDS, Done, Job, Params, run_chunk
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 CRASH = "the worker process died while analysing this job"
 
@@ -33,18 +38,18 @@ def chunk_size(n_jobs: int, workers: int) -> int:
     return max(1, min(16, n_jobs // (8 * max(workers, 1))))
 
 
-def run_serial(kind, jobs, params, done, size) -> None:
+def run_serial(kind: str, jobs: list[Job], params: Params, done: Done, size: int) -> None:
     for chunk in chunks(jobs, size):
         done(chunk, run_chunk(kind, chunk, params))
 
 
-def run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
+def run_pool(kind: str, jobs: list[Job], params: Params, done: Done, workers: int, size: int) -> list[Diagnostic]:
     """Run on ``workers`` local processes; returns warnings (a fall-back to this process)."""
     with one_thread_per_worker():
         return _run_pool(kind, jobs, params, done, workers, size)
 
 
-def _run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
+def _run_pool(kind: str, jobs: list[Job], params: Params, done: Done, workers: int, size: int) -> list[Diagnostic]:
     """The pool loop. When a worker dies the pool breaks and every chunk in flight is suspect:
     suspects are split into single jobs and rerun one at a time on a fresh pool, so the job that
     kills its worker is found exactly; killing a lone worker makes it an error row.
@@ -63,7 +68,7 @@ def _run_pool(kind, jobs, params, done, workers: int, size: int) -> list[str]:
         limit = 1 if isolated else 4 * workers
         broken, progressed = False, False
 
-        def failed(chunk, suspect):
+        def failed(chunk: list[Job], suspect: bool) -> None:
             if isolated and ever_progressed:  # it ran alone, and killed a worker that could run others
                 done(chunk, [[error_row(chunk[0], params, CRASH)]])
             elif isolated:  # no worker has finished anything yet: the pool itself may not start
@@ -123,13 +128,14 @@ class _stop_on_interrupt:
     waiting for their chunks: what is finished is in the journal, and a rerun resumes.
     """
 
-    def __init__(self, pool):
+    def __init__(self, pool: ProcessPoolExecutor) -> None:
         self.pool = pool
 
-    def __enter__(self):
+    def __enter__(self) -> ProcessPoolExecutor:
         return self.pool
 
-    def __exit__(self, kind, value, traceback):
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> Literal[False]:
         if kind is not None and issubclass(kind, KeyboardInterrupt):
             for process in list((getattr(self.pool, "_processes", None) or {}).values()):
                 process.terminate()
@@ -137,7 +143,7 @@ class _stop_on_interrupt:
         return False
 
 
-def run_dask(kind, jobs, params, done, client, size: int) -> None:
+def run_dask(kind: str, jobs: list[Job], params: Params, done: Done, client: Client, size: int) -> None:
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 

@@ -12,17 +12,31 @@ import hashlib
 import json
 import math
 import os
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
+
+import numpy as np
 
 from ..diagnostics import WarningCode, as_text, codes
 from ..errors import InvalidParameterError, ShaketableError
 from ..estimation import estimate
-from ..io import list_channels, read_signal
+from ..harmonics import HarmonicEstimate
+from ..io import Channel, list_channels, read_signal
 from ..plant import Nonlinearities, Sine, simulate
 from ..records import check_record
 from ..verdict import Spec, evaluate
 
 NAN = float("nan")
+
+# A job (a file's path, size and modification time, or a grid point), the settings and a result row are plain
+# data: they cross to worker processes and into the table as they are.
+Job = dict[str, Any]
+Params = dict[str, Any]
+Row = dict[str, Any]
+Key = tuple[Any, ...]
+# Called in the batch's process as chunks finish: (the chunk's jobs, each job's rows).
+Done = Callable[[list[Job], list[list[Row]]], None]
 
 
 def config_hash(params: dict) -> str:
@@ -51,7 +65,7 @@ def uncertainty_columns(n: int) -> list[str]:
     return [f"A{k}_u" for k in range(1, n + 1)] + [f"phi{k}_u" for k in range(1, n + 1)]
 
 
-def _measures(row: dict, n: int, est=None) -> dict:
+def _measures(row: Row, n: int, est: HarmonicEstimate | None = None) -> Row:
     """The measures and uncertainties of ``est`` (NaN for an error row)."""
     for c in FILE_MEASURES:
         row[c] = NAN
@@ -78,7 +92,7 @@ def one_line(exc: BaseException) -> str:
     return (text[0] if text else type(exc).__name__)[:500]
 
 
-def _harmonics(row: dict, n: int, amplitudes=None, phases=None) -> dict:
+def _harmonics(row: Row, n: int, amplitudes: np.ndarray | None = None, phases: np.ndarray | None = None) -> Row:
     for k in range(n):
         row[f"A{k + 1}"] = NAN if amplitudes is None else float(amplitudes[k])
         row[f"phi{k + 1}"] = NAN if phases is None else float(phases[k])
@@ -97,7 +111,7 @@ def file_error_row(job: dict, params: dict, message: str, channel: str = "", war
     return _measures(_harmonics(row, params["harmonics"]), params["harmonics"])
 
 
-def _channels(path: str, selected, params: dict):
+def _channels(path: str, selected: str | int | None, params: Params) -> list[str | int]:
     is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
     timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES
     names = [c["name"] for c in list_channels(path, time_column=params["time_column"] if timed else None,
@@ -150,7 +164,7 @@ def analyse_file(job: dict, params: dict) -> list[dict]:
     return rows
 
 
-def _read(path: str, column, params: dict, *, convert: bool = True):
+def _read(path: str, column: str | int | None, params: Params, *, convert: bool = True) -> Channel:
     """One channel of ``path`` as the settings say; ``convert=False`` (a reference channel, as ``--reference``
     reads it in ``estimate``) leaves its unit alone.
     """
@@ -165,7 +179,7 @@ def _read(path: str, column, params: dict, *, convert: bool = True):
                        skip_rows=params.get("skip_rows") if is_table else None)
 
 
-def _analyse_channel(job: dict, params: dict, column, reference=None) -> dict:
+def _analyse_channel(job: Job, params: Params, column: str | int, reference: Channel | None = None) -> Row:
     name, ch = str(column), None
     path = job["path"]
     try:

@@ -22,14 +22,18 @@ import math
 import os
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TextIO
 
 from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError, InvalidParameterError
 
+if TYPE_CHECKING:
+    import pandas
+
 FORMATS = (".parquet", ".csv")
 
 
-def check_output(path) -> Path:
+def check_output(path: str | os.PathLike[str]) -> Path:
     """The output path, checked before any work: a known format in a folder that exists."""
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
@@ -60,7 +64,7 @@ def _umask() -> int:
     return mask
 
 
-def _entry_rows(entry, columns) -> list | None:
+def _entry_rows(entry: object, columns: list[str]) -> list[dict[str, Any]] | None:
     """The rows of one journal entry, or None when it is not of our shape."""
     rows = entry.get("rows") if isinstance(entry, dict) else None
     if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) for r in rows):
@@ -70,7 +74,7 @@ def _entry_rows(entry, columns) -> list | None:
     return rows
 
 
-def _json_safe(value):
+def _json_safe(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None if math.isnan(value) else value
     return value
@@ -79,7 +83,8 @@ def _json_safe(value):
 class ResultStore:
     """Rows of finished jobs, keyed by ``key_columns``; see the module docstring."""
 
-    def __init__(self, path, columns, key_columns, *, kind: str):
+    def __init__(self, path: str | os.PathLike[str], columns: list[str], key_columns: list[str], *,
+                 kind: str) -> None:
         self.path = check_output(path)
         self.columns = list(columns)
         self.key_columns = list(key_columns)
@@ -168,17 +173,17 @@ class ResultStore:
 
     # -- recording new results --------------------------------------------------------------
 
-    def add(self, rows: list[dict], journal) -> None:
+    def add(self, rows: list[dict[str, Any]], journal: TextIO) -> None:
         rows = [self._normalise(r) for r in rows]
         self.rows[self.key(rows[0])] = rows
         journal.write(json.dumps({"rows": [{k: _json_safe(v) for k, v in r.items()} for r in rows]}) + "\n")
         journal.flush()
         os.fsync(journal.fileno())
 
-    def open_journal(self):
+    def open_journal(self) -> TextIO:
         return open(self.journal, "a", encoding="utf-8")
 
-    def frame(self, keys):
+    def frame(self, keys: list[tuple[Any, ...]]) -> pandas.DataFrame:
         """The table of ``keys`` in that order (each key's rows in their own order)."""
         import pandas as pd
 
@@ -192,7 +197,7 @@ class ResultStore:
                 frame[c] = frame[c].astype("float64")
         return frame
 
-    def write(self, keys) -> "pandas.DataFrame":  # noqa: F821
+    def write(self, keys: list[tuple[Any, ...]]) -> pandas.DataFrame:
         """Replace the output atomically with the table of ``keys``."""
         frame = self.frame(keys)
         fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
@@ -217,7 +222,7 @@ class ResultStore:
             pass
         return frame
 
-    def finish(self, keys):
+    def finish(self, keys: list[tuple[Any, ...]]) -> pandas.DataFrame:
         frame = self.write(keys)
         self.journal.unlink(missing_ok=True)
         return frame

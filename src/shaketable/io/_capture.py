@@ -12,6 +12,7 @@ import contextlib
 import logging
 import threading
 import warnings
+from collections.abc import Iterable, Iterator
 
 from ..diagnostics import Diagnostic, WarningCode
 from ._messages import MAX_REASON, reason
@@ -33,7 +34,7 @@ class _Collect(logging.Filter):
 
 
 @contextlib.contextmanager
-def library_messages(*loggers: str):
+def library_messages(*loggers: str) -> Iterator[list[str]]:
     """Collect ``warnings.warn`` calls and the log records of the loggers named ``loggers`` (and their
     children), in order, as text; none reaches a handler or stderr.
 
@@ -59,7 +60,7 @@ def library_messages(*loggers: str):
     messages.extend(str(w.message) for w in caught)
 
 
-def reader_warning(library: str, messages) -> tuple:
+def reader_warning(library: str, messages: Iterable[object]) -> tuple[Diagnostic, ...]:
     """One READER_WARNING (in a tuple) for what ``library`` said while reading; () if it said nothing."""
     unique = list(dict.fromkeys(reason(Exception(m)) for m in messages if str(m).strip()))
     if not unique:

@@ -45,7 +45,7 @@ class Channel:
     quantity: str = ""
     warnings: tuple = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v = np.array(self.values, dtype=np.float64)
         v.setflags(write=False)
         object.__setattr__(self, "values", v)
@@ -56,7 +56,7 @@ class Channel:
         """The unit of ``values`` (canonical for acceleration units, as the file writes it otherwise)."""
         return canonical(self.unit_str)
 
-    def segment(self, start=None, end=None) -> "Channel":
+    def segment(self, start: float | None = None, end: float | None = None) -> Channel:
         """The samples from ``start`` to ``end`` seconds after the first one, as a channel
         (``t0`` moved to the segment's first sample; see :func:`shaketable.records.segment`).
         """

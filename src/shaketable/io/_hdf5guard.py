@@ -17,11 +17,14 @@ from __future__ import annotations
 import mmap
 from pathlib import Path
 
+# What the guard reads: the file mapped in memory, or its bytes.
+Buffer = bytes | mmap.mmap
+
 SIGNATURE = b"\x89HDF\r\n\x1a\n"
 _SIZES = (2, 4, 8, 16)
 
 
-def _u(data, pos: int, n: int) -> int:
+def _u(data: Buffer, pos: int, n: int) -> int:
     """A little-endian unsigned field (bytes past the end read as 0, as HDF5's driver fills them)."""
     return int.from_bytes(bytes(data[pos : pos + n]).ljust(n, b"\0"), "little") if pos < len(data) else 0
 
@@ -33,7 +36,7 @@ def _align8(n: int) -> int:
 class _Superblock:
     """The fields of the superblock used here, or ``ok = False`` when HDF5 refuses it itself."""
 
-    def __init__(self, data):
+    def __init__(self, data: Buffer) -> None:
         self.ok = False
         at = 0
         while at + 16 <= len(data) and data[at : at + 8] != SIGNATURE:
@@ -61,7 +64,7 @@ class _Superblock:
         self.ok = True
 
 
-def _open(path: Path):
+def _open(path: Path) -> mmap.mmap | None:
     with open(path, "rb") as f:
         try:
             return mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
@@ -90,7 +93,7 @@ def superblock_problem(path: Path) -> str | None:
     return None
 
 
-def _collection(data, at: int, lengths: int):
+def _collection(data: Buffer, at: int, lengths: int) -> dict[int, int] | None:
     """{object index: size} of the global heap collection at ``at``, or None if HDF5 would loop on it."""
     size = _u(data, at + 8, lengths)
     object_header = _align8(8 + lengths)
@@ -132,7 +135,7 @@ def heap_problem(path: Path) -> str | None:
     return None
 
 
-def _references_problem(data, at: int, objects: dict, sb: _Superblock) -> str | None:
+def _references_problem(data: Buffer, at: int, objects: dict[int, int], sb: _Superblock) -> str | None:
     """A variable-length element referring to the collection at ``at`` and declaring more elements than
     the object holds bytes. Such an element is 4 bytes of length, the collection's address and a
     4-byte object index; the address is searched for in the whole file.

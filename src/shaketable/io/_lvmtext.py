@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -161,7 +162,7 @@ def parse(text: str, path: Path) -> tuple[list, bool]:
     return segments, plain and headers == 1
 
 
-def number(cell: str, decimal: str, where, path: Path, default=None) -> float | None:
+def number(cell: str, decimal: str, where: Callable[..., str], path: Path, default: float | None = None) -> float | None:
     if not cell:
         return default
     text = cell.replace(",", ".") if decimal == "," and "." not in cell else cell
@@ -173,7 +174,7 @@ def number(cell: str, decimal: str, where, path: Path, default=None) -> float | 
     return value
 
 
-def numbers(cells: list, decimal: str, where, path: Path) -> np.ndarray:
+def numbers(cells: list[str], decimal: str, where: Callable[[int], str], path: Path) -> np.ndarray:
     """The cells as float64, one regular-expression check for the whole column."""
     if not cells:
         return np.empty(0)

@@ -73,7 +73,7 @@ class _Inflated:
 class _Reader:
     """Reads elements as scipy's VarReader5 does (tags, small data elements, 8-byte padding)."""
 
-    def __init__(self, source, pos: int, big_endian: bool):
+    def __init__(self, source: _FileBytes | _Inflated, pos: int, big_endian: bool) -> None:
         self.source, self.pos = source, pos
         self.order = ">" if big_endian else "<"
 
@@ -87,7 +87,7 @@ class _Reader:
     def full_tag(self) -> tuple[int, int]:
         return struct.unpack(self.order + "II", self.take(8))
 
-    def element(self, payload: bool = False, max_count: int | None = None):
+    def element(self, payload: bool = False, max_count: int | None = None) -> tuple[int, int, bytes | None]:
         """(type, byte count, the bytes if ``payload``) of the next data element, skipping its data."""
         raw = self.take(8)
         mdtype, count = struct.unpack(self.order + "II", raw)
@@ -124,7 +124,7 @@ class _Reader:
             raise _Stop
         return data
 
-    def header(self):
+    def header(self) -> tuple[int, bool, bytes, list[int]]:
         """(class, is complex, name, dimensions) of a matrix, the reader left at its first data element."""
         self.take(8)  # the array-flags tag, which scipy does not look at
         flags, _ = struct.unpack(self.order + "II", self.take(8))
@@ -137,7 +137,7 @@ class _Reader:
         return mclass, is_complex, self.int8_string(), dims
 
 
-def variables_to_read(raw: bytes, path) -> tuple[list[str], list[str]]:
+def variables_to_read(raw: bytes, path: object) -> tuple[list[str], list[str]]:
     """(numeric and char variables, structs) of a v5 MAT file whose data scipy can read safely.
 
     Raises InputFileError for a numeric or char variable whose data element has a type no
@@ -230,7 +230,7 @@ def _product(dims: list[int]) -> int:
     return out
 
 
-def _data_types_known(reader: _Reader, mclass: int, is_complex: bool, name: str, path) -> bool:
+def _data_types_known(reader: _Reader, mclass: int, is_complex: bool, name: str, path: object) -> bool:
     """Check the data element(s) of a numeric (real, and imaginary part) or char matrix."""
     for _ in range(2 if is_complex and mclass != MX_CHAR else 1):
         try:

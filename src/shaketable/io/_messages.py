@@ -21,13 +21,13 @@ def reason(exc: BaseException) -> str:
     return text if len(text) <= MAX_REASON else text[: MAX_REASON - 3] + "..."
 
 
-def quote(name) -> str:
+def quote(name: object) -> str:
     """A name read from a file, quoted for a message: 'accel' (escaped if it holds control characters)."""
     text = str(name)
     return f"'{_printable(text)}'" if "'" not in text else repr(text)
 
 
-def describe(value) -> str:
+def describe(value: object) -> str:
     """A value read from a file (an attribute, a property), as a short one-line repr."""
     text = _printable(_SPACE.sub(" ", repr(value)))
     return text if len(text) <= MAX_REASON else text[: MAX_REASON - 3] + "..."

@@ -10,6 +10,7 @@ lists the same table.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -46,7 +47,7 @@ class TableEntry(NamedTuple):
     t0: float = 0.0
 
 
-def pick(channels: dict, column, path: Path) -> str:
+def pick(channels: Mapping[str, object], column: str | int | float | None, path: Path) -> str:
     """The name of the chosen channel among ``channels`` (name -> array): the exact name, a 0-based
     index, or the unique channel whose name ends in ``/column`` or ``.column`` (a TDMS or HDF5 path
     ``group/acc``, a MATLAB struct field ``rec.acc``).
@@ -79,24 +80,24 @@ def pick(channels: dict, column, path: Path) -> str:
     return names[index]
 
 
-def holds_samples(entry) -> bool:
+def holds_samples(entry: object) -> bool:
     """Whether a channel-table entry (a tuple whose first item is the samples, or an object with
     ``values``) holds any sample.
     """
     return np.size(entry.values if isinstance(entry, TableEntry) else getattr(entry, "values", entry)) > 0
 
 
-def variants(names, column: str) -> list[str]:
+def variants(names: Iterable[str], column: str) -> list[str]:
     """The names that are ``column`` qualified by a reader: ``acc (segment 2)``, ``acc (column 3)``."""
     return [n for n in names if n.startswith(column + " (") and n.endswith(")")] if column else []
 
 
-def last_part_matches(names, column: str) -> list[str]:
+def last_part_matches(names: Iterable[str], column: str) -> list[str]:
     """The names that end in ``column`` after a path separator (``/`` or ``.``)."""
     return [n for n in names if n.endswith("/" + column) or n.endswith("." + column)] if column else []
 
 
-def numeric_1d(value) -> np.ndarray | None:
+def numeric_1d(value: object) -> np.ndarray | None:
     array = np.asarray(value)
     if array.dtype.kind not in "fiu" or array.size < 2:
         return None
@@ -104,7 +105,7 @@ def numeric_1d(value) -> np.ndarray | None:
     return array.astype(np.float64) if array.ndim == 1 else None
 
 
-def matrix_columns(name: str, value) -> list[tuple[str, np.ndarray]]:
+def matrix_columns(name: str, value: object) -> list[tuple[str, np.ndarray]]:
     """The channels one stored array holds: itself if 1-D, its columns ``name[j]`` if a 2-D matrix
     (the longer axis being time), nothing otherwise.
     """
@@ -123,7 +124,7 @@ def matrix_columns(name: str, value) -> list[tuple[str, np.ndarray]]:
 MAX_MATRIX_CHANNELS = 64
 
 
-def stored_number(value) -> float:
+def stored_number(value: object) -> float:
     """A number stored in a file (a scalar, a 1-element array, a numeric string), or NaN."""
     try:
         return float(np.asarray(value).ravel()[0]) if np.size(value) == 1 else math.nan
@@ -131,7 +132,7 @@ def stored_number(value) -> float:
         return math.nan
 
 
-def stored_fs(value, path: Path, where: str):
+def stored_fs(value: object, path: Path, where: str) -> float | None:
     """A sampling frequency stored in a file, as a float (None if absent)."""
     if value is None:
         return None
@@ -141,7 +142,7 @@ def stored_fs(value, path: Path, where: str):
     return fs
 
 
-def fs_from_increment(value, path: Path, where: str):
+def fs_from_increment(value: object, path: Path, where: str) -> float | None:
     """The sampling frequency 1 / a stored sample interval (None if absent or 0)."""
     if value is None or (isinstance(value, str) and not value.strip()):
         return None
@@ -212,7 +213,8 @@ def table_channel(entry: TableEntry, name: str, fs: float | None, path: Path) ->
                         warnings=entry.warnings, t0=float(entry.t0))
 
 
-def make_channel(array, fs, name, path: Path, unit="", *, warnings=(), t0=0.0) -> Channel:
+def make_channel(array: np.ndarray, fs: float | str | None, name: str, path: Path, unit: str | bytes = "", *,
+                 warnings: tuple[Diagnostic, ...] = (), t0: float = 0.0) -> Channel:
     if np.size(array) == 0:
         cut = next((w.message for w in warnings if w.code == WarningCode.TRUNCATED), "")
         raise InputFileError(f"{path}: channel {quote(name)} holds no samples" + (f" ({cut})" if cut else ""))

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import codecs
 import re
+from collections.abc import Iterable, Sequence
 
 from ..errors import InputFileError
 
@@ -110,7 +111,7 @@ def unit_cell(cell: str) -> str | None:
     return text if looks_like_unit(text) else None
 
 
-def is_units_row(cells) -> bool:
+def is_units_row(cells: Sequence[str]) -> bool:
     """Every cell a unit or empty, and at least one a unit."""
     units = [unit_cell(c) for c in cells]
     return all(u is not None for u in units) and any(units)
@@ -144,7 +145,7 @@ TIME_UNITS = {"": (1, 1), "s": (1, 1), "sec": (1, 1), "secs": (1, 1), "second": 
               "usec": (1, 10**6), "ns": (1, 10**9), "min": (60, 1), "h": (3600, 1)}
 
 
-def seconds_per(unit: str):
+def seconds_per(unit: str) -> tuple[int, int] | None:
     """(multiply, divide) taking a time in ``unit`` to seconds; None for a unit that is not one of time."""
     return TIME_UNITS.get(unit.strip().lower())
 
@@ -175,7 +176,7 @@ def _starts_with_number(line: str) -> bool:
     return bool(tokens) and bool(_TOKEN.fullmatch(tokens[0]))
 
 
-def _shape(line: str):
+def _shape(line: str) -> tuple[str, int]:
     """The separator a line most likely uses and how many times (cell count for white space)."""
     for sep in (";", "\t", ","):
         if sep in line:
@@ -235,7 +236,7 @@ def separator(header: str | None, data: str) -> str:
         return valid[0]
     first = header if header is not None else data
     counts = {d: first.count(d) for d in (";", "\t", ",")}
-    return max(counts, key=counts.get) if max(counts.values()) else WHITESPACE
+    return max(counts, key=counts.__getitem__) if max(counts.values()) else WHITESPACE
 
 
 def _first_numbers(lines: list[str]) -> int | None:
@@ -306,7 +307,7 @@ _RATE = re.compile(
 MAX_RATE_LINE = 200  # characters: a line stating a rate is short; longer ones are not searched
 
 
-def preamble_rate(lines) -> tuple[float, str] | None:
+def preamble_rate(lines: Iterable[str]) -> tuple[float, str] | None:
     """The first sampling rate a preamble line states (``Sample rate: 1000 Hz``, ``fs=2000``,
     ``Sampling Frequency;500``, ``Scan rate: 2 kHz``) in Hz, with the line; None if none does.
     """

@@ -15,6 +15,7 @@ import lzma
 import struct
 import zipfile
 import zlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -133,7 +134,7 @@ MIN_DATASET_LIMIT = 1 << 24
 MAX_STORAGE_RATIO = 1100
 
 
-def _h5(path: Path, what: str, call, *args):
+def _h5(path: Path, what: str, call: Callable[..., Any], *args: Any) -> Any:
     """``call(*args)``, an h5py call on the file, with its errors as InputFileError."""
     try:
         return call(*args)
@@ -144,10 +145,10 @@ def _h5(path: Path, what: str, call, *args):
 class _Heaps:
     """Whether variable-length data may be read from a file (checked once, when first needed)."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path) -> None:
         self.path, self.checked = path, False
 
-    def require(self, where: str):
+    def require(self, where: str) -> None:
         if not self.checked:
             problem = heap_problem(self.path)
             if problem:
@@ -155,7 +156,7 @@ class _Heaps:
             self.checked = True
 
 
-def _h5_attr(obj, key: str, path: Path, where: str, heaps: _Heaps):
+def _h5_attr(obj: Any, key: str, path: Path, where: str, heaps: _Heaps) -> Any:
     """Attribute ``key`` of an h5py object (None if absent)."""
     if not _h5(path, f"{where} attributes", obj.attrs.__contains__, key):
         return None
@@ -166,7 +167,7 @@ def _h5_attr(obj, key: str, path: Path, where: str, heaps: _Heaps):
     return _h5(path, f"{where} attribute {key!r}", obj.attrs.__getitem__, key)
 
 
-def _h5_read(obj, name: str, path: Path):
+def _h5_read(obj: Any, name: str, path: Path) -> np.ndarray:
     """The data of a numeric dataset, refusing a declared size its storage cannot hold."""
     nbytes = int(np.prod(obj.shape, dtype=object)) * obj.dtype.itemsize if obj.shape is not None else 0
     if nbytes > MIN_DATASET_LIMIT:

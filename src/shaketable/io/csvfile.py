@@ -94,7 +94,7 @@ def _read_text(path: Path) -> tuple[str, str]:
     return tabletext.decode(raw, str(path))
 
 
-def _table(path: Path, skip_rows=None) -> _Table:
+def _table(path: Path, skip_rows: int | None = None) -> _Table:
     """Decode, find the table (module docstring), parse its rows with pandas."""
     decoded, encoding = _read_text(path)
     every_line = decoded.splitlines()
@@ -132,7 +132,7 @@ def _table(path: Path, skip_rows=None) -> _Table:
     return _Table(cells, names, units, frame, lines, decimal, encoding, rate, thousands)
 
 
-def _locate(content, skip_rows, path: Path) -> tuple[int, bool | None]:
+def _locate(content: list[tuple[int, str]], skip_rows: int | None, path: Path) -> tuple[int, bool | None]:
     """(index in ``content`` of the table's first line, whether it is a header; None: decide from its cells)."""
     if skip_rows is None:
         return tabletext.find_table([ln for _, ln in content[: tabletext.SCAN_LINES + 1]])
@@ -143,7 +143,7 @@ def _locate(content, skip_rows, path: Path) -> tuple[int, bool | None]:
     return start, None
 
 
-def _dialect(rows, head: str | None) -> tuple[str, str, bool]:
+def _dialect(rows: list[tuple[int, str]], head: str | None) -> tuple[str, str, bool]:
     """(separator, decimal mark, whether '.' groups thousands) from the header line (None without
     one) and the first data rows.
     """
@@ -182,7 +182,7 @@ class _Cells:
 class _Frame:
     """The rows of a table pandas parsed (a DataFrame of strings)."""
 
-    def __init__(self, frame):
+    def __init__(self, frame: Any) -> None:
         self._frame, (self.rows, self.columns) = frame, frame.shape
 
     def first(self) -> list:
@@ -195,7 +195,7 @@ class _Frame:
         return self._frame.iloc[:, index].astype(str).str.strip().tolist()
 
 
-def _split(rows, sep: str, has_head: bool):
+def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> Any:
     """The table's lines split into cells, as pandas' C engine splits them, or None when this cannot
     be sure to (a quote anywhere, a row of another width than the first, a white-space table's row
     that is not numbers apart by spaces and tabs, more than ``SPLIT_LINES`` lines): pandas reads those.
@@ -222,7 +222,7 @@ def _split(rows, sep: str, has_head: bool):
     return _Cells(table, width)
 
 
-def _parse(rows, sep: str, has_head: bool, path: Path):
+def _parse(rows: list[tuple[int, str]], sep: str, has_head: bool, path: Path) -> Any:
     """The table's lines as rows of strings: split here when ``_split`` can, else by pandas' C engine
     (fast on a million rows).
     """
@@ -290,7 +290,7 @@ def has_time(names: Iterable[object]) -> bool:
     return any(tabletext.split_cell(str(n))[0].lower() in TIME_NAMES for n in names)
 
 
-def _index(table: _Table, column, path: Path, what: str) -> int:
+def _index(table: _Table, column: str | int | float, path: Path, what: str) -> int:
     """The column a user named: whole header cell, then bare name, then 0-based index."""
     if isinstance(column, str):
         if column in table.cells:
@@ -313,7 +313,7 @@ def _index(table: _Table, column, path: Path, what: str) -> int:
     return index
 
 
-def _time_index(table: _Table, time_column, path: Path):
+def _time_index(table: _Table, time_column: str | int | None, path: Path) -> int | None:
     if time_column is not None:
         return _index(table, time_column, path, "time column")
     return next((i for i, name in enumerate(table.names) if name.lower() in TIME_NAMES), None)
@@ -420,9 +420,9 @@ def fs_from_times(times: np.ndarray, source: str) -> float:
         k = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
         raise InputFileError(f"{source}: time does not increase at sample {k} ({times[k - 1]} s, then {times[k]} s)")
     # Least-squares grid t_k = t_0 + k dt: robust to the rounding of printed times.
-    k = np.arange(times.size) - (times.size - 1) / 2.0
-    dt = float(k @ (times - times.mean()) / (k @ k))
-    deviation = np.abs(times - (times.mean() + dt * k))
+    centred = np.arange(times.size) - (times.size - 1) / 2.0
+    dt = float(centred @ (times - times.mean()) / (centred @ centred))
+    deviation = np.abs(times - (times.mean() + dt * centred))
     worst = int(np.argmax(deviation))
     if deviation[worst] > UNIFORM_TOLERANCE * dt:
         raise InputFileError(
@@ -529,7 +529,7 @@ def list_columns(path: str | Path, *, skip_rows: int | None = None,
     return out
 
 
-def _default_column(table: _Table, time_index, path: Path) -> int:
+def _default_column(table: _Table, time_index: int | None, path: Path) -> int:
     """The first column that is neither the time nor, by its values, a time base or a sample counter."""
     candidates = [i for i, n in enumerate(table.names) if i != time_index and n.lower() not in TIME_NAMES]
     for i in candidates:
@@ -545,7 +545,8 @@ def _default_column(table: _Table, time_index, path: Path) -> int:
     raise InputFileError(f"{path}: no signal column besides the time column(s) {', '.join(map(repr, table.cells))}")
 
 
-def read_csv(path, *, column=None, fs=None, time_column=None, skip_rows=None) -> Channel:
+def read_csv(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             time_column: str | int | None = None, skip_rows: int | None = None) -> Channel:
     """Read one signal column of a table; see the module docstring.
 
     Parameters

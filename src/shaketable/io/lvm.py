@@ -60,6 +60,7 @@ import math
 from dataclasses import dataclass, replace
 from datetime import date
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -106,7 +107,7 @@ def _stamp(day: str, clock: str) -> tuple | None:
         return None
 
 
-def _step(times) -> float | None:
+def _step(times: np.ndarray) -> float | None:
     """The uniform step of a time column, or None if it has none."""
     if not np.isfinite(times).all():
         return None
@@ -139,7 +140,7 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
     decimal = _lvmtext.decimal_mark(seg, chans)
     cell = lambda row, c: row[c] if c < len(row) else ""  # noqa: E731  (a short row: blank cells)
 
-    def filled(c, rows):
+    def filled(c: Any, rows: Any) -> Any:
         """Rows holding channel c's samples: blank cells after the last number pad a short channel."""
         idx = [k for k, (_, row) in enumerate(rows) if cell(row, c)]
         if idx and idx[-1] + 1 != len(idx) and st.multi_headings:  # spec: one packet, one header

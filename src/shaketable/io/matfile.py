@@ -17,6 +17,7 @@ import math
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -118,7 +119,7 @@ def _variables(path: Path) -> tuple[list[_Variable], tuple]:
     return out, warnings
 
 
-def _loadmat(raw: bytes, names, structs: list[str]) -> tuple[dict, tuple]:
+def _loadmat(raw: bytes, names: list[str], structs: list[str]) -> tuple[dict[str, Any], tuple[Diagnostic, ...]]:
     """Loadmat of the variables ``names`` and ``structs`` (structs as dicts); if a struct makes scipy
     raise (a field name that is not UTF-8, data that do not fill a field's shape), the others alone,
     with a warning that says which were left out.
@@ -208,7 +209,8 @@ def _fs_of(times: np.ndarray, name: str, path: Path) -> float:
     return fs
 
 
-def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[dict, dict, _TimeBase | None, dict]:
+def _tables(variables: list[_Variable], path: Path,
+            time_column: str | int | None = None) -> tuple[dict[str, TableEntry], dict[str, _TimeBase], _TimeBase | None, dict[str, Any]]:
     """(channels as name -> (samples, fs, unit, warnings, t0), time bases by name, the time base
     ``time_column`` names, the stored rates by scope). The time bases are not channels (not listed,
     never the default) but can be read by name (:func:`_base_entry`).
@@ -249,7 +251,7 @@ def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[d
     return channels, times, chosen, rates
 
 
-def _scope_rate(scope: str, rates: dict):
+def _scope_rate(scope: str, rates: dict[str, Any]) -> Any:
     """The stored rate that applies in ``scope`` (the nearest enclosing one), or None."""
     while True:
         if scope in rates:
@@ -289,7 +291,8 @@ def _time_variable(column: str, times: dict, vectors: list[_Variable], path: Pat
     return _TimeBase(found[0], candidates[found[0]], True)
 
 
-def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict, chosen, path: Path) -> TableEntry:
+def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict[str, Any], times: dict[str, _TimeBase],
+           chosen: _TimeBase | None, path: Path) -> TableEntry:
     """(samples, fs, unit, warnings, t0) of one channel: fs from its own attribute or the nearest scope's
     rate, else from its time base; t0 from the time base.
     """
@@ -322,7 +325,7 @@ def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict,
     return TableEntry(array, stored if stored is not None else fs_t, v.unit, tuple(warnings), float(base.times[0]))
 
 
-def _time_base(n: int, scope: str, times: dict, chosen) -> _TimeBase | None:
+def _time_base(n: int, scope: str, times: dict[str, _TimeBase], chosen: _TimeBase | None) -> _TimeBase | None:
     """The time base of a channel of ``n`` samples in ``scope``: the one given (time_column), else one of
     the same length in the nearest enclosing scope, a ``t`` or ``time`` before one found by its values.
     """
@@ -407,7 +410,7 @@ def read_mat(path: str | Path, *, column: str | int | None = None, fs: float | N
     return table_channel(channels[name], name, fs, path)
 
 
-def _is_name(column) -> bool:
+def _is_name(column: object) -> bool:
     """A column that is no index (an index picks among the listed channels only)."""
     try:
         int(column)

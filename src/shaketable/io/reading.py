@@ -102,7 +102,7 @@ def _combined(found: Iterable[Diagnostic]) -> tuple[Diagnostic, ...]:
     return tuple(Diagnostic(code, f"{head}: {'; '.join(parts)}") for code, (head, parts) in out.items())
 
 
-class Listing(list):  # type: ignore[type-arg]  # a list of dicts, as callers and the JSON output read it
+class Listing(list[dict[str, Any]]):
     """The channels of a file (a list of dicts), with ``warnings``.
 
     ``warnings`` is what listing them found (a file cut short, a library's warning), as

@@ -56,7 +56,7 @@ def streamable(path: str | os.PathLike[str], *, dtype: str | None = None) -> boo
     return dtype is not None or suffix in (".npy", ".tdms") + _HDF5 + RAW_SUFFIXES
 
 
-def _finite(values: np.ndarray, offset: int, path) -> np.ndarray:
+def _finite(values: np.ndarray, offset: int, path: object) -> np.ndarray:
     """``values`` read at sample ``offset`` of ``path``, refused (naming the sample in the file) unless finite."""
     bad = ~np.isfinite(values)
     if bad.any():
@@ -93,7 +93,7 @@ class RecordStream:
         The sample type of a raw file.
     """
 
-    def __init__(self, kind: str, n: int, fs: float, *, file: str = "", channel: str = "", unit: str = "",
+    def __init__(self, kind: str, n: int, fs: float, *, file: str | os.PathLike[str] = "", channel: str = "", unit: str = "",
                  warnings: Iterable[Diagnostic] = (), values: np.ndarray | None = None, offset: int = 0,
                  dtype: Any = None) -> None:
         self.kind, self.n, self.fs = kind, int(n), float(fs)
@@ -170,14 +170,14 @@ class RecordStream:
             self._handle.close()
             self._handle = None
 
-    def _open(self):
+    def _open(self) -> Any:
         if self._handle is None:
             import h5py
 
             self._handle = h5py.File(self.file, "r")
         return self._handle
 
-    def _tdms_channel(self):
+    def _tdms_channel(self) -> Any:
         if self._handle is None:
             from nptdms import TdmsFile
 
@@ -194,7 +194,7 @@ class RecordStream:
     def __len__(self) -> int:
         return self.n
 
-    def __getitem__(self, key):
+    def __getitem__(self, key: slice | ArrayLike) -> np.ndarray:
         """``stream[a:b]`` (step 1) or ``stream[indices]`` (increasing): read only those samples."""
         if isinstance(key, slice):
             start, stop, step = key.indices(self.n)
@@ -225,15 +225,15 @@ class RecordStream:
         info = os.stat(self.file)
         return [info.st_size, info.st_mtime_ns]
 
-    def __getstate__(self):
+    def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_handle"] = None
         return state
 
-    def __enter__(self):
+    def __enter__(self) -> RecordStream:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __repr__(self) -> str:
@@ -303,13 +303,13 @@ def open_stream(signal: str | os.PathLike[str] | Channel | ArrayLike, fs: float 
                         unit=unit, warnings=warnings, values=values)
 
 
-def _need_fs(path, fs, what):
+def _need_fs(path: Path, fs: float | None, what: str) -> float:
     if fs is None:
         raise InvalidParameterError(f"{path}: {what} holds no sampling rate; give fs= (--fs)")
     return _validate.positive_float(fs, "fs", "Hz")
 
 
-def _raw(path, fs, dtype, header_bytes, channel) -> RecordStream:
+def _raw(path: Path, fs: float | None, dtype: str, header_bytes: int, channel: str | None) -> RecordStream:
     if dtype is None or fs is None:
         raise InvalidParameterError(f"{path}: a raw binary file declares neither its sample type nor its rate; "
                                     "give both --dtype (e.g. float64, <f4, int16) and --fs")
@@ -333,7 +333,7 @@ def _raw(path, fs, dtype, header_bytes, channel) -> RecordStream:
                         channel="0", offset=header, dtype=kind)
 
 
-def _npy(path, fs, channel) -> RecordStream:
+def _npy(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     fs = _need_fs(path, fs, "a .npy file")
     if channel not in (None, 0, "0"):
         raise InvalidParameterError(f"{path}: a .npy record of one channel has no channel {channel!r}")
@@ -355,7 +355,7 @@ def _npy(path, fs, channel) -> RecordStream:
     return RecordStream("npy", int(shape[0]), fs, file=path, channel="0", offset=offset, dtype=dtype)
 
 
-def _hdf5(path, fs, channel) -> RecordStream:
+def _hdf5(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     import h5py
 
     try:
@@ -392,7 +392,7 @@ def _hdf5(path, fs, channel) -> RecordStream:
     return RecordStream("hdf5", n, _need_fs(path, fs, f"dataset {channel!r}"), file=path, channel=channel, unit=unit)
 
 
-def _tdms(path, fs, channel) -> RecordStream:
+def _tdms(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     from nptdms import TdmsFile
 
     with open(path, "rb") as f:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -37,21 +38,21 @@ class _Padded(io.RawIOBase):
         super().__init__()
         self.data, self.size, self.pos = data, size, 0
 
-    def readable(self):
+    def readable(self) -> bool:
         return True
 
-    def seekable(self):
+    def seekable(self) -> bool:
         return True
 
-    def tell(self):
+    def tell(self) -> int:
         return self.pos
 
-    def seek(self, offset, whence=io.SEEK_SET):
+    def seek(self, offset: int, whence: int = io.SEEK_SET) -> int:
         start = {io.SEEK_SET: 0, io.SEEK_CUR: self.pos, io.SEEK_END: self.size}[whence]
         self.pos = start + offset
         return self.pos
 
-    def readinto(self, buffer):
+    def readinto(self, buffer: Any) -> int:
         n = max(0, min(len(buffer), self.size - self.pos))
         real = self.data[self.pos : self.pos + n]
         buffer[: len(real)] = real
@@ -166,7 +167,8 @@ def _read(raw: bytes, path: Path) -> tuple[dict, dict, list]:
     return held, skipped, said
 
 
-def _file_note(how: str, where, size: int, promised: dict, held: dict, skipped: dict) -> str:
+def _file_note(how: str, where: int | None, size: int, promised: dict[Any, int], held: dict[Any, int],
+               skipped: dict[Any, int]) -> str:
     """What a cut file lost beyond the shortfall of each channel read ('' when nothing)."""
     if how == "lead-in":
         return f"it ends {size - where} bytes into the lead-in of a segment at byte {where}, whose samples are missing"

@@ -32,7 +32,7 @@ _FORMS = {b"RIFF": "<", b"RIFX": ">", b"RF64": "<"}
 UNSET = 0xFFFFFFFF  # a data size a recorder leaves when it is stopped before closing the file
 
 
-def _data_chunk(raw: bytes):
+def _data_chunk(raw: bytes) -> tuple[int, int, int] | None:
     """(offset of the samples, size the data chunk declares, bytes per frame) of the first data chunk
     after a fmt chunk, walking the chunks as scipy does; None if the file is not laid out so
     (scipy then says what is wrong).
@@ -57,7 +57,7 @@ def _data_chunk(raw: bytes):
     return None
 
 
-def _cut_short(raw: bytes):
+def _cut_short(raw: bytes) -> tuple[bytes, tuple[Diagnostic, ...]]:
     """The file up to its last whole frame and a TRUNCATED warning, if its data chunk is cut short."""
     found = _data_chunk(raw)
     if found is None:
