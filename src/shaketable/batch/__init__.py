@@ -338,8 +338,11 @@ def _check_seed(seed: object) -> int:
     return int(seed)
 
 
-def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, time_column, seed, offset, detrend,
-                 band, allow_clipped, output_unit=None, skip_rows=None, reference=None, spec=None) -> dict:
+def _file_params(*, f0: float | str, refine: bool, harmonics: int, method: str, channel: str | int | None,
+                 fs: float | None, unit: str | None, scale: float | None, time_column: str | int | None, seed: int,
+                 offset: bool, detrend: bool, band: Sequence[float] | None, allow_clipped: bool,
+                 output_unit: str | None = None, skip_rows: int | None = None, reference: str | int | None = None,
+                 spec: Spec | None = None) -> Params:
     if isinstance(f0, str) and f0.strip().lower() == "auto":
         f0 = "auto"
         if refine:
@@ -369,19 +372,20 @@ def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, tim
             raise InvalidParameterError(f"channel and reference both name {channel!r}: a channel is not analysed "
                                         "against itself")
     harmonics = _check_harmonics(harmonics)
+    limits: dict[str, Any] | None = None
     if spec is not None:
         if not isinstance(spec, Spec):
             raise InvalidTypeError(f"spec={spec!r} is not a shaketable.verdict.Spec")
         spec.require(harmonics=harmonics, reference=reference is not None)
         # the limits only: a specification renamed gives the same rows
-        spec = None if spec.empty else {k: v for k, v in spec.to_dict().items() if k not in ("name", "description")}
-    params = {"f0": f0, "refine": bool(refine), "harmonics": harmonics, "method": str(method),
-              "channel": channel, "fs": fs, "unit": unit, "scale": scale, "time_column": time_column,
-              "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band,
-              "allow_clipped": bool(allow_clipped)}
+        limits = None if spec.empty else {k: v for k, v in spec.to_dict().items() if k not in ("name", "description")}
+    params: Params = {"f0": f0, "refine": bool(refine), "harmonics": harmonics, "method": str(method),
+                      "channel": channel, "fs": fs, "unit": unit, "scale": scale, "time_column": time_column,
+                      "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band,
+                      "allow_clipped": bool(allow_clipped)}
     # New settings enter the hash only when given, so the rows of earlier runs keep their keys.
     params.update({k: v for k, v in (("output_unit", output_unit), ("skip_rows", skip_rows), ("reference", reference),
-                                     ("spec", spec)) if v is not None})
+                                     ("spec", limits)) if v is not None})
     params["config"] = _jobs.config_hash(params)
     return params
 
@@ -577,10 +581,10 @@ def grid(spec: GridSpec, name: str, unit: str) -> list[float]:
                 parts = text.split(":")
                 if len(parts) != 3:
                     raise ValueError
-                start, stop, count = float(parts[0]), float(parts[1]), parts[2]
-                if not count.strip().isdigit():
+                start, stop, count_text = float(parts[0]), float(parts[1]), parts[2]
+                if not count_text.strip().isdigit():
                     raise ValueError
-                count = int(count)
+                count = int(count_text)
                 if count < 1 or count > MAX_GRID:
                     raise InvalidParameterError(f"{name} {spec!r}: COUNT must be 1..{MAX_GRID}")
                 values = np.linspace(start, stop, count).tolist() if count > 1 else [start]
@@ -590,7 +594,7 @@ def grid(spec: GridSpec, name: str, unit: str) -> list[float]:
             raise InvalidParameterError(
                 f"{name} {spec!r} is not a grid; give START:STOP:COUNT (e.g. 1:50:50), a list A,B,C or one value"
             ) from None
-    elif isinstance(spec, numbers.Real):
+    elif isinstance(spec, (int, float, numbers.Real)):
         values = [spec]
     else:
         values = list(spec)
@@ -670,10 +674,10 @@ def thd_map(f0: GridSpec, amplitude: GridSpec, output: str | os.PathLike[str], *
         nonlinearities = table3_model()
     if not isinstance(nonlinearities, Nonlinearities):
         raise InvalidTypeError(f"nonlinearities={nonlinearities!r} is not a Nonlinearities")
-    params = {"nonlinearities": asdict(nonlinearities), "harmonics": _check_harmonics(harmonics),
-              "seed": _check_seed(seed), "settle": _validate.positive_float(settle, "settle", "s"),
-              "window": _validate.positive_float(window, "window", "s"),
-              "periods": _validate.integer(periods, "periods", minimum=1, maximum=10_000)}
+    params: Params = {"nonlinearities": asdict(nonlinearities), "harmonics": _check_harmonics(harmonics),
+                      "seed": _check_seed(seed), "settle": _validate.positive_float(settle, "settle", "s"),
+                      "window": _validate.positive_float(window, "window", "s"),
+                      "periods": _validate.integer(periods, "periods", minimum=1, maximum=10_000)}
     params["config"] = _jobs.config_hash(params)
     workers, timeout = _check_workers(workers), _check_timeout(timeout)
     store = ResultStore(output, _jobs.MAP_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.MAP_EXTRA,

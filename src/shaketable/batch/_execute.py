@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from types import TracebackType
 from typing import TYPE_CHECKING, Literal
 
 from .._cluster import SchedulerError, main_without_script, one_line, one_thread_per_worker, worker_init
 from ..diagnostics import Diagnostic, WarningCode
-from ._jobs import KINDS, Done, Job, Params, run_chunk
+from ._jobs import KINDS, Done, Job, Params, Row, run_chunk
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -78,7 +78,7 @@ def _run_pool(kind: str, jobs: list[Job], params: Params, done: Done, workers: i
 
         with main_without_script(), ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init,
                                                          initargs=(os.getpid(),)) as pool, _stop_on_interrupt(pool):
-            running = {}
+            running: dict[Future[list[list[Row]]], tuple[list[Job], bool]] = {}
             while queue or running:
                 while queue and len(running) < limit and not broken:
                     chunk, suspect = queue.pop()

@@ -100,7 +100,7 @@ def segment_header(lines: list, i: int, st: Settings, path: Path) -> tuple[dict,
     """A segment header from ``lines[i]``: its tags, the channel-name row, the index after that row, and
     whether the header ended as the spec says.
     """
-    header = {}
+    header: dict[str, str] = {}
     while i < len(lines):
         cells = split(lines[i], st.sep)
         if cells[0] == "X_Value":  # a channel-name row closes a header without END (as lvm-read reads it)
@@ -132,7 +132,8 @@ def parse(text: str, path: Path) -> tuple[list, bool]:
     unterminated = lines[-1] != ""
     if not unterminated:
         lines.pop()
-    st, segments, plain, in_data, i, headers = Settings(), [], True, False, 0, 0
+    segments: list[Segment] = []
+    st, plain, in_data, i, headers = Settings(), True, False, 0, 0
     while i < len(lines):
         if lines[i].startswith(MAGIC):  # spec: 'LabVIEW Measurement' opens a file header
             st, i = file_header(lines, i, path)
@@ -162,7 +163,7 @@ def parse(text: str, path: Path) -> tuple[list, bool]:
     return segments, plain and headers == 1
 
 
-def number(cell: str, decimal: str, where: Callable[..., str], path: Path, default: float | None = None) -> float | None:
+def number(cell: str, decimal: str, where: str, path: Path, default: float | None = None) -> float | None:
     if not cell:
         return default
     text = cell.replace(",", ".") if decimal == "," and "." not in cell else cell

@@ -229,7 +229,7 @@ def h5_numeric(f: h5py.File, path: Path) -> Iterator[tuple[str, h5py.Dataset, np
     """
     import h5py
 
-    names = []
+    names: list[str | bytes] = []
     _h5(path, "walking its groups", f.visit, names.append)
     for key in names:
         # h5py gives a link name that is not UTF-8 as bytes: open it by those, name it in text
@@ -299,7 +299,8 @@ def hdf5_channels(path: Path) -> dict[str, TableEntry]:
     f = h5_open(path)
     heaps = _Heaps(path)
     with f, library_messages("h5py") as said:
-        found, scalars = [], {}
+        found: list[tuple[str, np.ndarray, float | None, str]] = []
+        scalars: dict[str, np.ndarray] = {}
         for name, obj, value in h5_numeric(f, path):
             if np.size(value) == 1:
                 scalars[name] = value

@@ -280,7 +280,7 @@ def _columns(path: Path) -> dict:
         if not magic:
             raise InputFileError(f"{path}: not a LabVIEW measurement file (no 'LabVIEW Measurement' header)") from None
         raise
-    groups = {}
+    groups: dict[str, list[Any]] = {}
     for col in (c for cols in per_segment for c in cols):
         groups.setdefault(col.name, []).append(col)
     table = {}

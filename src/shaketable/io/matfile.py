@@ -209,8 +209,8 @@ def _fs_of(times: np.ndarray, name: str, path: Path) -> float:
     return fs
 
 
-def _tables(variables: list[_Variable], path: Path,
-            time_column: str | int | None = None) -> tuple[dict[str, TableEntry], dict[str, _TimeBase], _TimeBase | None, dict[str, Any]]:
+def _tables(variables: list[_Variable], path: Path, time_column: str | int | None = None
+            ) -> tuple[dict[str, TableEntry], dict[str, _TimeBase], _TimeBase | None, dict[str, Any]]:
     """(channels as name -> (samples, fs, unit, warnings, t0), time bases by name, the time base
     ``time_column`` names, the stored rates by scope). The time bases are not channels (not listed,
     never the default) but can be read by name (:func:`_base_entry`).

@@ -93,7 +93,8 @@ class RecordStream:
         The sample type of a raw file.
     """
 
-    def __init__(self, kind: str, n: int, fs: float, *, file: str | os.PathLike[str] = "", channel: str = "", unit: str = "",
+    def __init__(self, kind: str, n: int, fs: float, *, file: str | os.PathLike[str] = "", channel: str = "",
+                 unit: str = "",
                  warnings: Iterable[Diagnostic] = (), values: np.ndarray | None = None, offset: int = 0,
                  dtype: Any = None) -> None:
         self.kind, self.n, self.fs = kind, int(n), float(fs)
