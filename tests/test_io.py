@@ -220,3 +220,50 @@ def test_time_column_by_index_and_not_for_binary_files(tmp_path):
     np.save(q, np.arange(5.0))
     with pytest.raises(InputFileError, match="--time-column .* applies to tables"):
         read_signal(q, fs=1.0, time_column=0)
+
+
+def test_a_table_read_loads_no_other_format_module(tmp_path):
+    """The readers of the other formats are imported when a file of theirs is first read (io.reading.FORMATS),
+    and found there by name: a CSV read loads none of them, a .npy read loads its module and reads it."""
+    import subprocess
+    import sys
+
+    from shaketable.io.reading import FORMATS
+
+    p = tmp_path / "s.csv"
+    p.write_text("time,acc\n" + "".join(f"{k / 100},{np.sin(k / 5)}\n" for k in range(50)))
+    np.save(tmp_path / "s.npy", np.arange(10.0))
+    modules = sorted({f"shaketable.io.{m}" for m, _, _ in FORMATS.values()})
+    child = (f"import sys; from shaketable.io import read_signal; read_signal({str(p)!r}); "
+             f"print(sorted(m for m in {modules!r} if m in sys.modules)); "
+             f"print(read_signal({str(tmp_path / 's.npy')!r}, fs=10.0).n_samples, 'shaketable.io.npyfile' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert out[0] == "[]"
+    assert out[1] == "10 True"
+
+
+def test_every_format_module_has_the_functions_formats_names():
+    """FORMATS (module, reader, channel-table function) names functions that exist, so a lazy read cannot fail
+    on a misspelt name; each reader is also the one ``shaketable.io`` gives by that name."""
+    import importlib
+
+    import shaketable.io as io
+    from shaketable.io.reading import FORMATS, READERS
+
+    for suffix, (module, reader, table) in FORMATS.items():
+        mod = importlib.import_module(f"shaketable.io.{module}")
+        assert getattr(io, reader) is getattr(mod, reader)
+        assert READERS[suffix].__name__ == reader
+        if table is not None:
+            assert callable(getattr(mod, table))
+
+
+def test_estimation_does_not_import_the_batch():
+    """The scheduler's address and connection live in shaketable._cluster: the estimate (which may run on a
+    Dask cluster) does not import shaketable.batch, which imports the estimate (no import cycle)."""
+    import subprocess
+    import sys
+
+    child = "import sys, shaketable.estimation, shaketable.longrecord; print('shaketable.batch' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", child], capture_output=True, text=True,
+                          check=True).stdout.strip() == "False"
