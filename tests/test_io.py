@@ -223,8 +223,10 @@ def test_time_column_by_index_and_not_for_binary_files(tmp_path):
 
 
 def test_a_table_read_loads_no_other_format_module(tmp_path):
-    """The readers of the other formats are imported when a file of theirs is first read (io.reading.FORMATS),
-    and found there by name: a CSV read loads none of them, a .npy read loads its module and reads it."""
+    """The other formats' readers are imported when a file of theirs is first read (io.reading.FORMATS).
+
+    A CSV read loads none of them; a .npy read loads its module and reads it.
+    """
     import subprocess
     import sys
 
@@ -236,15 +238,18 @@ def test_a_table_read_loads_no_other_format_module(tmp_path):
     modules = sorted({f"shaketable.io.{m}" for m, _, _ in FORMATS.values()})
     child = (f"import sys; from shaketable.io import read_signal; read_signal({str(p)!r}); "
              f"print(sorted(m for m in {modules!r} if m in sys.modules)); "
-             f"print(read_signal({str(tmp_path / 's.npy')!r}, fs=10.0).n_samples, 'shaketable.io.npyfile' in sys.modules)")
+             f"print(read_signal({str(tmp_path / 's.npy')!r}, fs=10.0).n_samples, "
+             "'shaketable.io.npyfile' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, check=True).stdout.split("\n")
     assert out[0] == "[]"
     assert out[1] == "10 True"
 
 
 def test_every_format_module_has_the_functions_formats_names():
-    """FORMATS (module, reader, channel-table function) names functions that exist, so a lazy read cannot fail
-    on a misspelt name; each reader is also the one ``shaketable.io`` gives by that name."""
+    """FORMATS (module, reader, channel-table function) names functions that exist.
+
+    A lazy read cannot fail on a misspelt name; each reader is the one ``shaketable.io`` gives by that name.
+    """
     import importlib
 
     import shaketable.io as io

@@ -17,10 +17,9 @@ import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .. import _validate
 from ..diagnostics import Diagnostic
@@ -29,6 +28,9 @@ from ._channel import Channel
 from ._files import check_exists
 from ._tdmslayout import segments_end
 from .reading import read_signal
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike  # numpy.typing costs a fresh CSV estimate a few ms
 
 __all__ = ["RecordStream", "open_stream", "streamable", "RAW_SUFFIXES", "STREAM_SAMPLES"]
 
