@@ -50,9 +50,11 @@ def run_pool(kind: str, jobs: list[Job], params: Params, done: Done, workers: in
 
 
 def _run_pool(kind: str, jobs: list[Job], params: Params, done: Done, workers: int, size: int) -> list[Diagnostic]:
-    """The pool loop. When a worker dies the pool breaks and every chunk in flight is suspect:
-    suspects are split into single jobs and rerun one at a time on a fresh pool, so the job that
-    kills its worker is found exactly; killing a lone worker makes it an error row.
+    """The pool loop.
+
+    When a worker dies the pool breaks and every chunk in flight is suspect: suspects are split into single jobs and
+    rerun one at a time on a fresh pool, so the job that kills its worker is found exactly; killing a lone worker makes
+    it an error row.
     """
     error_row = KINDS[kind][1]
     pending = [(c, False) for c in chunks(jobs, size)]  # (chunk, suspect)

@@ -165,8 +165,9 @@ def analyse_file(job: dict, params: dict) -> list[dict]:
 
 
 def _read(path: str, column: str | int | None, params: Params, *, convert: bool = True) -> Channel:
-    """One channel of ``path`` as the settings say; ``convert=False`` (a reference channel, as ``--reference``
-    reads it in ``estimate``) leaves its unit alone.
+    """One channel of ``path`` as the settings say.
+
+    ``convert=False`` (a reference channel, as ``--reference`` reads it in ``estimate``) leaves its unit alone.
     """
     is_wav = path.lower().endswith(".wav")
     is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES

@@ -1,5 +1,6 @@
-"""Checks of an HDF5 file's bytes for corruptions the HDF5 library (2.0.0, bundled with h5py 3.16)
-does not survive: it loops for ever, or fills gigabytes, before it reports an error.
+"""Checks of an HDF5 file's bytes for corruptions the HDF5 library (2.0.0, bundled with h5py 3.16) does not survive.
+
+It loops for ever, or fills gigabytes, before it reports an error.
 
 * :func:`superblock_problem`, before the file is opened: an end-of-file address beyond the file
   (the library zero-fills what it reads past the end, up to that address, before it checks the

@@ -97,8 +97,9 @@ def skip_special(lines: list, i: int, sep: str, path: Path) -> int:
 
 
 def segment_header(lines: list, i: int, st: Settings, path: Path) -> tuple[dict, list, int, bool]:
-    """A segment header from ``lines[i]``: its tags, the channel-name row, the index after that row, and
-    whether the header ended as the spec says.
+    """A segment header from ``lines[i]``.
+
+    Its tags, the channel-name row, the index after that row, and whether the header ended as the spec says.
     """
     header: dict[str, str] = {}
     while i < len(lines):
@@ -197,8 +198,10 @@ def count(cell: str, where: str, path: Path) -> int | None:
 
 
 def decimal_mark(seg: Segment, chans: list) -> str:
-    """The decimal mark: the file header's, else ',' if the segment's numbers are written so (spec: the
-    default is the writing system's mark), else '.'.
+    """The decimal mark.
+
+    The file header's, else ',' if the segment's numbers are written so (spec: the default is the writing system's
+    mark), else '.'.
     """
     if seg.settings.decimal:
         return seg.settings.decimal

@@ -48,9 +48,10 @@ class TableEntry(NamedTuple):
 
 
 def pick(channels: Mapping[str, object], column: str | int | float | None, path: Path) -> str:
-    """The name of the chosen channel among ``channels`` (name -> array): the exact name, a 0-based
-    index, or the unique channel whose name ends in ``/column`` or ``.column`` (a TDMS or HDF5 path
-    ``group/acc``, a MATLAB struct field ``rec.acc``).
+    """The name of the chosen channel among ``channels`` (name -> array).
+
+    The exact name, a 0-based index, or the unique channel whose name ends in ``/column`` or ``.column`` (a TDMS or HDF5
+    path ``group/acc``, a MATLAB struct field ``rec.acc``).
     """
     names = list(channels)
     if not names:
@@ -106,8 +107,9 @@ def numeric_1d(value: object) -> np.ndarray | None:
 
 
 def matrix_columns(name: str, value: object) -> list[tuple[str, np.ndarray]]:
-    """The channels one stored array holds: itself if 1-D, its columns ``name[j]`` if a 2-D matrix
-    (the longer axis being time), nothing otherwise.
+    """The channels one stored array holds.
+
+    Itself if 1-D, its columns ``name[j]`` if a 2-D matrix (the longer axis being time), nothing otherwise.
     """
     one = numeric_1d(value)
     if one is not None:

@@ -1,5 +1,7 @@
-"""The text side of reading a table (no pandas here): decoding the bytes, finding where the table
-starts below a preamble, the separator, and the name and unit in a header cell.
+"""The text side of reading a table (no pandas here).
+
+Decoding the bytes, finding where the table starts below a preamble, the separator, and the name and unit in a header
+cell.
 
 Rules, in the order the reader applies them:
 
@@ -122,8 +124,9 @@ _SLASHED = re.compile(r"(?P<name>[^/]*?\S)\s*/\s*(?P<unit>\S.*)", re.S)
 
 
 def split_cell(cell: str) -> tuple[str, str]:
-    """A header cell as (name, unit): ``"Accel (g)"`` -> ``("Accel", "g")``, ``"t/s"`` -> ``("t", "s")``,
-    ``"accel"`` -> ``("accel", "")``.
+    """A header cell as (name, unit).
+
+    ``"Accel (g)"`` -> ``("Accel", "g")``, ``"t/s"`` -> ``("t", "s")``, ``"accel"`` -> ``("accel", "")``.
     """
     text = cell.strip()
     m = _BRACKETED.fullmatch(text)
@@ -185,8 +188,9 @@ def _shape(line: str) -> tuple[str, int]:
 
 
 def cells(line: str, sep: str) -> list[str]:
-    """A line's cells under ``sep`` (quotes honoured as pandas does; in white-space tables a
-    bracketed unit standing alone, ``Time (s)``, stays with its name).
+    """A line's cells under ``sep``, quotes honoured as pandas does.
+
+    In white-space tables a bracketed unit standing alone, ``Time (s)``, stays with its name.
     """
     if sep == WHITESPACE:
         out: list[str] = []
@@ -248,9 +252,10 @@ def _first_numbers(lines: list[str]) -> int | None:
 
 
 def find_table(lines: list[str]) -> tuple[int, bool | None]:
-    """Where the table starts among the content lines (no blank or comment lines), found as the
-    module docstring says: (index of its first line, whether that line is a header; None when
-    no line of numbers was found and the caller decides from the line's cells).
+    """Where the table starts among the content lines (no blank or comment lines), found as the module docstring says.
+
+    (index of its first line, whether that line is a header; None when no line of numbers was found and the caller
+    decides from the line's cells).
     """
     data = _first_numbers(lines)
     if data is None:

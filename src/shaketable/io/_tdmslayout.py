@@ -15,9 +15,10 @@ UNSET = 0xFFFFFFFFFFFFFFFF  # the segment length LabVIEW leaves when it stops wr
 BIG_ENDIAN = 1 << 6  # kTocBigEndian
 
 def segments_end(f: BinaryIO, size: int) -> tuple[str, int | None]:
-    """How the chain of segments of a file of ``size`` bytes ends, read from its lead-ins alone (``f`` seekable):
-    ("", None) complete; ("lead-in", offset), ("metadata", offset) or ("unset", offset) for a last segment cut in
-    its lead-in, cut in its metadata, or never closed; ("data", declared end) for one whose data are cut short.
+    """How the chain of segments of a file of ``size`` bytes ends, read from its lead-ins alone (``f`` seekable).
+
+    ("", None) complete; ("lead-in", offset), ("metadata", offset) or ("unset", offset) for a last segment cut in its
+    lead-in, cut in its metadata, or never closed; ("data", declared end) for one whose data are cut short.
     """
     pos = 0
     while pos < size:

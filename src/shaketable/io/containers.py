@@ -1,5 +1,7 @@
-"""Readers for container formats: NumPy ``.npz`` and HDF5 here, MATLAB ``.mat`` in
-:mod:`.matfile`, NI TDMS in :mod:`.tdmsfile` (both importable from here too), and what they share.
+"""Readers for container formats.
+
+NumPy ``.npz`` and HDF5 here, MATLAB ``.mat`` in :mod:`.matfile`, NI TDMS in :mod:`.tdmsfile` (both importable from here
+too), and what they share.
 
 Each format has one ``*_channels(path)`` function giving every channel as
 name -> (samples, fs or None, unit[, warnings[, t0]]); :func:`from_channels` picks one (by

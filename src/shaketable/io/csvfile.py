@@ -223,8 +223,9 @@ def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> Any:
 
 
 def _parse(rows: list[tuple[int, str]], sep: str, has_head: bool, path: Path) -> Any:
-    """The table's lines as rows of strings: split here when ``_split`` can, else by pandas' C engine
-    (fast on a million rows).
+    """The table's lines as rows of strings.
+
+    Split here when ``_split`` can, else by pandas' C engine (fast on a million rows).
     """
     cells = _split(rows, sep, has_head)
     if cells is not None:
@@ -366,8 +367,9 @@ def _numeric(table: _Table, index: int, path: Path) -> np.ndarray:
 
 
 def _ungroup(values: np.ndarray, table: _Table, index: int, path: Path) -> np.ndarray:
-    """Cells with the thousands' dots taken out; a dot that does not group thousands is refused
-    (1.5 in a table written 1.000,5 is not a number of that locale).
+    """Cells with the thousands' dots taken out.
+
+    A dot that does not group thousands is refused (1.5 in a table written 1.000,5 is not a number of that locale).
     """
     dotted = np.flatnonzero(np.char.find(values, ".") >= 0)
     for r in dotted:

@@ -207,8 +207,10 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
 
 
 def _check_steps(columns: list, multi: bool, note: str) -> None:
-    """TIME_STEP_MISMATCH warnings: X columns (Multi: each channel's own; One: the X column, which
-    belongs to the first longest channel, for the channels sampled as that one) and a time channel.
+    """TIME_STEP_MISMATCH warnings.
+
+    X columns (Multi: each channel's own; One: the X column, which belongs to the first longest channel, for the
+    channels sampled as that one) and a time channel.
     """
     timed = [c for c in columns if c.fs]
     owner = max(columns, key=lambda c: c.values.size, default=None)
@@ -230,8 +232,10 @@ def _check_steps(columns: list, multi: bool, note: str) -> None:
 
 
 def _lvm_read(text: str, labels: list, chans: list, nrows: int) -> dict | None:
-    """Channel column -> samples as lvm-read reads them (from the text: no pickle cache), or None if it
-    fails or disagrees with the layout read here.
+    """Channel column -> samples as lvm-read reads them, or None.
+
+    lvm-read reads them from the text (no pickle cache); None if it fails or disagrees with the
+    layout read here.
     """
     import lvm_read
 

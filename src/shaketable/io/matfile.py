@@ -1,5 +1,6 @@
-"""MATLAB ``.mat`` files: v4-v7 by ``scipy.io.loadmat`` (after the safety walk of :mod:`._matv5`),
-v7.3 (HDF5) by h5py.
+"""MATLAB ``.mat`` files.
+
+v4-v7 by ``scipy.io.loadmat`` (after the safety walk of :mod:`._matv5`), v7.3 (HDF5) by h5py.
 
 The channels are the numeric vectors and matrix columns (``acc[0]``, ...); struct fields are
 channels named ``rec.accel`` (nested structs ``a.b.c``; a v7.3 struct is an HDF5 group and
@@ -60,9 +61,11 @@ class _Variable:
 
 
 def _mat_errors() -> tuple:
-    """What scipy.io.loadmat raises on a malformed file: MatReadError (an Exception), ValueError, TypeError,
-    KeyError (an unknown v4 type code), IndexError, OSError/EOFError (data missing), zlib.error,
-    OverflowError, NotImplementedError, UnicodeDecodeError (a ValueError: a field name not UTF-8).
+    """What scipy.io.loadmat raises on a malformed file.
+
+    MatReadError (an Exception), ValueError, TypeError, KeyError (an unknown v4 type code), IndexError, OSError/EOFError
+    (data missing), zlib.error, OverflowError, NotImplementedError, UnicodeDecodeError (a ValueError: a field name not
+    UTF-8).
     """
     from scipy.io.matlab import MatReadError
 
@@ -120,9 +123,10 @@ def _variables(path: Path) -> tuple[list[_Variable], tuple]:
 
 
 def _loadmat(raw: bytes, names: list[str], structs: list[str]) -> tuple[dict[str, Any], tuple[Diagnostic, ...]]:
-    """Loadmat of the variables ``names`` and ``structs`` (structs as dicts); if a struct makes scipy
-    raise (a field name that is not UTF-8, data that do not fill a field's shape), the others alone,
-    with a warning that says which were left out.
+    """Loadmat of the variables ``names`` and ``structs`` (structs as dicts).
+
+    If a struct makes scipy raise (a field name that is not UTF-8, data that do not fill a field's shape), the others
+    alone, with a warning that says which were left out.
     """
     import scipy.io
 
@@ -262,8 +266,10 @@ def _scope_rate(scope: str, rates: dict[str, Any]) -> Any:
 
 
 def _time_like(values: np.ndarray, scope: str, rates: dict) -> bool:
-    """A vector that is a time base by its values: uniform and increasing, and, where a rate is stored
-    for its scope, stepping at that rate (a ramp at another rate is a signal, not the time).
+    """A vector that is a time base by its values.
+
+    Uniform and increasing, and, where a rate is stored for its scope, stepping at that rate (a ramp at another rate is
+    a signal, not the time).
     """
     if not _uniform(values):
         return False
@@ -293,8 +299,9 @@ def _time_variable(column: str, times: dict, vectors: list[_Variable], path: Pat
 
 def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict[str, Any], times: dict[str, _TimeBase],
            chosen: _TimeBase | None, path: Path) -> TableEntry:
-    """(samples, fs, unit, warnings, t0) of one channel: fs from its own attribute or the nearest scope's
-    rate, else from its time base; t0 from the time base.
+    """(samples, fs, unit, warnings, t0) of one channel.
+
+    fs from its own attribute or the nearest scope's rate, else from its time base; t0 from the time base.
     """
     stored, source = (stored_fs(v.fs, path, f"variable {quote(v.name)} attribute"), "its fs attribute")
     scope = v.scope
@@ -326,8 +333,10 @@ def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict[str, Any], ti
 
 
 def _time_base(n: int, scope: str, times: dict[str, _TimeBase], chosen: _TimeBase | None) -> _TimeBase | None:
-    """The time base of a channel of ``n`` samples in ``scope``: the one given (time_column), else one of
-    the same length in the nearest enclosing scope, a ``t`` or ``time`` before one found by its values.
+    """The time base of a channel of ``n`` samples in ``scope``.
+
+    The one given (time_column), else one of the same length in the nearest enclosing scope, a ``t`` or ``time`` before
+    one found by its values.
     """
     if chosen is not None and chosen.times.size == n:
         return chosen

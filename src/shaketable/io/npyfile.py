@@ -136,8 +136,9 @@ def npy_channels(path: str | Path) -> dict[str, TableEntry]:
 
 
 def read_npy(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
-    """One channel of a ``.npy`` file (see :func:`npy_channels`), by name (``name[1]``) or index; ``fs``
-    is required (a .npy file carries no sampling).
+    """One channel of a ``.npy`` file (see :func:`npy_channels`), by name (``name[1]``) or index.
+
+    ``fs`` is required (a .npy file carries no sampling).
 
     Parameters
     ----------

@@ -1,5 +1,7 @@
-"""Records read a chunk at a time: a channel of a ``.npy``, raw binary, HDF5 or TDMS file that may be larger
-than memory, or an array held in memory, behind one interface.
+"""Records read a chunk at a time.
+
+A channel of a ``.npy``, raw binary, HDF5 or TDMS file that may be larger than memory, or an array held in memory,
+behind one interface.
 
 :func:`open_stream` checks the file's declared length against what it holds (a truncated ``.npy``, a raw file
 that is not a whole number of samples, a cut TDMS file are refused) and returns a :class:`RecordStream`:

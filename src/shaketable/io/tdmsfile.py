@@ -1,6 +1,7 @@
-"""NI TDMS files (npTDMS): channels named ``group/channel``, fs from ``wf_increment``, unit from
-``unit_string``; a file cut short is read with a TRUNCATED warning that says how many samples
-its headers promised and how many it holds.
+"""NI TDMS files (npTDMS).
+
+Channels named ``group/channel``, fs from ``wf_increment``, unit from ``unit_string``; a file cut short is read with a
+TRUNCATED warning that says how many samples its headers promised and how many it holds.
 
 A TDMS file is a chain of segments, each a 28-byte lead-in (tag, table of contents, version,
 the segment's length, its metadata's length), the metadata, then the raw data. Only the last
@@ -187,8 +188,9 @@ def _file_note(how: str, where: int | None, size: int, promised: dict[Any, int],
 
 
 def read_tdms(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
-    """A channel of a TDMS file (``group/channel``, its unique channel name, or index); fs from
-    ``wf_increment``, unit from ``unit_string``.
+    """A channel of a TDMS file (``group/channel``, its unique channel name, or index).
+
+    fs from ``wf_increment``, unit from ``unit_string``.
 
     Parameters
     ----------
