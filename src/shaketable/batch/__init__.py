@@ -147,8 +147,10 @@ class BatchResult:
 
     @property
     def verdict(self) -> str | None:
-        """``"fail"`` when any row's verdict fails, ``"pass"`` when some pass and none fails, None without limits
-        (error rows have none: they are counted in ``errors``).
+        """The batch's verdict: ``"fail"``, ``"pass"`` or None.
+
+        ``"fail"`` when any row's verdict fails, ``"pass"`` when some pass and none fails, None without
+        limits (error rows have none: they are counted in ``errors``).
         """
         if "verdict" not in self.table.columns:
             return None
@@ -269,9 +271,9 @@ def _walk(folder: str, suffixes: set[str], unreadable: list[tuple[str, str]] | N
 
 
 def display_name(path: str | os.PathLike[str]) -> str:
-    """A path as text that any table, JSON line and terminal takes.
+    r"""A path as text that any table, JSON line and terminal takes.
 
-    Bytes of a name that are not UTF-8 (kept by the OS as surrogate escapes) are written as ``\\xNN``.
+    Bytes of a name that are not UTF-8 (kept by the OS as surrogate escapes) are written as ``\xNN``.
 
     Parameters
     ----------
@@ -281,7 +283,7 @@ def display_name(path: str | os.PathLike[str]) -> str:
     Returns
     -------
     str
-        Its text, undecodable bytes as ``\\xNN``.
+        Its text, undecodable bytes as ``\xNN``.
     """
     text = os.fspath(path)
     try:

@@ -126,8 +126,9 @@ def _run_pool(kind: str, jobs: list[Job], params: Params, done: Done, workers: i
 
 
 class _stop_on_interrupt:
-    """On Ctrl-C, end the pool's workers at once (they ignore SIGINT, see ``worker_init``) instead of
-    waiting for their chunks: what is finished is in the journal, and a rerun resumes.
+    """On Ctrl-C, end the pool's workers at once instead of waiting for their chunks.
+
+    The workers ignore SIGINT (see ``worker_init``); what is finished is in the journal, and a rerun resumes.
     """
 
     def __init__(self, pool: ProcessPoolExecutor) -> None:

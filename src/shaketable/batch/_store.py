@@ -49,7 +49,7 @@ def check_output(path: str | os.PathLike[str]) -> Path:
 
 
 def _text(value: str) -> str:
-    """Text any table takes: a file name's bytes that are not UTF-8 (surrogate escapes) as ``\\xNN``."""
+    r"""Text any table takes: a file name's bytes that are not UTF-8 (surrogate escapes) as ``\xNN``."""
     try:
         value.encode("utf-8")
         return value
@@ -58,7 +58,7 @@ def _text(value: str) -> str:
 
 
 def _umask() -> int:
-    """This process's umask (read by setting it, and setting it back)."""
+    """The umask of this process (read by setting it, and setting it back)."""
     mask = os.umask(0o022)
     os.umask(mask)
     return mask

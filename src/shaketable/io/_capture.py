@@ -35,8 +35,9 @@ class _Collect(logging.Filter):
 
 @contextlib.contextmanager
 def library_messages(*loggers: str) -> Iterator[list[str]]:
-    """Collect ``warnings.warn`` calls and the log records of the loggers named ``loggers`` (and their
-    children), in order, as text; none reaches a handler or stderr.
+    """Collect ``warnings.warn`` calls and the log records of the loggers named ``loggers``, as text.
+
+    The loggers' children too, in order; none reaches a handler or stderr.
 
     A filter on the logger itself is used, not a handler: a record a logger's filter refuses is
     neither handled there nor passed to its parents (npTDMS puts a console handler on each of

@@ -57,8 +57,19 @@ class Channel:
         return canonical(self.unit_str)
 
     def segment(self, start: float | None = None, end: float | None = None) -> Channel:
-        """The samples from ``start`` to ``end`` seconds after the first one, as a channel
-        (``t0`` moved to the segment's first sample; see :func:`shaketable.records.segment`).
+        """The samples from ``start`` to ``end`` seconds after the first one, as a channel.
+
+        ``t0`` is moved to the segment's first sample; see :func:`shaketable.records.segment`.
+
+        Parameters
+        ----------
+        start, end : float, optional
+            Seconds after the first sample; default the record's ends.
+
+        Returns
+        -------
+        Channel
+            The segment (``self`` when both are None).
         """
         if start is None and end is None:
             return self

@@ -137,9 +137,10 @@ def heap_problem(path: Path) -> str | None:
 
 
 def _references_problem(data: Buffer, at: int, objects: dict[int, int], sb: _Superblock) -> str | None:
-    """A variable-length element referring to the collection at ``at`` and declaring more elements than
-    the object holds bytes. Such an element is 4 bytes of length, the collection's address and a
-    4-byte object index; the address is searched for in the whole file.
+    """A variable-length element that refers to the collection at ``at`` and overstates its object.
+
+    It declares more elements than the object holds bytes. Such an element is 4 bytes of length,
+    the collection's address and a 4-byte object index; the address is searched for in the whole file.
     """
     if at < sb.base:
         return None

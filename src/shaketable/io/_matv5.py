@@ -181,10 +181,12 @@ def variables_to_read(raw: bytes, path: object) -> tuple[list[str], list[str]]:
 
 
 def _struct_readable(reader: _Reader, dims: list[int], depth: int) -> bool:
-    """Whether scipy reads the struct whose header ``reader`` has just read without allocating what
-    only its header declares or looking up an unknown data type: one element (or none), and every
-    field numeric with known data types, char, or such a struct. Walked as scipy's ``read_struct``
-    reads: the field-name length (one int32), the names, then each field's matrix in turn.
+    """Whether scipy reads the struct whose header ``reader`` has just read safely.
+
+    Safely: without allocating what only its header declares or looking up an unknown data type:
+    one element (or none), and every field numeric with known data types, char, or such a struct.
+    Walked as scipy's ``read_struct`` reads: the field-name length (one int32), the names, then each
+    field's matrix in turn.
     """
     if depth > MAX_DEPTH or any(d < 0 for d in dims) or _product(dims) > 1:
         return False

@@ -82,9 +82,7 @@ def pick(channels: Mapping[str, object], column: str | int | float | None, path:
 
 
 def holds_samples(entry: object) -> bool:
-    """Whether a channel-table entry (a tuple whose first item is the samples, or an object with
-    ``values``) holds any sample.
-    """
+    """Whether a channel-table entry (or an object with ``values``) holds any sample."""
     return np.size(entry.values if isinstance(entry, TableEntry) else getattr(entry, "values", entry)) > 0
 
 

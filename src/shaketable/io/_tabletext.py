@@ -313,8 +313,9 @@ MAX_RATE_LINE = 200  # characters: a line stating a rate is short; longer ones a
 
 
 def preamble_rate(lines: Iterable[str]) -> tuple[float, str] | None:
-    """The first sampling rate a preamble line states (``Sample rate: 1000 Hz``, ``fs=2000``,
-    ``Sampling Frequency;500``, ``Scan rate: 2 kHz``) in Hz, with the line; None if none does.
+    """The first sampling rate a preamble line states, in Hz, with the line; None if none does.
+
+    Such as ``Sample rate: 1000 Hz``, ``fs=2000``, ``Sampling Frequency;500``, ``Scan rate: 2 kHz``.
     """
     for line in lines:
         if len(line) > MAX_RATE_LINE:

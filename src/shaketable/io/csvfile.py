@@ -144,8 +144,9 @@ def _locate(content: list[tuple[int, str]], skip_rows: int | None, path: Path) -
 
 
 def _dialect(rows: list[tuple[int, str]], head: str | None) -> tuple[str, str, bool]:
-    """(separator, decimal mark, whether '.' groups thousands) from the header line (None without
-    one) and the first data rows.
+    """(separator, decimal mark, whether '.' groups thousands) of a table.
+
+    From the header line (None without one) and the first data rows.
     """
     data = rows[1:] if head is not None else rows
     # the first line of numbers (below a units row, if any) speaks for the data
@@ -196,9 +197,11 @@ class _Frame:
 
 
 def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> Any:
-    """The table's lines split into cells, as pandas' C engine splits them, or None when this cannot
-    be sure to (a quote anywhere, a row of another width than the first, a white-space table's row
-    that is not numbers apart by spaces and tabs, more than ``SPLIT_LINES`` lines): pandas reads those.
+    """The table's lines split into cells, as pandas' C engine splits them, or None.
+
+    None when this cannot be sure to split them so (a quote anywhere, a row of another width than
+    the first, a white-space table's row that is not numbers apart by spaces and tabs, more than
+    ``SPLIT_LINES`` lines): pandas reads those.
     """
     if len(rows) > SPLIT_LINES:
         return None

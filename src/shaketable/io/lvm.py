@@ -1,5 +1,7 @@
-"""LabVIEW Measurement files (``.lvm``), read as NI's "Specification for the LabVIEW
-Measurement File" lays them out, with the choices made where it leaves room.
+"""LabVIEW Measurement files (``.lvm``).
+
+Read as NI's "Specification for the LabVIEW Measurement File" lays them out, with the choices
+made where it leaves room.
 
 File and segment headers
     The file header starts with ``LabVIEW Measurement`` and ends at ``***End_of_Header***``.

@@ -215,7 +215,9 @@ def _fs_of(times: np.ndarray, name: str, path: Path) -> float:
 
 def _tables(variables: list[_Variable], path: Path, time_column: str | int | None = None
             ) -> tuple[dict[str, TableEntry], dict[str, _TimeBase], _TimeBase | None, dict[str, Any]]:
-    """(channels as name -> (samples, fs, unit, warnings, t0), time bases by name, the time base
+    """The channel table, the time bases, the chosen time base and the stored rates.
+
+    (channels as name -> (samples, fs, unit, warnings, t0), time bases by name, the time base
     ``time_column`` names, the stored rates by scope). The time bases are not channels (not listed,
     never the default) but can be read by name (:func:`_base_entry`).
     """

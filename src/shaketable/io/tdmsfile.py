@@ -68,8 +68,9 @@ def _cut(raw: bytes) -> tuple[str, int | None]:
 
 
 def _promised(raw: bytes, end: int) -> dict:
-    """(group, channel) -> the number of samples the metadata promise when the file is ``end`` bytes
-    long ({} if npTDMS cannot tell).
+    """(group, channel) -> the number of samples the metadata promise for a file ``end`` bytes long.
+
+    {} if npTDMS cannot tell.
     """
     from nptdms import TdmsFile
 

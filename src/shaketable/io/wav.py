@@ -33,9 +33,10 @@ UNSET = 0xFFFFFFFF  # a data size a recorder leaves when it is stopped before cl
 
 
 def _data_chunk(raw: bytes) -> tuple[int, int, int] | None:
-    """(offset of the samples, size the data chunk declares, bytes per frame) of the first data chunk
-    after a fmt chunk, walking the chunks as scipy does; None if the file is not laid out so
-    (scipy then says what is wrong).
+    """(offset of the samples, size the data chunk declares, bytes per frame) of the first data chunk.
+
+    The first after a fmt chunk, walking the chunks as scipy does; None if the file is not laid
+    out so (scipy then says what is wrong).
     """
     order = _FORMS.get(raw[:4])
     if order is None or raw[8:12] != b"WAVE":
