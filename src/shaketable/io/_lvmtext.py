@@ -12,6 +12,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -101,7 +102,7 @@ def segment_header(lines: list, i: int, st: Settings, path: Path) -> tuple[dict,
 
     Its tags, the channel-name row, the index after that row, and whether the header ended as the spec says.
     """
-    header: dict[str, str] = {}
+    header: dict[str, Any] = {}
     while i < len(lines):
         cells = split(lines[i], st.sep)
         if cells[0] == "X_Value":  # a channel-name row closes a header without END (as lvm-read reads it)

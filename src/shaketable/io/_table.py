@@ -81,7 +81,7 @@ def pick(channels: Mapping[str, object], column: str | int | float | None, path:
     return names[index]
 
 
-def holds_samples(entry: object) -> bool:
+def holds_samples(entry: Any) -> bool:
     """Whether a channel-table entry (or an object with ``values``) holds any sample."""
     return np.size(entry.values if isinstance(entry, TableEntry) else getattr(entry, "values", entry)) > 0
 
@@ -124,7 +124,7 @@ def matrix_columns(name: str, value: object) -> list[tuple[str, np.ndarray]]:
 MAX_MATRIX_CHANNELS = 64
 
 
-def stored_number(value: object) -> float:
+def stored_number(value: Any) -> float:
     """A number stored in a file (a scalar, a 1-element array, a numeric string), or NaN."""
     try:
         return float(np.asarray(value).ravel()[0]) if np.size(value) == 1 else math.nan

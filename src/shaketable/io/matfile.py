@@ -421,7 +421,7 @@ def read_mat(path: str | Path, *, column: str | int | None = None, fs: float | N
     return table_channel(channels[name], name, fs, path)
 
 
-def _is_name(column: object) -> bool:
+def _is_name(column: Any) -> bool:
     """A column that is no index (an index picks among the listed channels only)."""
     try:
         int(column)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import tokenize
 from pathlib import Path
-from typing import BinaryIO
+from typing import IO
 
 import numpy as np
 
@@ -40,7 +40,7 @@ def npy_reason(exc: BaseException) -> str:
     return text
 
 
-def check_declared_size(fp: BinaryIO, available: int, where: str) -> None:
+def check_declared_size(fp: IO[bytes], available: int, where: str) -> None:
     """Refuse an array whose header declares more data than ``available`` bytes (the file's size).
 
     ``fp`` is at the start of the ``.npy`` data; numpy would otherwise allocate the declared

@@ -314,7 +314,7 @@ def _need_fs(path: Path, fs: float | None, what: str) -> float:
     return _validate.positive_float(fs, "fs", "Hz")
 
 
-def _raw(path: Path, fs: float | None, dtype: str, header_bytes: int, channel: str | None) -> RecordStream:
+def _raw(path: Path, fs: float | None, dtype: str | None, header_bytes: int, channel: str | None) -> RecordStream:
     if dtype is None or fs is None:
         raise InvalidParameterError(f"{path}: a raw binary file declares neither its sample type nor its rate; "
                                     "give both --dtype (e.g. float64, <f4, int16) and --fs")
