@@ -99,11 +99,11 @@ def check(code, err, match, before, folder):
     assert after == before, f"left behind: {sorted(after - before)}"
 
 
-@pytest.mark.parametrize("command", sorted(FILE_COMMANDS))
-@pytest.mark.parametrize("case", sorted(BAD_FILES))
+# `channels` lists a file's channels; it does not analyse them: the content-only cases are not its to refuse.
+@pytest.mark.parametrize("command, case", [(command, case) for case in sorted(BAD_FILES)
+                                           for command in sorted(FILE_COMMANDS)
+                                           if not (command == "channels" and case in CONTENT_ONLY)])
 def test_bad_files(capsys, tmp_path, command, case):
-    if command == "channels" and case in CONTENT_ONLY:
-        pytest.skip("channels lists a file's channels; it does not analyse them")
     make, match = BAD_FILES[case]
     path = make(tmp_path)
     before = set(os.listdir(tmp_path))
