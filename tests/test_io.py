@@ -201,7 +201,8 @@ def test_table_without_header_needs_fs_and_names_columns_by_index(tmp_path):
 
 
 def test_decimal_comma_semicolon_and_comments(tmp_path):
-    p = write(tmp_path, "a.csv", "# DAQ export\n# channel: accel\nZeit;Beschleunigung\n0,000;1,5\n0,001;2,5\n0,002;3,5\n")
+    p = write(tmp_path, "a.csv", "# DAQ export\n# channel: accel\nZeit;Beschleunigung\n"
+                                 "0,000;1,5\n0,001;2,5\n0,002;3,5\n")
     ch = read_signal(p, time_column="Zeit")
     assert ch.fs == pytest.approx(1000.0) and ch.values.tolist() == [1.5, 2.5, 3.5]
 
