@@ -13,6 +13,7 @@ import numpy as np
 
 from . import _validate
 from ._blas import single_thread
+from ._cluster import check_address, connect
 from .diagnostics import Diagnostic, WarningCode, merge
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 from .estimators import Fit, Problem, get_estimator
@@ -256,8 +257,6 @@ def streamed_record(signal: Any, fs: float | None, channel: str | int | None, *,
     if stream is not None and not isinstance(stream, (bool, np.bool_)):
         raise InvalidTypeError(f"stream={stream!r} must be True, False or None")
     if scheduler is not None:
-        from .batch._execute import check_address
-
         check_address(scheduler)
         if stream is False:
             raise InvalidParameterError("scheduler= reads the record a chunk at a time on the workers; drop "
@@ -291,8 +290,6 @@ def _estimate_streamed(record: RecordStream, *, scheduler: str | None, timeout: 
                        **options: Any) -> HarmonicEstimate:
     client = None
     if scheduler is not None:
-        from .batch._execute import connect
-
         client = connect(scheduler, timeout=_validate.positive_float(timeout, "timeout", "s"))
     try:
         est = estimate_stream(record, client=client, **options)

@@ -30,6 +30,7 @@ import numpy as np
 
 from . import _validate, blocksums
 from ._blas import all_cores
+from ._cluster import SchedulerError, one_line
 from .diagnostics import Diagnostic, WarningCode
 from .errors import InvalidParameterError, InvalidSignalError
 from .estimators import Problem, get_estimator
@@ -177,8 +178,6 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
-    from .batch._execute import SchedulerError, _one_line
-
     futures = [client.submit(_moments_of, record, a, b, theta0, harmonics, order, block, extremes, pure=False)
                for a, b in spans]
     where = {f.key: i for i, f in enumerate(futures)}
@@ -192,7 +191,7 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
         raise SchedulerError("a chunk of the record killed every worker that read it (Dask: KilledWorker); is the "
                              f"file {record.file} readable at the same path on the workers?") from None
     except (OSError, TimeoutError) as exc:
-        raise SchedulerError(f"lost the Dask scheduler mid-run ({_one_line(exc)}); run the same command again") \
+        raise SchedulerError(f"lost the Dask scheduler mid-run ({one_line(exc)}); run the same command again") \
             from None
     return blocksums.concatenate(parts), len(spans)
 

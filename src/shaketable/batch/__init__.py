@@ -13,14 +13,59 @@ import glob
 import numbers
 import os
 import time
-from dataclasses import dataclass
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
 
 from .. import _validate
-from ..diagnostics import as_json
+from .._cluster import SchedulerError, check_address, connect, default_workers
+from ..diagnostics import Diagnostic, as_json
 from ..errors import InputFileError, InvalidParameterError, InvalidTypeError, MissingFileError
-from . import _jobs
-from ._execute import SchedulerError, default_workers
+from ..estimators import get_estimator
+from ..io import READERS, UNITS
+from ..plant import ControllerParameters, Nonlinearities, PlantParameters
+from ..plant.calibration import table3_model
+from ..plant.simulation import MAX_OVERDRIVE
+from ..verdict import Spec
+from . import _execute, _jobs
+from ._jobs import Job, Key, Params, Row
+from ._store import ResultStore
+
+if TYPE_CHECKING:
+    import pandas
+
+
+# What names inputs: a path or glob pattern, or a sequence of them.
+Inputs = str | os.PathLike[str] | Iterable[str | os.PathLike[str]]
+# A grid: "START:STOP:COUNT", "A,B,C", one number or a sequence of them.
+GridSpec = str | float | Iterable[float]
+
+
+class _Progress(Protocol):
+    """What a batch tells of its progress (:class:`shaketable.progress` bars have this shape)."""
+
+    def start(self, total: int, already: int = 0) -> None:
+        """The run begins.
+
+        Parameters
+        ----------
+        total : int
+            Jobs in all.
+        already : int
+            Jobs done by an earlier run.
+        """
+
+    def advance(self, n: int) -> None:
+        """``n`` more jobs are done.
+
+        Parameters
+        ----------
+        n : int
+            Jobs just finished.
+        """
 
 __all__ = ["batch", "thd_map", "BatchResult", "discover", "grid", "SchedulerError", "default_workers"]
 
@@ -30,33 +75,69 @@ CHECKPOINT_SECONDS = 5.0
 
 @dataclass(frozen=True)
 class BatchResult:
-    """The table written, and what this run did."""
+    """The table written, and what this run did.
 
-    table: "pandas.DataFrame"  # noqa: F821
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The table, one row per channel (a batch) or grid point (a map), as written.
+    path : Path
+        Where it was written.
+    computed : int
+        Jobs run now.
+    reused : int
+        Jobs found done by an earlier run.
+    seconds : float
+        The run's wall time [s].
+    warnings : tuple of Diagnostic
+        What the run found (journal lines ignored, a pool that could not start, ...).
+    """
+
+    table: pandas.DataFrame
     path: Path
-    computed: int  # jobs run now
-    reused: int  # jobs found done by an earlier run
+    computed: int
+    reused: int
     seconds: float
-    warnings: tuple = ()
+    warnings: tuple[Diagnostic, ...] = ()
 
     @property
     def errors(self) -> int:
+        """The number of rows whose status is not ``ok``."""
         return int((self.table["status"] != "ok").sum())
 
     @property
     def rows(self) -> int:
+        """The number of rows."""
         return len(self.table)
 
     def __repr__(self) -> str:
         return (f"BatchResult: {self.path}, {self.rows} rows ({self.rows - self.errors} ok, {self.errors} not), "
-                f"computed {self.computed}, reused {self.reused}, {self.seconds:.3g} s, {len(self.warnings)} warning(s)")
+                f"computed {self.computed}, reused {self.reused}, {self.seconds:.3g} s, "
+                f"{len(self.warnings)} warning(s)")
 
-    def to_dataframe(self):
-        """The table (one row per channel or grid point), as written."""
+    def to_dataframe(self) -> pandas.DataFrame:
+        """The table (one row per channel or grid point), as written.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``table``.
+        """
         return self.table
 
-    def plot(self, *, path=None):
-        """THD of every ok row (a batch: per file and channel; a map: the heat map over f0 x amplitude)."""
+    def plot(self, *, path: str | os.PathLike[str] | None = None) -> Any:
+        """THD of every ok row (a batch: per file and channel; a map: the heat map over f0 x amplitude).
+
+        Parameters
+        ----------
+        path : str or PathLike, optional
+            Save the figure there instead of returning it.
+
+        Returns
+        -------
+        matplotlib.figure.Figure or Path
+            The figure, or where it was saved.
+        """
         from .. import plotting
 
         if "amplitude" in self.table.columns and "file" not in self.table.columns:
@@ -66,14 +147,25 @@ class BatchResult:
 
     @property
     def verdict(self) -> str | None:
-        """``"fail"`` when any row's verdict fails, ``"pass"`` when some pass and none fails, None without limits
-        (error rows have none: they are counted in ``errors``)."""
+        """The batch's verdict: ``"fail"``, ``"pass"`` or None.
+
+        ``"fail"`` when any row's verdict fails, ``"pass"`` when some pass and none fails, None without
+        limits (error rows have none: they are counted in ``errors``).
+        """
         if "verdict" not in self.table.columns:
             return None
         given = self.table["verdict"][self.table["verdict"] != ""]
         return None if given.empty else ("fail" if (given == "fail").any() else "pass")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """What the run did, as the CLI's JSON output gives it.
+
+        Returns
+        -------
+        dict
+            ``output``, ``rows``, ``ok``, ``errors``, ``computed``, ``reused``, ``seconds``, ``warnings``
+            and, with limits, ``verdict``, ``passed``, ``failed``.
+        """
         out = {"output": str(self.path), "rows": self.rows, "ok": self.rows - self.errors, "errors": self.errors,
                "computed": self.computed, "reused": self.reused, "seconds": self.seconds,
                "warnings": as_json(self.warnings)}
@@ -87,26 +179,46 @@ class BatchResult:
 # -- inputs ------------------------------------------------------------------------------------
 
 
-def _readable_suffixes() -> set:
-    from ..io import READERS
-
-    return set(READERS)
-
-
-def discover(inputs, *, exclude=(), unreadable=None) -> list[Path]:
+def discover(inputs: Inputs, *, exclude: Iterable[str | os.PathLike[str]] = (),
+             unreadable: list[tuple[str, str]] | None = None) -> list[Path]:
     """Files named by ``inputs`` (files, folders searched recursively, glob patterns), in order, once each.
 
     Folders give only files of a readable type (hidden files skipped, symbolic links to
     folders not followed, so a link loop cannot trap the walk); a file named directly is
     taken whatever its type, and is reported as an error row if it cannot be read. Folders
     that cannot be listed are appended to ``unreadable`` (a list) as ``(path, reason)``.
+
+    Parameters
+    ----------
+    inputs : path, glob pattern, or an iterable of them
+        What to look for.
+    exclude : iterable of path
+        Files never taken (the output and its journal).
+    unreadable : list, optional
+        Filled with ``(folder, reason)`` for folders that cannot be listed.
+
+    Returns
+    -------
+    list of Path
+        Absolute paths, in order, once each.
+
+    Raises
+    ------
+    InvalidParameterError
+        When ``inputs`` is empty.
+    InvalidTypeError
+        When an input is not a path.
+    MissingFileError
+        When an input names nothing.
+    InputFileError
+        When a folder holds no readable recording or a pattern matches no file.
     """
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
     inputs = list(inputs)
     if not inputs:
         raise InvalidParameterError("no INPUT given: name files, folders or glob patterns")
-    suffixes = _readable_suffixes()
+    suffixes = set(READERS)
     skip = {os.path.abspath(p) for p in exclude}
     seen, out = set(), []
 
@@ -143,10 +255,10 @@ def discover(inputs, *, exclude=(), unreadable=None) -> list[Path]:
     return out
 
 
-def _walk(folder: str, suffixes: set, unreadable=None) -> list[str]:
+def _walk(folder: str, suffixes: set[str], unreadable: list[tuple[str, str]] | None = None) -> list[str]:
     found = []
 
-    def refused(error: OSError):  # a sub-folder that cannot be listed: an error row, not a silent skip
+    def refused(error: OSError) -> None:  # a sub-folder that cannot be listed: an error row, not a silent skip
         if unreadable is not None:
             unreadable.append((error.filename, error.strerror or type(error).__name__))
 
@@ -158,9 +270,21 @@ def _walk(folder: str, suffixes: set, unreadable=None) -> list[str]:
     return found
 
 
-def display_name(path) -> str:
-    """A path as text that any table, JSON line and terminal takes: bytes of a name that are not
-    UTF-8 (kept by the OS as surrogate escapes) are written as ``\\xNN``."""
+def display_name(path: str | os.PathLike[str]) -> str:
+    r"""A path as text that any table, JSON line and terminal takes.
+
+    Bytes of a name that are not UTF-8 (kept by the OS as surrogate escapes) are written as ``\xNN``.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A path.
+
+    Returns
+    -------
+    str
+        Its text, undecodable bytes as ``\xNN``.
+    """
     text = os.fspath(path)
     try:
         text.encode("utf-8")
@@ -190,11 +314,11 @@ def _folder_job(path: str, reason: str) -> dict:
 # -- settings ----------------------------------------------------------------------------------
 
 
-def _check_harmonics(harmonics) -> int:
+def _check_harmonics(harmonics: object) -> int:
     return _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
 
 
-def _check_workers(workers) -> int:
+def _check_workers(workers: object) -> int:
     if workers is None:
         return default_workers()
     return _validate.integer(workers, "workers", minimum=1, maximum=1024)
@@ -203,24 +327,24 @@ def _check_workers(workers) -> int:
 MAX_TIMEOUT = 3600.0
 
 
-def _check_timeout(timeout) -> float:
+def _check_timeout(timeout: object) -> float:
     timeout = _validate.positive_float(timeout, "timeout", "s")
     if timeout > MAX_TIMEOUT:
         raise InvalidParameterError(f"timeout={timeout:g} s is out of range; 0 < timeout <= {MAX_TIMEOUT:g} s")
     return timeout
 
 
-def _check_seed(seed) -> int:
+def _check_seed(seed: object) -> int:
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise InvalidParameterError(f"seed={seed!r} must be an integer >= 0 (batch results must be repeatable)")
     return int(seed)
 
 
-def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, time_column, seed, offset, detrend,
-                 band, allow_clipped, output_unit=None, skip_rows=None, reference=None, spec=None) -> dict:
-    from ..estimators import get_estimator
-    from ..io import UNITS
-
+def _file_params(*, f0: float | str, refine: bool, harmonics: int, method: str, channel: str | int | None,
+                 fs: float | None, unit: str | None, scale: float | None, time_column: str | int | None, seed: int,
+                 offset: bool, detrend: bool, band: Sequence[float] | None, allow_clipped: bool,
+                 output_unit: str | None = None, skip_rows: int | None = None, reference: str | int | None = None,
+                 spec: Spec | None = None) -> Params:
     if isinstance(f0, str) and f0.strip().lower() == "auto":
         f0 = "auto"
         if refine:
@@ -250,26 +374,25 @@ def _file_params(*, f0, refine, harmonics, method, channel, fs, unit, scale, tim
             raise InvalidParameterError(f"channel and reference both name {channel!r}: a channel is not analysed "
                                         "against itself")
     harmonics = _check_harmonics(harmonics)
+    limits: dict[str, Any] | None = None
     if spec is not None:
-        from ..verdict import Spec
-
         if not isinstance(spec, Spec):
             raise InvalidTypeError(f"spec={spec!r} is not a shaketable.verdict.Spec")
         spec.require(harmonics=harmonics, reference=reference is not None)
         # the limits only: a specification renamed gives the same rows
-        spec = None if spec.empty else {k: v for k, v in spec.to_dict().items() if k not in ("name", "description")}
-    params = {"f0": f0, "refine": bool(refine), "harmonics": harmonics, "method": str(method),
-              "channel": channel, "fs": fs, "unit": unit, "scale": scale, "time_column": time_column,
-              "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band,
-              "allow_clipped": bool(allow_clipped)}
+        limits = None if spec.empty else {k: v for k, v in spec.to_dict().items() if k not in ("name", "description")}
+    params: Params = {"f0": f0, "refine": bool(refine), "harmonics": harmonics, "method": str(method),
+                      "channel": channel, "fs": fs, "unit": unit, "scale": scale, "time_column": time_column,
+                      "seed": _check_seed(seed), "offset": bool(offset), "detrend": bool(detrend), "band": band,
+                      "allow_clipped": bool(allow_clipped)}
     # New settings enter the hash only when given, so the rows of earlier runs keep their keys.
     params.update({k: v for k, v in (("output_unit", output_unit), ("skip_rows", skip_rows), ("reference", reference),
-                                     ("spec", spec)) if v is not None})
+                                     ("spec", limits)) if v is not None})
     params["config"] = _jobs.config_hash(params)
     return params
 
 
-def _check_not_an_input(output: Path, inputs) -> None:
+def _check_not_an_input(output: Path, inputs: Inputs) -> None:
     """Refuse an output that is one of the files named as inputs (it would be replaced by the table)."""
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
@@ -287,10 +410,10 @@ def _check_not_an_input(output: Path, inputs) -> None:
 # -- running -------------------------------------------------------------------------------------
 
 
-def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, security, progress, checkpoint):
+def _run(kind: str, keyed_jobs: list[tuple[Key, Job]], params: Params, store: ResultStore, *, workers: int,
+         scheduler: str | None, timeout: float, security: Any, progress: _Progress | None,
+         checkpoint: float) -> tuple[int, int, tuple[Diagnostic, ...]]:
     """Run the jobs not yet in ``store``; returns (computed, reused, warnings)."""
-    from ._execute import chunk_size, connect, run_dask, run_pool, run_serial
-
     keys = [k for k, _ in keyed_jobs]
     todo = [(k, j) for k, j in keyed_jobs if not store.done(k)]
     reused = len(keyed_jobs) - len(todo)
@@ -302,7 +425,7 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
         progress.start(len(keyed_jobs), already=reused)
     with store.open_journal() as journal:
 
-        def done(chunk, results):
+        def done(chunk: list[Job], results: list[list[Row]]) -> None:
             for rows in results:
                 store.add(rows, journal)
             if progress is not None:
@@ -316,25 +439,25 @@ def _run(kind, keyed_jobs, params, store, *, workers, scheduler, timeout, securi
                 pass  # everything was done by an earlier run
             elif client is not None:
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-                run_dask(kind, jobs, params, done, client, chunk_size(len(jobs), n_workers))
+                _execute.run_dask(kind, jobs, params, done, client, _execute.chunk_size(len(jobs), n_workers))
             elif workers == 1:
-                run_serial(kind, jobs, params, done, chunk_size(len(jobs), 1))
+                _execute.run_serial(kind, jobs, params, done, _execute.chunk_size(len(jobs), 1))
             else:
-                warnings += run_pool(kind, jobs, params, done, workers, chunk_size(len(jobs), workers))
+                size = _execute.chunk_size(len(jobs), workers)
+                warnings += _execute.run_pool(kind, jobs, params, done, workers, size)
         finally:
             if client is not None:
                 client.close()
     return len(jobs), reused, tuple(warnings)
 
 
-def _check_scheduler(scheduler) -> None:
+def _check_scheduler(scheduler: str | None) -> None:
     if scheduler is not None:
-        from ._execute import check_address
-
         check_address(scheduler)
 
 
-def _complete(kind, keyed, params, store, t0, **execution) -> BatchResult:
+def _complete(kind: str, keyed: list[tuple[Key, Job]], params: Params, store: ResultStore, t0: float,
+              **execution: Any) -> BatchResult:
     """Read what an earlier run left, run the rest, write the table of ``keyed`` in order."""
     store.load()
     computed, reused, warnings = _run(kind, keyed, params, store, **execution)
@@ -343,10 +466,14 @@ def _complete(kind, keyed, params, store, t0, **execution) -> BatchResult:
                        tuple(store.warnings) + tuple(warnings))
 
 
-def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", channel=None, fs=None, unit=None,
-          scale=None, time_column=None, seed=0, offset=True, detrend=False, band=None, allow_clipped=False, workers=None,
-          scheduler=None, timeout=10.0, security=None, progress=None, output_unit=None, skip_rows=None,
-          reference=None, spec=None, checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
+def batch(inputs: Inputs, output: str | os.PathLike[str], *, f0: float | str = "auto", refine: bool = False,
+          harmonics: int = 6, method: str = "sa", channel: str | int | None = None, fs: float | None = None,
+          unit: str | None = None, scale: float | None = None, time_column: str | int | None = None, seed: int = 0,
+          offset: bool = True, detrend: bool = False, band: Sequence[float] | None = None, allow_clipped: bool = False,
+          workers: int | None = None, scheduler: str | None = None, timeout: float = 10.0, security: Any = None,
+          progress: _Progress | None = None, output_unit: str | None = None, skip_rows: int | None = None,
+          reference: str | int | None = None, spec: Spec | None = None,
+          checkpoint: float = CHECKPOINT_SECONDS) -> BatchResult:
     """Estimate the harmonics of every channel of every recording named by ``inputs``.
 
     Parameters
@@ -381,10 +508,27 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
         must see the files at the same paths. ``security`` is a ``distributed.Security``.
     timeout : float
         Seconds to wait for the scheduler before giving up (:class:`SchedulerError`).
+    security : distributed.Security, optional
+        TLS settings for a ``tls://`` scheduler.
     progress : object with ``start(total, already)`` and ``advance(n)``, optional
-    """
-    from ._store import ResultStore
+        Told how many jobs there are and as they finish.
+    checkpoint : float
+        Seconds between writes of the table while the run goes on [s].
 
+    Returns
+    -------
+    BatchResult
+        The table written and what this run did.
+
+    Raises
+    ------
+    InvalidParameterError, InvalidTypeError
+        A bad setting, refused before any work.
+    MissingFileError, InputFileError
+        An input that names nothing, or a folder without a readable recording.
+    SchedulerError
+        When the Dask scheduler cannot be reached.
+    """
     t0 = time.perf_counter()
     params = _file_params(f0=f0, refine=refine, harmonics=harmonics, method=method, channel=channel, fs=fs,
                           unit=unit, scale=scale, time_column=time_column, seed=seed, offset=offset,
@@ -410,10 +554,28 @@ def batch(inputs, output, *, f0="auto", refine=False, harmonics=6, method="sa", 
 MAX_GRID = 100_000
 
 
-def grid(spec, name: str, unit: str) -> list[float]:
-    """``"START:STOP:COUNT"`` (COUNT values, both ends included), ``"A,B,C"``, a number or a sequence."""
-    import numpy as np
+def grid(spec: GridSpec, name: str, unit: str) -> list[float]:
+    """``"START:STOP:COUNT"`` (COUNT values, both ends included), ``"A,B,C"``, a number or a sequence.
 
+    Parameters
+    ----------
+    spec : str, float or iterable of float
+        The grid.
+    name : str
+        What it is a grid of (for messages).
+    unit : str
+        Its unit (for messages).
+
+    Returns
+    -------
+    list of float
+        The values, each > 0.
+
+    Raises
+    ------
+    InvalidParameterError
+        When ``spec`` is not a grid, is empty, or holds a value <= 0.
+    """
     if isinstance(spec, str):
         text = spec.strip()
         try:
@@ -421,10 +583,10 @@ def grid(spec, name: str, unit: str) -> list[float]:
                 parts = text.split(":")
                 if len(parts) != 3:
                     raise ValueError
-                start, stop, count = float(parts[0]), float(parts[1]), parts[2]
-                if not count.strip().isdigit():
+                start, stop, count_text = float(parts[0]), float(parts[1]), parts[2]
+                if not count_text.strip().isdigit():
                     raise ValueError
-                count = int(count)
+                count = int(count_text)
                 if count < 1 or count > MAX_GRID:
                     raise InvalidParameterError(f"{name} {spec!r}: COUNT must be 1..{MAX_GRID}")
                 values = np.linspace(start, stop, count).tolist() if count > 1 else [start]
@@ -434,7 +596,7 @@ def grid(spec, name: str, unit: str) -> list[float]:
             raise InvalidParameterError(
                 f"{name} {spec!r} is not a grid; give START:STOP:COUNT (e.g. 1:50:50), a list A,B,C or one value"
             ) from None
-    elif isinstance(spec, numbers.Real):
+    elif isinstance(spec, (int, float, numbers.Real)):
         values = [spec]
     else:
         values = list(spec)
@@ -444,11 +606,8 @@ def grid(spec, name: str, unit: str) -> list[float]:
     return values
 
 
-def _check_envelope(f0s, amps) -> None:
+def _check_envelope(f0s: list[float], amps: list[float]) -> None:
     """Values no table could run are bad input; points merely outside this table's range are error rows."""
-    from ..plant import ControllerParameters, PlantParameters
-    from ..plant.simulation import MAX_OVERDRIVE
-
     nyquist = ControllerParameters().rate / 2
     limit = MAX_OVERDRIVE * PlantParameters().max_acceleration
     if max(f0s) >= nyquist:
@@ -459,9 +618,11 @@ def _check_envelope(f0s, amps) -> None:
                                     f"({MAX_OVERDRIVE:g} times the table's maximum acceleration)")
 
 
-def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, settle=1.0, window=1.0,
-            periods=3, workers=None, scheduler=None, timeout=10.0, security=None, progress=None,
-            checkpoint=CHECKPOINT_SECONDS) -> BatchResult:
+def thd_map(f0: GridSpec, amplitude: GridSpec, output: str | os.PathLike[str], *,
+            nonlinearities: Nonlinearities | None = None, harmonics: int = 6, seed: int = 0, settle: float = 1.0,
+            window: float = 1.0, periods: int = 3, workers: int | None = None, scheduler: str | None = None,
+            timeout: float = 10.0, security: Any = None, progress: _Progress | None = None,
+            checkpoint: float = CHECKPOINT_SECONDS) -> BatchResult:
     """The simulated table's THD and harmonics over a grid of command frequency x amplitude.
 
     Each point simulates ``settle`` seconds (the 0.5 s fade-in and the controller settling)
@@ -470,27 +631,55 @@ def thd_map(f0, amplitude, output, *, nonlinearities=None, harmonics=6, seed=0, 
     status, A1..AN, phi1..phiN, saturated, flags, warnings, config``; a point the table cannot
     run (above its 50 Hz range, a diverging model) is an error row, a point that saturates it
     is a row with ``saturated`` True and the flags that say how.
+
+    Parameters
+    ----------
+    f0 : str, float or sequence of float
+        The command frequencies [Hz], as :func:`grid` reads them.
+    amplitude : str, float or sequence of float
+        The command amplitudes [m/s^2], as :func:`grid` reads them.
+    output : path
+        ``.parquet`` or ``.csv``.
+    nonlinearities : shaketable.plant.Nonlinearities, optional
+        The table's model; default Table 3's (``plant.calibration.table3_model()``).
+    harmonics : int
+        Harmonics estimated at each point.
+    seed : int
+        The simulator's seed (the same bits on a rerun or another backend).
+    settle : float
+        Seconds simulated before the window [s].
+    window : float
+        The least window estimated over [s] (whole periods).
+    periods : int
+        The fewest periods estimated over.
+    workers, scheduler, timeout, security, progress, checkpoint
+        As :func:`batch`.
+
+    Returns
+    -------
+    BatchResult
+        The table written and what this run did.
+
+    Raises
+    ------
+    InvalidParameterError, InvalidTypeError
+        A grid no table could run, too many points, or a bad setting.
+    SchedulerError
+        When the Dask scheduler cannot be reached.
     """
-    from dataclasses import asdict
-
-    from ..plant import Nonlinearities
-    from ._store import ResultStore
-
     t0 = time.perf_counter()
     f0s, amps = grid(f0, "f0", "Hz"), grid(amplitude, "amplitude", "m/s^2")
     _check_envelope(f0s, amps)
     if len(f0s) * len(amps) > MAX_GRID:
         raise InvalidParameterError(f"the grid has {len(f0s) * len(amps)} points; at most {MAX_GRID} are allowed")
     if nonlinearities is None:
-        from ..plant.calibration import table3_model
-
         nonlinearities = table3_model()
     if not isinstance(nonlinearities, Nonlinearities):
         raise InvalidTypeError(f"nonlinearities={nonlinearities!r} is not a Nonlinearities")
-    params = {"nonlinearities": asdict(nonlinearities), "harmonics": _check_harmonics(harmonics),
-              "seed": _check_seed(seed), "settle": _validate.positive_float(settle, "settle", "s"),
-              "window": _validate.positive_float(window, "window", "s"),
-              "periods": _validate.integer(periods, "periods", minimum=1, maximum=10_000)}
+    params: Params = {"nonlinearities": asdict(nonlinearities), "harmonics": _check_harmonics(harmonics),
+                      "seed": _check_seed(seed), "settle": _validate.positive_float(settle, "settle", "s"),
+                      "window": _validate.positive_float(window, "window", "s"),
+                      "periods": _validate.integer(periods, "periods", minimum=1, maximum=10_000)}
     params["config"] = _jobs.config_hash(params)
     workers, timeout = _check_workers(workers), _check_timeout(timeout)
     store = ResultStore(output, _jobs.MAP_COLUMNS + _jobs.harmonic_columns(params["harmonics"]) + _jobs.MAP_EXTRA,

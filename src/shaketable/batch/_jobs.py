@@ -9,14 +9,34 @@ gives at least one row; a job that fails gives one row whose ``status`` is the e
 from __future__ import annotations
 
 import hashlib
-from dataclasses import replace
 import json
 import math
 import os
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
 
-from ..diagnostics import as_text
+import numpy as np
+
+from ..diagnostics import WarningCode, as_text, codes
+from ..errors import InvalidParameterError, ShaketableError
+from ..estimation import estimate
+from ..harmonics import HarmonicEstimate
+from ..io import Channel, list_channels, read_signal
+from ..plant import Nonlinearities, Sine, simulate
+from ..records import check_record
+from ..verdict import Spec, evaluate
 
 NAN = float("nan")
+
+# A job (a file's path, size and modification time, or a grid point), the settings and a result row are plain
+# data: they cross to worker processes and into the table as they are.
+Job = dict[str, Any]
+Params = dict[str, Any]
+Row = dict[str, Any]
+Key = tuple[Any, ...]
+# Called in the batch's process as chunks finish: (the chunk's jobs, each job's rows).
+Done = Callable[[list[Job], list[list[Row]]], None]
 
 
 def config_hash(params: dict) -> str:
@@ -45,7 +65,7 @@ def uncertainty_columns(n: int) -> list[str]:
     return [f"A{k}_u" for k in range(1, n + 1)] + [f"phi{k}_u" for k in range(1, n + 1)]
 
 
-def _measures(row: dict, n: int, est=None) -> dict:
+def _measures(row: Row, n: int, est: HarmonicEstimate | None = None) -> Row:
     """The measures and uncertainties of ``est`` (NaN for an error row)."""
     for c in FILE_MEASURES:
         row[c] = NAN
@@ -72,7 +92,7 @@ def one_line(exc: BaseException) -> str:
     return (text[0] if text else type(exc).__name__)[:500]
 
 
-def _harmonics(row: dict, n: int, amplitudes=None, phases=None) -> dict:
+def _harmonics(row: Row, n: int, amplitudes: np.ndarray | None = None, phases: np.ndarray | None = None) -> Row:
     for k in range(n):
         row[f"A{k + 1}"] = NAN if amplitudes is None else float(amplitudes[k])
         row[f"phi{k + 1}"] = NAN if phases is None else float(phases[k])
@@ -83,16 +103,15 @@ def _harmonics(row: dict, n: int, amplitudes=None, phases=None) -> dict:
 
 
 def file_error_row(job: dict, params: dict, message: str, channel: str = "", warnings: str = "") -> dict:
-    row = {"file": job.get("name", job["path"]), "channel": channel, "f0": NAN, "fs": NAN, "n_samples": None, "thd": NAN,
-           "thd_r": NAN, "status": message, "verdict": "", "reference_gain": NAN, "reference_phase": NAN, "unit": "",
+    row = {"file": job.get("name", job["path"]), "channel": channel, "f0": NAN, "fs": NAN, "n_samples": None,
+           "thd": NAN, "thd_r": NAN, "status": message, "verdict": "", "reference_gain": NAN, "reference_phase": NAN,
+           "unit": "",
            "offset": NAN, "residual_rms": NAN, "f0_source": "", "warnings": warnings, "size": job["size"],
            "mtime_ns": job["mtime_ns"], "config": params["config"]}
     return _measures(_harmonics(row, params["harmonics"]), params["harmonics"])
 
 
-def _channels(path: str, selected, params: dict):
-    from ..io import list_channels
-
+def _channels(path: str, selected: str | int | None, params: Params) -> list[str | int]:
     is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
     timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES
     names = [c["name"] for c in list_channels(path, time_column=params["time_column"] if timed else None,
@@ -106,8 +125,6 @@ def _channels(path: str, selected, params: dict):
 
 def analyse_file(job: dict, params: dict) -> list[dict]:
     """Rows for every (or the chosen) channel of one recording."""
-    from ..errors import ShaketableError
-
     path = job["path"]
     if "error" in job:  # found unreadable while the batch listed its inputs
         return [file_error_row(job, params, job["error"])]
@@ -147,11 +164,11 @@ def analyse_file(job: dict, params: dict) -> list[dict]:
     return rows
 
 
-def _read(path: str, column, params: dict, *, convert: bool = True):
-    """One channel of ``path`` as the settings say; ``convert=False`` (a reference channel, as ``--reference``
-    reads it in ``estimate``) leaves its unit alone."""
-    from ..io import read_signal
+def _read(path: str, column: str | int | None, params: Params, *, convert: bool = True) -> Channel:
+    """One channel of ``path`` as the settings say.
 
+    ``convert=False`` (a reference channel, as ``--reference`` reads it in ``estimate``) leaves its unit alone.
+    """
     is_wav = path.lower().endswith(".wav")
     is_table = os.path.splitext(path)[1].lower() in TABLE_SUFFIXES
     timed = os.path.splitext(path)[1].lower() in TIME_SUFFIXES
@@ -163,12 +180,7 @@ def _read(path: str, column, params: dict, *, convert: bool = True):
                        skip_rows=params.get("skip_rows") if is_table else None)
 
 
-def _analyse_channel(job: dict, params: dict, column, reference=None) -> dict:
-    from ..diagnostics import WarningCode, codes
-    from ..errors import InvalidParameterError, ShaketableError
-    from ..estimation import estimate
-    from ..records import check_record
-
+def _analyse_channel(job: Job, params: Params, column: str | int, reference: Channel | None = None) -> Row:
     name, ch = str(column), None
     path = job["path"]
     try:
@@ -200,8 +212,6 @@ def _analyse_channel(job: dict, params: dict, column, reference=None) -> dict:
            "reference_gain": NAN if est.reference is None else float(est.reference["gain"]),
            "reference_phase": NAN if est.reference is None else float(est.reference["phase"])}
     if params.get("spec") is not None:
-        from ..verdict import Spec, evaluate
-
         row["verdict"] = evaluate(est, Spec.from_dict(params["spec"])).outcome
     return _measures(_harmonics(row, params["harmonics"], est.amplitudes, est.phases), params["harmonics"], est)
 
@@ -217,10 +227,6 @@ def map_error_row(job: dict, params: dict, message: str) -> dict:
 
 def map_point(job: dict, params: dict) -> list[dict]:
     """The simulated table's steady-state harmonics at one (f0, amplitude)."""
-    from ..errors import ShaketableError
-    from ..estimation import estimate
-    from ..plant import Nonlinearities, Sine, simulate
-
     f0, amplitude = job["f0"], job["amplitude"]
     try:
         nonlinearities = Nonlinearities(**params["nonlinearities"])
@@ -259,29 +265,3 @@ def run_chunk(kind: str, jobs: list[dict], params: dict) -> list[list[dict]]:
             except Exception as exc:  # a bug must not stop the batch; the row names it
                 out.append([error_row(job, params, f"internal error ({type(exc).__name__}): {one_line(exc)}")])
     return out
-
-
-def worker_init(batch_pid: int | None = None) -> None:
-    """Pool workers end with the batch process that made them (Linux), so a killed batch leaves no orphans.
-
-    The workers are children of the fork server, not of the batch, so a parent-death signal
-    would not fire; a daemon thread waits on a pid file descriptor of the batch instead.
-    """
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the batch's to handle: it ends the workers
-    if batch_pid is None or not hasattr(os, "pidfd_open"):
-        return
-    import select
-    import threading
-
-    try:
-        fd = os.pidfd_open(batch_pid)
-    except OSError:  # already gone
-        os._exit(1)
-
-    def watch():
-        select.select([fd], [], [])
-        os._exit(1)
-
-    threading.Thread(target=watch, name="shaketable-batch-watchdog", daemon=True).start()

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from ..batch._execute import SchedulerError
+from .._cluster import SchedulerError
 from ..progress import JobProgress
 from ..trends import trend
 from ._common import (

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+
+from ..records import segment
+from ..units import canonical
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,7 +45,7 @@ class Channel:
     quantity: str = ""
     warnings: tuple = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         v = np.array(self.values, dtype=np.float64)
         v.setflags(write=False)
         object.__setattr__(self, "values", v)
@@ -51,17 +54,23 @@ class Channel:
     @property
     def unit(self) -> str:
         """The unit of ``values`` (canonical for acceleration units, as the file writes it otherwise)."""
-        from ..units import canonical
-
         return canonical(self.unit_str)
 
-    def segment(self, start=None, end=None) -> "Channel":
-        """The samples from ``start`` to ``end`` seconds after the first one, as a channel
-        (``t0`` moved to the segment's first sample; see :func:`shaketable.records.segment`)."""
-        from dataclasses import replace
+    def segment(self, start: float | None = None, end: float | None = None) -> Channel:
+        """The samples from ``start`` to ``end`` seconds after the first one, as a channel.
 
-        from ..records import segment
+        ``t0`` is moved to the segment's first sample; see :func:`shaketable.records.segment`.
 
+        Parameters
+        ----------
+        start, end : float, optional
+            Seconds after the first sample; default the record's ends.
+
+        Returns
+        -------
+        Channel
+            The segment (``self`` when both are None).
+        """
         if start is None and end is None:
             return self
         values = segment(self.values, self.fs, start=start, end=end)

@@ -1,5 +1,6 @@
-"""Checks of an HDF5 file's bytes for corruptions the HDF5 library (2.0.0, bundled with h5py 3.16)
-does not survive: it loops for ever, or fills gigabytes, before it reports an error.
+"""Checks of an HDF5 file's bytes for corruptions the HDF5 library (2.0.0, bundled with h5py 3.16) does not survive.
+
+It loops for ever, or fills gigabytes, before it reports an error.
 
 * :func:`superblock_problem`, before the file is opened: an end-of-file address beyond the file
   (the library zero-fills what it reads past the end, up to that address, before it checks the
@@ -17,11 +18,14 @@ from __future__ import annotations
 import mmap
 from pathlib import Path
 
+# What the guard reads: the file mapped in memory, or its bytes.
+Buffer = bytes | mmap.mmap
+
 SIGNATURE = b"\x89HDF\r\n\x1a\n"
 _SIZES = (2, 4, 8, 16)
 
 
-def _u(data, pos: int, n: int) -> int:
+def _u(data: Buffer, pos: int, n: int) -> int:
     """A little-endian unsigned field (bytes past the end read as 0, as HDF5's driver fills them)."""
     return int.from_bytes(bytes(data[pos : pos + n]).ljust(n, b"\0"), "little") if pos < len(data) else 0
 
@@ -33,7 +37,7 @@ def _align8(n: int) -> int:
 class _Superblock:
     """The fields of the superblock used here, or ``ok = False`` when HDF5 refuses it itself."""
 
-    def __init__(self, data):
+    def __init__(self, data: Buffer) -> None:
         self.ok = False
         at = 0
         while at + 16 <= len(data) and data[at : at + 8] != SIGNATURE:
@@ -61,7 +65,7 @@ class _Superblock:
         self.ok = True
 
 
-def _open(path: Path):
+def _open(path: Path) -> mmap.mmap | None:
     with open(path, "rb") as f:
         try:
             return mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
@@ -90,7 +94,7 @@ def superblock_problem(path: Path) -> str | None:
     return None
 
 
-def _collection(data, at: int, lengths: int):
+def _collection(data: Buffer, at: int, lengths: int) -> dict[int, int] | None:
     """{object index: size} of the global heap collection at ``at``, or None if HDF5 would loop on it."""
     size = _u(data, at + 8, lengths)
     object_header = _align8(8 + lengths)
@@ -132,10 +136,12 @@ def heap_problem(path: Path) -> str | None:
     return None
 
 
-def _references_problem(data, at: int, objects: dict, sb: _Superblock) -> str | None:
-    """A variable-length element referring to the collection at ``at`` and declaring more elements than
-    the object holds bytes. Such an element is 4 bytes of length, the collection's address and a
-    4-byte object index; the address is searched for in the whole file."""
+def _references_problem(data: Buffer, at: int, objects: dict[int, int], sb: _Superblock) -> str | None:
+    """A variable-length element that refers to the collection at ``at`` and overstates its object.
+
+    It declares more elements than the object holds bytes. Such an element is 4 bytes of length,
+    the collection's address and a 4-byte object index; the address is searched for in the whole file.
+    """
     if at < sb.base:
         return None
     address = (at - sb.base).to_bytes(sb.offsets, "little")

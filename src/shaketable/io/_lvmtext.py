@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..errors import InputFileError
+from ._files import check_exists
 from ._messages import describe
 
 MAGIC, END = "LabVIEW Measurement", "***End_of_Header***"
@@ -56,8 +59,6 @@ def split(line: str, sep: str) -> list[str]:
 
 
 def read_text(path: Path) -> str:
-    from . import check_exists
-
     check_exists(path)
     try:
         raw = path.read_bytes()
@@ -97,9 +98,11 @@ def skip_special(lines: list, i: int, sep: str, path: Path) -> int:
 
 
 def segment_header(lines: list, i: int, st: Settings, path: Path) -> tuple[dict, list, int, bool]:
-    """A segment header from ``lines[i]``: its tags, the channel-name row, the index after that row, and
-    whether the header ended as the spec says."""
-    header = {}
+    """A segment header from ``lines[i]``.
+
+    Its tags, the channel-name row, the index after that row, and whether the header ended as the spec says.
+    """
+    header: dict[str, Any] = {}
     while i < len(lines):
         cells = split(lines[i], st.sep)
         if cells[0] == "X_Value":  # a channel-name row closes a header without END (as lvm-read reads it)
@@ -131,7 +134,8 @@ def parse(text: str, path: Path) -> tuple[list, bool]:
     unterminated = lines[-1] != ""
     if not unterminated:
         lines.pop()
-    st, segments, plain, in_data, i, headers = Settings(), [], True, False, 0, 0
+    segments: list[Segment] = []
+    st, plain, in_data, i, headers = Settings(), True, False, 0, 0
     while i < len(lines):
         if lines[i].startswith(MAGIC):  # spec: 'LabVIEW Measurement' opens a file header
             st, i = file_header(lines, i, path)
@@ -161,7 +165,7 @@ def parse(text: str, path: Path) -> tuple[list, bool]:
     return segments, plain and headers == 1
 
 
-def number(cell: str, decimal: str, where, path: Path, default=None) -> float | None:
+def number(cell: str, decimal: str, where: str, path: Path, default: float | None = None) -> float | None:
     if not cell:
         return default
     text = cell.replace(",", ".") if decimal == "," and "." not in cell else cell
@@ -173,7 +177,7 @@ def number(cell: str, decimal: str, where, path: Path, default=None) -> float | 
     return value
 
 
-def numbers(cells: list, decimal: str, where, path: Path) -> np.ndarray:
+def numbers(cells: list[str], decimal: str, where: Callable[[int], str], path: Path) -> np.ndarray:
     """The cells as float64, one regular-expression check for the whole column."""
     if not cells:
         return np.empty(0)
@@ -195,8 +199,11 @@ def count(cell: str, where: str, path: Path) -> int | None:
 
 
 def decimal_mark(seg: Segment, chans: list) -> str:
-    """The decimal mark: the file header's, else ',' if the segment's numbers are written so (spec: the
-    default is the writing system's mark), else '.'."""
+    """The decimal mark.
+
+    The file header's, else ',' if the segment's numbers are written so (spec: the default is the writing system's
+    mark), else '.'.
+    """
     if seg.settings.decimal:
         return seg.settings.decimal
     rows = [seg.header.get("Delta_X", []), seg.header.get("X0", [])] + [row for _, row in seg.rows[:5]]

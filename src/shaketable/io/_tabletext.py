@@ -1,5 +1,7 @@
-"""The text side of reading a table (no pandas here): decoding the bytes, finding where the table
-starts below a preamble, the separator, and the name and unit in a header cell.
+"""The text side of reading a table (no pandas here).
+
+Decoding the bytes, finding where the table starts below a preamble, the separator, and the name and unit in a header
+cell.
 
 Rules, in the order the reader applies them:
 
@@ -27,6 +29,7 @@ from __future__ import annotations
 
 import codecs
 import re
+from collections.abc import Iterable, Sequence
 
 from ..errors import InputFileError
 
@@ -110,7 +113,7 @@ def unit_cell(cell: str) -> str | None:
     return text if looks_like_unit(text) else None
 
 
-def is_units_row(cells) -> bool:
+def is_units_row(cells: Sequence[str]) -> bool:
     """Every cell a unit or empty, and at least one a unit."""
     units = [unit_cell(c) for c in cells]
     return all(u is not None for u in units) and any(units)
@@ -121,8 +124,10 @@ _SLASHED = re.compile(r"(?P<name>[^/]*?\S)\s*/\s*(?P<unit>\S.*)", re.S)
 
 
 def split_cell(cell: str) -> tuple[str, str]:
-    """A header cell as (name, unit): ``"Accel (g)"`` -> ``("Accel", "g")``, ``"t/s"`` -> ``("t", "s")``,
-    ``"accel"`` -> ``("accel", "")``."""
+    """A header cell as (name, unit).
+
+    ``"Accel (g)"`` -> ``("Accel", "g")``, ``"t/s"`` -> ``("t", "s")``, ``"accel"`` -> ``("accel", "")``.
+    """
     text = cell.strip()
     m = _BRACKETED.fullmatch(text)
     if m:
@@ -143,7 +148,7 @@ TIME_UNITS = {"": (1, 1), "s": (1, 1), "sec": (1, 1), "secs": (1, 1), "second": 
               "usec": (1, 10**6), "ns": (1, 10**9), "min": (60, 1), "h": (3600, 1)}
 
 
-def seconds_per(unit: str):
+def seconds_per(unit: str) -> tuple[int, int] | None:
     """(multiply, divide) taking a time in ``unit`` to seconds; None for a unit that is not one of time."""
     return TIME_UNITS.get(unit.strip().lower())
 
@@ -174,7 +179,7 @@ def _starts_with_number(line: str) -> bool:
     return bool(tokens) and bool(_TOKEN.fullmatch(tokens[0]))
 
 
-def _shape(line: str):
+def _shape(line: str) -> tuple[str, int]:
     """The separator a line most likely uses and how many times (cell count for white space)."""
     for sep in (";", "\t", ","):
         if sep in line:
@@ -183,8 +188,10 @@ def _shape(line: str):
 
 
 def cells(line: str, sep: str) -> list[str]:
-    """A line's cells under ``sep`` (quotes honoured as pandas does; in white-space tables a
-    bracketed unit standing alone, ``Time (s)``, stays with its name)."""
+    """A line's cells under ``sep``, quotes honoured as pandas does.
+
+    In white-space tables a bracketed unit standing alone, ``Time (s)``, stays with its name.
+    """
     if sep == WHITESPACE:
         out: list[str] = []
         for token in line.split():
@@ -233,7 +240,7 @@ def separator(header: str | None, data: str) -> str:
         return valid[0]
     first = header if header is not None else data
     counts = {d: first.count(d) for d in (";", "\t", ",")}
-    return max(counts, key=counts.get) if max(counts.values()) else WHITESPACE
+    return max(counts, key=counts.__getitem__) if max(counts.values()) else WHITESPACE
 
 
 def _first_numbers(lines: list[str]) -> int | None:
@@ -245,9 +252,11 @@ def _first_numbers(lines: list[str]) -> int | None:
 
 
 def find_table(lines: list[str]) -> tuple[int, bool | None]:
-    """Where the table starts among the content lines (no blank or comment lines), found as the
-    module docstring says: (index of its first line, whether that line is a header; None when
-    no line of numbers was found and the caller decides from the line's cells)."""
+    """Where the table starts among the content lines (no blank or comment lines), found as the module docstring says.
+
+    (index of its first line, whether that line is a header; None when no line of numbers was found and the caller
+    decides from the line's cells).
+    """
     data = _first_numbers(lines)
     if data is None:
         return 0, None
@@ -303,9 +312,11 @@ _RATE = re.compile(
 MAX_RATE_LINE = 200  # characters: a line stating a rate is short; longer ones are not searched
 
 
-def preamble_rate(lines) -> tuple[float, str] | None:
-    """The first sampling rate a preamble line states (``Sample rate: 1000 Hz``, ``fs=2000``,
-    ``Sampling Frequency;500``, ``Scan rate: 2 kHz``) in Hz, with the line; None if none does."""
+def preamble_rate(lines: Iterable[str]) -> tuple[float, str] | None:
+    """The first sampling rate a preamble line states, in Hz, with the line; None if none does.
+
+    Such as ``Sample rate: 1000 Hz``, ``fs=2000``, ``Sampling Frequency;500``, ``Scan rate: 2 kHz``.
+    """
     for line in lines:
         if len(line) > MAX_RATE_LINE:
             continue

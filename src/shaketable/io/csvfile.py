@@ -37,8 +37,10 @@ from __future__ import annotations
 import io
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -47,6 +49,7 @@ from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
 from . import _tabletext as tabletext
 from ._channel import Channel
+from ._files import check_exists
 from ._messages import quote
 
 TIME_NAMES = ("time", "t")
@@ -83,8 +86,6 @@ class _Table:
 
 
 def _read_text(path: Path) -> tuple[str, str]:
-    from . import check_exists
-
     check_exists(path)
     try:
         raw = path.read_bytes()
@@ -93,7 +94,7 @@ def _read_text(path: Path) -> tuple[str, str]:
     return tabletext.decode(raw, str(path))
 
 
-def _table(path: Path, skip_rows=None) -> _Table:
+def _table(path: Path, skip_rows: int | None = None) -> _Table:
     """Decode, find the table (module docstring), parse its rows with pandas."""
     decoded, encoding = _read_text(path)
     every_line = decoded.splitlines()
@@ -131,7 +132,7 @@ def _table(path: Path, skip_rows=None) -> _Table:
     return _Table(cells, names, units, frame, lines, decimal, encoding, rate, thousands)
 
 
-def _locate(content, skip_rows, path: Path) -> tuple[int, bool | None]:
+def _locate(content: list[tuple[int, str]], skip_rows: int | None, path: Path) -> tuple[int, bool | None]:
     """(index in ``content`` of the table's first line, whether it is a header; None: decide from its cells)."""
     if skip_rows is None:
         return tabletext.find_table([ln for _, ln in content[: tabletext.SCAN_LINES + 1]])
@@ -142,9 +143,11 @@ def _locate(content, skip_rows, path: Path) -> tuple[int, bool | None]:
     return start, None
 
 
-def _dialect(rows, head: str | None) -> tuple[str, str, bool]:
-    """(separator, decimal mark, whether '.' groups thousands) from the header line (None without
-    one) and the first data rows."""
+def _dialect(rows: list[tuple[int, str]], head: str | None) -> tuple[str, str, bool]:
+    """(separator, decimal mark, whether '.' groups thousands) of a table.
+
+    From the header line (None without one) and the first data rows.
+    """
     data = rows[1:] if head is not None else rows
     # the first line of numbers (below a units row, if any) speaks for the data
     data_line = next((ln for _, ln in data[:2] if tabletext.numeric_line(ln)), data[0][1] if data else rows[0][1])
@@ -180,7 +183,7 @@ class _Cells:
 class _Frame:
     """The rows of a table pandas parsed (a DataFrame of strings)."""
 
-    def __init__(self, frame):
+    def __init__(self, frame: Any) -> None:
         self._frame, (self.rows, self.columns) = frame, frame.shape
 
     def first(self) -> list:
@@ -193,10 +196,13 @@ class _Frame:
         return self._frame.iloc[:, index].astype(str).str.strip().tolist()
 
 
-def _split(rows, sep: str, has_head: bool):
-    """The table's lines split into cells, as pandas' C engine splits them, or None when this cannot
-    be sure to (a quote anywhere, a row of another width than the first, a white-space table's row
-    that is not numbers apart by spaces and tabs, more than ``SPLIT_LINES`` lines): pandas reads those."""
+def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> Any:
+    """The table's lines split into cells, as pandas' C engine splits them, or None.
+
+    None when this cannot be sure to split them so (a quote anywhere, a row of another width than
+    the first, a white-space table's row that is not numbers apart by spaces and tabs, more than
+    ``SPLIT_LINES`` lines): pandas reads those.
+    """
     if len(rows) > SPLIT_LINES:
         return None
     texts = [ln for _, ln in rows]
@@ -219,9 +225,11 @@ def _split(rows, sep: str, has_head: bool):
     return _Cells(table, width)
 
 
-def _parse(rows, sep: str, has_head: bool, path: Path):
-    """The table's lines as rows of strings: split here when ``_split`` can, else by pandas' C engine
-    (fast on a million rows)."""
+def _parse(rows: list[tuple[int, str]], sep: str, has_head: bool, path: Path) -> Any:
+    """The table's lines as rows of strings.
+
+    Split here when ``_split`` can, else by pandas' C engine (fast on a million rows).
+    """
     cells = _split(rows, sep, has_head)
     if cells is not None:
         return cells
@@ -233,7 +241,7 @@ def _parse(rows, sep: str, has_head: bool, path: Path):
     try:
         return _Frame(pd.read_csv(io.StringIO("\n".join([first] + [ln for _, ln in rows[1:]])), sep=sep,
                                   header=None, dtype=str, keep_default_na=False, skipinitialspace=True, engine="c"))
-    except (pd.errors.ParserError, ValueError, csv_error()) as exc:
+    except (pd.errors.ParserError, ValueError, _csv_error()) as exc:
         # pandas counts the lines it was given: name the file's line instead.
         reason = re.sub(r"line (\d+)", lambda m: f"line {rows[int(m[1]) - 1][0] if int(m[1]) <= len(rows) else m[1]}",
                         str(exc).splitlines()[0])
@@ -242,23 +250,51 @@ def _parse(rows, sep: str, has_head: bool, path: Path):
         raise InputFileError(f"{path}: not a readable CSV file ({reason}){hint}") from None
 
 
-def csv_error():
+def _csv_error() -> type[Exception]:
+    """The csv module's error type (csv imported when pandas' parser has failed)."""
     import csv
 
     return csv.Error
 
 
-def header(path) -> list[str]:
-    """The header cells of a table as written (0, 1, ... without a header row)."""
+def header(path: str | Path) -> list[str]:
+    """The header cells of a table as written (0, 1, ... without a header row).
+
+    Parameters
+    ----------
+    path : str or Path
+        The table.
+
+    Returns
+    -------
+    list of str
+        The header cells.
+
+    Raises
+    ------
+    InputFileError
+        When the file is not a readable table.
+    """
     return _table(Path(path)).cells
 
 
-def has_time(names) -> bool:
-    """Whether a header (cells or bare names) has a column the reader takes as time."""
+def has_time(names: Iterable[object]) -> bool:
+    """Whether a header (cells or bare names) has a column the reader takes as time.
+
+    Parameters
+    ----------
+    names : iterable
+        Header cells or names.
+
+    Returns
+    -------
+    bool
+        True when one of them names a time column (``time``, ``t``, with or without a unit).
+    """
     return any(tabletext.split_cell(str(n))[0].lower() in TIME_NAMES for n in names)
 
 
-def _index(table: _Table, column, path: Path, what: str) -> int:
+def _index(table: _Table, column: str | int | float, path: Path, what: str) -> int:
     """The column a user named: whole header cell, then bare name, then 0-based index."""
     if isinstance(column, str):
         if column in table.cells:
@@ -281,7 +317,7 @@ def _index(table: _Table, column, path: Path, what: str) -> int:
     return index
 
 
-def _time_index(table: _Table, time_column, path: Path):
+def _time_index(table: _Table, time_column: str | int | None, path: Path) -> int | None:
     if time_column is not None:
         return _index(table, time_column, path, "time column")
     return next((i for i, name in enumerate(table.names) if name.lower() in TIME_NAMES), None)
@@ -334,8 +370,10 @@ def _numeric(table: _Table, index: int, path: Path) -> np.ndarray:
 
 
 def _ungroup(values: np.ndarray, table: _Table, index: int, path: Path) -> np.ndarray:
-    """Cells with the thousands' dots taken out; a dot that does not group thousands is refused
-    (1.5 in a table written 1.000,5 is not a number of that locale)."""
+    """Cells with the thousands' dots taken out.
+
+    A dot that does not group thousands is refused (1.5 in a table written 1.000,5 is not a number of that locale).
+    """
     dotted = np.flatnonzero(np.char.find(values, ".") >= 0)
     for r in dotted:
         if not _GROUPED.fullmatch(str(values[r])):
@@ -362,16 +400,34 @@ def _times(table: _Table, index: int, path: Path) -> np.ndarray:
 
 
 def fs_from_times(times: np.ndarray, source: str) -> float:
-    """Sampling frequency from sample times, checking that they are uniform."""
+    """Sampling frequency from sample times, checking that they are uniform.
+
+    Parameters
+    ----------
+    times : numpy.ndarray
+        The sample times [s].
+    source : str
+        What they come from (for messages).
+
+    Returns
+    -------
+    float
+        The sampling frequency [Hz].
+
+    Raises
+    ------
+    InputFileError
+        When there are fewer than 2 times, or they do not increase uniformly.
+    """
     if times.size < 2:
         raise InputFileError(f"{source}: a time column needs at least 2 samples to give the sampling")
     if not np.all(np.diff(times) > 0):
         k = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
         raise InputFileError(f"{source}: time does not increase at sample {k} ({times[k - 1]} s, then {times[k]} s)")
     # Least-squares grid t_k = t_0 + k dt: robust to the rounding of printed times.
-    k = np.arange(times.size) - (times.size - 1) / 2.0
-    dt = float(k @ (times - times.mean()) / (k @ k))
-    deviation = np.abs(times - (times.mean() + dt * k))
+    centred = np.arange(times.size) - (times.size - 1) / 2.0
+    dt = float(centred @ (times - times.mean()) / (centred @ centred))
+    deviation = np.abs(times - (times.mean() + dt * centred))
     worst = int(np.argmax(deviation))
     if deviation[worst] > UNIFORM_TOLERANCE * dt:
         raise InputFileError(
@@ -391,8 +447,21 @@ MIN_TIME_SAMPLES = 16
 
 
 def looks_like_time(values: np.ndarray) -> bool:
-    """Whether a column is a time base or a sample counter by its values (uniform and increasing, at
-    least MIN_TIME_SAMPLES samples): such a column is never the default signal, and not listed."""
+    """Whether a column is a time base or a sample counter by its values.
+
+    Uniform and increasing, at least MIN_TIME_SAMPLES samples: such a column is never the
+    default signal, and not listed.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        A column's values.
+
+    Returns
+    -------
+    bool
+        True for a uniform, increasing column of at least MIN_TIME_SAMPLES samples.
+    """
     if values.size < MIN_TIME_SAMPLES:
         return False
     try:
@@ -411,10 +480,31 @@ def _rate_check(table: _Table, fs: float, what: str) -> tuple:
                        f"{rate:.6g} Hz ({line!r}); {fs:.6g} Hz is used"),)
 
 
-def list_columns(path, *, skip_rows=None, time_column=None) -> list[dict]:
-    """The signal columns of a table as ``list_channels`` entries, from one parse of the file (fs from
-    the time column, else the preamble's rate, else None); the error of the last unreadable column
-    if none is readable."""
+def list_columns(path: str | Path, *, skip_rows: int | None = None,
+                 time_column: str | int | None = None) -> list[dict[str, Any]]:
+    """The signal columns of a table as ``list_channels`` entries, from one parse of the file.
+
+    fs from the time column, else the preamble's rate, else None.
+
+    Parameters
+    ----------
+    path : str or Path
+        The table.
+    skip_rows : int, optional
+        Lines to skip before the header.
+    time_column : str or int, optional
+        The time column (not listed).
+
+    Returns
+    -------
+    list of dict
+        ``name``, ``fs``, ``samples``, ``unit`` of each signal column.
+
+    Raises
+    ------
+    InputFileError
+        The error of the last unreadable column, if none is readable.
+    """
     path = Path(path)
     table = _table(path) if skip_rows is None else _table(path, skip_rows)
     time_index = _time_index(table, time_column, path)
@@ -444,7 +534,7 @@ def list_columns(path, *, skip_rows=None, time_column=None) -> list[dict]:
     return out
 
 
-def _default_column(table: _Table, time_index, path: Path) -> int:
+def _default_column(table: _Table, time_index: int | None, path: Path) -> int:
     """The first column that is neither the time nor, by its values, a time base or a sample counter."""
     candidates = [i for i, n in enumerate(table.names) if i != time_index and n.lower() not in TIME_NAMES]
     for i in candidates:
@@ -460,7 +550,8 @@ def _default_column(table: _Table, time_index, path: Path) -> int:
     raise InputFileError(f"{path}: no signal column besides the time column(s) {', '.join(map(repr, table.cells))}")
 
 
-def read_csv(path, *, column=None, fs=None, time_column=None, skip_rows=None) -> Channel:
+def read_csv(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             time_column: str | int | None = None, skip_rows: int | None = None) -> Channel:
     """Read one signal column of a table; see the module docstring.
 
     Parameters

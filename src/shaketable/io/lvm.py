@@ -1,5 +1,7 @@
-"""LabVIEW Measurement files (``.lvm``), read as NI's "Specification for the LabVIEW
-Measurement File" lays them out, with the choices made where it leaves room.
+"""LabVIEW Measurement files (``.lvm``).
+
+Read as NI's "Specification for the LabVIEW Measurement File" lays them out, with the choices
+made where it leaves room.
 
 File and segment headers
     The file header starts with ``LabVIEW Measurement`` and ends at ``***End_of_Header***``.
@@ -60,6 +62,7 @@ import math
 from dataclasses import dataclass, replace
 from datetime import date
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -69,7 +72,7 @@ from ..errors import InputFileError
 from . import _lvmtext
 from ._channel import Channel
 from ._messages import quote
-from .containers import _pick, fs_from_increment, from_channels
+from ._table import TableEntry, from_channels, fs_from_increment, pick
 from .csvfile import TIME_NAMES, fs_from_times
 
 # A time channel or X column whose step differs from Delta_X by more than this is reported.
@@ -106,7 +109,7 @@ def _stamp(day: str, clock: str) -> tuple | None:
         return None
 
 
-def _step(times) -> float | None:
+def _step(times: np.ndarray) -> float | None:
     """The uniform step of a time column, or None if it has none."""
     if not np.isfinite(times).all():
         return None
@@ -139,7 +142,7 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
     decimal = _lvmtext.decimal_mark(seg, chans)
     cell = lambda row, c: row[c] if c < len(row) else ""  # noqa: E731  (a short row: blank cells)
 
-    def filled(c, rows):
+    def filled(c: Any, rows: Any) -> Any:
         """Rows holding channel c's samples: blank cells after the last number pad a short channel."""
         idx = [k for k, (_, row) in enumerate(rows) if cell(row, c)]
         if idx and idx[-1] + 1 != len(idx) and st.multi_headings:  # spec: one packet, one header
@@ -206,8 +209,11 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
 
 
 def _check_steps(columns: list, multi: bool, note: str) -> None:
-    """TIME_STEP_MISMATCH warnings: X columns (Multi: each channel's own; One: the X column, which
-    belongs to the first longest channel, for the channels sampled as that one) and a time channel."""
+    """TIME_STEP_MISMATCH warnings.
+
+    X columns (Multi: each channel's own; One: the X column, which belongs to the first longest channel, for the
+    channels sampled as that one) and a time channel.
+    """
     timed = [c for c in columns if c.fs]
     owner = max(columns, key=lambda c: c.values.size, default=None)
     for col in timed:
@@ -228,8 +234,11 @@ def _check_steps(columns: list, multi: bool, note: str) -> None:
 
 
 def _lvm_read(text: str, labels: list, chans: list, nrows: int) -> dict | None:
-    """Channel column -> samples as lvm-read reads them (from the text: no pickle cache), or None if it
-    fails or disagrees with the layout read here."""
+    """Channel column -> samples as lvm-read reads them, or None.
+
+    lvm-read reads them from the text (no pickle cache); None if it fails or disagrees with the
+    layout read here.
+    """
     import lvm_read
 
     try:
@@ -277,7 +286,7 @@ def _columns(path: Path) -> dict:
         if not magic:
             raise InputFileError(f"{path}: not a LabVIEW measurement file (no 'LabVIEW Measurement' header)") from None
         raise
-    groups = {}
+    groups: dict[str, list[Any]] = {}
     for col in (c for cols in per_segment for c in cols):
         groups.setdefault(col.name, []).append(col)
     table = {}
@@ -302,18 +311,36 @@ def _columns(path: Path) -> dict:
     return table
 
 
-def lvm_channels(path) -> dict:
-    """Channels of an ``.lvm`` file as name -> (samples, fs or None, unit, warnings)."""
-    return {name: (c.values, c.fs, c.unit, tuple(c.warnings) + tuple(d for _, d in c.steps))
+def lvm_channels(path: str | Path) -> dict[str, TableEntry]:
+    """Channels of an ``.lvm`` file as name -> (samples, fs or None, unit, warnings).
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
+    """
+    return {name: TableEntry(c.values, c.fs, c.unit, tuple(c.warnings) + tuple(d for _, d in c.steps))
             for name, c in _columns(Path(path)).items()}
 
 
-def read_lvm(path, *, column=None, fs=None, time_column=None) -> Channel:
+def read_lvm(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             time_column: str | int | None = None) -> Channel:
     """A channel of a LabVIEW ``.lvm`` file; see the module docstring.
 
     Parameters
     ----------
     path : str or Path
+        The file.
     column : str or int, optional
         Channel name or 0-based index (as ``list_channels`` lists them); default the first
         channel with samples that is not named ``time``/``t`` nor the time column.
@@ -326,17 +353,23 @@ def read_lvm(path, *, column=None, fs=None, time_column=None) -> Channel:
     Returns
     -------
     Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file is not a readable ``.lvm`` file, or the channel is missing or unusable.
     """
     path = Path(path)
     columns = _columns(path)
     clock_name = None
     if time_column is not None:
         # an X_Value column is never a channel: the name means the channel's own X column
-        clock_name = "X_Value" if time_column == "X_Value" else _pick(columns, time_column, path)
+        clock_name = "X_Value" if time_column == "X_Value" else pick(columns, time_column, path)
     if column is None:
         usable = [n for n, c in columns.items() if n != clock_name and c.values.size]
         column = next((n for n in usable if columns[n].label.lower() not in TIME_NAMES), usable[0] if usable else None)
-    name = _pick(columns, column, path)
+    name = pick(columns, column, path)
     col = columns[name]
     if name == clock_name:
         raise InputFileError(f"{path}: channel {quote(name)} is the time column, not a signal")
@@ -363,7 +396,7 @@ def read_lvm(path, *, column=None, fs=None, time_column=None) -> Channel:
             raise InputFileError(f"{path}: --fs {float(fs):g} Hz disagrees with time column {quote(clock_name)} "
                                  f"({file_fs:.6g} Hz)")
     warnings = tuple(col.warnings) + tuple(d for _, d in steps)
-    channel = from_channels({name: (col.values, file_fs, col.unit, warnings)}, name, fs, path)
+    channel = from_channels({name: TableEntry(col.values, file_fs, col.unit, warnings)}, name, fs, path)
     if not col.values.size:
         raise InputFileError(f"{path}: channel {quote(name)} holds no samples")
     return replace(channel, t0=t0)

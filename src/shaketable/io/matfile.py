@@ -1,5 +1,6 @@
-"""MATLAB ``.mat`` files: v4-v7 by ``scipy.io.loadmat`` (after the safety walk of :mod:`._matv5`),
-v7.3 (HDF5) by h5py.
+"""MATLAB ``.mat`` files.
+
+v4-v7 by ``scipy.io.loadmat`` (after the safety walk of :mod:`._matv5`), v7.3 (HDF5) by h5py.
 
 The channels are the numeric vectors and matrix columns (``acc[0]``, ...); struct fields are
 channels named ``rec.accel`` (nested structs ``a.b.c``; a v7.3 struct is an HDF5 group and
@@ -17,15 +18,21 @@ import math
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
+from . import _matv5
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
+from ._files import check_exists
+from ._hdf5guard import SIGNATURE
 from ._messages import quote, reason
-from .containers import _columns, _numeric_1d, _pick, last_part_matches, stored_fs, table_channel
+from ._table import TableEntry, last_part_matches, matrix_columns, numeric_1d, pick, stored_fs, table_channel
+from .containers import _h5_attr, _Heaps, h5_numeric, h5_open, h5_text_attr
+from .csvfile import fs_from_times
 
 FS_NAMES = frozenset({"fs", "samplerate", "sample_rate"})  # compared in lower case
 TIME_NAMES = frozenset({"t", "time"})
@@ -54,9 +61,12 @@ class _Variable:
 
 
 def _mat_errors() -> tuple:
-    """What scipy.io.loadmat raises on a malformed file: MatReadError (an Exception), ValueError, TypeError,
-    KeyError (an unknown v4 type code), IndexError, OSError/EOFError (data missing), zlib.error,
-    OverflowError, NotImplementedError, UnicodeDecodeError (a ValueError: a field name not UTF-8)."""
+    """What scipy.io.loadmat raises on a malformed file.
+
+    MatReadError (an Exception), ValueError, TypeError, KeyError (an unknown v4 type code), IndexError, OSError/EOFError
+    (data missing), zlib.error, OverflowError, NotImplementedError, UnicodeDecodeError (a ValueError: a field name not
+    UTF-8).
+    """
     from scipy.io.matlab import MatReadError
 
     return (MatReadError, ValueError, TypeError, KeyError, IndexError, OSError, EOFError, zlib.error, OverflowError,
@@ -65,8 +75,6 @@ def _mat_errors() -> tuple:
 
 def _is_hdf5(raw: bytes) -> bool:
     """HDF5's superblock signature at offset 0, 512, 1024, 2048, ... (where HDF5 looks for it)."""
-    from ._hdf5guard import SIGNATURE
-
     offset = 0
     while offset + 8 <= len(raw):
         if raw[offset : offset + 8] == SIGNATURE:
@@ -77,8 +85,6 @@ def _is_hdf5(raw: bytes) -> bool:
 
 def _variables(path: Path) -> tuple[list[_Variable], tuple]:
     """Every variable of a MATLAB file (struct fields flattened), and what the library warned."""
-    from . import _matv5, check_exists
-
     check_exists(path)
     try:
         raw = path.read_bytes()  # parsed from memory: a declared size gives the bytes there are, not a buffer
@@ -116,10 +122,12 @@ def _variables(path: Path) -> tuple[list[_Variable], tuple]:
     return out, warnings
 
 
-def _loadmat(raw: bytes, names, structs: list[str]) -> tuple[dict, tuple]:
-    """loadmat of the variables ``names`` and ``structs`` (structs as dicts); if a struct makes scipy
-    raise (a field name that is not UTF-8, data that do not fill a field's shape), the others alone,
-    with a warning that says which were left out."""
+def _loadmat(raw: bytes, names: list[str], structs: list[str]) -> tuple[dict[str, Any], tuple[Diagnostic, ...]]:
+    """Loadmat of the variables ``names`` and ``structs`` (structs as dicts).
+
+    If a struct makes scipy raise (a field name that is not UTF-8, data that do not fill a field's shape), the others
+    alone, with a warning that says which were left out.
+    """
     import scipy.io
 
     wanted = None if names is None else names + structs
@@ -155,8 +163,6 @@ def _variables_v73(path: Path) -> tuple[list[_Variable], tuple]:
     uint16) and empty arrays (stored as their dimensions, marked ``MATLAB_empty``). A file
     attribute ``fs`` counts as a top-level ``fs``.
     """
-    from .containers import _Heaps, _h5_attr, h5_numeric, h5_open, h5_text_attr
-
     f = h5_open(path)
     heaps = _Heaps(path)
     out: list[_Variable] = []
@@ -196,8 +202,6 @@ def _uniform(values: np.ndarray) -> bool:
 
 def _fs_of(times: np.ndarray, name: str, path: Path) -> float:
     """1 / the step of a time base, checked uniform as a table's time column is (csvfile.fs_from_times)."""
-    from .csvfile import fs_from_times
-
     where = f"{path}: time variable {quote(name)}"
     if not np.isfinite(times).all():
         k = int(np.flatnonzero(~np.isfinite(times))[0])
@@ -209,10 +213,14 @@ def _fs_of(times: np.ndarray, name: str, path: Path) -> float:
     return fs
 
 
-def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[dict, dict, _TimeBase | None, dict]:
-    """(channels as name -> (samples, fs, unit, warnings, t0), time bases by name, the time base
+def _tables(variables: list[_Variable], path: Path, time_column: str | int | None = None
+            ) -> tuple[dict[str, TableEntry], dict[str, _TimeBase], _TimeBase | None, dict[str, Any]]:
+    """The channel table, the time bases, the chosen time base and the stored rates.
+
+    (channels as name -> (samples, fs, unit, warnings, t0), time bases by name, the time base
     ``time_column`` names, the stored rates by scope). The time bases are not channels (not listed,
-    never the default) but can be read by name (:func:`_base_entry`)."""
+    never the default) but can be read by name (:func:`_base_entry`).
+    """
     rates: dict[str, tuple[float, str]] = {}  # scope -> (fs, name of the variable it comes from)
     vectors, times, others = [], {}, []
     for v in variables:
@@ -226,7 +234,7 @@ def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[d
         else:
             others.append(v)
     for v in others:  # after every rate is known: a ramp that disagrees with its scope's rate is a channel
-        one = _numeric_1d(v.value)
+        one = numeric_1d(v.value)
         if one is not None and (v.last.lower() in TIME_NAMES or _time_like(one, v.scope, rates)):
             times[v.name] = _TimeBase(v.name, one, v.last.lower() in TIME_NAMES)
         else:
@@ -238,7 +246,7 @@ def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[d
         vectors = [v for v in vectors if v.name != chosen.name]
     channels = {}
     for v in vectors:
-        columns = _columns(v.name, v.value)
+        columns = matrix_columns(v.name, v.value)
         if len(columns) > 1:  # a matrix [t, a, ...]: a column of times is its time base, not a channel
             for name, array in columns:
                 if name not in times and (chosen is None or chosen.name != name) and _time_like(array, v.scope, rates):
@@ -249,7 +257,7 @@ def _tables(variables: list[_Variable], path: Path, time_column=None) -> tuple[d
     return channels, times, chosen, rates
 
 
-def _scope_rate(scope: str, rates: dict):
+def _scope_rate(scope: str, rates: dict[str, Any]) -> Any:
     """The stored rate that applies in ``scope`` (the nearest enclosing one), or None."""
     while True:
         if scope in rates:
@@ -260,8 +268,11 @@ def _scope_rate(scope: str, rates: dict):
 
 
 def _time_like(values: np.ndarray, scope: str, rates: dict) -> bool:
-    """A vector that is a time base by its values: uniform and increasing, and, where a rate is stored
-    for its scope, stepping at that rate (a ramp at another rate is a signal, not the time)."""
+    """A vector that is a time base by its values.
+
+    Uniform and increasing, and, where a rate is stored for its scope, stepping at that rate (a ramp at another rate is
+    a signal, not the time).
+    """
     if not _uniform(values):
         return False
     rate = _scope_rate(scope, rates)
@@ -271,7 +282,7 @@ def _time_like(values: np.ndarray, scope: str, rates: dict) -> bool:
     return step > 0 and abs(1.0 / step - rate) <= FS_TOLERANCE * rate
 
 
-def _base_entry(base: _TimeBase, rates: dict, path: Path) -> tuple:
+def _base_entry(base: _TimeBase, rates: dict, path: Path) -> TableEntry:
     """A time base read as a channel: its own time base."""
     return _entry(base.name, base.times, _Variable(base.name, base.times), rates, {base.name: base}, base, path)
 
@@ -279,7 +290,7 @@ def _base_entry(base: _TimeBase, rates: dict, path: Path) -> tuple:
 def _time_variable(column: str, times: dict, vectors: list[_Variable], path: Path) -> _TimeBase:
     """The vector ``time_column`` names (exactly or by the unique last part of its name)."""
     candidates = {t: times[t].times for t in times}
-    candidates.update((v.name, a) for v in vectors if (a := _numeric_1d(v.value)) is not None)
+    candidates.update((v.name, a) for v in vectors if (a := numeric_1d(v.value)) is not None)
     found = [column] if column in candidates else last_part_matches(list(candidates), column)
     if len(found) != 1:
         what = "is ambiguous among" if found else "names none of"
@@ -288,9 +299,12 @@ def _time_variable(column: str, times: dict, vectors: list[_Variable], path: Pat
     return _TimeBase(found[0], candidates[found[0]], True)
 
 
-def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict, chosen, path: Path) -> tuple:
-    """(samples, fs, unit, warnings, t0) of one channel: fs from its own attribute or the nearest scope's
-    rate, else from its time base; t0 from the time base."""
+def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict[str, Any], times: dict[str, _TimeBase],
+           chosen: _TimeBase | None, path: Path) -> TableEntry:
+    """(samples, fs, unit, warnings, t0) of one channel.
+
+    fs from its own attribute or the nearest scope's rate, else from its time base; t0 from the time base.
+    """
     stored, source = (stored_fs(v.fs, path, f"variable {quote(v.name)} attribute"), "its fs attribute")
     scope = v.scope
     while stored is None:
@@ -302,7 +316,7 @@ def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict,
         scope = scope.rpartition(".")[0]
     base = _time_base(array.size, v.scope, times, chosen)
     if base is None:
-        return array, stored, v.unit, (), 0.0
+        return TableEntry(array, stored, v.unit, (), 0.0)
     warnings = []
     try:
         fs_t = _fs_of(base.times, base.name, path)
@@ -317,12 +331,15 @@ def _entry(name: str, array: np.ndarray, v: _Variable, rates: dict, times: dict,
         warnings.append(Diagnostic(WarningCode.TIME_STEP_MISMATCH, f"channel {quote(name)}: its time variable "
                                    f"{quote(base.name)} steps by {1 / fs_t:.6g} s ({fs_t:.6g} Hz) but {source} gives "
                                    f"{stored:g} Hz; {stored:g} Hz is used"))
-    return array, stored if stored is not None else fs_t, v.unit, tuple(warnings), float(base.times[0])
+    return TableEntry(array, stored if stored is not None else fs_t, v.unit, tuple(warnings), float(base.times[0]))
 
 
-def _time_base(n: int, scope: str, times: dict, chosen) -> _TimeBase | None:
-    """The time base of a channel of ``n`` samples in ``scope``: the one given (time_column), else one of
-    the same length in the nearest enclosing scope, a ``t`` or ``time`` before one found by its values."""
+def _time_base(n: int, scope: str, times: dict[str, _TimeBase], chosen: _TimeBase | None) -> _TimeBase | None:
+    """The time base of a channel of ``n`` samples in ``scope``.
+
+    The one given (time_column), else one of the same length in the nearest enclosing scope, a ``t`` or ``time`` before
+    one found by its values.
+    """
     if chosen is not None and chosen.times.size == n:
         return chosen
     while True:
@@ -334,17 +351,56 @@ def _time_base(n: int, scope: str, times: dict, chosen) -> _TimeBase | None:
         scope = scope.rpartition(".")[0]
 
 
-def mat_channels(path: Path) -> dict:
-    """The channels of a MATLAB file, name -> (samples, fs or None, unit, warnings, t0); time bases are
-    not among them."""
+def mat_channels(path: str | Path) -> dict[str, TableEntry]:
+    """The channels of a MATLAB file, name -> (samples, fs or None, unit, warnings, t0); time bases are not among them.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
+    """
     path = Path(path)
     variables, warnings = _variables(path)
     return _with(_tables(variables, path)[0], warnings)
 
 
-def read_mat(path, *, column=None, fs=None, time_column=None) -> Channel:
-    """A channel of a ``.mat`` file (see the module docstring); ``fs`` from the call overrides the file's,
-    ``time_column`` names the time variable (full name, or the unique last part of it)."""
+def read_mat(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             time_column: str | int | None = None) -> Channel:
+    """A channel of a ``.mat`` file (see the module docstring).
+
+    ``fs`` from the call overrides the file's; ``time_column`` names the time variable.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+    time_column : str or int, optional
+        The time variable (full name, or the unique last part of it).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
+    """
     path = Path(path)
     variables, warnings = _variables(path)
     channels, bases, chosen, rates = _tables(variables, path, time_column)
@@ -357,7 +413,7 @@ def read_mat(path, *, column=None, fs=None, time_column=None) -> Channel:
     if not channels and bases:
         raise InputFileError(f"{path}: no numeric channel in the file besides the time base(s) "
                              f"{', '.join(map(quote, bases))}")
-    name = _pick(channels, column, path)
+    name = pick(channels, column, path)
     samples = channels[name][0].size
     if chosen is not None and chosen.times.size != samples:
         raise InputFileError(f"{path}: the time variable {quote(chosen.name)} has {chosen.times.size} samples, "
@@ -365,7 +421,7 @@ def read_mat(path, *, column=None, fs=None, time_column=None) -> Channel:
     return table_channel(channels[name], name, fs, path)
 
 
-def _is_name(column) -> bool:
+def _is_name(column: Any) -> bool:
     """A column that is no index (an index picks among the listed channels only)."""
     try:
         int(column)
@@ -378,5 +434,5 @@ def _with(table: dict, warnings: tuple) -> dict:
     """The table with the file's warnings added to every entry's own."""
     if not warnings:
         return table
-    return {n: (a, fs, unit, warnings + w, t0) for n, (a, fs, unit, w, t0) in table.items()}
+    return {n: e._replace(warnings=warnings + e.warnings) for n, e in table.items()}
 

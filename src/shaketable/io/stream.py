@@ -1,5 +1,7 @@
-"""Records read a chunk at a time: a channel of a ``.npy``, raw binary, HDF5 or TDMS file that may be larger
-than memory, or an array held in memory, behind one interface.
+"""Records read a chunk at a time.
+
+A channel of a ``.npy``, raw binary, HDF5 or TDMS file that may be larger than memory, or an array held in memory,
+behind one interface.
 
 :func:`open_stream` checks the file's declared length against what it holds (a truncated ``.npy``, a raw file
 that is not a whole number of samples, a cut TDMS file are refused) and returns a :class:`RecordStream`:
@@ -15,12 +17,22 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import _validate
+from ..diagnostics import Diagnostic
 from ..errors import InputFileError, InvalidParameterError, InvalidSignalError
+from ._channel import Channel
+from ._files import check_exists
+from ._tdmslayout import segments_end
+from .reading import read_signal
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike  # numpy.typing costs a fresh CSV estimate a few ms
 
 __all__ = ["RecordStream", "open_stream", "streamable", "RAW_SUFFIXES", "STREAM_SAMPLES"]
 
@@ -29,13 +41,26 @@ RAW_SUFFIXES = (".bin", ".raw", ".f32", ".f64")  # (.dat is a text table: raw on
 _HDF5 = (".h5", ".hdf5")
 
 
-def streamable(path, *, dtype=None) -> bool:
-    """Whether :func:`open_stream` reads ``path`` a chunk at a time (``.npy``, HDF5, TDMS, raw binary)."""
+def streamable(path: str | os.PathLike[str], *, dtype: str | None = None) -> bool:
+    """Whether :func:`open_stream` reads ``path`` a chunk at a time (``.npy``, HDF5, TDMS, raw binary).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file.
+    dtype : str, optional
+        A raw binary file's sample type (any file given one is read as raw binary).
+
+    Returns
+    -------
+    bool
+        True when the file is read a chunk at a time.
+    """
     suffix = Path(path).suffix.lower()
     return dtype is not None or suffix in (".npy", ".tdms") + _HDF5 + RAW_SUFFIXES
 
 
-def _finite(values: np.ndarray, offset: int, path) -> np.ndarray:
+def _finite(values: np.ndarray, offset: int, path: object) -> np.ndarray:
     """``values`` read at sample ``offset`` of ``path``, refused (naming the sample in the file) unless finite."""
     bad = ~np.isfinite(values)
     if bad.any():
@@ -48,12 +73,34 @@ def _finite(values: np.ndarray, offset: int, path) -> np.ndarray:
 class RecordStream:
     """One channel of a record, read a chunk at a time (:func:`open_stream` builds it).
 
-    Attributes: ``n`` samples, ``fs`` [Hz], ``unit``, ``file``, ``channel``, ``warnings`` (the reader's),
-    ``kind`` (``"npy"``, ``"raw"``, ``"hdf5"``, ``"tdms"`` or ``"memory"``).
+    Parameters
+    ----------
+    kind : {"npy", "raw", "hdf5", "tdms", "memory"}
+        How the samples are read.
+    n : int
+        Number of samples.
+    fs : float
+        Sampling frequency [Hz].
+    file : str
+        The file ("" for samples in memory).
+    channel : str
+        The dataset or channel of an HDF5 or TDMS file.
+    unit : str
+        The samples' unit.
+    warnings : tuple of Diagnostic
+        What the reader found.
+    values : numpy.ndarray, optional
+        The samples (``"memory"``), or a memory map of them (``"npy"``, ``"raw"``).
+    offset : int
+        Byte offset of the first sample in a raw file.
+    dtype : str or numpy.dtype, optional
+        The sample type of a raw file.
     """
 
-    def __init__(self, kind: str, n: int, fs: float, *, file="", channel="", unit="", warnings=(), values=None,
-                 offset=0, dtype=None):
+    def __init__(self, kind: str, n: int, fs: float, *, file: str | os.PathLike[str] = "", channel: str = "",
+                 unit: str = "",
+                 warnings: Iterable[Diagnostic] = (), values: np.ndarray | None = None, offset: int = 0,
+                 dtype: Any = None) -> None:
         self.kind, self.n, self.fs = kind, int(n), float(fs)
         self.file, self.channel, self.unit, self.warnings = str(file), str(channel), str(unit), tuple(warnings)
         self._values, self._offset, self._dtype = values, int(offset), dtype
@@ -61,8 +108,26 @@ class RecordStream:
 
     # -- reading -----------------------------------------------------------------------------------------------
     def read(self, start: int, stop: int, *, check: bool = True) -> np.ndarray:
-        """Samples ``start .. stop - 1`` as float64 (a copy), refused unless finite (``check=False``: the caller
-        checks, with :meth:`refuse_nonfinite` when its own sums are not finite)."""
+        """Samples ``start .. stop - 1`` as float64 (a copy), refused unless finite.
+
+        Parameters
+        ----------
+        start, stop : int
+            The samples' range (clipped to the record).
+        check : bool
+            Refuse a sample that is not finite; False: the caller checks, with :meth:`refuse_nonfinite`
+            when its own sums are not finite.
+
+        Returns
+        -------
+        numpy.ndarray
+            The samples.
+
+        Raises
+        ------
+        InvalidSignalError
+            When ``check`` and a sample is not finite.
+        """
         start, stop = max(0, int(start)), min(self.n, int(stop))
         if stop <= start:
             return np.empty(0)
@@ -88,22 +153,36 @@ class RecordStream:
         return _finite(values, start, self.file) if check else values
 
     def refuse_nonfinite(self, values: np.ndarray, start: int) -> None:
-        """Raise, naming the sample, if ``values`` (read at ``start`` with ``check=False``) hold one not finite."""
+        """Raise, naming the sample, if ``values`` (read at ``start`` with ``check=False``) hold one not finite.
+
+        Parameters
+        ----------
+        values : numpy.ndarray
+            Samples read with ``check=False``.
+        start : int
+            The index of their first sample in the record.
+
+        Raises
+        ------
+        InvalidSignalError
+            When a sample is not finite.
+        """
         _finite(values, start, self.file or "the record")
 
     def close(self) -> None:
+        """Close the HDF5 or TDMS file the stream opened (it is opened again if read again)."""
         if self._handle is not None:
             self._handle.close()
             self._handle = None
 
-    def _open(self):
+    def _open(self) -> Any:
         if self._handle is None:
             import h5py
 
             self._handle = h5py.File(self.file, "r")
         return self._handle
 
-    def _tdms_channel(self):
+    def _tdms_channel(self) -> Any:
         if self._handle is None:
             from nptdms import TdmsFile
 
@@ -114,12 +193,13 @@ class RecordStream:
     # -- as an array, for the checks ---------------------------------------------------------------------------
     @property
     def size(self) -> int:
+        """The number of samples (as an array's ``size``)."""
         return self.n
 
     def __len__(self) -> int:
         return self.n
 
-    def __getitem__(self, key):
+    def __getitem__(self, key: slice | ArrayLike) -> np.ndarray:
         """``stream[a:b]`` (step 1) or ``stream[indices]`` (increasing): read only those samples."""
         if isinstance(key, slice):
             start, stop, step = key.indices(self.n)
@@ -135,9 +215,14 @@ class RecordStream:
             out[a:b] = self.read(int(k[a]), int(k[b - 1]) + 1)
         return out
 
-    def stamp(self):
-        """What a journal must agree with to be of this record: a digest of samples held in memory, or the size
-        and modification time of a file."""
+    def stamp(self) -> str | list[int]:
+        """What a journal must agree with to be of this record.
+
+        Returns
+        -------
+        str or list of int
+            A digest of samples held in memory, or the size and modification time (ns) of a file.
+        """
         if self._values is not None:
             import hashlib
 
@@ -145,15 +230,15 @@ class RecordStream:
         info = os.stat(self.file)
         return [info.st_size, info.st_mtime_ns]
 
-    def __getstate__(self):
+    def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_handle"] = None
         return state
 
-    def __enter__(self):
+    def __enter__(self) -> RecordStream:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __repr__(self) -> str:
@@ -161,7 +246,8 @@ class RecordStream:
         return f"RecordStream({self.kind}, {where}, channel={self.channel!r}, n={self.n}, fs={self.fs:g})"
 
 
-def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) -> RecordStream:
+def open_stream(signal: str | os.PathLike[str] | Channel | ArrayLike, fs: float | None = None, *,
+                channel: str | None = None, dtype: str | None = None, header_bytes: int = 0) -> RecordStream:
     """A :class:`RecordStream` of ``signal``: a path, a :class:`~shaketable.io.Channel` or an array.
 
     Parameters
@@ -177,6 +263,13 @@ def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) ->
         The dataset or channel of an HDF5 or TDMS file (default: the file's only one-dimensional one).
     dtype : str, optional
         The sample type of a raw binary file (``float64``, ``<f4``, ``int16`` ...).
+    header_bytes : int
+        Bytes to skip at the start of a raw binary file.
+
+    Returns
+    -------
+    RecordStream
+        The stream (a context manager: it closes an HDF5 or TDMS file it opened).
 
     Raises
     ------
@@ -185,8 +278,6 @@ def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) ->
     """
     if isinstance(signal, (str, os.PathLike)):
         path = Path(signal)
-        from . import check_exists
-
         check_exists(path)
         suffix = path.suffix.lower()
         if dtype is not None or suffix in RAW_SUFFIXES:
@@ -199,14 +290,10 @@ def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) ->
             return _hdf5(path, fs, channel)
         if suffix == ".tdms":
             return _tdms(path, fs, channel)
-        from . import read_signal
-
         signal = read_signal(path, column=channel, fs=fs)
         fs = None
     elif channel is not None:
         raise InvalidParameterError("channel= names a channel of a file; give the file's path as the signal")
-    from ._channel import Channel
-
     unit = file = name = ""
     warnings = ()
     if isinstance(signal, Channel):
@@ -221,13 +308,13 @@ def open_stream(signal, fs=None, *, channel=None, dtype=None, header_bytes=0) ->
                         unit=unit, warnings=warnings, values=values)
 
 
-def _need_fs(path, fs, what):
+def _need_fs(path: Path, fs: float | None, what: str) -> float:
     if fs is None:
         raise InvalidParameterError(f"{path}: {what} holds no sampling rate; give fs= (--fs)")
     return _validate.positive_float(fs, "fs", "Hz")
 
 
-def _raw(path, fs, dtype, header_bytes, channel) -> RecordStream:
+def _raw(path: Path, fs: float | None, dtype: str | None, header_bytes: int, channel: str | None) -> RecordStream:
     if dtype is None or fs is None:
         raise InvalidParameterError(f"{path}: a raw binary file declares neither its sample type nor its rate; "
                                     "give both --dtype (e.g. float64, <f4, int16) and --fs")
@@ -251,7 +338,7 @@ def _raw(path, fs, dtype, header_bytes, channel) -> RecordStream:
                         channel="0", offset=header, dtype=kind)
 
 
-def _npy(path, fs, channel) -> RecordStream:
+def _npy(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     fs = _need_fs(path, fs, "a .npy file")
     if channel not in (None, 0, "0"):
         raise InvalidParameterError(f"{path}: a .npy record of one channel has no channel {channel!r}")
@@ -273,7 +360,7 @@ def _npy(path, fs, channel) -> RecordStream:
     return RecordStream("npy", int(shape[0]), fs, file=path, channel="0", offset=offset, dtype=dtype)
 
 
-def _hdf5(path, fs, channel) -> RecordStream:
+def _hdf5(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     import h5py
 
     try:
@@ -310,10 +397,8 @@ def _hdf5(path, fs, channel) -> RecordStream:
     return RecordStream("hdf5", n, _need_fs(path, fs, f"dataset {channel!r}"), file=path, channel=channel, unit=unit)
 
 
-def _tdms(path, fs, channel) -> RecordStream:
+def _tdms(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     from nptdms import TdmsFile
-
-    from .tdmsfile import segments_end
 
     with open(path, "rb") as f:
         how, where = segments_end(f, os.fstat(f.fileno()).st_size)

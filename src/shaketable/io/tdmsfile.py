@@ -1,6 +1,7 @@
-"""NI TDMS files (npTDMS): channels named ``group/channel``, fs from ``wf_increment``, unit from
-``unit_string``; a file cut short is read with a TRUNCATED warning that says how many samples
-its headers promised and how many it holds.
+"""NI TDMS files (npTDMS).
+
+Channels named ``group/channel``, fs from ``wf_increment``, unit from ``unit_string``; a file cut short is read with a
+TRUNCATED warning that says how many samples its headers promised and how many it holds.
 
 A TDMS file is a chain of segments, each a 28-byte lead-in (tag, table of contents, version,
 the segment's length, its metadata's length), the metadata, then the raw data. Only the last
@@ -12,8 +13,8 @@ as long as the last lead-in says (the missing bytes read as zeros: metadata neve
 from __future__ import annotations
 
 import io
-import struct
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,12 +22,11 @@ from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
+from ._files import check_exists
 from ._messages import quote, reason
-from .containers import _numeric_1d, fs_from_increment, from_channels
+from ._table import TableEntry, from_channels, fs_from_increment, numeric_1d
+from ._tdmslayout import segments_end
 
-LEAD_IN = 28
-UNSET = 0xFFFFFFFFFFFFFFFF  # the segment length LabVIEW leaves when it stops writing
-BIG_ENDIAN = 1 << 6  # kTocBigEndian
 # npTDMS's log lines about a cut file (what the TRUNCATED warning says instead).
 _CUT_MESSAGES = ("less data than expected", "is not a multiple of the chunk size", "Cropping data",
                  "metadata is incomplete")
@@ -39,21 +39,21 @@ class _Padded(io.RawIOBase):
         super().__init__()
         self.data, self.size, self.pos = data, size, 0
 
-    def readable(self):
+    def readable(self) -> bool:
         return True
 
-    def seekable(self):
+    def seekable(self) -> bool:
         return True
 
-    def tell(self):
+    def tell(self) -> int:
         return self.pos
 
-    def seek(self, offset, whence=io.SEEK_SET):
+    def seek(self, offset: int, whence: int = io.SEEK_SET) -> int:
         start = {io.SEEK_SET: 0, io.SEEK_CUR: self.pos, io.SEEK_END: self.size}[whence]
         self.pos = start + offset
         return self.pos
 
-    def readinto(self, buffer):
+    def readinto(self, buffer: Any) -> int:
         n = max(0, min(len(buffer), self.size - self.pos))
         real = self.data[self.pos : self.pos + n]
         buffer[: len(real)] = real
@@ -67,35 +67,11 @@ def _cut(raw: bytes) -> tuple[str, int | None]:
     return segments_end(io.BytesIO(raw), len(raw))
 
 
-def segments_end(f, size: int) -> tuple[str, int | None]:
-    """How the chain of segments of a file of ``size`` bytes ends, read from its lead-ins alone (``f`` seekable):
-    ("", None) complete; ("lead-in", offset), ("metadata", offset) or ("unset", offset) for a last segment cut in
-    its lead-in, cut in its metadata, or never closed; ("data", declared end) for one whose data are cut short."""
-    pos = 0
-    while pos < size:
-        f.seek(pos)
-        lead = f.read(LEAD_IN)
-        if len(lead) < LEAD_IN:
-            return "lead-in", pos
-        tag, toc = lead[:4], struct.unpack("<i", lead[4:8])[0]
-        if tag != b"TDSm":
-            return "", None  # npTDMS refuses the file itself
-        order = ">" if toc & BIG_ENDIAN else "<"
-        length, meta = struct.unpack(order + "QQ", lead[12:LEAD_IN])
-        if pos + LEAD_IN + meta > size:
-            return "metadata", pos
-        if length == UNSET:
-            return "unset", pos
-        end = pos + LEAD_IN + length
-        if end > size:
-            return "data", end
-        pos = end
-    return "", None
-
-
 def _promised(raw: bytes, end: int) -> dict:
-    """(group, channel) -> the number of samples the metadata promise when the file is ``end`` bytes
-    long ({} if npTDMS cannot tell)."""
+    """(group, channel) -> the number of samples the metadata promise for a file ``end`` bytes long.
+
+    {} if npTDMS cannot tell.
+    """
     from nptdms import TdmsFile
 
     try:
@@ -106,10 +82,24 @@ def _promised(raw: bytes, end: int) -> dict:
         return {}
 
 
-def tdms_channels(path: Path) -> dict:
-    """Channels of a TDMS file as 'group/channel' -> (data, fs from wf_increment, unit_string, warnings)."""
-    from . import check_exists
+def tdms_channels(path: Path) -> dict[str, TableEntry]:
+    """Channels of a TDMS file as 'group/channel' -> (data, fs from wf_increment, unit_string, warnings).
 
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict of str to TableEntry
+        The channel table, name -> entry.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format.
+    """
     path = Path(path)
     check_exists(path)
     try:
@@ -134,12 +124,13 @@ def tdms_channels(path: Path) -> dict:
         if file_note:
             notes.append(file_note)
         cut = (Diagnostic(WarningCode.TRUNCATED, "the TDMS file is cut short: " + "; ".join(notes)),) if notes else ()
-        channels[f"{group}/{name}"] = (array, fs, unit, cut + library)
+        channels[f"{group}/{name}"] = TableEntry(array, fs, unit, cut + library)
     for (group, name), count in promised.items():  # channels the cut took every sample of: listed, not readable
         if (group, name) not in held and count > skipped.get((group, name), 0):
             # the file's note names every channel the cut emptied (the same words as the others' warnings)
-            note = file_note or f"channel {quote(f'{group}/{name}')} holds none of the {count} samples its header promised"
-            channels[f"{group}/{name}"] = (np.empty(0), None, "", (Diagnostic(
+            note = file_note or (f"channel {quote(f'{group}/{name}')} holds none of the {count} samples its header "
+                                 "promised")
+            channels[f"{group}/{name}"] = TableEntry(np.empty(0), None, "", (Diagnostic(
                 WarningCode.TRUNCATED, "the TDMS file is cut short: " + note),) + library)
     return channels
 
@@ -159,7 +150,7 @@ def _read(raw: bytes, path: Path) -> tuple[dict, dict, list]:
                     except Exception as exc:  # the same parser, decoding this channel's raw data
                         raise InputFileError(f"{path}: channel {quote(ch.path)} cannot be decoded "
                                              f"({type(exc).__name__}: {reason(exc)})") from None
-                    array = _numeric_1d(data)
+                    array = numeric_1d(data)
                     if array is None:
                         skipped[(group.name, ch.name)] = int(np.size(data))
                         continue
@@ -178,7 +169,8 @@ def _read(raw: bytes, path: Path) -> tuple[dict, dict, list]:
     return held, skipped, said
 
 
-def _file_note(how: str, where, size: int, promised: dict, held: dict, skipped: dict) -> str:
+def _file_note(how: str, where: int | None, size: int, promised: dict[Any, int], held: dict[Any, int],
+               skipped: dict[Any, int]) -> str:
     """What a cut file lost beyond the shortfall of each channel read ('' when nothing)."""
     if how == "lead-in":
         return f"it ends {size - where} bytes into the lead-in of a segment at byte {where}, whose samples are missing"
@@ -196,8 +188,29 @@ def _file_note(how: str, where, size: int, promised: dict, held: dict, skipped: 
     return ""
 
 
-def read_tdms(path, *, column=None, fs=None) -> Channel:
-    """A channel of a TDMS file (``group/channel``, its unique channel name, or index); fs from
-    ``wf_increment``, unit from ``unit_string``."""
+def read_tdms(path: str | Path, *, column: str | int | None = None, fs: float | None = None) -> Channel:
+    """A channel of a TDMS file (``group/channel``, its unique channel name, or index).
+
+    fs from ``wf_increment``, unit from ``unit_string``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        Channel name (or the unique last part of one) or 0-based index; default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's (required when it gives none).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
+    """
     path = Path(path)
     return from_channels(tdms_channels(path), column, fs, path)

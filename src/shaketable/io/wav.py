@@ -18,6 +18,7 @@ from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InputFileError
 from ._capture import library_messages, reader_warning
 from ._channel import Channel
+from ._files import check_exists
 from ._messages import reason
 
 # What scipy.io.wavfile raises on a malformed file besides ValueError: struct.error on a
@@ -31,10 +32,12 @@ _FORMS = {b"RIFF": "<", b"RIFX": ">", b"RF64": "<"}
 UNSET = 0xFFFFFFFF  # a data size a recorder leaves when it is stopped before closing the file
 
 
-def _data_chunk(raw: bytes):
-    """(offset of the samples, size the data chunk declares, bytes per frame) of the first data chunk
-    after a fmt chunk, walking the chunks as scipy does; None if the file is not laid out so
-    (scipy then says what is wrong)."""
+def _data_chunk(raw: bytes) -> tuple[int, int, int] | None:
+    """(offset of the samples, size the data chunk declares, bytes per frame) of the first data chunk.
+
+    The first after a fmt chunk, walking the chunks as scipy does; None if the file is not laid
+    out so (scipy then says what is wrong).
+    """
     order = _FORMS.get(raw[:4])
     if order is None or raw[8:12] != b"WAVE":
         return None
@@ -55,7 +58,7 @@ def _data_chunk(raw: bytes):
     return None
 
 
-def _cut_short(raw: bytes):
+def _cut_short(raw: bytes) -> tuple[bytes, tuple[Diagnostic, ...]]:
     """The file up to its last whole frame and a TRUNCATED warning, if its data chunk is cut short."""
     found = _data_chunk(raw)
     if found is None:
@@ -75,11 +78,25 @@ def _cut_short(raw: bytes):
     return raw[: start + frames * frame], (Diagnostic(WarningCode.TRUNCATED, message),)
 
 
-def load(path: Path) -> tuple[float, np.ndarray, tuple]:
-    """(sample rate, samples as a 2-D array, one column per channel, warnings) of a WAV file, checked."""
-    from scipy.io import wavfile
+def load(path: Path) -> tuple[float, np.ndarray, tuple[Diagnostic, ...]]:
+    """A WAV file's sample rate, samples (a 2-D array, one column per channel) and warnings, checked.
 
-    from . import check_exists
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    tuple of (float, numpy.ndarray, tuple of Diagnostic)
+        Sample rate [Hz], samples (one column per channel), warnings.
+
+    Raises
+    ------
+    InputFileError
+        When the file is not a readable WAV file.
+    """
+    from scipy.io import wavfile
 
     check_exists(path)
     try:
@@ -114,11 +131,33 @@ def load(path: Path) -> tuple[float, np.ndarray, tuple]:
     return float(rate), data, cut + reader_warning("scipy.io.wavfile", said)
 
 
-def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
+def read_wav(path: str | Path, *, column: str | int | None = None, fs: float | None = None,
+             scale: float | None = None) -> Channel:
     """One channel of a WAV file; ``scale`` is full scale in physical units (required).
 
     A WAV file holds no physical unit: ``scale=8`` with accelerations means digital full
     scale is 8 m/s^2. Float WAV files are taken as already in [-1, 1].
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    column : str or int, optional
+        0-based index (or the name ``stem[i]`` that ``list_channels`` gives); default the first channel.
+    fs : float, optional
+        Sampling frequency [Hz]; overrides the file's.
+    scale : float
+        Digital full scale in physical units (required: None is refused).
+
+    Returns
+    -------
+    Channel
+        The channel.
+
+    Raises
+    ------
+    InputFileError
+        When the file cannot be read as this format, or the channel is missing or unusable.
     """
     path = Path(path)
     if scale is None:
@@ -133,7 +172,8 @@ def read_wav(path, *, column=None, fs=None, scale=None) -> Channel:
     except (TypeError, ValueError):
         raise InputFileError(f"{path}: channel {column!r} must be an index 0..{data.shape[1] - 1}") from None
     if not 0 <= index < data.shape[1]:
-        raise InputFileError(f"{path}: channel index {index} is out of range; the file has channels 0..{data.shape[1] - 1}")
+        raise InputFileError(f"{path}: channel index {index} is out of range; the file has channels "
+                             f"0..{data.shape[1] - 1}")
     x = data[:, index]
     if x.dtype.kind == "u":  # 8-bit WAV is unsigned, centred on 128
         bits = 8 * x.dtype.itemsize
