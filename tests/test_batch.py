@@ -432,7 +432,7 @@ def test_map_rows_flags_and_errors(tmp_path):
     assert len(t) == 6
     at5 = t.loc[(5.0, 4.0)]
     assert at5["status"] == "ok" and 0.15 < at5["thd"] < 0.3 and not at5["saturated"]  # the paper's 22 %
-    from shaketable.plant.calibration import response_amplitudes
+    from shaketable.calibration import response_amplitudes
 
     np.testing.assert_allclose(at5[["A1", "A2", "A3"]].to_numpy(float),
                                response_amplitudes(None, f0=5.0, amplitude=4.0)[:3], rtol=0.05)

@@ -327,11 +327,11 @@ def test_tracking_the_response_with_the_harmonics_the_warning_names():
 
 
 def test_calibration_anneals_towards_the_target():
-    from shaketable.plant.calibration import calibrate
+    from shaketable.calibration import calibrate
 
     start = Nonlinearities(overlap_extend=0.04, overlap_retract=0.04, coulomb_friction=10.0, stribeck_friction=10.0,
                            backlash=0.0, flow_asymmetry=0.0)
-    from shaketable.plant.calibration import response_amplitudes
+    from shaketable.calibration import response_amplitudes
     from shaketable import paper
 
     target = np.array(paper.TABLE3_AMPLITUDES)

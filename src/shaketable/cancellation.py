@@ -26,15 +26,31 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _validate
+from ._kernels.layout import CANCELLER, CancellerState, Status, record
 from .diagnostics import Diagnostic, WarningCode, as_json
-from .errors import InvalidParameterError
 from .distortion import WINDOW, Waveform, waveform
+from .errors import InvalidParameterError
+from .estimation import estimate
 from .harmonics import weights_to_amplitude_phase
+from .plant import ControllerParameters, Nonlinearities, PlantParameters, Sine, simulate
+from .plant.controller import closed_loop_response
+from .plant.loop import MAX_PERIODS
+from .plant.simulation import check_sine, session
+from .tracking import forgetting_factor
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["cancel", "CancellationResult", "Waveform", "drive_limit", "waveform", "MU_MAX"]
 
@@ -53,14 +69,24 @@ STEP = 0.1  # (WINDOW, one second, is distortion.WINDOW)
 
 
 @functools.lru_cache(maxsize=32)  # every cancel() asks; the parameters are frozen (hashable) dataclasses
-def drive_limit(plant, controller) -> float:
-    """The highest frequency the canceller drives [Hz]: the table's own closed loop (the specimen's
-    mode is in the model, so its notch is no limit) up to its -3 dB bandwidth, at most 0.45 of the
-    control rate."""
-    from dataclasses import replace
+def drive_limit(plant: PlantParameters, controller: ControllerParameters) -> float:
+    """The highest frequency the canceller drives [Hz].
 
-    from .plant.controller import closed_loop_response
+    The table's own closed loop (the specimen's mode is in the model, so its notch is no limit)
+    up to its -3 dB bandwidth, at most 0.45 of the control rate.
 
+    Parameters
+    ----------
+    plant : PlantParameters
+        The table (its specimen is left out).
+    controller : ControllerParameters
+        Its controller.
+
+    Returns
+    -------
+    float
+        The frequency [Hz].
+    """
     top = 0.45 * controller.rate
     f = np.arange(1.0, top, 0.5)
     t = closed_loop_response(f, replace(plant, specimen_mass=0.0), controller, channel="control")
@@ -68,7 +94,7 @@ def drive_limit(plant, controller) -> float:
     return float(f[beyond[0]]) if beyond.size else float(top)
 
 
-def _finite(v):
+def _finite(v: float | None) -> float | None:
     return None if v is None or not math.isfinite(v) else float(v)
 
 
@@ -93,37 +119,52 @@ class CancellationResult:
     settling_time : float or None
         Simulated time [s] from which the total distortion, over one-second windows every
         0.1 s, stays below ``target`` to the end (None if it never does).
+    phasor_t : numpy.ndarray
+        Times [s] of the phasor history.
+    f0 : float
+        The command's frequency [Hz].
+    amplitude : float
+        The command's amplitude [m/s^2].
+    fs : float
+        The control rate [Hz].
+    adapt_from : float
+        Time [s] from which the drive adapted.
+    target : float
+        The total distortion the settling time is measured against (fraction).
     distortion_windows : numpy.ndarray
         (k, 2): end time and total distortion of those windows.
+    warnings : tuple of Diagnostic
+        What the run gave to say.
     """
 
-    t: np.ndarray
-    command: np.ndarray
-    drive: np.ndarray
-    acceleration: np.ndarray
-    reference: np.ndarray
-    drive_phasors: np.ndarray
-    response_phasors: np.ndarray
-    phasor_t: np.ndarray
+    t: NDArray[np.float64]
+    command: NDArray[np.float64]
+    drive: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+    reference: NDArray[np.float64]
+    drive_phasors: NDArray[np.float64]
+    response_phasors: NDArray[np.float64]
+    phasor_t: NDArray[np.float64]
     f0: float
     amplitude: float
     fs: float
-    driven: tuple
+    driven: tuple[bool, ...]
     limit: float
     adapt_from: float
     target: float
     before: Waveform
     after: Waveform
     settling_time: float | None
-    distortion_windows: np.ndarray
-    warnings: tuple = field(default=())
+    distortion_windows: NDArray[np.float64]
+    warnings: tuple[Diagnostic, ...] = field(default=())
 
     @property
     def harmonics(self) -> int:
+        """N, the harmonics the canceller handled (driven or not)."""
         return len(self.driven)
 
     @property
-    def active(self) -> tuple:
+    def active(self) -> tuple[bool, ...]:
         """The harmonics driven (an older name of ``driven``)."""
         return self.driven
 
@@ -144,38 +185,47 @@ class CancellationResult:
 
     @property
     def thd_after_driven(self) -> float:
+        """THD_F over the driven harmonics, cancelled (the same as ``thd_after``)."""
         return self.thd_after
 
     @property
     def total_distortion_before(self) -> float:
+        """Total distortion (all harmonics and noise), uncancelled."""
         return self.before.total_distortion
 
     @property
     def total_distortion_after(self) -> float:
+        """Total distortion (all harmonics and noise), cancelled."""
         return self.after.total_distortion
 
     @property
     def peak_before(self) -> float:
+        """Peak of the uncancelled response [m/s^2]."""
         return self.before.peak
 
     @property
     def peak_after(self) -> float:
+        """Peak of the cancelled response [m/s^2]."""
         return self.after.peak
 
     @property
     def crest_factor_before(self) -> float:
+        """Crest factor of the uncancelled response."""
         return self.before.crest_factor
 
     @property
     def crest_factor_after(self) -> float:
+        """Crest factor of the cancelled response."""
         return self.after.crest_factor
 
     @property
-    def harmonics_before(self) -> np.ndarray:
+    def harmonics_before(self) -> NDArray[np.float64]:
+        """A1..AN of the uncancelled response."""
         return self.before.amplitudes[: self.harmonics]
 
     @property
-    def harmonics_after(self) -> np.ndarray:
+    def harmonics_after(self) -> NDArray[np.float64]:
+        """A1..AN of the cancelled response."""
         return self.after.amplitudes[: self.harmonics]
 
     @property
@@ -189,11 +239,18 @@ class CancellationResult:
         return self.after.phase
 
     @property
-    def response_amplitudes(self) -> np.ndarray:
+    def response_amplitudes(self) -> NDArray[np.float64]:
         """(n, N) estimated response amplitudes over time."""
         return weights_to_amplitude_phase(self.response_phasors)[0]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The figures of the run as plain values (JSON; non-finite values as None).
+
+        Returns
+        -------
+        dict
+            The command, what was driven, before and after, settling, fundamental errors, warnings.
+        """
         return {
             "f0": self.f0,
             "amplitude": self.amplitude,
@@ -222,23 +279,40 @@ class CancellationResult:
                 f"{100 * self.total_distortion_before:.3g} % -> {100 * self.total_distortion_after:.3g} %, {settled}, "
                 f"{len(self.warnings)} warning(s)")
 
-    def to_csv(self, path) -> None:
-        """Write ``time [s], command, drive, acceleration [m/s^2]`` of the cancelled run."""
-        from pathlib import Path
+    def to_csv(self, path: str | os.PathLike[str]) -> None:
+        """Write ``time [s], command, drive, acceleration [m/s^2]`` of the cancelled run.
 
+        Parameters
+        ----------
+        path : str or path-like
+            The file (its folder is made if missing).
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savetxt(path, np.column_stack([self.t, self.command, self.drive, self.acceleration]), delimiter=",",
                    header="time [s],command [m/s^2],drive [m/s^2],acceleration [m/s^2]", comments="", fmt="%.17g")
 
-    def plot(self, *, path=None):
+    def plot(self, *, path: str | os.PathLike[str] | None = None) -> Figure:
+        """The cancelled and uncancelled responses and their spectra.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            Where to save the figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
         from . import plotting
 
         return plotting.cancellation_figure(self, path=path)
 
 
-def identify(command, *, plant=None, controller=None, nonlinearities=None, harmonics=6, probe=0.1, seed=None,
-             duration=2.0):
+def identify(command: Sine, *, plant: PlantParameters | None = None, controller: ControllerParameters | None = None,
+             nonlinearities: Nonlinearities | None = None, harmonics: int = 6, probe: float = 0.1,
+             seed: int | None = None, duration: float = 2.0) -> NDArray[np.complex128]:
     """The table's response H_n at n f0 (n = 1..N) from a short sweep before the test.
 
     One run with the command alone, then one per harmonic with a small probe
@@ -246,16 +320,38 @@ def identify(command, *, plant=None, controller=None, nonlinearities=None, harmo
     over the probe's, so the table's own distortion at n w cancels out and what is
     measured is its gain around the operating point (the describing function), with
     the nonlinearities in. H_1 is the response's fundamental over the command's.
-    """
-    from .estimation import estimate
-    from .plant import simulate
 
+    Parameters
+    ----------
+    command : plant.Sine
+        The test's command.
+    plant, controller, nonlinearities : optional
+        The table (defaults as :func:`~shaketable.plant.simulate`).
+    harmonics : int
+        N.
+    probe : float
+        The probe's amplitude [m/s^2].
+    seed : int or None
+        Seed of the measurement noise.
+    duration : float
+        Each run's length [s] (more than the fade-in plus 1 s).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) complex H_1..H_N (NaN at and above Nyquist).
+
+    Raises
+    ------
+    InvalidParameterError
+        For a probe or duration out of range.
+    """
     probe = _validate.positive_float(probe, "probe", "m/s^2")
     duration = _validate.positive_float(duration, "duration", "s")
     if duration < command.ramp + 1.0:
         raise InvalidParameterError(f"duration={duration:g} s must exceed the fade-in plus 1 s of measurement")
 
-    def phasors(extra):
+    def phasors(extra: Callable[[NDArray[np.float64]], ArrayLike]) -> tuple[NDArray[np.complex128], float]:
         r = simulate(lambda t: command(t) + extra(t), duration, plant=plant, controller=controller,
                      nonlinearities=nonlinearities, seed=seed)
         start = int(round((command.ramp + 0.5) * r.fs))
@@ -272,7 +368,7 @@ def identify(command, *, plant=None, controller=None, nonlinearities=None, harmo
             response[n - 1] = np.nan
             continue
 
-        def extra(t, n=n):
+        def extra(t: NDArray[np.float64], n: int = n) -> NDArray[np.float64]:
             return probe * np.sin(n * w0 * np.asarray(t, dtype=np.float64))
 
         probed, _ = phasors(extra)
@@ -280,17 +376,15 @@ def identify(command, *, plant=None, controller=None, nonlinearities=None, harmo
     return response
 
 
-def _check(command, duration, mu, forgetting, model_gain, model_phase, settle, target, limit, rate):
-    from .plant import Sine
-
+def _check(command: Sine, duration: float, mu: float, forgetting: float | None, model_gain: float,
+           model_phase: float, settle: float, target: float, limit: float | None,
+           rate: float) -> tuple[float, float, float, float, float, float, float, float | None]:
     if not isinstance(command, Sine):
         raise InvalidParameterError(f"command={command!r} must be a plant.Sine (the canceller drives a sine test)")
     duration = _validate.positive_float(duration, "duration", "s")
     mu = _validate.positive_float(mu, "mu")
     if mu > MU_MAX:
         raise InvalidParameterError(f"mu={mu} is outside the stable range of the adaptation; it must be in (0, {MU_MAX}]")
-    from .tracking import forgetting_factor
-
     forgetting = forgetting_factor(forgetting)
     if forgetting < 0.9:
         raise InvalidParameterError(
@@ -313,15 +407,21 @@ def _check(command, duration, mu, forgetting, model_gain, model_phase, settle, t
     return duration, mu, forgetting, model_gain, model_phase, settle, target, limit
 
 
-def cancel(command, duration, *, plant=None, controller=None, nonlinearities=None, harmonics=None, limit=None,
-           mu=0.7, forgetting=0.99, model="linear", model_gain=1.0, model_phase=0.0, settle=0.5, target=0.03,
-           seed=None, allow_out_of_range=False) -> CancellationResult:
+def cancel(command: Sine, duration: float, *, plant: PlantParameters | None = None,
+           controller: ControllerParameters | None = None, nonlinearities: Nonlinearities | None = None,
+           harmonics: int | None = None, limit: float | None = None, mu: float = 0.7, forgetting: float = 0.99,
+           model: str = "linear", model_gain: float = 1.0, model_phase: float = 0.0, settle: float = 0.5,
+           target: float = 0.03, seed: int | None = None, allow_out_of_range: bool = False) -> CancellationResult:
     """Run the simulated table with the harmonic canceller for ``duration`` seconds.
 
     Parameters
     ----------
     command : plant.Sine
         The acceleration command a sin(2 pi f0 t); it is faded in over ``command.ramp``.
+    duration : float
+        Simulated time [s]: the fade-in, ``settle``, and at least 1 s of measurement.
+    plant, controller, nonlinearities : optional
+        The table (defaults as :func:`~shaketable.plant.simulate`).
     harmonics : int, optional
         The highest harmonic the canceller may drive; default every harmonic up to ``limit``.
     limit : float, optional
@@ -342,14 +442,21 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
         Seconds after the fade-in before adaptation starts.
     target : float
         The total distortion the settling time is measured against (fraction, default 3 %).
-    """
-    from ._kernels import plant as kernel
-    from ._kernels.layout import CANCELLER, Status, record
-    from .plant import simulate
-    from .plant.controller import closed_loop_response
-    from .plant.loop import MAX_PERIODS
-    from .plant.simulation import check_sine, session
+    seed : int or None
+        Seed of the measurement noise (the same for both runs).
+    allow_out_of_range : bool
+        Permit a command above the table's range and nonlinearities outside their documented ranges.
 
+    Returns
+    -------
+    CancellationResult
+        The cancelled run, the uncancelled one, and the figures that judge them.
+
+    Raises
+    ------
+    InvalidParameterError
+        For a command, duration or setting out of range, and when the run diverges.
+    """
     loop, warnings = session(plant, controller, nonlinearities, allow_out_of_range=allow_out_of_range)
     plant, controller, nonlinearities = loop.plant, loop.controller, loop.nonlinearities
     rate = loop.rate
@@ -415,19 +522,18 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
                  adapt_from=adapt_from, step=step, gain=mu * f0 / rate, every=every)
     kept = (n + every - 1) // every
     drive_hist, response_hist = np.zeros((kept, 2 * nh)), np.zeros((kept, 2 * nh))
-    state = (cfg, np.zeros(m), np.zeros(m), drive, target_phasors, np.ascontiguousarray(inverse.real),
-             np.ascontiguousarray(inverse.imag), active, drive_hist, response_hist)
+    state = CancellerState(config=cfg, weights=np.zeros(m), row=np.zeros(m), drive=drive, target=target_phasors,
+                           gain_re=np.ascontiguousarray(inverse.real), gain_im=np.ascontiguousarray(inverse.imag),
+                           active=active, drive_history=drive_hist, response_history=response_hist)
     noise = np.zeros(n)
     if nonlinearities.noise_rms > 0:
         noise = np.random.default_rng(_validate.seed_value(seed)).normal(0.0, nonlinearities.noise_rms, n)
     # The uncancelled reference run (same command, table and seed) on the other core while the canceller runs:
     # the compiled loop releases the GIL.
-    from concurrent.futures import ThreadPoolExecutor
-
     with ThreadPoolExecutor(max_workers=1) as pool:
         pending = pool.submit(simulate, command, duration, plant=plant, controller=controller,
                               nonlinearities=nonlinearities, seed=seed, allow_out_of_range=allow_out_of_range)
-        run = loop.run(n, kernel.cancel_hook, state, noise=noise)
+        run = loop.run(n, state, noise=noise)
         reference = pending.result()
     if Status.DIVERGED in run.status:
         raise InvalidParameterError(
@@ -440,7 +546,7 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
             WarningCode.RUNAWAY,
             f"the canceller ran away: its drive reached {np.abs(drive_hist).max():.3g} m/s^2 for a {command.amplitude:g} "
             "m/s^2 command; the table cannot follow it here; the result is not a cancellation"))
-    acc = run.out[:, 6]
+    acc = run.samples["acceleration"]
     window = duration - WINDOW  # the last second, of both runs
     before = waveform(reference.acceleration, rate, f0, window)
     after = waveform(acc, rate, f0, window)
@@ -457,7 +563,7 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
         settling = None
     t = np.arange(n) / rate
     return CancellationResult(
-        t=t, command=command(t), drive=run.out[:, 0].copy(), acceleration=acc.copy(),
+        t=t, command=command(t), drive=run.samples["command"].copy(), acceleration=acc.copy(),
         reference=reference.acceleration.copy(), drive_phasors=drive_hist,
         response_phasors=response_hist, phasor_t=np.arange(kept) * every / rate, f0=f0, amplitude=command.amplitude,
         fs=rate,
@@ -466,7 +572,8 @@ def cancel(command, duration, *, plant=None, controller=None, nonlinearities=Non
     )
 
 
-def _distortion_windows(acc, rate, f0, window=WINDOW, step=STEP):
+def _distortion_windows(acc: NDArray[np.float64], rate: float, f0: float, window: float = WINDOW,
+                        step: float = STEP) -> NDArray[np.float64]:
     """(end time, total distortion) over sliding windows of the response: the offset and fundamental by
     least squares (3 x 3 normal equations from running sums), the rest from the RMS of what they leave
     (every harmonic and the noise)."""
@@ -477,7 +584,7 @@ def _distortion_windows(acc, rate, f0, window=WINDOW, step=STEP):
     phase = 2.0 * math.pi * f0 * np.arange(x.size) / rate
     cols = np.stack([np.ones_like(x), np.sin(phase), np.cos(phase)])
 
-    def window_sums(v):
+    def window_sums(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         c = np.concatenate([[0.0], np.cumsum(v)])
         starts = np.arange(0, x.size - w + 1, s)
         return c[starts + w] - c[starts], starts

@@ -10,8 +10,10 @@ command are fractions of full scale.
 from __future__ import annotations
 
 import enum
+from typing import Any, NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 _F = np.float64
 
@@ -97,15 +99,78 @@ STATUS = np.dtype([
 N_STATES = 13
 # The controller's state: a_r, v_r, d_r and the velocity synthesis' integrator w.
 N_CONTROL = 4
-# The columns of a run's record, by index (plant.simulation.SIGNALS names them).
-COLUMNS = ("command", "displacement_reference", "velocity_reference", "acceleration_reference", "displacement",
-           "velocity", "acceleration", "acceleration_true", "valve_position", "pressure_1", "pressure_2",
-           "valve_command")
+
+# What one control period records (a run's record is an array of these, one per period; SI units, the spool
+# position and the valve command as fractions of full scale).
+SAMPLE = np.dtype([
+    ("command", _F),  # the acceleration command of the period (open loop: the valve command) [m/s^2]
+    ("displacement_reference", _F),  # d_r [m]
+    ("velocity_reference", _F),  # v_r [m/s]
+    ("acceleration_reference", _F),  # a_r [m/s^2]
+    ("displacement", _F),  # the table's [m]
+    ("velocity", _F),  # the table's [m/s]
+    ("acceleration", _F),  # recorded: anti-alias filtered, noisy, quantised [m/s^2]
+    ("acceleration_true", _F),  # the table's own, at the instant [m/s^2]
+    ("valve_position", _F),  # spool position [1]
+    ("pressure_1", _F),  # [Pa]
+    ("pressure_2", _F),  # [Pa]
+    ("valve_command", _F),  # held by the D/A [1]
+])
+# The names of a run's signals, in the record's order (plant.simulation.SIGNALS).
+COLUMNS: tuple[str, ...] = tuple(SAMPLE.names or ())
 
 
-def record(dtype: np.dtype, **values) -> np.ndarray:
+class SamplesCommand(NamedTuple):
+    """The command of each control period given in advance (the ``samples_hook`` of ``_kernels.plant``).
+
+    Attributes
+    ----------
+    samples : numpy.ndarray
+        One acceleration command per period [m/s^2] (open loop: the valve command).
+    """
+
+    samples: NDArray[np.float64]
+
+
+class CancellerState(NamedTuple):
+    """The in-loop harmonic canceller's state (the ``cancel_hook`` of ``_kernels.plant``), updated in place.
+
+    Attributes
+    ----------
+    config : numpy.ndarray
+        Its :data:`CANCELLER` record.
+    weights : numpy.ndarray
+        (2 tracked + 1,) the analyser's phasors of the measured acceleration (sine, cosine parts, eq. 9) and
+        offset.
+    row : numpy.ndarray
+        (2 tracked + 1,) work space of the regressor row h(k).
+    drive : numpy.ndarray
+        (2 driven,) the drive phasors D_n.
+    target : numpy.ndarray
+        (2 driven,) the target phasors T_n.
+    gain_re, gain_im : numpy.ndarray
+        (driven,) the model's inverse 1 / H_n, real and imaginary parts.
+    active : numpy.ndarray
+        (driven,) 1 where harmonic n is adapted, else 0.
+    drive_history, response_history : numpy.ndarray
+        (kept, 2 driven) the drive and response phasors every ``config.every`` samples.
+    """
+
+    config: NDArray[Any]
+    weights: NDArray[np.float64]
+    row: NDArray[np.float64]
+    drive: NDArray[np.float64]
+    target: NDArray[np.float64]
+    gain_re: NDArray[np.float64]
+    gain_im: NDArray[np.float64]
+    active: NDArray[np.float64]
+    drive_history: NDArray[np.float64]
+    response_history: NDArray[np.float64]
+
+
+def record(dtype: np.dtype[Any], **values: float) -> NDArray[Any]:
     """A one-element record of ``dtype`` with every field given by name (a missing or unknown one is an error)."""
-    names = set(dtype.names)
+    names = set(dtype.names or ())
     if set(values) != names:
         missing, extra = sorted(names - set(values)), sorted(set(values) - names)
         raise KeyError(f"record fields missing {missing} or unknown {extra}")
@@ -126,7 +191,19 @@ class Status(enum.Flag):
     DIVERGED = enum.auto()
 
     @classmethod
-    def decode(cls, status: np.ndarray) -> "Status":
+    def decode(cls, status: NDArray[Any]) -> Status:
+        """The flags set in a :data:`STATUS` record.
+
+        Parameters
+        ----------
+        status : numpy.ndarray
+            The kernel's one-element :data:`STATUS` record.
+
+        Returns
+        -------
+        Status
+            The union of the flags set.
+        """
         s = status[0]
         out = cls.NONE
         for name, flag in (("stroke", cls.STROKE), ("command_clipped", cls.COMMAND_CLIPPED),

@@ -5,7 +5,9 @@ in-loop *hook* for the acceleration command (samples given in advance, or the ha
 canceller working on the measured acceleration), runs the three-variable controller,
 holds the valve command (zero-order hold) and integrates the plant with classical RK4 at
 ``substeps`` steps per period. Parameters come in as the named records of
-:mod:`.layout`; what happened goes out in its STATUS record.
+:mod:`.layout`, the hook's state as one of its named tuples; each period's record goes out as a
+SAMPLE row, what happened as a STATUS record. Python calls the loop through :func:`run`, one wrapper
+with keyword arguments.
 
 State (layout indices): spool x_v, load pressure p_L, piston y_p and v_p, table y_t and v_t,
 the Dahl friction state z, specimen y_s and v_s, and the two sections of the recorded
@@ -16,11 +18,13 @@ integrated with the rest, so what is sampled is band-limited as a DAQ's channel 
 from __future__ import annotations
 
 import math
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
-from .layout import N_STATES
+from .layout import N_STATES, SAMPLE, STATUS, CancellerState, SamplesCommand
 from .primitives import dot, harmonic_row
 
 # End stops beyond the stroke: a stiff spring, and the run is flagged.
@@ -185,16 +189,15 @@ def _control(c, command, a_meas, d_meas, ctrl):
 
 @njit(cache=True, error_model="numpy")
 def samples_hook(k, a_meas, state):
-    """The command given in advance: ``state`` is ``(samples,)``."""
-    return state[0][k]
+    """The command given in advance: ``state`` is a :class:`~.layout.SamplesCommand`."""
+    return state.samples[k]
 
 
 @njit(cache=True, error_model="numpy")
 def cancel_hook(k, a_meas, state):
     """The harmonic canceller in the loop (``cancellation.cancel``).
 
-    ``state`` = (cfg, w, row, drive, target, gain_re, gain_im, active, drive_hist, response_hist);
-    ``cfg`` a CANCELLER record. The command is synthesised from drive phasors D_n,
+    ``state`` is a :class:`~.layout.CancellerState` (``cfg`` below is its CANCELLER record). The command is synthesised from drive phasors D_n,
     c(k) = sum_n Re D_n sin(n w k) + Im D_n cos(n w k). A normalised LMS harmonic analyser
     (the adaptive Fourier analyser: every harmonic below Nyquist and the offset, step
     ``cfg.step`` over the row's squared norm; with step 1 and a whole number of samples per
@@ -204,8 +207,10 @@ def cancel_hook(k, a_meas, state):
     During the fade-in (``cfg.ramp`` samples) the command is the second derivative of the faded
     displacement, so the table starts centred and without a velocity offset.
     """
-    cfg, w, row, drive, target, gain_re, gain_im, active, drive_hist, response_hist = state
-    c = cfg[0]
+    c = state.config[0]
+    w, row, drive, target = state.weights, state.row, state.drive, state.target
+    gain_re, gain_im, active = state.gain_re, state.gain_im, state.active
+    drive_hist, response_hist = state.drive_history, state.response_history
     nh, nt = c.driven, c.tracked
     harmonic_row(k, c.ratio, nt, 1, row)
     command = 0.0
@@ -252,9 +257,7 @@ def closed_loop(n_periods, p, nl, c, noise, substeps, open_loop, x, ctrl, u0, ho
     """Run ``n_periods`` control periods from the state ``x`` (and controller state ``ctrl``, held
     command ``u0``), in place. ``hook(k, a_rec, hook_state)`` gives the acceleration command of
     period k (with ``open_loop``, the valve command itself) from the recorded acceleration.
-    ``out`` (n, 12): command, d_r, v_r, a_r, displacement, velocity, acceleration (recorded:
-    filtered, noisy, quantised), acceleration (true, at the instant), spool position, p_1, p_2,
-    valve command."""
+    ``out`` (n,) of SAMPLE records: one per period. Returns the valve command held at the end."""
     pr, nr, cr, st = p[0], nl[0], c[0], status[0]
     work = np.zeros((5, N_STATES))
     dx = np.zeros(N_STATES)
@@ -282,18 +285,19 @@ def closed_loop(n_periods, p, nl, c, noise, substeps, open_loop, x, ctrl, u0, ho
         if abs(raw) > 1.0:  # the D/A: clipped and quantised
             st.command_clipped = 1
         u = _quantise(min(max(raw, -1.0), 1.0), 1.0, cr.dac_bits)
-        out[k, 0] = command
-        out[k, 1] = ctrl[2]
-        out[k, 2] = ctrl[1]
-        out[k, 3] = ctrl[0]
-        out[k, 4] = x[4]
-        out[k, 5] = x[5]
-        out[k, 6] = a_rec
-        out[k, 7] = acc
-        out[k, 8] = x[0]
-        out[k, 9] = 0.5 * (pr.supply_pressure + pr.return_pressure + x[1])
-        out[k, 10] = 0.5 * (pr.supply_pressure + pr.return_pressure - x[1])
-        out[k, 11] = u
+        row = out[k]
+        row.command = command
+        row.displacement_reference = ctrl[2]
+        row.velocity_reference = ctrl[1]
+        row.acceleration_reference = ctrl[0]
+        row.displacement = x[4]
+        row.velocity = x[5]
+        row.acceleration = a_rec
+        row.acceleration_true = acc
+        row.valve_position = x[0]
+        row.pressure_1 = 0.5 * (pr.supply_pressure + pr.return_pressure + x[1])
+        row.pressure_2 = 0.5 * (pr.supply_pressure + pr.return_pressure - x[1])
+        row.valve_command = u
         if nr.valve_saturation > 0.0 and abs(x[0]) >= 1.0:
             st.spool_limit = 1
         for _ in range(substeps):
@@ -305,3 +309,60 @@ def closed_loop(n_periods, p, nl, c, noise, substeps, open_loop, x, ctrl, u0, ho
 def rhs(x, u, p, nl, dx):
     """The plant's right-hand side alone (for an independent integrator to check this one against)."""
     derivatives(x, u, p[0], nl[0], dx)
+
+
+class LoopOutput(NamedTuple):
+    """What :func:`run` gives back.
+
+    Attributes
+    ----------
+    samples : numpy.ndarray
+        (n,) SAMPLE records (``layout.SAMPLE``), one per control period.
+    status : numpy.ndarray
+        The one-element STATUS record (decode it with ``layout.Status.decode``).
+    valve_command : float
+        The valve command held at the end (a next run may start from it).
+    """
+
+    samples: NDArray[Any]
+    status: NDArray[Any]
+    valve_command: float
+
+
+def run(*, periods: int, plant: NDArray[Any], nonlinear: NDArray[Any], control: NDArray[Any],
+        noise: NDArray[np.float64], substeps: int, open_loop: bool, state: NDArray[np.float64],
+        controller_state: NDArray[np.float64], valve_command: float,
+        command: SamplesCommand | CancellerState) -> LoopOutput:
+    """Run the compiled closed loop: the one way in from Python, every argument by name.
+
+    Parameters
+    ----------
+    periods : int
+        Control periods to run.
+    plant, nonlinear, control : numpy.ndarray
+        The PLANT, NONLINEAR and CONTROL records of ``layout``.
+    noise : numpy.ndarray
+        (periods,) accelerometer noise [m/s^2].
+    substeps : int
+        RK4 steps per control period.
+    open_loop : bool
+        The command is the valve command itself (no controller).
+    state, controller_state : numpy.ndarray
+        The plant's (``layout.N_STATES``) and the controller's (``layout.N_CONTROL``) state, advanced in place.
+    valve_command : float
+        The valve command held at the start.
+    command : SamplesCommand or CancellerState
+        Where each period's command comes from: samples given in advance, or the in-loop canceller
+        (its state updated in place).
+
+    Returns
+    -------
+    LoopOutput
+        The record of every period, the status and the valve command held at the end.
+    """
+    hook = samples_hook if isinstance(command, SamplesCommand) else cancel_hook
+    out = np.zeros(periods, dtype=SAMPLE)
+    status = np.zeros(1, dtype=STATUS)
+    held = closed_loop(periods, plant, nonlinear, control, noise, substeps, bool(open_loop), state, controller_state,
+                       float(valve_command), hook, command, out, status)
+    return LoopOutput(samples=out, status=status, valve_command=float(held))

@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import argparse
 import math
+from pathlib import Path
 
+from .. import paper
+from ..calibration import calibrate
+from ..cancellation import cancel
 from ..diagnostics import as_json
-from ._common import print_warnings, _UsageError, _check_output_parent, _check_plot_path, _plant_file, _print_json
+from ..errors import InvalidParameterError
+from ..plant import Nonlinearities, Sine, simulate
+from ..plant.calibration import save
+from ..progress import Progress
+from ._common import _check_output_parent, _check_plot_path, _plant_file, _print_json, _UsageError, print_warnings
 
 
-def _cmd_simulate(args) -> int:
-    from ..plant import Nonlinearities, Sine, simulate
-
+def _cmd_simulate(args: argparse.Namespace) -> int:
     _check_plot_path(args.plot, inputs=[args.plant, args.output])
     _check_output_parent(args.output, inputs=[args.plant])
     nonlinearities = Nonlinearities.linear() if args.linear else _plant_file(args.plant)
@@ -32,20 +39,14 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _cmd_calibrate(args) -> int:
-    from .. import paper
-    from ..errors import InvalidParameterError
-    from ..plant.calibration import calibrate, save
-
-    target = paper.TABLE3_AMPLITUDES
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    target: tuple[float, ...] | list[float] = paper.TABLE3_AMPLITUDES
     if args.target is not None:
         try:
             target = [float(v) for v in args.target.split(",")]
         except ValueError:
             raise InvalidParameterError(f"--target {args.target!r} must be comma-separated amplitudes A1,A2,...") from None
     _check_output_parent(args.output)
-    from ..progress import Progress
-
     progress = Progress(args.evaluations, quiet=args.quiet).callback
     result = calibrate(target, f0=args.f0, amplitude=args.amplitude, seed=args.seed, evaluations=args.evaluations,
                        progress=progress)
@@ -64,16 +65,9 @@ def _cmd_calibrate(args) -> int:
     return 0
 
 
-def _cmd_cancel(args) -> int:
-    from ..cancellation import cancel
-    from ..plant import Sine
-
+def _cmd_cancel(args: argparse.Namespace) -> int:
     _check_plot_path(args.plot, inputs=[args.plant, args.output])
     if args.output is not None:
-        from pathlib import Path
-
-        from ..errors import InvalidParameterError
-
         if Path(args.output).suffix.lower() != ".csv":
             raise InvalidParameterError(f"output {args.output}: give a .csv file name")
         _check_output_parent(args.output, inputs=[args.plant])

@@ -3,24 +3,29 @@
 :class:`ClosedLoop` holds the plant, controller and nonlinearities, builds the kernels'
 records once, starts the table where a table controller starts it (at rest at its
 equilibrium: weight held, displacement centred up to the loop's static error, no
-velocity) and runs the compiled loop with an in-loop command hook. What the run reports
-comes back as a :class:`~shaketable._kernels.layout.Status` decoded once into
-:class:`LoopRun`, and into warnings in one place (:meth:`LoopRun.warnings`).
+velocity) and runs the compiled loop (``_kernels.plant.run``) with an in-loop command: samples
+given in advance (``layout.SamplesCommand``) or the canceller (``layout.CancellerState``). Each
+period's record comes back as named fields (``layout.SAMPLE``), what the run reports as a
+:class:`~shaketable._kernels.layout.Status` decoded once into :class:`LoopRun`, and into warnings
+in one place (:meth:`LoopRun.warnings`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate
-from .._kernels.layout import N_CONTROL, N_STATES, STATUS, Status
+from .._kernels.layout import N_CONTROL, N_STATES, CancellerState, SamplesCommand, Status
 from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InvalidParameterError
-from .controller import ControllerParameters
+from .controller import ControllerParameters, closed_loop_poles
 from .nonlinearities import Nonlinearities
 from .parameters import PlantParameters
 
@@ -34,15 +39,39 @@ MAX_PERIODS = 10_000_000
 
 @dataclass(frozen=True, eq=False)
 class LoopRun:
-    """What one run of the loop recorded: the (n, 12) columns of ``_kernels.layout.COLUMNS`` and its status."""
+    """What one run of the loop recorded.
 
-    out: np.ndarray
+    Attributes
+    ----------
+    samples : numpy.ndarray
+        (n,) records of ``_kernels.layout.SAMPLE``, one per control period: ``samples["acceleration"]``
+        is the recorded acceleration, and so on for every signal of ``layout.COLUMNS``.
+    status : Status
+        What happened (end stops, clipping, divergence).
+    diverged_at : int
+        The control period where a diverged run stopped.
+    valve_command : float
+        The valve command held at the end (the next run may start from it).
+    """
+
+    samples: NDArray[Any]
     status: Status
     diverged_at: int
-    valve_command: float  # held at the end (the next run may start from it)
+    valve_command: float
 
-    def warnings(self, loop: "ClosedLoop") -> tuple:
-        """The status as warnings, the one place their words are written."""
+    def warnings(self, loop: ClosedLoop) -> tuple[Diagnostic, ...]:
+        """The status as warnings, the one place their words are written.
+
+        Parameters
+        ----------
+        loop : ClosedLoop
+            The loop that ran (its limits are quoted).
+
+        Returns
+        -------
+        tuple of Diagnostic
+            One warning per condition met.
+        """
         plant, controller = loop.plant, loop.controller
         found = []
         if Status.STROKE in self.status:
@@ -65,14 +94,26 @@ class LoopRun:
 
 @dataclass(frozen=True, eq=False)
 class ClosedLoop:
-    """The table in its control loop, ready to run (every parameter checked here, once)."""
+    """The table in its control loop, ready to run (every parameter checked here, once).
+
+    Attributes
+    ----------
+    plant : PlantParameters
+        The table.
+    controller : ControllerParameters
+        Its three-variable controller.
+    nonlinearities : Nonlinearities
+        What distorts it.
+    substeps : int
+        RK4 steps per control period (1..1000).
+    """
 
     plant: PlantParameters = field(default_factory=PlantParameters)
     controller: ControllerParameters = field(default_factory=ControllerParameters)
     nonlinearities: Nonlinearities = field(default_factory=Nonlinearities)
     substeps: int = SUBSTEPS
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for value, cls in ((self.plant, PlantParameters), (self.controller, ControllerParameters),
                            (self.nonlinearities, Nonlinearities)):
             if not isinstance(value, cls):
@@ -81,25 +122,40 @@ class ClosedLoop:
 
     @property
     def rate(self) -> float:
+        """The control rate [Hz]."""
         return self.controller.rate
 
     @cached_property
-    def records(self):
+    def records(self) -> tuple[NDArray[Any], NDArray[Any], NDArray[Any]]:
         """(PLANT, NONLINEAR, CONTROL) records of the kernels."""
         return self.plant.record(), self.nonlinearities.record(), self.controller.record(self.plant)
 
     @cached_property
     def unstable(self) -> float | None:
         """The largest pole radius of the linear closed loop when it is >= 1 (unstable), else None."""
-        from .controller import closed_loop_poles
-
         radius = float(np.abs(closed_loop_poles(self.plant, self.controller)).max())
         return radius if radius >= 1.0 else None
 
-    def equilibrium(self):
-        """``(x, ctrl, u)``: the state at rest with a zero command, the controller's state and the held valve
-        command. A vertical table holds its weight: the load pressure carries it, the spool supplies the
-        leakage, and the displacement sits at the position error that commands that spool opening."""
+    def equilibrium(self) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+        """The state at rest with a zero command.
+
+        A vertical table holds its weight: the load pressure carries it, the spool supplies the
+        leakage, and the displacement sits at the position error that commands that spool opening.
+
+        Returns
+        -------
+        x : numpy.ndarray
+            The plant's state (``layout.N_STATES``).
+        ctrl : numpy.ndarray
+            The controller's state (``layout.N_CONTROL``).
+        u : float
+            The held valve command.
+
+        Raises
+        ------
+        InvalidParameterError
+            When the supply cannot hold the table's weight.
+        """
         p, nl, c = self.plant, self.nonlinearities, self.controller
         x = np.zeros(N_STATES)
         ctrl = np.zeros(N_CONTROL)
@@ -133,9 +189,35 @@ class ClosedLoop:
         ctrl[3] = -2.0 * math.pi * c.velocity_crossover * d  # v_f = w + w_c d = 0
         return x, ctrl, u
 
-    def run(self, n_periods, hook, hook_state, *, noise=None, open_loop=False, start=None) -> LoopRun:
-        """Run ``n_periods`` control periods from the equilibrium (or ``start`` = (x, ctrl, u)), the command
-        of each period given by the compiled ``hook(k, a_meas, hook_state)``."""
+    def run(self, n_periods: int, command: SamplesCommand | CancellerState, *, noise: ArrayLike | None = None,
+            open_loop: bool = False,
+            start: tuple[ArrayLike, ArrayLike, float] | Sequence[Any] | None = None) -> LoopRun:
+        """Run ``n_periods`` control periods from the equilibrium (or ``start``).
+
+        Parameters
+        ----------
+        n_periods : int
+            Control periods to run.
+        command : SamplesCommand or CancellerState
+            Where each period's command comes from (``_kernels.layout``): samples given in advance, or the
+            in-loop canceller's state (updated in place).
+        noise : array_like, optional
+            (n_periods,) accelerometer noise [m/s^2]; default none.
+        open_loop : bool
+            The command is the valve command itself.
+        start : (x, ctrl, u), optional
+            The plant's state, the controller's state and the held valve command to start from.
+
+        Returns
+        -------
+        LoopRun
+            Every period's record and what the run reports.
+
+        Raises
+        ------
+        InvalidParameterError
+            For a number of periods out of range or noise of the wrong shape.
+        """
         from .._kernels import plant as kernel
 
         n = _validate.integer(n_periods, "n_periods", minimum=1, maximum=MAX_PERIODS)
@@ -145,9 +227,8 @@ class ClosedLoop:
         x, ctrl, u = self.equilibrium() if start is None else (np.array(start[0], dtype=float),
                                                                np.array(start[1], dtype=float), float(start[2]))
         p, nl, c = self.records
-        out = np.zeros((n, 12))
-        status = np.zeros(1, dtype=STATUS)
-        u = kernel.closed_loop(n, p, nl, c, noise, self.substeps, bool(open_loop), x, ctrl, u, hook, hook_state, out,
-                               status)
-        flags = Status.decode(status)
-        return LoopRun(out=out, status=flags, diverged_at=int(status[0]["diverged_at"]), valve_command=float(u))
+        result = kernel.run(periods=n, plant=p, nonlinear=nl, control=c, noise=noise, substeps=self.substeps,
+                            open_loop=bool(open_loop), state=x, controller_state=ctrl, valve_command=u,
+                            command=command)
+        return LoopRun(samples=result.samples, status=Status.decode(result.status),
+                       diverged_at=int(result.status[0]["diverged_at"]), valve_command=result.valve_command)

@@ -3,18 +3,31 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate
 from .._kernels.layout import COLUMNS as SIGNALS
-from .._kernels.layout import Status
+from .._kernels.layout import SamplesCommand, Status
 from ..diagnostics import Diagnostic, WarningCode, codes
 from ..errors import InvalidParameterError
+from .calibration import table3_model
 from .controller import ControllerParameters
-from .loop import MAX_PERIODS, SUBSTEPS
+from .loop import MAX_PERIODS, SUBSTEPS, ClosedLoop
+from .nonlinearities import Nonlinearities
 from .parameters import PlantParameters
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+# A command: a Sine, a function of time [s], or samples at the control rate.
+Command = Union["Sine", Callable[[NDArray[np.float64]], ArrayLike], ArrayLike]
 
 # The unit of each signal (SI; the spool position and the valve command are fractions of full scale).
 UNITS = {"command": "m/s^2", "displacement_reference": "m", "velocity_reference": "m/s",
@@ -27,6 +40,15 @@ UNITS = {"command": "m/s^2", "displacement_reference": "m", "velocity_reference"
 class Sine:
     """The command a sin(2 pi f t) [m/s^2], faded in over ``ramp`` seconds, as a table controller starts a sine.
 
+    Attributes
+    ----------
+    amplitude : float
+        a [m/s^2], > 0.
+    frequency : float
+        f [Hz], > 0.
+    ramp : float
+        The fade-in [s], >= 0 (0: none).
+
     The fade-in shapes the *displacement*, d(t) = -(a / w^2) e(t) sin(w t) with e a raised
     cosine from 0 to 1, and the command is its second derivative, a e sin - (a / w^2)(e'' sin +
     2 e' w cos). So the velocity and displacement the controller integrates from it start at
@@ -38,13 +60,25 @@ class Sine:
     frequency: float
     ramp: float = 0.5
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _validate.positive_float(self.amplitude, "amplitude", "m/s^2")
         _validate.positive_float(self.frequency, "frequency", "Hz")
         if isinstance(self.ramp, bool) or not math.isfinite(self.ramp) or self.ramp < 0:
             raise InvalidParameterError(f"ramp={self.ramp!r} s must be finite and >= 0")
 
-    def __call__(self, t):
+    def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
+        """The command at the times ``t``.
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s] from the start.
+
+        Returns
+        -------
+        numpy.ndarray
+            The command [m/s^2].
+        """
         t = np.asarray(t, dtype=np.float64)
         w = 2.0 * math.pi * self.frequency
         s, c = np.sin(w * t), np.cos(w * t)
@@ -65,46 +99,135 @@ class SimulationResult:
 
     ``acceleration`` is what the accelerometer and its A/D give (noise and
     quantisation included); ``acceleration_true`` the table's acceleration itself.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Time [s].
+    fs : float
+        Sampling rate [Hz] (the control rate).
+    command : numpy.ndarray
+        The acceleration command [m/s^2] (open loop: the valve command [1]).
+    displacement_reference, velocity_reference, acceleration_reference : numpy.ndarray
+        The controller's references d_r [m], v_r [m/s], a_r [m/s^2].
+    displacement, velocity : numpy.ndarray
+        The table's [m], [m/s].
+    acceleration : numpy.ndarray
+        The recorded acceleration [m/s^2]: anti-alias filtered, noisy, quantised.
+    acceleration_true : numpy.ndarray
+        The table's own acceleration at the control instants [m/s^2].
+    valve_position : numpy.ndarray
+        The spool position [fraction of full opening].
+    pressure_1, pressure_2 : numpy.ndarray
+        The cylinder's chamber pressures [Pa].
+    valve_command : numpy.ndarray
+        The valve command held by the D/A [fraction of full scale].
+    status : Status
+        What the run reported (end stops, clipping).
+    saturated : bool
+        The table saturated (a flag of ``status``, or a command beyond its velocity or displacement).
+    warnings : tuple of Diagnostic
+        What the run and the command gave to say.
+    f0 : float or None
+        The frequency of a Sine command [Hz] (None for another command).
     """
 
-    t: np.ndarray
-    signals: dict
+    t: NDArray[np.float64]
     fs: float
+    command: NDArray[np.float64]
+    displacement_reference: NDArray[np.float64]
+    velocity_reference: NDArray[np.float64]
+    acceleration_reference: NDArray[np.float64]
+    displacement: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+    acceleration_true: NDArray[np.float64]
+    valve_position: NDArray[np.float64]
+    pressure_1: NDArray[np.float64]
+    pressure_2: NDArray[np.float64]
+    valve_command: NDArray[np.float64]
+    status: Status
     saturated: bool
-    warnings: tuple = ()
-    flags: dict = field(default_factory=dict)
-    f0: float | None = None  # the frequency of a Sine command (None for another command)
+    warnings: tuple[Diagnostic, ...] = ()
+    f0: float | None = None
 
-    def __getattr__(self, name):
-        signals = self.__dict__.get("signals", {})
-        if name in signals:
-            return signals[name]
-        raise AttributeError(name)
+    @property
+    def signals(self) -> dict[str, NDArray[np.float64]]:
+        """Every recorded signal by name, in the order of :data:`SIGNALS`."""
+        return {name: self.signal(name) for name in SIGNALS}
+
+    def signal(self, name: str) -> NDArray[np.float64]:
+        """One recorded signal by name.
+
+        Parameters
+        ----------
+        name : str
+            One of :data:`SIGNALS`.
+
+        Returns
+        -------
+        numpy.ndarray
+            Its samples, in the unit of :data:`UNITS`.
+
+        Raises
+        ------
+        InvalidParameterError
+            For a name that is not a signal.
+        """
+        if name not in SIGNALS:
+            raise InvalidParameterError(f"{name!r} is not a signal of a simulation; use one of {', '.join(SIGNALS)}")
+        value: NDArray[np.float64] = getattr(self, name)
+        return value
+
+    @property
+    def flags(self) -> dict[str, bool]:
+        """The saturation flags by name: stroke, command_clipped, spool_limit, sensor_clipped."""
+        return {"stroke": Status.STROKE in self.status, "command_clipped": Status.COMMAND_CLIPPED in self.status,
+                "spool_limit": Status.SPOOL_LIMIT in self.status,
+                "sensor_clipped": Status.SENSOR_CLIPPED in self.status}
 
     def __repr__(self) -> str:
         return (f"SimulationResult: {self.t.size} samples at {self.fs:g} Hz ({self.t.size / self.fs:g} s), "
                 f"{'saturated, ' if self.saturated else ''}{len(self.warnings)} warning(s); signals "
-                f"{', '.join(self.signals)}")
+                f"{', '.join(SIGNALS)}")
 
-    def to_csv(self, path) -> None:
-        """Write a CSV with a header of names and units: ``time [s]``, ``acceleration [m/s^2]`` and every
-        other signal, so that a reader finds each unit (``shaketable estimate`` reports in it)."""
-        from pathlib import Path
+    def to_csv(self, path: str | os.PathLike[str]) -> None:
+        """Write a CSV with a header of names and units.
 
+        ``time [s]``, ``acceleration [m/s^2]`` and every other signal, so that a reader finds
+        each unit (``shaketable estimate`` reports in it).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file (its folder is made if missing).
+        """
         names = ["acceleration"] + [s for s in SIGNALS if s != "acceleration"]
-        data = np.column_stack([self.t] + [self.signals[n] for n in names])
+        data = np.column_stack([self.t] + [self.signal(n) for n in names])
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         header = ",".join(["time [s]"] + [f"{n} [{UNITS[n]}]" for n in names])
         np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.17g")
 
-    def plot(self, *, path=None):
+    def plot(self, *, path: str | os.PathLike[str] | None = None) -> Figure:
+        """Command and response against time, and the response's spectrum.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            Where to save the figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
         from .. import plotting
 
         return plotting.simulation_figure(self, path=path, f0=self.f0)
 
 
-def _command_samples(command, n: int, rate: float) -> np.ndarray:
+def _command_samples(command: Command, n: int, rate: float) -> NDArray[np.float64]:
     if callable(command):
         values = np.asarray(command(np.arange(n) / rate), dtype=np.float64)
         if values.shape != (n,):
@@ -126,7 +249,21 @@ def _command_samples(command, n: int, rate: float) -> np.ndarray:
 MAX_OVERDRIVE = 20.0
 
 
-def check_amplitude(command, plant) -> None:
+def check_amplitude(command: Sine, plant: PlantParameters) -> None:
+    """Refuse a sine command far beyond the table's maximum acceleration (a typo, not a test).
+
+    Parameters
+    ----------
+    command : Sine
+        The command.
+    plant : PlantParameters
+        The table (its Table 1 limit).
+
+    Raises
+    ------
+    InvalidParameterError
+        Beyond ``MAX_OVERDRIVE`` times the table's maximum acceleration.
+    """
     limit = MAX_OVERDRIVE * plant.max_acceleration
     if command.amplitude > limit:
         raise InvalidParameterError(
@@ -135,8 +272,31 @@ def check_amplitude(command, plant) -> None:
         )
 
 
-def check_sine(command, plant, rate: float, *, allow_out_of_range=False) -> list:
-    """Refuse a sine command the table cannot run; the warnings of one beyond Table 1's limits."""
+def check_sine(command: Sine, plant: PlantParameters, rate: float, *,
+               allow_out_of_range: bool = False) -> list[Diagnostic]:
+    """Refuse a sine command the table cannot run; the warnings of one beyond Table 1's limits.
+
+    Parameters
+    ----------
+    command : Sine
+        The command.
+    plant : PlantParameters
+        The table (its Table 1 limits).
+    rate : float
+        The control rate [Hz].
+    allow_out_of_range : bool
+        Permit a frequency above the table's range.
+
+    Returns
+    -------
+    list of Diagnostic
+        Velocity, displacement and acceleration beyond Table 1's limits.
+
+    Raises
+    ------
+    InvalidParameterError
+        At or above Nyquist, far beyond the maximum acceleration, or above the table's range unless allowed.
+    """
     if command.frequency >= rate / 2:
         raise InvalidParameterError(
             f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency ({rate / 2:g} Hz)"
@@ -170,19 +330,39 @@ def check_sine(command, plant, rate: float, *, allow_out_of_range=False) -> list
     return warnings
 
 
-def session(plant=None, controller=None, nonlinearities=None, substeps=SUBSTEPS, *, allow_out_of_range=False):
-    """The :class:`~shaketable.plant.loop.ClosedLoop` of these parts (defaults: the documented table,
-    the shipped calibration), and the warning a plant outside its documented ranges gives."""
-    from .loop import ClosedLoop
+def session(plant: PlantParameters | None = None, controller: ControllerParameters | None = None,
+            nonlinearities: Nonlinearities | None = None, substeps: int = SUBSTEPS, *,
+            allow_out_of_range: bool = False) -> tuple[ClosedLoop, list[Diagnostic]]:
+    """The :class:`~shaketable.plant.loop.ClosedLoop` of these parts and its warnings.
 
+    Parameters
+    ----------
+    plant, controller, nonlinearities : optional
+        ``PlantParameters``, ``ControllerParameters`` and ``Nonlinearities``; defaults the documented
+        table with the shipped calibration.
+    substeps : int
+        RK4 steps per control period.
+    allow_out_of_range : bool
+        Permit nonlinearities outside their documented ranges (with a warning).
+
+    Returns
+    -------
+    loop : ClosedLoop
+        The loop, ready to run.
+    warnings : list of Diagnostic
+        Nonlinearities out of their ranges (when allowed), an unstable linear loop.
+
+    Raises
+    ------
+    InvalidParameterError
+        For nonlinearities outside their documented ranges unless allowed.
+    """
     plant = PlantParameters() if plant is None else plant
     controller = ControllerParameters() if controller is None else controller
     if nonlinearities is None:
-        from .calibration import table3_model
-
         nonlinearities = table3_model()  # the shipped calibration to the paper's Table 3
     loop = ClosedLoop(plant, controller, nonlinearities, substeps)
-    warnings = []
+    warnings: list[Diagnostic] = []
     outside = nonlinearities.out_of_range()
     if outside:
         if not allow_out_of_range:
@@ -201,8 +381,10 @@ def session(plant=None, controller=None, nonlinearities=None, substeps=SUBSTEPS,
     return loop, warnings
 
 
-def simulate(command, duration, *, plant=None, controller=None, nonlinearities=None, fs=None, seed=None,
-             closed_loop=True, allow_out_of_range=False, substeps=SUBSTEPS) -> SimulationResult:
+def simulate(command: Command, duration: float, *, plant: PlantParameters | None = None,
+             controller: ControllerParameters | None = None, nonlinearities: Nonlinearities | None = None,
+             fs: float | None = None, seed: int | np.random.Generator | None = None, closed_loop: bool = True,
+             allow_out_of_range: bool = False, substeps: int = SUBSTEPS) -> SimulationResult:
     """Simulate the table for ``duration`` seconds.
 
     Parameters
@@ -216,20 +398,35 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
         are the documented table with the nonlinearities calibrated to Table 3.
     fs : float, optional
         Output sampling [Hz]; must be the control rate (the default).
+    duration : float
+        Simulated time [s].
     seed : None, int or Generator
         Seed of the measurement noise.
+    closed_loop : bool
+        Run the controller (default); off, the command drives the valve directly.
     allow_out_of_range : bool
         Permit a sine command above the table's frequency range (Table 1: 50 Hz), and
         nonlinearities outside their documented ranges (with a warning).
     substeps : int
         RK4 steps per control period (default 12: 83 us at 1 kHz).
 
+    Returns
+    -------
+    SimulationResult
+        Every signal, the status and the warnings.
+
+    Raises
+    ------
+    InvalidParameterError
+        For a command, duration, rate or parameters the table cannot run, and when the
+        simulation diverges.
+
+    Notes
+    -----
     The table starts at rest at its equilibrium (a vertical table holding its weight), and
     a ``Sine`` fades in as the second derivative of a faded displacement, so the table
     starts centred and without a velocity offset.
     """
-    from .._kernels import plant as kernel
-
     loop, warnings = session(plant, controller, nonlinearities, substeps, allow_out_of_range=allow_out_of_range)
     plant, controller, nonlinearities = loop.plant, loop.controller, loop.nonlinearities
     duration = _validate.positive_float(duration, "duration", "s")
@@ -259,18 +456,17 @@ def simulate(command, duration, *, plant=None, controller=None, nonlinearities=N
         noise = np.random.default_rng(_validate.seed_value(seed)).normal(0.0, nonlinearities.noise_rms, n)
     if not closed_loop:
         warnings = [w for w in warnings if w.code != WarningCode.UNSTABLE]
-    run = loop.run(n, kernel.samples_hook, (values,), noise=noise, open_loop=not closed_loop)
+    run = loop.run(n, SamplesCommand(samples=values), noise=noise, open_loop=not closed_loop)
     if Status.DIVERGED in run.status:
         raise InvalidParameterError(
             f"the simulation diverged at t={run.diverged_at / rate:.4g} s (the state is no longer finite): the "
             "parameters make the model or its integration unstable (stiff contact, unstable gains, or a step too coarse)"
         )
     warnings += list(run.warnings(loop))
-    flag_names = {"stroke": Status.STROKE in run.status, "command_clipped": Status.COMMAND_CLIPPED in run.status,
-                  "spool_limit": Status.SPOOL_LIMIT in run.status, "sensor_clipped": Status.SENSOR_CLIPPED in run.status}
-    signals = {name: run.out[:, i].copy() for i, name in enumerate(SIGNALS)}
+    clipped = Status.STROKE | Status.COMMAND_CLIPPED | Status.SPOOL_LIMIT | Status.SENSOR_CLIPPED
+    signals: dict[str, Any] = {name: run.samples[name].copy() for name in SIGNALS}
     t = np.arange(n) / rate
-    saturated = any(flag_names.values()) or bool(
+    saturated = bool(run.status & clipped) or bool(
         codes(warnings) & {WarningCode.VELOCITY_LIMIT, WarningCode.DISPLACEMENT_LIMIT})
-    return SimulationResult(t=t, signals=signals, fs=fs, saturated=saturated, warnings=tuple(warnings),
-                            flags=flag_names, f0=command.frequency if isinstance(command, Sine) else None)
+    return SimulationResult(t=t, fs=fs, **signals, status=run.status, saturated=saturated,
+                            warnings=tuple(warnings), f0=command.frequency if isinstance(command, Sine) else None)
