@@ -79,7 +79,8 @@ def main() -> int:
     command = cmd(np.arange(int(DURATION * controller.rate)) / controller.rate)
     report = Reporter("plant")
     print(f"benchmark: calibrated nonlinear model, closed loop at 1 kHz, {DURATION:g} s simulated")
-    print(f"ours (RK4, 12 steps per period):  {t_ours * 1e3:.1f} ms = {DURATION / t_ours:.0f}x real time  (target >= 100x), "
+    print(f"ours (RK4, 12 steps per period):  {t_ours * 1e3:.1f} ms = {DURATION / t_ours:.0f}x real time  "
+          "(target >= 100x), "
           f"error {err_ours:.1e} of the peak")
     report.add("simulator real-time factor", ours=t_ours * 1e3, anchor=DURATION * 1e3,
                anchor_name=f"real time ({DURATION:g} s simulated)", unit="ms", ratio=DURATION / t_ours,

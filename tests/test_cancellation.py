@@ -9,10 +9,17 @@ import math
 import numpy as np
 import pytest
 
-from shaketable.cancellation import MU_MAX, cancel, drive_limit
+from shaketable.cancellation import MU_MAX, cancel, drive_limit, identify
 from shaketable.diagnostics import WarningCode, codes
 from shaketable.errors import InvalidParameterError
-from shaketable.plant import ControllerParameters, Nonlinearities, PlantParameters, Sine
+from shaketable.plant import (
+    ControllerParameters,
+    Nonlinearities,
+    PlantParameters,
+    Sine,
+    closed_loop_response,
+    simulate,
+)
 from shaketable.plant.calibration import table3_model
 
 from ._helpers import harmonic_lstsq
@@ -102,7 +109,6 @@ def test_phase_error_is_on_the_commands_clock(f0):
 def test_before_is_the_steady_uncancelled_run():
     r = cancel(Sine(1.0, 2.0), 5.0, seed=0)
     # The reference is a plain simulation of the same command and seed; "before" is its last second.
-    from shaketable.plant import simulate
 
     plain = simulate(Sine(1.0, 2.0), 5.0, seed=0)
     np.testing.assert_array_equal(r.reference, plain.acceleration)
@@ -171,9 +177,6 @@ def test_out_of_range_plant_is_refused_unless_allowed():
 
 
 def test_identified_model_is_an_option():
-    from shaketable.cancellation import identify
-    from shaketable.plant import closed_loop_response
-
     h = identify(Sine(4.0, 5.0), nonlinearities=Nonlinearities.linear(), harmonics=3, seed=0)
     # On the linear plant the sweep measures the linear closed loop (recorded channel, filter included).
     np.testing.assert_allclose(h, closed_loop_response([5.0, 10.0, 15.0]), rtol=0.02)
@@ -189,8 +192,6 @@ def test_runaway_is_said():
 
 
 def test_identify_rejects_a_zero_probe():
-    from shaketable.cancellation import identify
-
     with pytest.raises(InvalidParameterError, match="probe"):
         identify(Sine(4.0, 5.0), probe=0.0)
 

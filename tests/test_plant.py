@@ -1,14 +1,21 @@
 """The simulator: its linear limit against eq. (4) and the linear closed loop, and its rules."""
 
+import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
 
-from shaketable import estimate
-from shaketable.errors import InvalidParameterError
+from shaketable import estimate, paper, thd_f
+from shaketable._kernels.layout import Status
+from shaketable.calibration import calibrate, response_amplitudes
+from shaketable.cancellation import drive_limit
 from shaketable.diagnostics import WarningCode, codes
+from shaketable.errors import InvalidParameterError
+from shaketable.io import list_channels, read_signal
 from shaketable.plant import (
+    SIGNALS,
     ClosedLoop,
     ControllerParameters,
     Nonlinearities,
@@ -20,6 +27,8 @@ from shaketable.plant import (
     simulate,
     steady_friction,
 )
+from shaketable.plant.calibration import load, save, table3_model
+from shaketable.tracking import track
 
 from ._helpers import harmonic_lstsq
 
@@ -82,7 +91,6 @@ def test_default_loop_is_stable_with_a_sensible_bandwidth():
     assert np.abs(closed_loop_poles()).max() < 1.0
     h = closed_loop_response(np.linspace(1, 50, 50), BARE)
     assert np.all(np.abs(np.abs(h) - 1.0) < 0.25)  # the table's own loop: within 2 dB over its range
-    from shaketable.cancellation import drive_limit
 
     assert drive_limit(PlantParameters(), ControllerParameters()) > 2 * PlantParameters().max_frequency
 
@@ -109,7 +117,6 @@ def test_halving_the_step_converges():
     # The integrator alone: quantisation and noise off (a quantised loop flips LSBs
     # whatever the step), every mechanical nonlinearity on.
     quiet = ControllerParameters(adc_bits=0, dac_bits=0)
-    from shaketable.plant.calibration import table3_model
 
     nl = table3_model().with_(noise_rms=0.0)
     runs = [simulate(Sine(4.0, 5.0), 1.5, nonlinearities=nl, controller=quiet, substeps=s) for s in (12, 24, 48)]
@@ -233,13 +240,82 @@ def test_nonlinearity_functions_are_the_kernels():
     assert f[3] == pytest.approx(80.0 * 1.2, rel=1e-3)  # the breakaway level at a creeping velocity
 
 
+def test_opening_is_the_smooth_dead_zone_of_docs():
+    # Independent expectations: the closed form x - w tanh(x / w) with the overlap of each side, oddness with
+    # equal overlaps, no overlap the identity, and the slope 1 - sech^2(x / w) (0 at null, -> 1 beyond).
+    nl = Nonlinearities(overlap_extend=0.02, overlap_retract=0.01)
+    x = np.linspace(-0.6, 0.6, 2401)
+    w = np.where(x >= 0, 0.02, 0.01)
+    np.testing.assert_allclose(opening(x, nl), x - w * np.tanh(x / w), rtol=1e-12, atol=1e-15)
+    even = Nonlinearities(overlap_extend=0.015, overlap_retract=0.015)
+    np.testing.assert_array_equal(opening(-x, even), -opening(x, even))
+    np.testing.assert_array_equal(opening(x, nl.with_(overlap_extend=0.0, overlap_retract=0.0)), x)
+    h = 1e-6
+    for x0, w0 in ((0.0, 0.02), (0.005, 0.02), (0.3, 0.02), (-0.004, 0.01)):
+        slope = (opening(np.array([x0 + h]), nl)[0] - opening(np.array([x0 - h]), nl)[0]) / (2 * h)
+        assert slope == pytest.approx(1.0 - 1.0 / math.cosh(x0 / w0) ** 2, abs=1e-6)
+
+
+def test_steady_friction_is_the_stribeck_curve():
+    # Independent expectations: the Stribeck curve F_c + (F_s - F_c) exp(-(v / v_s)^2) signed, times (1 +- a);
+    # the breakaway level as v -> 0, the Coulomb level far from it, and the asymmetry as a ratio of the sides.
+    fc, fs, vs, a = 50.0, 80.0, 0.01, 0.2
+    nl = Nonlinearities(coulomb_friction=fc, stribeck_friction=fs, stribeck_velocity=vs, friction_asymmetry=a)
+    v = np.concatenate([-np.logspace(-6, 0, 200), np.logspace(-6, 0, 200)])
+    level = fc + (fs - fc) * np.exp(-((v / vs) ** 2))
+    expected = np.sign(v) * level * np.where(v >= 0, 1 + a, 1 - a)
+    np.testing.assert_allclose(steady_friction(v, nl), expected, rtol=1e-12, atol=1e-9)
+    up = np.logspace(-6, 0, 50)
+    np.testing.assert_allclose(steady_friction(up, nl) / (1 + a), -steady_friction(-up, nl) / (1 - a), rtol=1e-12)
+    assert np.all(steady_friction(np.array([0.0, 1.0]), nl.with_(coulomb_friction=0.0, stribeck_friction=0.0)) == 0)
+
+
+def test_result_fields_are_the_signals_their_names_say():
+    # Every recorded signal is a typed field; the fields hold what their names say, checked against the
+    # controller's difference equations and the chambers' pressures (a column written under a wrong name fails).
+    plant, controller = PlantParameters(), ControllerParameters()
+    r = simulate(Sine(4.0, 5.0), 0.5, seed=1)
+    names = {f.name for f in dataclasses.fields(r)}
+    assert set(SIGNALS) <= names and list(r.signals) == list(SIGNALS)
+    for name in SIGNALS:
+        assert r.signal(name) is getattr(r, name) and r.signal(name).shape == r.t.shape
+    with pytest.raises(InvalidParameterError, match="not a signal"):
+        r.signal("acceleraton")
+    with pytest.raises(AttributeError):
+        getattr(r, "acceleraton")  # a typo is an error at once, not a lookup in a bag
+    beta, rho, T = controller.input_beta, controller.reference_leak, controller.period
+    a_r, v_r, d_r = r.acceleration_reference, r.velocity_reference, r.displacement_reference
+    np.testing.assert_allclose(a_r[1:], a_r[:-1] + beta * (r.command[1:] - a_r[:-1]), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(v_r[1:], rho * v_r[:-1] + T * a_r[1:], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(d_r[1:], rho * d_r[:-1] + T * v_r[1:], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(r.pressure_1 + r.pressure_2, plant.supply_pressure + plant.return_pressure, rtol=1e-12)
+    np.testing.assert_allclose(np.gradient(r.displacement, r.t)[50:-1], r.velocity[50:-1], rtol=0.02,
+                               atol=0.02 * np.abs(r.velocity).max())
+    assert np.abs(r.valve_command).max() <= 1.0 and np.abs(r.acceleration - r.acceleration_true).max() > 0
+
+
+def test_flags_are_the_status():
+    r = simulate(Sine(10.0, 1.0), 2.0, seed=0)
+    assert Status.STROKE in r.status and r.flags["stroke"] and r.saturated
+    named = {"stroke": Status.STROKE, "command_clipped": Status.COMMAND_CLIPPED, "spool_limit": Status.SPOOL_LIMIT,
+             "sensor_clipped": Status.SENSOR_CLIPPED}
+    assert r.flags == {name: flag in r.status for name, flag in named.items()}
+    quiet = simulate(Sine(1.0, 5.0), 0.5, seed=0)
+    assert quiet.status == Status.NONE and not any(quiet.flags.values()) and not quiet.saturated
+
+
+def test_plant_file_round_trip(tmp_path):
+    nl = table3_model().with_(backlash=1e-5, orifice=False)
+    path = save(nl, tmp_path / "sub" / "plant.json", extra={"note": {"by": "test"}})
+    assert load(path) == nl
+
+
 def test_response_csv_is_estimable(tmp_path):
     r = simulate(Sine(4.0, 5.0), 1.5, seed=0)
     path = tmp_path / "response.csv"
     r.to_csv(path)
     header = path.read_text().splitlines()[0].split(",")
     assert header[:2] == ["time [s]", "acceleration [m/s^2]"] and "valve_position [1]" in header
-    from shaketable.io import list_channels, read_signal
 
     ch = read_signal(path)
     assert ch.name == "acceleration" and ch.fs == pytest.approx(1000.0) and ch.unit == "m/s^2"
@@ -260,8 +336,6 @@ def experiment():
 
 
 def test_shipped_table_distorts_like_the_paper(experiment):
-    from shaketable import paper, thd_f
-
     a, total, peak = experiment
     target = np.array(paper.TABLE3_AMPLITUDES)
     assert abs(a[0] / target[0] - 1) <= 0.05  # A1 within 5 %
@@ -277,8 +351,6 @@ def test_shipped_table_distorts_like_the_paper(experiment):
 @pytest.mark.xfail(strict=True, reason="issue 14 target not met by the shipped table: A3 +34 %, A5 -37 %, A6 +33 %, "
                    "THD_F 20.7 % (docs/plant.md, 'What the calibration could not reach')")
 def test_shipped_table_meets_every_table3_target(experiment):
-    from shaketable import paper, thd_f
-
     a, _, _ = experiment
     target = np.array(paper.TABLE3_AMPLITUDES)
     assert np.all(np.abs(a[1:6] / target[1:] - 1) <= 0.20) and abs(thd_f(a[:6]) - thd_f(target)) <= 0.01
@@ -299,8 +371,6 @@ def test_the_fundamental_follows_the_command_at_20hz():
 
 
 def test_shipped_parameters_are_inside_their_documented_ranges():
-    from shaketable.plant.calibration import table3_model
-
     nl = table3_model()
     assert nl.out_of_range() == [] and abs(nl.flow_asymmetry) <= 0.05
     with pytest.raises(InvalidParameterError, match="flow_asymmetry"):
@@ -310,10 +380,6 @@ def test_shipped_parameters_are_inside_their_documented_ranges():
 
 
 def test_tracking_the_response_with_the_harmonics_the_warning_names():
-    import re
-
-    from shaketable.tracking import track
-
     r = simulate(Sine(4.0, 5.0), 4.0, seed=0)
     x = r.acceleration[1000:]
     six = track(x, 1000.0, f0=5.0, method="rls")
@@ -327,12 +393,8 @@ def test_tracking_the_response_with_the_harmonics_the_warning_names():
 
 
 def test_calibration_anneals_towards_the_target():
-    from shaketable.calibration import calibrate
-
     start = Nonlinearities(overlap_extend=0.04, overlap_retract=0.04, coulomb_friction=10.0, stribeck_friction=10.0,
                            backlash=0.0, flow_asymmetry=0.0)
-    from shaketable.calibration import response_amplitudes
-    from shaketable import paper
 
     target = np.array(paper.TABLE3_AMPLITUDES)
     before = np.abs(response_amplitudes(start) - target).max()

@@ -337,7 +337,8 @@ def calibrate(target: ArrayLike = paper.TABLE3_AMPLITUDES, *, f0: float = paper.
     limits = PlantParameters() if plant is None else plant
     if not MIN_CALIBRATION_FREQUENCY <= f0 <= limits.max_frequency:
         raise InvalidParameterError(
-            f"f0={f0:g} Hz is out of range; calibration needs {MIN_CALIBRATION_FREQUENCY:g}..{limits.max_frequency:g} Hz "
+            f"f0={f0:g} Hz is out of range; calibration needs "
+            f"{MIN_CALIBRATION_FREQUENCY:g}..{limits.max_frequency:g} Hz "
             "(at least two periods in its one-second window, inside the table's range)"
         )
     if target.size * f0 >= 500.0:
@@ -374,8 +375,8 @@ def calibrate(target: ArrayLike = paper.TABLE3_AMPLITUDES, *, f0: float = paper.
     def controller_of(x: NDArray[np.float64]) -> ControllerParameters | None:
         if not fit_controller:
             return controller
-        return replace(base_controller, **{name: float(v) for (name, *_), v in
-                                           zip(CONTROLLER_FITTED, x[len(FITTED) + n_s:])})
+        gains: dict[str, Any] = {name: float(v) for (name, *_), v in zip(CONTROLLER_FITTED, x[len(FITTED) + n_s:])}
+        return replace(base_controller, **gains)
 
     def objective(x: NDArray[np.float64]) -> float:
         with np.errstate(all="ignore"):

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from . import _validate
 from ._kernels.layout import CANCELLER, CancellerState, Status, record
@@ -351,7 +351,7 @@ def identify(command: Sine, *, plant: PlantParameters | None = None, controller:
     if duration < command.ramp + 1.0:
         raise InvalidParameterError(f"duration={duration:g} s must exceed the fade-in plus 1 s of measurement")
 
-    def phasors(extra: Callable[[NDArray[np.float64]], ArrayLike]) -> tuple[NDArray[np.complex128], float]:
+    def phasors(extra: Callable[[NDArray[np.float64]], NDArray[np.float64]]) -> tuple[NDArray[np.complex128], float]:
         r = simulate(lambda t: command(t) + extra(t), duration, plant=plant, controller=controller,
                      nonlinearities=nonlinearities, seed=seed)
         start = int(round((command.ramp + 0.5) * r.fs))
@@ -384,7 +384,8 @@ def _check(command: Sine, duration: float, mu: float, forgetting: float | None, 
     duration = _validate.positive_float(duration, "duration", "s")
     mu = _validate.positive_float(mu, "mu")
     if mu > MU_MAX:
-        raise InvalidParameterError(f"mu={mu} is outside the stable range of the adaptation; it must be in (0, {MU_MAX}]")
+        raise InvalidParameterError(
+            f"mu={mu} is outside the stable range of the adaptation; it must be in (0, {MU_MAX}]")
     forgetting = forgetting_factor(forgetting)
     if forgetting < 0.9:
         raise InvalidParameterError(
@@ -402,7 +403,8 @@ def _check(command: Sine, duration: float, mu: float, forgetting: float | None, 
     if limit is not None:
         limit = _validate.positive_float(limit, "limit", "Hz")
         if limit >= rate / 2:
-            raise InvalidParameterError(f"limit={limit:g} Hz is at or above the controller's Nyquist ({rate / 2:g} Hz); "
+            raise InvalidParameterError(f"limit={limit:g} Hz is at or above the controller's Nyquist "
+                                        f"({rate / 2:g} Hz); "
                                         "harmonics there cannot be driven")
     return duration, mu, forgetting, model_gain, model_phase, settle, target, limit
 
@@ -544,7 +546,8 @@ def cancel(command: Sine, duration: float, *, plant: PlantParameters | None = No
     if np.abs(drive_hist).max() > RUNAWAY * command.amplitude:
         warnings.append(Diagnostic(
             WarningCode.RUNAWAY,
-            f"the canceller ran away: its drive reached {np.abs(drive_hist).max():.3g} m/s^2 for a {command.amplitude:g} "
+            f"the canceller ran away: its drive reached {np.abs(drive_hist).max():.3g} m/s^2 for a "
+            f"{command.amplitude:g} "
             "m/s^2 command; the table cannot follow it here; the result is not a cancellation"))
     acc = run.samples["acceleration"]
     window = duration - WINDOW  # the last second, of both runs
@@ -574,9 +577,11 @@ def cancel(command: Sine, duration: float, *, plant: PlantParameters | None = No
 
 def _distortion_windows(acc: NDArray[np.float64], rate: float, f0: float, window: float = WINDOW,
                         step: float = STEP) -> NDArray[np.float64]:
-    """(end time, total distortion) over sliding windows of the response: the offset and fundamental by
-    least squares (3 x 3 normal equations from running sums), the rest from the RMS of what they leave
-    (every harmonic and the noise)."""
+    """(end time, total distortion) over sliding windows of the response.
+
+    The offset and fundamental by least squares (3 x 3 normal equations from running sums), the rest
+    from the RMS of what they leave (every harmonic and the noise).
+    """
     w, s = int(round(window * rate)), int(round(step * rate))
     x = np.asarray(acc, dtype=np.float64)
     if x.size < w:

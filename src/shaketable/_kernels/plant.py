@@ -37,8 +37,10 @@ _ZETA_2 = math.cos(3.0 * math.pi / 8.0)
 
 @njit(cache=True, inline="always", error_model="numpy")
 def opening(xv, nl):
-    """Metering opening of a spool with overlap w: x - w tanh(x / w) (a smooth dead zone: zero slope at
-    null, the full slope beyond the overlap), w per side."""
+    """Metering opening of a spool with overlap w: x - w tanh(x / w), w per side.
+
+    A smooth dead zone: zero slope at null, the full slope beyond the overlap.
+    """
     w = nl.overlap_extend if xv >= 0.0 else nl.overlap_retract
     if w <= 0.0:
         return xv
@@ -58,7 +60,7 @@ def friction_level(v, nl):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def derivatives(x, u, p, nl, dx):
-    """dx = f(x, u); returns (the table's acceleration, whether an end stop is touched)."""
+    """The plant's right-hand side dx = f(x, u); returns (the table's acceleration, whether an end stop is touched)."""
     xv, pl, yp, vp, yt, vt, z, ys, vs = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8]
     # Servo valve: first-order spool, limited to its stroke.
     dxv = p.valve_omega * (u - xv)
@@ -197,12 +199,12 @@ def samples_hook(k, a_meas, state):
 def cancel_hook(k, a_meas, state):
     """The harmonic canceller in the loop (``cancellation.cancel``).
 
-    ``state`` is a :class:`~.layout.CancellerState` (``cfg`` below is its CANCELLER record). The command is synthesised from drive phasors D_n,
-    c(k) = sum_n Re D_n sin(n w k) + Im D_n cos(n w k). A normalised LMS harmonic analyser
-    (the adaptive Fourier analyser: every harmonic below Nyquist and the offset, step
-    ``cfg.step`` over the row's squared norm; with step 1 and a whole number of samples per
-    period it is the sliding DFT of one period) follows the measured acceleration at O(N) per
-    sample, and from ``cfg.adapt_from`` on each active harmonic adapts
+    ``state`` is a :class:`~.layout.CancellerState` (``cfg`` below is its CANCELLER record). The
+    command is synthesised from drive phasors D_n, c(k) = sum_n Re D_n sin(n w k) + Im D_n cos(n w k).
+    A normalised LMS harmonic analyser (the adaptive Fourier analyser: every harmonic below Nyquist
+    and the offset, step ``cfg.step`` over the row's squared norm; with step 1 and a whole number of
+    samples per period it is the sliding DFT of one period) follows the measured acceleration at
+    O(N) per sample, and from ``cfg.adapt_from`` on each active harmonic adapts
     D_n <- D_n + gain (T_n - R_n) / H_n with 1 / H_n = (gain_re, gain_im).
     During the fade-in (``cfg.ramp`` samples) the command is the second derivative of the faded
     displacement, so the table starts centred and without a velocity offset.
@@ -254,10 +256,13 @@ def cancel_hook(k, a_meas, state):
 
 @njit(cache=True, error_model="numpy", nogil=True)  # without the GIL: cancel() runs its reference run beside it
 def closed_loop(n_periods, p, nl, c, noise, substeps, open_loop, x, ctrl, u0, hook, hook_state, out, status):
-    """Run ``n_periods`` control periods from the state ``x`` (and controller state ``ctrl``, held
-    command ``u0``), in place. ``hook(k, a_rec, hook_state)`` gives the acceleration command of
-    period k (with ``open_loop``, the valve command itself) from the recorded acceleration.
-    ``out`` (n,) of SAMPLE records: one per period. Returns the valve command held at the end."""
+    """Run ``n_periods`` control periods from the state ``x``, in place (called by :func:`run`).
+
+    The controller state is ``ctrl``, the held command ``u0``. ``hook(k, a_rec, hook_state)`` gives the
+    acceleration command of period k (with ``open_loop``, the valve command itself) from the recorded
+    acceleration.
+    ``out`` (n,) of SAMPLE records: one per period. Returns the valve command held at the end.
+    """
     pr, nr, cr, st = p[0], nl[0], c[0], status[0]
     work = np.zeros((5, N_STATES))
     dx = np.zeros(N_STATES)

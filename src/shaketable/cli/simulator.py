@@ -45,7 +45,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         try:
             target = [float(v) for v in args.target.split(",")]
         except ValueError:
-            raise InvalidParameterError(f"--target {args.target!r} must be comma-separated amplitudes A1,A2,...") from None
+            raise InvalidParameterError(
+                f"--target {args.target!r} must be comma-separated amplitudes A1,A2,...") from None
     _check_output_parent(args.output)
     progress = Progress(args.evaluations, quiet=args.quiet).callback
     result = calibrate(target, f0=args.f0, amplitude=args.amplitude, seed=args.seed, evaluations=args.evaluations,

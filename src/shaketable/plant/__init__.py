@@ -1,5 +1,10 @@
-"""The shaking-table simulator: valve-controlled cylinder (eqs. 1-4, Table 1), the
-three-variable controller (section 2.2) and the nonlinearities that distort the response."""
+"""The shaking-table simulator.
+
+The valve-controlled cylinder (eqs. 1-4, Table 1), the three-variable controller (section 2.2)
+and the nonlinearities that distort the response. Calibrating the nonlinearities to a measured
+spectrum is :mod:`shaketable.calibration` (above the analysis; the plant knows only the table
+file it leaves, :mod:`shaketable.plant.calibration`).
+"""
 
 from .controller import ControllerParameters, closed_loop_poles, closed_loop_response, linear_plant
 from .loop import ClosedLoop

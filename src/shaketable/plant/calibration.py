@@ -78,7 +78,8 @@ def load(path: str | os.PathLike[str]) -> Nonlinearities:
         if unknown:
             raise InputFileError(
                 f"{path}: not a plant file of this shaketable: unknown parameter(s) {', '.join(unknown)} (the model "
-                "changed: friction_smoothing, dead_zone and asymmetry became presliding, overlap_extend/overlap_retract "
+                "changed: friction_smoothing, dead_zone and asymmetry became presliding, "
+                "overlap_extend/overlap_retract "
                 "and flow_asymmetry); run 'shaketable calibrate' again"
             )
         return Nonlinearities(**values)

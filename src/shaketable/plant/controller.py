@@ -18,11 +18,16 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from .._kernels.layout import CONTROL, record
 from ..errors import InvalidParameterError
 from .parameters import PlantParameters
+
+_Matrix = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -33,6 +38,26 @@ class ControllerParameters:
     velocity gain (and of the spool lag), so the references are tracked without a
     steady error: Kdr = Kdf, Kvr = Kvf + A / K_q, Kar = Kaf + A / (K_q w_v).
     ``docs/plant.md`` explains the tuning.
+
+    Attributes
+    ----------
+    rate : float
+        The control rate [Hz].
+    kdf, kvf, kaf : float
+        Feedback gains on displacement [1/m], velocity [s/m] and acceleration [s^2/m]; Kdf and Kvf
+        fitted with the plant to Table 3 (``docs/plant.md``).
+    kdr, kvr, kar : float or None
+        Feedforward gains on the references (None: the defaults above).
+    input_filter : float
+        Corner of the first-order filter on the command [Hz].
+    reference_highpass : float
+        Corner of the leak of the reference integrators [Hz].
+    velocity_crossover : float
+        w_c of the velocity synthesis [Hz].
+    displacement_range, acceleration_range : float
+        A/D full scales [m] (the half stroke) and [m/s^2].
+    adc_bits, dac_bits : int
+        Resolution of the converters (0: no quantisation).
     """
 
     rate: float = 1000.0  # Hz
@@ -50,7 +75,7 @@ class ControllerParameters:
     adc_bits: int = 16
     dac_bits: int = 16
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("rate", "kdf", "input_filter", "reference_highpass", "velocity_crossover", "displacement_range",
                      "acceleration_range"):
             value = getattr(self, name)
@@ -67,10 +92,22 @@ class ControllerParameters:
 
     @property
     def period(self) -> float:
+        """The control period T [s]."""
         return 1.0 / self.rate
 
     def gains(self, plant: PlantParameters) -> tuple[float, float, float, float, float, float]:
-        """(Kdr, Kvr, Kar, Kdf, Kvf, Kaf) with the feedforward defaults resolved for ``plant``."""
+        """The six gains with the feedforward defaults resolved for ``plant``.
+
+        Parameters
+        ----------
+        plant : PlantParameters
+            The table (its velocity gain and spool lag set the defaults).
+
+        Returns
+        -------
+        tuple of float
+            (Kdr, Kvr, Kar, Kdf, Kvf, Kaf).
+        """
         velocity_gain = plant.flow_gain / plant.area  # m/s per unit command
         wv = 2.0 * math.pi * plant.valve_bandwidth
         kdr = self.kdf if self.kdr is None else self.kdr
@@ -85,13 +122,22 @@ class ControllerParameters:
 
     @property
     def reference_leak(self) -> float:
-        """rho of the leaky reference integrators: v_r = rho v_r + T a_r."""
+        """The rho of the leaky reference integrators: v_r = rho v_r + T a_r."""
         return math.exp(-2.0 * math.pi * self.reference_highpass * self.period)
 
-    def record(self, plant: PlantParameters) -> np.ndarray:
-        """The kernels' CONTROL record (``_kernels.layout``)."""
-        from .._kernels.layout import CONTROL, record
+    def record(self, plant: PlantParameters) -> NDArray[Any]:
+        """The kernels' CONTROL record (``_kernels.layout``).
 
+        Parameters
+        ----------
+        plant : PlantParameters
+            The table (for the feedforward defaults).
+
+        Returns
+        -------
+        numpy.ndarray
+            A one-element CONTROL record.
+        """
         kdr, kvr, kar, kdf, kvf, kaf = self.gains(plant)
         return record(
             CONTROL, period=self.period, kdr=kdr, kvr=kvr, kar=kar, kdf=kdf, kvf=kvf, kaf=kaf,
@@ -101,14 +147,26 @@ class ControllerParameters:
         )
 
 
-def linear_plant(plant: PlantParameters):
-    """Continuous state space of the linear plant: spool, eqs. (1)-(3), the specimen on its mount and the
-    recorded acceleration channel's anti-alias filter.
+def linear_plant(plant: PlantParameters) -> tuple[_Matrix, _Matrix, _Matrix]:
+    """Continuous state space of the linear plant.
+
+    The spool, eqs. (1)-(3), the specimen on its mount and the recorded acceleration channel's
+    anti-alias filter.
 
     States x_v, p_L, y, v (and y_s, v_s with a specimen, and four filter states); outputs the
     table's displacement, its acceleration (the controller's feedback) and the recorded
     acceleration (through the filter; the acceleration itself when there is none). Gravity
     only sets the operating point; the joint is rigid.
+
+    Parameters
+    ----------
+    plant : PlantParameters
+        The table.
+
+    Returns
+    -------
+    A, B, C : numpy.ndarray
+        dx/dt = A x + B u, y = C x.
     """
     A, B, C = _mechanics(plant)
     if plant.accelerometer_filter == 0:
@@ -133,10 +191,11 @@ def linear_plant(plant: PlantParameters):
     return F, G, H
 
 
-def _mechanics(plant: PlantParameters):
+def _mechanics(plant: PlantParameters) -> tuple[_Matrix, _Matrix, _Matrix]:
     """Spool, eqs. (1)-(3) and the specimen: (A, B, C) with outputs displacement and acceleration."""
     a, m, be, vt = plant.area, plant.moving_mass, plant.bulk_modulus, plant.total_volume
-    wv, kq, kce, b = 2.0 * math.pi * plant.valve_bandwidth, plant.flow_gain, plant.flow_pressure_coefficient + plant.leakage, plant.viscous_damping
+    wv, kq, b = 2.0 * math.pi * plant.valve_bandwidth, plant.flow_gain, plant.viscous_damping
+    kce = plant.flow_pressure_coefficient + plant.leakage
     k = 4.0 * be / vt
     if plant.specimen_mass > 0:
         ms, ks = plant.specimen_mass, plant.specimen_stiffness
@@ -163,18 +222,41 @@ def _mechanics(plant: PlantParameters):
     return A, B, C
 
 
-def _response(Ad, Bd, C, z):
+def _response(Ad: _Matrix, Bd: _Matrix, C: _Matrix, z: ArrayLike) -> NDArray[Any]:
     """C (z I - Ad)^-1 Bd for each z, shape (len(z), outputs): one batched solve."""
     z = np.atleast_1d(z)
     systems = z[:, None, None] * np.eye(Ad.shape[0]) - Ad
     return (np.linalg.solve(systems, np.broadcast_to(Bd, (z.size,) + Bd.shape))[..., 0]) @ C.T
 
 
-def closed_loop_response(frequencies, plant: PlantParameters | None = None,
-                         controller: ControllerParameters | None = None, *, channel: str = "recorded") -> np.ndarray:
-    """Linear closed loop, acceleration over acceleration command, at ``frequencies`` [Hz]: the recorded
-    channel (through its anti-alias filter, what ``simulate`` returns as ``acceleration``) or, with
-    ``channel="control"``, the controller's own feedback sensor (the loop itself)."""
+def closed_loop_response(frequencies: ArrayLike, plant: PlantParameters | None = None,
+                         controller: ControllerParameters | None = None, *,
+                         channel: str = "recorded") -> NDArray[np.complex128]:
+    """Linear closed loop, acceleration over acceleration command, at ``frequencies``.
+
+    The recorded channel (through its anti-alias filter, what ``simulate`` returns as
+    ``acceleration``) or, with ``channel="control"``, the controller's own feedback sensor
+    (the loop itself).
+
+    Parameters
+    ----------
+    frequencies : array_like
+        [Hz].
+    plant, controller : PlantParameters, ControllerParameters, optional
+        Defaults: the documented table and controller.
+    channel : {"recorded", "control"}
+        Which acceleration is the output.
+
+    Returns
+    -------
+    numpy.ndarray
+        The complex response at each frequency.
+
+    Raises
+    ------
+    InvalidParameterError
+        For an unknown channel.
+    """
     from scipy.signal import cont2discrete
 
     if channel not in ("recorded", "control"):
@@ -203,15 +285,27 @@ def closed_loop_response(frequencies, plant: PlantParameters | None = None,
     return g_out * feedforward / (1.0 + h_d * g_d + h_a * g_a)
 
 
-def closed_loop_poles(plant: PlantParameters | None = None, controller: ControllerParameters | None = None):
-    """Poles (in z) of the linear closed loop; all inside the unit circle means stable."""
+def closed_loop_poles(plant: PlantParameters | None = None,
+                      controller: ControllerParameters | None = None) -> NDArray[np.inexact[Any]]:
+    """Poles (in z) of the linear closed loop; all inside the unit circle means stable.
+
+    Parameters
+    ----------
+    plant, controller : PlantParameters, ControllerParameters, optional
+        Defaults: the documented table and controller.
+
+    Returns
+    -------
+    numpy.ndarray
+        The poles (complex, or real when all of them are).
+    """
     plant = PlantParameters() if plant is None else plant
     controller = ControllerParameters() if controller is None else controller
     return _poles(plant, controller).copy()
 
 
 @functools.lru_cache(maxsize=64)  # simulate() asks for every run; the matrix exponential costs ~7 ms
-def _poles(plant: PlantParameters, controller: ControllerParameters) -> np.ndarray:
+def _poles(plant: PlantParameters, controller: ControllerParameters) -> NDArray[np.inexact[Any]]:
     from scipy.signal import cont2discrete
 
     T = controller.period

@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from .._kernels.layout import NONLINEAR, record
 from ..errors import InvalidParameterError
 
 # The range of every parameter a reviewer would accept for this table, with the reason
@@ -81,7 +84,7 @@ class Nonlinearities:
     orifice: bool = True
     noise_rms: float = 0.01
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.type in ("bool", bool):
@@ -107,17 +110,41 @@ class Nonlinearities:
                 raise InvalidParameterError(f"{name}={getattr(self, name)} must be > 0")
 
     @classmethod
-    def linear(cls) -> "Nonlinearities":
-        """Everything off: the plant of eqs. (1)-(3) (a stiff joint without play)."""
+    def linear(cls) -> Nonlinearities:
+        """Everything off: the plant of eqs. (1)-(3) (a stiff joint without play).
+
+        Returns
+        -------
+        Nonlinearities
+            Every nonlinearity and the noise switched off.
+        """
         return cls(overlap_extend=0.0, overlap_retract=0.0, coulomb_friction=0.0, stribeck_friction=0.0,
                    friction_asymmetry=0.0, backlash=0.0, valve_saturation=False, flow_asymmetry=0.0, orifice=False,
                    noise_rms=0.0)
 
-    def with_(self, **changes) -> "Nonlinearities":
+    def with_(self, **changes: Any) -> Nonlinearities:
+        """A copy with some parameters changed.
+
+        Parameters
+        ----------
+        **changes
+            Parameters by name.
+
+        Returns
+        -------
+        Nonlinearities
+            The copy (checked as any other).
+        """
         return replace(self, **changes)
 
     def out_of_range(self) -> list[str]:
-        """The parameters outside their documented range (:data:`RANGES`), each as ``name=value (lo..hi)``."""
+        """The parameters outside their documented range (:data:`RANGES`).
+
+        Returns
+        -------
+        list of str
+            Each as ``name=value (lo..hi)``; empty when all are inside.
+        """
         out = []
         for name, (lo, hi) in RANGES.items():
             value = getattr(self, name)
@@ -125,10 +152,14 @@ class Nonlinearities:
                 out.append(f"{name}={value:g} ({lo:g}..{hi:g})")
         return out
 
-    def record(self) -> np.ndarray:
-        """The kernels' NONLINEAR record (``_kernels.layout``)."""
-        from .._kernels.layout import NONLINEAR, record
+    def record(self) -> NDArray[Any]:
+        """The kernels' NONLINEAR record (``_kernels.layout``).
 
+        Returns
+        -------
+        numpy.ndarray
+            A one-element NONLINEAR record.
+        """
         return record(
             NONLINEAR, overlap_extend=self.overlap_extend, overlap_retract=self.overlap_retract,
             coulomb=self.coulomb_friction, breakaway=self.stribeck_friction, stribeck_velocity=self.stribeck_velocity,
@@ -139,16 +170,48 @@ class Nonlinearities:
         )
 
 
-def opening(x, nonlinearities: Nonlinearities):
-    """The metering opening the kernel uses for spool positions ``x`` (its smooth dead zone)."""
+def opening(x: ArrayLike, nonlinearities: Nonlinearities) -> NDArray[np.float64]:
+    """The metering opening the kernel uses for spool positions ``x`` (its smooth dead zone).
+
+    x - w tanh(x / w), with w the overlap on the side of ``x``: the compiled
+    ``_kernels.plant.opening`` itself.
+
+    Parameters
+    ----------
+    x : array_like
+        Spool positions [fraction of full opening].
+    nonlinearities : Nonlinearities
+        Its overlaps.
+
+    Returns
+    -------
+    numpy.ndarray
+        The openings, shaped as ``x``.
+    """
     from .._kernels import plant as kernel
 
     nl = nonlinearities.record()[0]
     return np.array([kernel.opening(float(v), nl) for v in np.ravel(x)]).reshape(np.shape(x))
 
 
-def steady_friction(v, nonlinearities: Nonlinearities):
-    """The Dahl model's friction at a steady velocity ``v`` [N]: the kernel's level, signed."""
+def steady_friction(v: ArrayLike, nonlinearities: Nonlinearities) -> NDArray[np.float64]:
+    """The Dahl model's friction at a steady velocity ``v``: the kernel's level, signed.
+
+    (Coulomb + (breakaway - Coulomb) exp(-(v / v_s)^2)) (1 +- asymmetry): the compiled
+    ``_kernels.plant.friction_level`` itself.
+
+    Parameters
+    ----------
+    v : array_like
+        Piston velocities [m/s].
+    nonlinearities : Nonlinearities
+        Its friction parameters.
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction [N], shaped as ``v`` (0 at rest and with the friction off).
+    """
     from .._kernels import plant as kernel
 
     nl = nonlinearities.record()[0]

@@ -6,21 +6,25 @@ Table 1 gives the geometry and the limits; the rest is chosen in ``docs/plant.md
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from .._kernels.layout import PLANT, record
 from ..errors import InvalidParameterError
 
 
-def _positive(obj, names):
+def _positive(obj: object, names: Iterable[str]) -> None:
     for name in names:
         value = getattr(obj, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
             raise InvalidParameterError(f"{name}={value!r} is not valid; it must be a finite number > 0")
 
 
-def _non_negative(obj, names):
+def _non_negative(obj: object, names: Iterable[str]) -> None:
     for name in names:
         value = getattr(obj, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
@@ -33,6 +37,43 @@ class PlantParameters:
 
     Table 1: piston and rod diameter, stroke, supply pressure, frequency, velocity and
     acceleration limits. The others are this project's choices (``docs/plant.md``).
+
+    Attributes
+    ----------
+    piston_diameter, rod_diameter : float
+        [m], Table 1.
+    stroke : float
+        Total travel [m], Table 1 (+-12.5 mm).
+    supply_pressure, return_pressure : float
+        [Pa]; the supply from Table 1.
+    max_frequency, max_velocity, max_acceleration : float
+        The table's limits [Hz, m/s, m/s^2], Table 1.
+    table_mass, piston_mass : float
+        The platform; piston and rod [kg].
+    specimen_mass : float
+        The specimen on the table [kg] (0: none).
+    specimen_frequency, specimen_damping : float
+        The first mode of the specimen on its mount [Hz] and its damping ratio (fitted to Table 3).
+    gravity : float
+        Along the axis [m/s^2]: a vertical table lifts its load (0: horizontal).
+    bulk_modulus : float
+        Effective beta_e [Pa] (oil, a stiff manifold, short rigid lines).
+    total_volume : float
+        V_t = V_i + V_o with the manifold [m^3].
+    rated_flow : float
+        At full opening and no load [m^3/s].
+    valve_bandwidth : float
+        First-order spool dynamics [Hz].
+    flow_pressure_coefficient : float
+        K_c of eq. (1) at null [m^3/(s Pa)].
+    leakage : float
+        C_tp of eq. (2) [m^3/(s Pa)]: seals and a laminar bypass that damps the oil column.
+    viscous_damping : float
+        B of eq. (3) [N s/m].
+    fluid_density : float
+        [kg/m^3].
+    accelerometer_filter : float
+        Corner of the recorded acceleration channel's 4-pole Butterworth anti-alias filter [Hz] (0: none).
     """
 
     piston_diameter: float = 0.040  # m, Table 1
@@ -57,9 +98,9 @@ class PlantParameters:
     leakage: float = 3.0e-12  # m^3/(s Pa), C_tp of eq. (2): seals and a laminar bypass that damps the oil column
     viscous_damping: float = 300.0  # N s/m, B of eq. (3)
     fluid_density: float = 870.0  # kg/m^3
-    accelerometer_filter: float = 200.0  # Hz, the recorded acceleration channel's 4-pole Butterworth anti-alias filter (0: none)
+    accelerometer_filter: float = 200.0  # Hz, the recorded channel's 4-pole Butterworth anti-alias filter (0: none)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         optional = ("return_pressure", "specimen_mass", "specimen_damping", "gravity", "accelerometer_filter")
         _positive(self, [f.name for f in fields(self) if f.name not in optional])
         _non_negative(self, list(optional))
@@ -79,8 +120,11 @@ class PlantParameters:
 
     @property
     def moving_mass(self) -> float:
-        """m of eq. (3) and (4): table and piston together [kg]. The specimen rides on its mount, whose
-        mode lies below the oil column's: at omega_h it is decoupled, so it is not part of m."""
+        """The m of eq. (3) and (4): table and piston together [kg].
+
+        The specimen rides on its mount, whose mode lies below the oil column's: at omega_h it
+        is decoupled, so it is not part of m.
+        """
         return self.table_mass + self.piston_mass
 
     @property
@@ -100,6 +144,7 @@ class PlantParameters:
 
     @property
     def pressure_drop(self) -> float:
+        """p_s - p_r [Pa]."""
         return self.supply_pressure - self.return_pressure
 
     @property
@@ -124,29 +169,62 @@ class PlantParameters:
         """K_ce B / A^2, the term eq. (4) drops against 1 (the steady velocity gain is K_q / A / (1 + it))."""
         return (self.flow_pressure_coefficient + self.leakage) * self.viscous_damping / self.area**2
 
-    def transfer_function(self):
-        """Eq. (4) as eqs. (1)-(3) give it exactly, Y / X_v = (K_q / A) / (s (s^2 / w_h^2 + 2 zeta_h s / w_h
-        + 1 + K_ce B / A^2)), as (num, den) in s; the paper drops K_ce B / A^2 (``leakage_load_term``)."""
+    def transfer_function(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Eq. (4) as eqs. (1)-(3) give it exactly.
+
+        Y / X_v = (K_q / A) / (s (s^2 / w_h^2 + 2 zeta_h s / w_h + 1 + K_ce B / A^2)); the paper
+        drops K_ce B / A^2 (``leakage_load_term``).
+
+        Returns
+        -------
+        num, den : numpy.ndarray
+            Polynomials in s, highest power first.
+        """
         wh, zh = self.hydraulic_frequency, self.hydraulic_damping
         num = np.array([self.flow_gain / self.area])
         den = np.array([1.0 / wh**2, 2.0 * zh / wh, 1.0 + self.leakage_load_term, 0.0])
         return num, den
 
-    def frequency_response(self, frequencies) -> np.ndarray:
-        """Eq. (4) (exact form, :meth:`transfer_function`) at ``frequencies`` [Hz], complex, displacement per unit
-        spool position."""
+    def frequency_response(self, frequencies: ArrayLike) -> NDArray[np.complex128]:
+        """Eq. (4) (exact form, :meth:`transfer_function`) at ``frequencies``.
+
+        Parameters
+        ----------
+        frequencies : array_like
+            [Hz].
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex displacement per unit spool position [m].
+        """
         num, den = self.transfer_function()
         s = 2j * np.pi * np.asarray(frequencies, dtype=np.float64)
         return np.polyval(num, s) / np.polyval(den, s)
 
-    def valve_response(self, frequencies) -> np.ndarray:
-        """First-order spool dynamics X_v / U at ``frequencies`` [Hz]."""
+    def valve_response(self, frequencies: ArrayLike) -> NDArray[np.complexfloating[Any, Any]]:
+        """First-order spool dynamics X_v / U at ``frequencies``.
+
+        Parameters
+        ----------
+        frequencies : array_like
+            [Hz].
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex X_v / U.
+        """
         return 1.0 / (1.0 + 1j * np.asarray(frequencies, dtype=np.float64) / self.valve_bandwidth)
 
-    def record(self) -> np.ndarray:
-        """The kernels' PLANT record (``_kernels.layout``)."""
-        from .._kernels.layout import PLANT, record
+    def record(self) -> NDArray[Any]:
+        """The kernels' PLANT record (``_kernels.layout``).
 
+        Returns
+        -------
+        numpy.ndarray
+            A one-element PLANT record.
+        """
         w = 2.0 * math.pi * self.specimen_frequency
         return record(
             PLANT, area=self.area, piston_mass=self.piston_mass, table_mass=self.table_mass,
@@ -159,13 +237,24 @@ class PlantParameters:
             filter_omega=2.0 * math.pi * self.accelerometer_filter,
         )
 
-    def accelerometer_response(self, frequencies) -> np.ndarray:
-        """The recorded acceleration channel's anti-alias filter at ``frequencies`` [Hz] (complex; 1 when off)."""
+    def accelerometer_response(self, frequencies: ArrayLike) -> NDArray[np.complex128]:
+        """The recorded acceleration channel's anti-alias filter at ``frequencies``.
+
+        Parameters
+        ----------
+        frequencies : array_like
+            [Hz].
+
+        Returns
+        -------
+        numpy.ndarray
+            Its complex response (1 when off).
+        """
         f = np.asarray(frequencies, dtype=np.float64)
         if self.accelerometer_filter == 0:
             return np.ones(f.shape, dtype=complex)
         s = 1j * f / self.accelerometer_filter
-        out = np.ones(f.shape, dtype=complex)
+        out: NDArray[np.complex128] = np.ones(f.shape, dtype=np.complex128)
         for zeta in (math.cos(math.pi / 8.0), math.cos(3.0 * math.pi / 8.0)):
             out = out / (s * s + 2.0 * zeta * s + 1.0)
         return out

@@ -231,7 +231,8 @@ def _command_samples(command: Command, n: int, rate: float) -> NDArray[np.float6
     if callable(command):
         values = np.asarray(command(np.arange(n) / rate), dtype=np.float64)
         if values.shape != (n,):
-            raise InvalidParameterError(f"the command returned shape {values.shape} for {n} times; it must give one value per time")
+            raise InvalidParameterError(
+                f"the command returned shape {values.shape} for {n} times; it must give one value per time")
     else:
         values = np.asarray(command, dtype=np.float64)
         if values.ndim != 1 or values.size < n:
@@ -448,7 +449,8 @@ def simulate(command: Command, duration: float, *, plant: PlantParameters | None
             warnings = check_sine(command, plant, rate, allow_out_of_range=allow_out_of_range) + warnings
         elif command.frequency >= rate / 2:
             raise InvalidParameterError(
-                f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency ({rate / 2:g} Hz)"
+                f"frequency={command.frequency:g} Hz is at or above the controller's Nyquist frequency "
+                f"({rate / 2:g} Hz)"
             )
     values = _command_samples(command, n, rate)
     noise = np.zeros(n)
@@ -460,7 +462,8 @@ def simulate(command: Command, duration: float, *, plant: PlantParameters | None
     if Status.DIVERGED in run.status:
         raise InvalidParameterError(
             f"the simulation diverged at t={run.diverged_at / rate:.4g} s (the state is no longer finite): the "
-            "parameters make the model or its integration unstable (stiff contact, unstable gains, or a step too coarse)"
+            "parameters make the model or its integration unstable (stiff contact, unstable gains, or a step too "
+            "coarse)"
         )
     warnings += list(run.warnings(loop))
     clipped = Status.STROKE | Status.COMMAND_CLIPPED | Status.SPOOL_LIMIT | Status.SENSOR_CLIPPED
