@@ -109,7 +109,6 @@ def test_phase_error_is_on_the_commands_clock(f0):
 def test_before_is_the_steady_uncancelled_run():
     r = cancel(Sine(1.0, 2.0), 5.0, seed=0)
     # The reference is a plain simulation of the same command and seed; "before" is its last second.
-
     plain = simulate(Sine(1.0, 2.0), 5.0, seed=0)
     np.testing.assert_array_equal(r.reference, plain.acceleration)
     assert r.before.start == pytest.approx(4.0)
