@@ -1,5 +1,6 @@
-"""Self-contained HTML lab reports: one channel's harmonics (:func:`build_report`) and a swept sine's
-(:func:`build_sweep_report`). One file each, figures embedded as PNG, no network.
+"""Self-contained HTML lab reports: one channel's harmonics and a swept sine's.
+
+One file each (:func:`build_report`, :func:`build_sweep_report`), figures embedded as PNG, no network.
 
 Each report opens with the verdict (when one is given) and the test's metadata (test id, operator, notes, date
 and time, shaketable's version, the command line, every setting), then the results with a unit in every column
@@ -14,13 +15,35 @@ import html
 import io
 import math
 import numbers
+import os
 import shlex
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
 
+from numpy.typing import ArrayLike
+
+from . import __version__
+from ._numbers import with_uncertainty
 from ._tables import harmonic_table, significant, write_table
+from .diagnostics import Diagnostic
+from .distortion import decibels
 from .errors import InvalidParameterError
+from .estimation import check_reference, estimate
+from .harmonics import HarmonicEstimate
+from .records import segment
+from .tracking import track
+from .units import canonical, label
+from .verdict import Spec, evaluate
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .io import Channel
+    from .progress import Progress
+    from .sweeps import SweepResult
 
 __all__ = ["DPI", "WrittenReport", "build_report", "build_sweep_report", "harmonic_table", "write_harmonic_table",
            "write_lab_report", "write_report", "write_sweep_report"]
@@ -29,14 +52,55 @@ DPI = 150  # the embedded figures' resolution
 
 _esc = html.escape
 
+PathLike = str | os.PathLike[str]
+# (key, label, value) rows of the metadata table, under a section's title.
+Rows = list[tuple[str, str, str]]
 
-def write_harmonic_table(est, path) -> Path:
-    """:func:`harmonic_table` of ``est`` as CSV or Parquet, by the file's suffix (every digit kept)."""
+
+class _CheckLike(Protocol):
+    """What a report reads of one check (:class:`shaketable.verdict.Check` has it, and more)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def measured(self) -> object: ...
+    @property
+    def limit(self) -> object: ...
+    @property
+    def unit(self) -> str | None: ...
+    @property
+    def passed(self) -> bool: ...
+
+
+class VerdictLike(Protocol):
+    """What a report reads of a verdict: an ``outcome`` and ``checks`` (:class:`shaketable.verdict.Verdict`)."""
+
+    @property
+    def outcome(self) -> str: ...
+    @property
+    def checks(self) -> Iterable[_CheckLike]: ...
+
+
+def write_harmonic_table(est: HarmonicEstimate, path: PathLike) -> Path:
+    """Write :func:`harmonic_table` of ``est`` as CSV or Parquet, by the file's suffix (every digit kept).
+
+    Parameters
+    ----------
+    est : HarmonicEstimate
+        The estimate.
+    path : str or path-like
+        The file (``.csv`` or ``.parquet``).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     write_table(harmonic_table(est), path)
     return Path(path)
 
 
-def _png(fig) -> bytes:
+def _png(fig: Figure) -> bytes:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     FigureCanvasAgg(fig)
@@ -45,7 +109,7 @@ def _png(fig) -> bytes:
     return buffer.getvalue()
 
 
-def _value(x) -> str:
+def _value(x: object) -> str:
     """A number to significant digits, anything else as text."""
     if x is None:
         return "n/a"
@@ -54,22 +118,22 @@ def _value(x) -> str:
     return str(x)
 
 
-def _percent(fraction) -> str:
+def _percent(fraction: float) -> str:
+    """A fraction in percent, to significant digits (``undefined`` when not finite)."""
     return "undefined" if not math.isfinite(fraction) else significant(100.0 * fraction)
 
 
-def _dbc(fraction) -> str:
-    from .distortion import decibels
-
+def _dbc(fraction: float) -> str:
+    """A fraction in dBc, to significant digits (``undefined`` when not finite)."""
     db = decibels(fraction)  # -inf for 0, NaN for NaN: both undefined
     return significant(db) if math.isfinite(db) else "undefined"
 
 
 # -- the pieces both reports share -------------------------------------------------------------------------------
 
-def _test_rows(*, test_id, operator, notes, command, created) -> list:
-    from . import __version__
-
+def _test_rows(*, test_id: str | None, operator: str | None, notes: str | None,
+               command: str | Sequence[object] | None, created: datetime | None) -> Rows:
+    """The test's metadata rows: id, operator, date and time, version, command line, notes."""
     when = (datetime.now() if created is None else created).astimezone()  # a naive time is taken as local
     if command is None:
         command_text = "(not given: made through the Python API)"
@@ -85,21 +149,24 @@ def _test_rows(*, test_id, operator, notes, command, created) -> list:
     ]
 
 
-def _metadata_html(sections) -> str:
+def _metadata_html(sections: Sequence[tuple[str, Rows]]) -> str:
     """``<table id="metadata">``: one header row per section, then ``(key, label, value)`` rows, all escaped."""
     rows = []
     for title, items in sections:
         rows.append(f'<tr><th colspan="2" class="section">{_esc(title)}</th></tr>')
-        for key, label, value in items:
+        for key, name, value in items:
             cls = ' class="notes"' if key == "notes" else (' class="command"' if key == "command" else "")
-            rows.append(f'<tr data-key="{_esc(key)}"><th scope="row">{_esc(label)}</th>'
+            rows.append(f'<tr data-key="{_esc(key)}"><th scope="row">{_esc(name)}</th>'
                         f'<td{cls}>{_esc(str(value))}</td></tr>')
     return '<table id="metadata">\n' + "\n".join(rows) + "\n</table>"
 
 
-def _verdict_html(verdict) -> str:
-    """The banner (green PASS, red FAIL) and the table of checks of a verdict: an object with ``outcome`` and
-    ``checks``, each check with ``name, measured, limit, unit, passed``."""
+def _verdict_html(verdict: VerdictLike | None) -> str:
+    """The banner (green PASS, red FAIL) and the table of checks of a verdict.
+
+    The verdict is an object with ``outcome`` and ``checks``, each check with ``name, measured, limit, unit,
+    passed``.
+    """
     if verdict is None:
         return ""
     outcome = str(verdict.outcome).lower()
@@ -108,9 +175,11 @@ def _verdict_html(verdict) -> str:
     failed = sum(1 for c in checks if not c.passed)
     said = (f"all {len(checks)} checks within their limits" if not failed
             else f"{failed} of {len(checks)} checks outside their limits")
-    def texts(c):  # shaketable.verdict.Check has its own display texts; any object of that shape will do
+    def texts(c: _CheckLike) -> tuple[str, str, str]:
+        # shaketable.verdict.Check has its own display texts; any object of that shape will do
         if hasattr(c, "measured_text"):
-            return c.label, c.measured_text, c.limit_text
+            shown: Any = c  # a Check, or any object with its display texts
+            return shown.label, shown.measured_text, shown.limit_text
         return str(c.name), _value(c.measured), _value(c.limit)
 
     rows = "\n".join(
@@ -124,14 +193,14 @@ def _verdict_html(verdict) -> str:
             f"{rows}</table>")
 
 
-def _figures_html(images: dict, captions: dict) -> str:
+def _figures_html(images: Mapping[str, bytes], captions: Mapping[str, str]) -> str:
     return "\n".join(
         f'<figure><img alt="{_esc(name)}" src="data:image/png;base64,{base64.b64encode(data).decode()}">'
         f"<figcaption>Figure {i}: {_esc(captions.get(name, name))}</figcaption></figure>"
         for i, (name, data) in enumerate(images.items(), start=1))
 
 
-def _warnings_html(warnings) -> str:
+def _warnings_html(warnings: Iterable[Diagnostic]) -> str:
     items = "".join(f"<li>{_esc(w.message)} <code>{_esc(w.code.value)}</code></li>" for w in warnings)
     return f"<h2>Warnings</h2><ul id=\"warnings\">{items}</ul>" if items else ""
 
@@ -142,7 +211,8 @@ table { border-collapse: collapse; margin: 1rem 0; } td, th { border: 1px solid 
 td { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; } th { background: #eee; }
 td:first-child { text-align: left; } th[scope="row"] { text-align: left; font-weight: normal; }
 th.section { text-align: left; background: #ddd; }
-#metadata td { text-align: left; white-space: normal; } td.notes { white-space: pre-wrap; } td.command { font-family: monospace; }
+#metadata td { text-align: left; white-space: normal; } td.notes { white-space: pre-wrap; } \
+td.command { font-family: monospace; }
 .verdict { padding: 0.8rem 1.2rem; font-size: 1.4rem; color: white; border-radius: 0.3rem; }
 .verdict.pass { background: #1b7a3a; } .verdict.fail { background: #b3261e; } .verdict.other { background: #666; }
 tr.fail td { color: #b3261e; font-weight: bold; }
@@ -173,7 +243,7 @@ def _page(title: str, body: str, figures: int) -> str:
 """
 
 
-def _write(path, text) -> Path:
+def _write(path: PathLike, text: str) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text, encoding="utf-8")
@@ -200,7 +270,8 @@ sample analysed; amplitudes are peak values.</li>
 record's start.</li>
 <li>dBc: 20 log<sub>10</sub>(A<sub>n</sub> / A<sub>1</sub>), decibels relative to the fundamental.</li>
 <li>THD, eq. (14): &radic;(&Sigma;<sub>n=2..N</sub> A<sub>n</sub>&sup2;) / A<sub>1</sub>; THD<sub>R</sub>: the same
-over the RMS of all N harmonics, &radic;(&Sigma;<sub>n=2..N</sub> A<sub>n</sub>&sup2;) / &radic;(&Sigma;<sub>n=1..N</sub>
+over the RMS of all N harmonics, &radic;(&Sigma;<sub>n=2..N</sub> A<sub>n</sub>&sup2;) / \
+&radic;(&Sigma;<sub>n=1..N</sub>
 A<sub>n</sub>&sup2;); distortion incl. noise: &radic;(a<sub>rms</sub>&sup2; &minus; a<sub>1,rms</sub>&sup2;) /
 a<sub>1,rms</sub>, the residual included. In dBc: 20 log<sub>10</sub> of the ratio.</li>
 <li>Standard uncertainty (k = 1, GUM first order) from the fit's covariance &sigma;&sup2; (J'J)<sup>&minus;1</sup>,
@@ -212,38 +283,34 @@ noise with harmonics 1..N excluded, SFDR = A<sub>1</sub> over the largest harmon
 </ol>"""
 
 
-def _f0_setting(f0, refine) -> str:
+def _f0_setting(f0: float | str, refine: bool) -> str:
     if isinstance(f0, str):
         return "auto: searched over the whole band"
     return f"{f0:g} Hz nominal, refined within +-10 %" if refine else f"{f0:g} Hz, taken as exact"
 
 
-def _f0_result(est) -> str:
-    from ._numbers import with_uncertainty
-
+def _f0_result(est: HarmonicEstimate) -> str:
     if est.f0_source == "given":
         return f"{est.f0:.9g} Hz (given)"
     how = f"refined from {est.f0_nominal:g} Hz" if est.f0_source == "refined" else "found"
     return f"{with_uncertainty(est.f0, est.f0_std)} Hz ({how}; u, k = 1)"
 
 
-def _segment_text(channel, start, end) -> str:
+def _segment_text(channel: Channel, start: float | None, end: float | None) -> str:
     if start is None and end is None:
         return f"the whole record, 0 s to {channel.duration:g} s"
     stop = channel.duration if end is None else min(end, channel.duration)
     return f"{start or 0:g} s to {stop:g} s from the first sample"
 
 
-def _gain_label(est, reference) -> str:
-    from .units import canonical
-
+def _gain_label(est: HarmonicEstimate, reference: object) -> str:
     ref_unit = canonical(getattr(reference, "unit", "") or "")
     if (est.unit or "") == ref_unit:
         return "Gain A1 / A1,ref [1]"
     return f"Gain A1 / A1,ref [{est.unit or '1'} / {ref_unit or '1'}]"
 
 
-def _reference_html(est, reference) -> str:
+def _reference_html(est: HarmonicEstimate, reference: object) -> str:
     if est.reference is None:
         return ""
     ref = est.reference
@@ -259,7 +326,7 @@ def _reference_html(est, reference) -> str:
             " last column.</p>")
 
 
-def _harmonics_html(est) -> str:
+def _harmonics_html(est: HarmonicEstimate) -> str:
     frame = harmonic_table(est)
     unit = f" [{_esc(est.unit)}]" if est.unit else ""
     head = ("<tr><th>Harmonic</th><th>Frequency [Hz]</th><th>Amplitude" + unit + "<sup>1</sup></th>"
@@ -275,7 +342,7 @@ def _harmonics_html(est) -> str:
     return f'<table id="harmonics">{head}\n{rows}</table>'
 
 
-def _distortion_html(est) -> str:
+def _distortion_html(est: HarmonicEstimate) -> str:
     missing = " (no fundamental)" if est.fundamental_missing else ""
     rows = [("THD<sup>4</sup> (eq. 14)", "thd", est.thd), ("THD<sub>R</sub><sup>4</sup>", "thd_r", est.thd_r),
             ("Distortion incl. noise<sup>4</sup>", "distortion_value", est.distortion)]
@@ -292,9 +359,7 @@ def _distortion_html(est) -> str:
     return table + f'<table id="measures"><tr><th>Measure</th><th>Value</th><th>Unit</th></tr>\n{body}</table>'
 
 
-def _fit_html(est) -> str:
-    from .units import label
-
+def _fit_html(est: HarmonicEstimate) -> str:
     unit = _esc(label(est.unit))
     rows = [(f"Offset{unit}", est.offset), (f"Residual RMS{unit}", est.residual_rms)]
     if est.trend:
@@ -303,15 +368,17 @@ def _fit_html(est) -> str:
     return f'<table id="fit"><tr><th>Quantity</th><th>Value</th></tr>{body}</table>'
 
 
-def _analyse(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, start=None, end=None, reference=None,
-             test_id=None, operator=None, notes=None, command=None, verdict=None, spec=None, created=None,
-             figures_dir=None, progress=None):
-    """The report's text, the estimate it shows and its verdict (``verdict`` as given, or ``spec``'s on the estimate)."""
-    from .estimation import check_reference, estimate
+def _analyse(channel: Channel, *, f0: float | str, refine: bool = False, harmonics: int = 6, method: str = "sa",
+             seed: int | None = 0, start: float | None = None, end: float | None = None,
+             reference: Channel | ArrayLike | None = None, test_id: str | None = None, operator: str | None = None,
+             notes: str | None = None, command: str | Sequence[object] | None = None,
+             verdict: VerdictLike | None = None, spec: Spec | None = None, created: datetime | None = None,
+             figures_dir: PathLike | None = None,
+             progress: Progress | None = None) -> tuple[str, HarmonicEstimate, VerdictLike | None]:
+    """The report's text, the estimate it shows and its verdict (``verdict`` as given, or ``spec``'s on it)."""
     from .plotting import report_figures
-    from .tracking import track
 
-    def step(label):
+    def step(label: str) -> None:
         if progress is not None:
             progress.step(label)
 
@@ -321,8 +388,6 @@ def _analyse(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, sta
         if hasattr(reference, "segment"):
             ref_part = reference.segment(start, end)
         else:
-            from .records import segment
-
             ref_part = segment(reference, channel.fs, start=start, end=end)
         check_reference(ref_part, fs=part.fs, n_samples=part.n_samples)  # now, not after the estimate
     values = part.values
@@ -332,8 +397,6 @@ def _analyse(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, sta
         spec.require(harmonics=harmonics, reference=ref_part is not None)
     est = estimate(part, f0=f0, refine=refine, harmonics=harmonics, method=method, seed=seed, reference=ref_part)
     if spec is not None:
-        from .verdict import evaluate
-
         verdict = evaluate(est, spec)
     step("estimate")
     tracks = []
@@ -375,17 +438,23 @@ def _analyse(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, sta
     return _page(title, body, len(images)), est, verdict
 
 
-def build_report(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0, start=None, end=None, reference=None,
-                 test_id=None, operator=None, notes=None, command=None, verdict=None, spec=None, created=None,
-                 figures_dir=None, progress=None) -> str:
+def build_report(channel: Channel, *, f0: float | str, refine: bool = False, harmonics: int = 6, method: str = "sa",
+                 seed: int | None = 0, start: float | None = None, end: float | None = None,
+                 reference: Channel | ArrayLike | None = None, test_id: str | None = None,
+                 operator: str | None = None, notes: str | None = None, command: str | Sequence[object] | None = None,
+                 verdict: VerdictLike | None = None, spec: Spec | None = None, created: datetime | None = None,
+                 figures_dir: PathLike | None = None, progress: Progress | None = None) -> str:
     """The HTML lab report of one channel: verdict, metadata and settings, the harmonic table, THD, figures.
 
     Parameters
     ----------
     channel : shaketable.io.Channel
-        The record; ``start``/``end`` [s from its first sample] cut the part analysed.
+        The record; ``start``/``end`` cut the part analysed.
     f0, refine, harmonics, method, seed
-        As :func:`shaketable.estimate` (``f0="auto"`` searches).
+        As :func:`shaketable.estimate` (``f0="auto"`` searches); defaults ``refine=False``, ``harmonics=6``,
+        ``method="sa"``, ``seed=0``.
+    start, end : float, optional
+        The part analysed [s from the record's first sample] (default: the whole record).
     reference : Channel or array_like, optional
         A channel sampled with ``channel`` (the whole record: it is cut as ``channel`` is): the
         fundamental's gain and phase against the reference's.
@@ -404,6 +473,17 @@ def build_report(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0,
         Also write every figure there as PNG.
     progress : shaketable.progress.Progress, optional
         Advanced through 5 steps.
+
+    Returns
+    -------
+    str
+        The report, one self-contained HTML page.
+
+    Raises
+    ------
+    InvalidParameterError
+        Both ``verdict`` and ``spec``, a ``spec`` the analysis cannot check, a reference not sampled with the
+        channel, or an estimate's setting out of range.
     """
     return _analyse(channel, f0=f0, refine=refine, harmonics=harmonics, method=method, seed=seed, start=start,
                     end=end, reference=reference, test_id=test_id, operator=operator, notes=notes, command=command,
@@ -412,16 +492,50 @@ def build_report(channel, *, f0, refine=False, harmonics=6, method="sa", seed=0,
 
 @dataclass(frozen=True, eq=False)
 class WrittenReport:
-    """What :func:`write_lab_report` wrote: the report's path, the estimate it shows and its verdict (or None)."""
+    """What :func:`write_lab_report` wrote.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The report's file.
+    estimate : HarmonicEstimate
+        The estimate it shows.
+    verdict : Verdict or None
+        Its verdict (None without one).
+    """
 
     path: Path
-    estimate: object
-    verdict: object | None
+    estimate: HarmonicEstimate
+    verdict: VerdictLike | None
 
 
-def write_lab_report(channel, path, *, table=None, **options) -> WrittenReport:
-    """:func:`build_report` written to ``path``, with the estimate and verdict it shows; ``table`` also writes the
-    harmonic table there (.csv or .parquet). Nothing is written until the analysis is done."""
+def write_lab_report(channel: Channel, path: PathLike, *, table: PathLike | None = None,
+                     **options: Any) -> WrittenReport:
+    """Write :func:`build_report` to ``path``, and give the estimate and verdict it shows.
+
+    Nothing is written until the analysis is done.
+
+    Parameters
+    ----------
+    channel : shaketable.io.Channel
+        The record.
+    path : str or path-like
+        The report's file.
+    table : str or path-like, optional
+        Also write the harmonic table there (.csv or .parquet).
+    **options
+        As :func:`build_report`.
+
+    Returns
+    -------
+    WrittenReport
+        The report's path, its estimate and its verdict.
+
+    Raises
+    ------
+    InvalidParameterError
+        As :func:`build_report`, or a table file of another suffix.
+    """
     text, est, verdict = _analyse(channel, **options)
     if table is not None:
         write_harmonic_table(est, table)
@@ -431,15 +545,36 @@ def write_lab_report(channel, path, *, table=None, **options) -> WrittenReport:
     return WrittenReport(path=path, estimate=est, verdict=verdict)
 
 
-def write_report(channel, path, *, table=None, **options) -> Path:
-    """:func:`build_report` written to ``path`` (its path returned); ``table`` also writes the harmonic table there.
-    :func:`write_lab_report` gives the estimate and the verdict too."""
+def write_report(channel: Channel, path: PathLike, *, table: PathLike | None = None, **options: Any) -> Path:
+    """Write :func:`build_report` to ``path``; :func:`write_lab_report` gives the estimate and the verdict too.
+
+    Parameters
+    ----------
+    channel : shaketable.io.Channel
+        The record.
+    path : str or path-like
+        The report's file.
+    table : str or path-like, optional
+        Also write the harmonic table there (.csv or .parquet).
+    **options
+        As :func:`build_report`.
+
+    Returns
+    -------
+    pathlib.Path
+        The report's path.
+
+    Raises
+    ------
+    InvalidParameterError
+        As :func:`write_lab_report`.
+    """
     return write_lab_report(channel, path, table=table, **options).path
 
 
 # -- a swept sine ------------------------------------------------------------------------------------------------
 
-def _sweep_settings(result) -> list:
+def _sweep_settings(result: SweepResult) -> Rows:
     if result.source == "drive":
         rows = [("phase", "Phase of the fundamental", f"from the drive channel '{result.drive_channel}'")]
     else:
@@ -453,7 +588,7 @@ def _sweep_settings(result) -> list:
                    ("periods", "Window [periods of the local fundamental]", f"{result.periods:g}")]
 
 
-def _sweep_table_html(result) -> str:
+def _sweep_table_html(result: SweepResult) -> str:
     unit = f" [{_esc(result.unit)}]" if result.unit else ""
     drive = result.source == "drive"
     head = ("<tr><th>Time [s]</th><th>f<sub>0</sub> [Hz]</th>"
@@ -471,12 +606,25 @@ def _sweep_table_html(result) -> str:
     return f'<table id="points">{head}\n' + "\n".join(rows) + "</table>"
 
 
-def build_sweep_report(result, *, test_id=None, operator=None, notes=None, command=None, verdict=None,
-                       created=None) -> str:
-    """The HTML lab report of a :class:`shaketable.sweeps.SweepResult`: verdict, metadata and settings, each
-    harmonic's amplitude and THD against frequency (log axis), and the table of points.
+def build_sweep_report(result: SweepResult, *, test_id: str | None = None, operator: str | None = None,
+                       notes: str | None = None, command: str | Sequence[object] | None = None,
+                       verdict: VerdictLike | None = None, created: datetime | None = None) -> str:
+    """The HTML lab report of a :class:`shaketable.sweeps.SweepResult`.
 
-    ``test_id, operator, notes, command, verdict, created`` as :func:`build_report`.
+    It holds the verdict, metadata and settings, each harmonic's amplitude and THD against frequency (log
+    axis), and the table of points.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The swept-sine analysis.
+    test_id, operator, notes, command, verdict, created
+        As :func:`build_report`.
+
+    Returns
+    -------
+    str
+        The report, one self-contained HTML page.
     """
     from .plotting import sweep_figure
 
@@ -499,13 +647,28 @@ def build_sweep_report(result, *, test_id=None, operator=None, notes=None, comma
         "<h2>Points</h2>", _sweep_table_html(result),
         ('<ol id="footnotes" class="footnotes"><li>Each point fits a window of the stated periods centred where the '
         "sweep passes f<sub>0</sub>, harmonic n at n times the fundamental's phase; A<sub>n</sub> by eq. (12). THD by "
-        "eq. (14): &radic;(&Sigma;<sub>n=2..N</sub> A<sub>n</sub>&sup2;) / A<sub>1</sub>; in dBc 20 log<sub>10</sub> of "
-        "it. Points where harmonic n is above Nyquist leave A<sub>n</sub> as n/a.</li></ol>"),
+        "eq. (14): &radic;(&Sigma;<sub>n=2..N</sub> A<sub>n</sub>&sup2;) / A<sub>1</sub>; in dBc 20 "
+        "log<sub>10</sub> of it. Points where harmonic n is above Nyquist leave A<sub>n</sub> as n/a.</li></ol>"),
         _warnings_html(result.warnings),
     ])
     return _page(title, body, len(images))
 
 
-def write_sweep_report(result, path, **options) -> Path:
-    """:func:`build_sweep_report` written to ``path``."""
+def write_sweep_report(result: SweepResult, path: PathLike, **options: Any) -> Path:
+    """Write :func:`build_sweep_report` to ``path``.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The swept-sine analysis.
+    path : str or path-like
+        The report's file.
+    **options
+        As :func:`build_sweep_report`.
+
+    Returns
+    -------
+    pathlib.Path
+        The report's path.
+    """
     return _write(path, build_sweep_report(result, **options))

@@ -17,35 +17,59 @@ its f0 is the record's, not the frame's.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from numpy.typing import ArrayLike, NDArray
 
 from . import _validate
 from ._tables import harmonic_columns, write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError, InvalidSignalError
+from .estimation import _record, against_reference, check_reference, estimate
+from .harmonics import HarmonicEstimate
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from .io import Channel
 
 __all__ = ["dwells", "Dwell", "DwellResult", "frequency_track"]
 
 
-def _finite(v):
-    return None if v is None or not math.isfinite(v) else float(v)
-
-
 @dataclass(frozen=True)
 class Dwell:
-    """One dwell: where it is in the record [s] and its estimate (a HarmonicEstimate)."""
+    """One dwell: where it is in the record and its estimate.
+
+    Attributes
+    ----------
+    start, end : float
+        Where the part estimated starts and ends [s from the record's first sample].
+    estimate : HarmonicEstimate
+        The dwell's harmonics (``refine=True`` around its track frequency).
+    """
 
     start: float
     end: float
-    estimate: object
+    estimate: HarmonicEstimate
 
     @property
     def f0(self) -> float:
+        """The dwell's fundamental [Hz], as estimated."""
         return self.estimate.f0
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The dwell as plain data (``--json``).
+
+        Returns
+        -------
+        dict
+            ``start, end`` and the estimate's ``f0, f0_std, harmonics, thd, thd_r, distortion, offset,
+            residual_rms, reference, warnings``.
+        """
         d = self.estimate.to_dict()
         out = {"start": self.start, "end": self.end}
         out.update({k: d[k] for k in ("f0", "f0_std", "harmonics", "thd", "thd_r", "distortion", "offset",
@@ -55,7 +79,29 @@ class Dwell:
 
 @dataclass(frozen=True, eq=False)
 class DwellResult:
-    dwells: tuple
+    """The dwells of a stepped-sine record, each estimated, with the settings that found them.
+
+    Attributes
+    ----------
+    dwells : tuple of Dwell
+        The dwells, in the record's order.
+    fs : float
+        Sampling frequency [Hz].
+    harmonics : int
+        N, harmonics 1..N estimated in each dwell.
+    settle : float or None
+        Seconds skipped after each step (None: the default rule, the larger of 0.5 s and 5 periods).
+    frame : float
+        Seconds per short-time spectrum of the frequency track.
+    tolerance : float
+        Relative frequency change that starts a new dwell.
+    unit, file, channel : str or None
+        The record's unit, file and channel (None for an array).
+    warnings : tuple of Diagnostic
+        What the analysis has to say (dwells left out, the record's own warnings).
+    """
+
+    dwells: tuple[Dwell, ...]
     fs: float
     harmonics: int
     settle: float | None  # None: the default rule (the larger of 0.5 s and 5 periods)
@@ -64,15 +110,28 @@ class DwellResult:
     unit: str | None = None
     file: str | None = None
     channel: str | None = None
-    warnings: tuple = field(default=())
+    warnings: tuple[Diagnostic, ...] = field(default=())
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The result as plain data (``--json``).
+
+        Returns
+        -------
+        dict
+            The dwells (:meth:`Dwell.to_dict`), the settings and the warnings.
+        """
         return {"dwells": [d.to_dict() for d in self.dwells], "fs": self.fs, "harmonics": self.harmonics,
                 "settle": self.settle, "frame": self.frame, "tolerance": self.tolerance, "unit": self.unit,
                 "file": self.file, "channel": self.channel, "warnings": as_json(self.warnings)}
 
-    def to_dataframe(self):
-        """One row per dwell: start, end, f0, thd, distortion, A1..AN, phi1..phiN."""
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per dwell: start, end, f0, thd, distortion, A1..AN, phi1..phiN.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table, one row per dwell.
+        """
         import pandas as pd
 
         rows = []
@@ -83,8 +142,14 @@ class DwellResult:
             rows.append(row)
         return pd.DataFrame(rows)
 
-    def write(self, path) -> None:
-        """The table (:meth:`to_dataframe`) as CSV or Parquet, by the file's suffix."""
+    def write(self, path: str | os.PathLike[str]) -> None:
+        """Write the table (:meth:`to_dataframe`) as CSV or Parquet, by the file's suffix.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file (``.csv`` or ``.parquet``).
+        """
         write_table(self.to_dataframe(), path)
 
     def __repr__(self) -> str:
@@ -92,11 +157,31 @@ class DwellResult:
         return f"DwellResult: {len(self.dwells)} dwells ({freqs} Hz), {len(self.warnings)} warning(s)"
 
 
-def frequency_track(x, fs, frame):
-    """(frame centres [s], frequency of the strongest line [Hz], its amplitude) over Hann frames of ``frame`` s
-    with half overlap; the peak's frequency by parabolic interpolation of the log spectrum."""
-    from numpy.lib.stride_tricks import sliding_window_view
+def frequency_track(x: NDArray[np.float64], fs: float,
+                    frame: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The frequency of the strongest line over Hann frames of ``frame`` s with half overlap.
 
+    The peak's frequency is found by parabolic interpolation of the log spectrum.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The samples.
+    fs : float
+        Sampling frequency [Hz].
+    frame : float
+        Seconds per frame.
+
+    Returns
+    -------
+    centres, freqs, level : numpy.ndarray
+        Each frame's centre [s], the frequency of its strongest line [Hz] and that line's spectral magnitude.
+
+    Raises
+    ------
+    InvalidParameterError
+        A frame is under 16 samples or longer than the record.
+    """
     n = int(round(frame * fs))
     if n < 16 or n > x.size:
         raise InvalidParameterError(f"frame={frame:g} s is {n} samples; it must be 16 samples to the record's length "
@@ -117,12 +202,22 @@ def frequency_track(x, fs, frame):
     return centres, freqs, spec[rows, k]
 
 
-def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0.01, settle=None, min_dwell=None,
-           seed=0, channel=None, reference=None) -> DwellResult:
+def dwells(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | None = None, *, harmonics: int = 6,
+           method: str = "ls", frame: float | None = None, tolerance: float = 0.01, settle: float | None = None,
+           min_dwell: float | None = None, seed: int | None = 0, channel: str | None = None,
+           reference: ArrayLike | Channel | None = None) -> DwellResult:
     """The dwells of a stepped-sine record, each estimated (``refine=True`` around its track frequency).
 
     Parameters
     ----------
+    signal : array_like, Channel or path
+        The record (a file's path reads its channel ``channel``).
+    fs : float, optional
+        Sampling frequency [Hz] (required for an array).
+    harmonics : int
+        N, harmonics 1..N estimated in each dwell (default 6).
+    method : str
+        The estimator of each dwell, as :func:`shaketable.estimate` (default ``"ls"``).
     frame : float, optional
         Seconds per short-time spectrum of the frequency track (default 1 s: five periods at 5 Hz).
     tolerance : float
@@ -131,12 +226,26 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
         Seconds skipped after each step (default: the larger of 0.5 s and 5 periods).
     min_dwell : float, optional
         Shortest dwell kept after settling [s] (default: the larger of 0.5 s and 5 periods).
+    seed : int, optional
+        Seed of each dwell's estimate (default 0).
+    channel : str, optional
+        The channel of a file to read.
     reference : array_like or Channel, optional
         A reference channel sampled with the signal: each dwell's ``estimate.reference`` gives the
         fundamental's gain and phase against it over the dwell.
-    """
-    from .estimation import _record, estimate
 
+    Returns
+    -------
+    DwellResult
+        The dwells found, each estimated.
+
+    Raises
+    ------
+    InvalidParameterError
+        A setting out of range, or a reference not sampled with the signal.
+    InvalidSignalError
+        No dwell found: the record holds no steady tone of at least the minimum dwell after settling.
+    """
     record = _record(signal, fs, channel)
     if record is not None:
         fs = record.fs if fs is None else fs
@@ -155,13 +264,12 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
             raise InvalidParameterError(f"{name}={value!r} must be a finite number of seconds >= 0")
     ref_name, ref_values = None, None
     if reference is not None:
-        from .estimation import check_reference
-
         ref_name, ref_values = check_reference(reference, fs=fs, n_samples=x.size)
     centres, freqs, level = frequency_track(x, fs, frame)
     strong = level > 0.05 * float(np.max(level)) if level.size else np.zeros(0, bool)
     # Group the frames: a new dwell when the frequency leaves the current one's median by more than tolerance.
-    groups, current = [], []
+    groups: list[list[int]] = []
+    current: list[int] = []
     for i in range(freqs.size):
         if not strong[i]:
             if current:
@@ -174,8 +282,9 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
         current.append(i)
     if current:
         groups.append(current)
-    found, warnings = [], list(record.warnings) if record is not None else []
-    left_out = []
+    found: list[Dwell] = []
+    warnings: list[Diagnostic] = list(record.warnings) if record is not None else []
+    left_out: list[str] = []
     for g in groups:
         if len(g) < 3:  # a frame or two across a step: a transition, not a dwell
             continue
@@ -192,8 +301,6 @@ def dwells(signal, fs=None, *, harmonics=6, method="ls", frame=None, tolerance=0
         part = x[int(round(start * fs)): int(round(end * fs))]
         est = estimate(part, fs, f0=f_track, harmonics=harmonics, method=method, refine=True, seed=seed)
         if ref_values is not None:
-            from .estimation import against_reference
-
             try:
                 against = against_reference(est, ref_values[int(round(start * fs)): int(round(end * fs))])
                 est = replace(est, reference={**against, "channel": ref_name})

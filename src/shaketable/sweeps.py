@@ -10,24 +10,34 @@ swept phase in the regressor, harmonic n having n times the fundamental's phase:
     x(t) ~ c(u) + sum_n a_n(u) sin(n theta) + b_n(u) cos(n theta),   u = (t - t_c) / window,
 
 with c, a_n, b_n quadratic in u, so a harmonic whose amplitude changes through the window (a
-resonance) is measured at the window's centre without the first- and second-order bias; A_n = hypot(a_n, b_n), phi_n = atan2(b_n, a_n)
-(eq. 12) relative to n theta(t_c). THD_F is eq. (14) over A_1..A_N; the distortion is the
-RMS of all but the fitted fundamental (noise included) over the fundamental's RMS.
+resonance) is measured at the window's centre without the first- and second-order bias;
+A_n = hypot(a_n, b_n), phi_n = atan2(b_n, a_n) (eq. 12) relative to n theta(t_c). THD_F is eq. (14) over
+A_1..A_N; the distortion is the RMS of all but the fitted fundamental (noise included) over the fundamental's RMS.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from numpy.typing import ArrayLike, NDArray
 
 from . import _validate
 from ._tables import harmonic_columns, write_table
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError, InvalidSignalError
+from .estimation import _record
 from .harmonics import phase_regressor
+from .io import Channel
 from .uncertainty import propagate
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "sweep_phase"]
 
@@ -38,16 +48,36 @@ BLOCKS = 16  # blocks through the sweep that find its start time
 DRIVE_ORDER = 5  # the drive's phase over a window: a polynomial of this degree, fitted to the drive
 
 
-def _finite(v):
+def _finite(v: float | None) -> float | None:
+    """``v`` as a float, None when it is None or not finite (JSON has no NaN)."""
     return None if v is None or not math.isfinite(v) else float(v)
 
 
-def sweep_phase(t, *, f_start, f_end, rate, law="log", start_time=0.0):
-    """(theta, f): the sweep law's phase [rad] and frequency [Hz] at times ``t`` [s].
+def sweep_phase(t: ArrayLike, *, f_start: float, f_end: float, rate: float, law: str = "log",
+                start_time: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The sweep law's phase [rad] and frequency [Hz] at times ``t`` [s].
 
     ``law="log"``: f = f_start 2^(rate (t - t0) / 60), ``rate`` in octaves/min; ``"linear"``:
     f = f_start + rate (t - t0), ``rate`` in Hz/s. Before its start and after its end the sweep
     is taken to dwell at f_start and f_end.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s from the record's first sample].
+    f_start, f_end : float
+        The sweep's start and end frequency [Hz].
+    rate : float
+        Octaves/min (log) or Hz/s (linear).
+    law : {"log", "linear"}
+        The sweep law (default ``"log"``).
+    start_time : float
+        When the sweep starts, t0 [s] (default 0).
+
+    Returns
+    -------
+    theta, f : numpy.ndarray
+        The phase of the fundamental [rad] and its frequency [Hz] at ``t``.
     """
     t = np.asarray(t, dtype=np.float64)
     duration = sweep_duration(f_start, f_end, rate, law)
@@ -67,8 +97,23 @@ def sweep_phase(t, *, f_start, f_end, rate, law="log", start_time=0.0):
     return theta, f
 
 
-def sweep_duration(f_start, f_end, rate, law) -> float:
-    """Seconds the sweep takes from f_start to f_end."""
+def sweep_duration(f_start: float, f_end: float, rate: float, law: str) -> float:
+    """Seconds the sweep takes from f_start to f_end.
+
+    Parameters
+    ----------
+    f_start, f_end : float
+        The sweep's start and end frequency [Hz].
+    rate : float
+        Octaves/min (``law="log"``) or Hz/s (``"linear"``).
+    law : {"log", "linear"}
+        The sweep law.
+
+    Returns
+    -------
+    float
+        The sweep's duration [s].
+    """
     if law == "log":
         return 60.0 * abs(math.log2(f_end / f_start)) / rate
     return abs(f_end - f_start) / rate
@@ -76,7 +121,33 @@ def sweep_duration(f_start, f_end, rate, law) -> float:
 
 @dataclass(frozen=True)
 class SweepPoint:
-    """One output point: the window centred where the sweep passes ``f0``."""
+    """One output point: the window centred where the sweep passes ``f0``.
+
+    Attributes
+    ----------
+    time : float
+        The window's centre [s from the record's first sample].
+    f0 : float
+        The fundamental there [Hz].
+    start, end : float
+        The window's first and last sample [s].
+    amplitudes : numpy.ndarray
+        A_1..A_N (NaN above Nyquist).
+    phases : numpy.ndarray
+        phi_1..phi_N [rad], relative to n theta(t_c).
+    thd : float
+        THD_F (eq. 14), a fraction (NaN without a fundamental).
+    distortion : float
+        The RMS of all but the fundamental over the fundamental's RMS.
+    gain : float or None
+        A_1 over the drive's fundamental (None without a drive).
+    phase_lag : float or None
+        phi_1 minus the drive's fundamental phase [rad] (None without a drive).
+    amplitude_u, phase_u : numpy.ndarray or None
+        Standard uncertainties of A_n and phi_n from the window's fit (the phase law taken as exact).
+    thd_u : float or None
+        Standard uncertainty of THD_F.
+    """
 
     time: float  # window centre [s from the record's first sample]
     f0: float  # the fundamental there [Hz]
@@ -93,10 +164,23 @@ class SweepPoint:
     phase_u: np.ndarray | None = None
     thd_u: float | None = None
 
-    def to_dict(self, unit: str | None = None) -> dict:
+    def to_dict(self, unit: str | None = None) -> dict[str, Any]:
+        """The point as plain data (``--json``), NaN as None.
+
+        Parameters
+        ----------
+        unit : str, optional
+            Not used (the unit is the result's).
+
+        Returns
+        -------
+        dict
+            ``time, start, end, f0``, ``harmonics`` (order, frequency, amplitude, amplitude_u, phase, phase_u
+            of each), ``thd, thd_u, distortion, gain, phase_lag``.
+        """
         n_h = len(self.amplitudes)
-        au = [None] * n_h if self.amplitude_u is None else self.amplitude_u
-        pu = [None] * n_h if self.phase_u is None else self.phase_u
+        au: Any = [None] * n_h if self.amplitude_u is None else self.amplitude_u
+        pu: Any = [None] * n_h if self.phase_u is None else self.phase_u
         harmonics = [{"order": n + 1, "frequency": (n + 1) * self.f0, "amplitude": _finite(float(a)),
                       "amplitude_u": _finite(ua), "phase": _finite(float(p)), "phase_u": _finite(up)}
                      for n, (a, p, ua, up) in enumerate(zip(self.amplitudes, self.phases, au, pu))]
@@ -107,9 +191,35 @@ class SweepPoint:
 
 @dataclass(frozen=True, eq=False)
 class SweepResult:
-    """The harmonics of a swept-sine record, point by point (``points``), with how the phase was found."""
+    """The harmonics of a swept-sine record, point by point, with how the phase was found.
 
-    points: tuple
+    Attributes
+    ----------
+    points : tuple of SweepPoint
+        The output points, in the record's order.
+    fs : float
+        Sampling frequency [Hz].
+    harmonics : int
+        N, harmonics 1..N estimated.
+    source : {"law", "drive"}
+        Where the fundamental's phase came from.
+    law : {"log", "linear"} or None
+        The sweep law (None with a drive).
+    f_start, f_end, rate : float or None
+        The sweep law's start and end frequency [Hz] and rate (octaves/min or Hz/s; None with a drive).
+    start_time : float or None
+        When the sweep law starts [s from the first sample] (found or given; None with a drive).
+    periods : float
+        Window length in periods of the local fundamental.
+    unit, file, channel : str or None
+        The record's unit, file and channel (None for an array).
+    drive_channel : str or None
+        The drive channel's name.
+    warnings : tuple of Diagnostic
+        What the analysis has to say.
+    """
+
+    points: tuple[SweepPoint, ...]
     fs: float
     harmonics: int
     source: str  # "law" or "drive"
@@ -123,10 +233,11 @@ class SweepResult:
     file: str | None = None
     channel: str | None = None
     drive_channel: str | None = None
-    warnings: tuple = field(default=())
+    warnings: tuple[Diagnostic, ...] = field(default=())
 
     @property
     def f0(self) -> np.ndarray:
+        """The points' fundamental [Hz]."""
         return np.array([p.f0 for p in self.points])
 
     @property
@@ -136,17 +247,31 @@ class SweepResult:
 
     @property
     def thd(self) -> np.ndarray:
+        """The points' THD_F (eq. 14), fractions."""
         return np.array([p.thd for p in self.points])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The result as plain data (``--json``).
+
+        Returns
+        -------
+        dict
+            The points (:meth:`SweepPoint.to_dict`), the settings and the warnings.
+        """
         return {"points": [p.to_dict() for p in self.points], "fs": self.fs, "harmonics": self.harmonics,
                 "source": self.source, "law": self.law, "f_start": self.f_start, "f_end": self.f_end,
                 "rate": self.rate, "start_time": _finite(self.start_time), "periods": self.periods, "unit": self.unit,
                 "file": self.file, "channel": self.channel, "drive_channel": self.drive_channel,
                 "warnings": as_json(self.warnings)}
 
-    def to_dataframe(self):
-        """One row per point: time, f0, thd, distortion, gain, phase_lag, A1..AN, phi1..phiN."""
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per point: time, f0, thd, distortion, gain, phase_lag, A1..AN, phi1..phiN.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table, one row per point (with the uncertainties ``An_u``, ``phin_u``).
+        """
         import pandas as pd
 
         rows = []
@@ -154,18 +279,35 @@ class SweepResult:
             row = {"time": p.time, "f0": p.f0, "thd": p.thd, "thd_u": p.thd_u, "distortion": p.distortion,
                    "gain": p.gain, "phase_lag": p.phase_lag}
             row.update(harmonic_columns(p.amplitudes, p.phases))
-            if p.amplitude_u is not None:
+            if p.amplitude_u is not None and p.phase_u is not None:
                 row.update({f"A{n + 1}_u": float(v) for n, v in enumerate(p.amplitude_u)})
                 row.update({f"phi{n + 1}_u": float(v) for n, v in enumerate(p.phase_u)})
             rows.append(row)
         return pd.DataFrame(rows)
 
-    def write(self, path) -> None:
-        """The table (:meth:`to_dataframe`) as CSV or Parquet, by the file's suffix."""
+    def write(self, path: str | os.PathLike[str]) -> None:
+        """Write the table (:meth:`to_dataframe`) as CSV or Parquet, by the file's suffix.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file (``.csv`` or ``.parquet``).
+        """
         write_table(self.to_dataframe(), path)
 
-    def plot(self, *, path=None):
-        """Amplitude of each harmonic and THD against frequency (log axis)."""
+    def plot(self, *, path: str | os.PathLike[str] | None = None) -> Figure:
+        """Amplitude of each harmonic and THD against frequency (log axis).
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            Also write the figure there (format from the extension).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure (:func:`shaketable.plotting.sweep_figure`).
+        """
         from . import plotting
 
         return plotting.sweep_figure(self, path=path)
@@ -177,10 +319,22 @@ class SweepResult:
                 f"{self.source}, {len(self.warnings)} warning(s)")
 
 
-def _fit_window(x, theta, tau, harmonics, *, order=2, covariance=False):
-    """Least squares of one window, the offset and each harmonic's sine and cosine parts polynomials of degree
-    ``order`` (0 or 2) in time; returns (weights at the centre (2N,), the RMS of all but the fundamental), and
-    with ``covariance`` (order 2) the centre weights' covariance ``sigma^2 [(H'H)^-1]``, sigma^2 = RSS / (n - p)."""
+@overload
+def _fit_window(x: NDArray[np.float64], theta: NDArray[np.float64], tau: NDArray[np.float64], harmonics: int, *,
+                order: int = ..., covariance: Literal[False] = ...) -> tuple[NDArray[np.float64], float]: ...
+@overload
+def _fit_window(x: NDArray[np.float64], theta: NDArray[np.float64], tau: NDArray[np.float64], harmonics: int, *,
+                order: int = ...,
+                covariance: Literal[True]) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]: ...
+def _fit_window(x: NDArray[np.float64], theta: NDArray[np.float64], tau: NDArray[np.float64], harmonics: int, *,
+                order: int = 2, covariance: bool = False
+                ) -> tuple[NDArray[np.float64], float] | tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """Least squares of one window.
+
+    The offset and each harmonic's sine and cosine parts are polynomials of degree ``order`` (0 or 2) in time;
+    returns (weights at the centre (2N,), the RMS of all but the fundamental), and with ``covariance`` (order 2)
+    the centre weights' covariance ``sigma^2 [(H'H)^-1]``, sigma^2 = RSS / (n - p).
+    """
     cols = phase_regressor(theta, harmonics)
     m = 2 * harmonics
     if order == 0:
@@ -211,7 +365,7 @@ def _fit_window(x, theta, tau, harmonics, *, order=2, covariance=False):
     return weights, float(np.sqrt(np.mean(rest * rest))), cov
 
 
-def _drive_phase(drive, fs):
+def _drive_phase(drive: ArrayLike, fs: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The drive's instantaneous phase (unwrapped, its analytic signal's) and frequency [Hz]."""
     from scipy.signal import hilbert
 
@@ -222,7 +376,7 @@ def _drive_phase(drive, fs):
     return theta, f
 
 
-def _law_time(f, *, f_start, rate, law, start_time):
+def _law_time(f: ArrayLike, *, f_start: float, rate: float, law: str, start_time: float) -> NDArray[np.float64]:
     """When the sweep law passes ``f`` [Hz] (the inverse of :func:`sweep_phase`'s frequency)."""
     f = np.asarray(f, dtype=np.float64)
     if law == "log":
@@ -230,11 +384,14 @@ def _law_time(f, *, f_start, rate, law, start_time):
     return start_time + np.abs(f - f_start) / rate
 
 
-def _fit_drive_phase(d, theta0, u):
-    """The drive's phase over one window, fitted: a polynomial in u (degree DRIVE_ORDER) started from its
-    analytic signal's phase, then
-    Gauss-Newton on d ~ c + A sin(p(u)) (the Hilbert phase ripples near the record's ends and where the sweep's
-    rate changes; the fit follows the drive itself)."""
+def _fit_drive_phase(d: NDArray[np.float64], theta0: NDArray[np.float64],
+                     u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The drive's phase over one window, fitted.
+
+    A polynomial in u (degree DRIVE_ORDER) started from its analytic signal's phase, then Gauss-Newton on
+    d ~ c + A sin(p(u)) (the Hilbert phase ripples near the record's ends and where the sweep's rate changes;
+    the fit follows the drive itself).
+    """
     v = np.vander(u, DRIVE_ORDER + 1, increasing=True)  # 1, u, u^2, ...
     coef, *_ = np.linalg.lstsq(v, theta0, rcond=None)
     c, amp = float(np.mean(d)), float(np.sqrt(2.0) * np.std(d))
@@ -252,13 +409,15 @@ def _fit_drive_phase(d, theta0, u):
     return v @ coef
 
 
-def _find_start(x, fs, f_start, f_end, rate, law, periods):
-    """The time the sweep law starts, from the record: short-time spectra give the frequency of the strongest
-    line through the record and the law's inverse a start time per segment (their median); then the
-    fundamental's demodulated energy over BLOCKS blocks of ``periods`` local periods (at most 2 s) spread through
-    the sweep is maximised around it (a coarse scan, then Brent's method), and the blocks' fundamental phases
-    correct it (Gauss-Newton)."""
-    from numpy.lib.stride_tricks import sliding_window_view
+def _find_start(x: NDArray[np.float64], fs: float, f_start: float, f_end: float, rate: float, law: str,
+                periods: float) -> float:
+    """The time the sweep law starts, from the record.
+
+    Short-time spectra give the frequency of the strongest line through the record and the law's inverse a
+    start time per segment (their median); then the fundamental's demodulated energy over BLOCKS blocks of
+    ``periods`` local periods (at most 2 s) spread through the sweep is maximised around it (a coarse scan, then
+    Brent's method), and the blocks' fundamental phases correct it (Gauss-Newton).
+    """
     from scipy.optimize import minimize_scalar
 
     n = x.size
@@ -300,7 +459,7 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
     xs, ts = x[index], index / fs
     xs = xs - (np.bincount(owner, xs, minlength=len(blocks)) / sizes)[owner]  # each block's mean: an offset leaks
 
-    def energy(t0_):
+    def energy(t0_: float) -> float:
         theta, _ = sweep_phase(ts, f_start=f_start, f_end=f_end, rate=rate, law=law, start_time=t0_)
         re = np.bincount(owner, xs * np.cos(theta), minlength=len(blocks))
         im = np.bincount(owner, xs * np.sin(theta), minlength=len(blocks))
@@ -316,7 +475,8 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
     # with the law started at t0 instead of t0*, it reads phi + 2 pi f_b (t0 - t0*); the slope of the phases
     # (unwrapped in order of frequency) against 2 pi f_b is the correction (Gauss-Newton, a few steps).
     for _ in range(4):
-        phases, freqs_b = [], []
+        phases: list[float] = []
+        freqs_b: list[float] = []
         for block in blocks:
             theta, f_b = sweep_phase(block / fs, f_start=f_start, f_end=f_end, rate=rate, law=law, start_time=t0)
             centre_f = float(f_b[f_b.size // 2])
@@ -335,8 +495,11 @@ def _find_start(x, fs, f_start, f_end, rate, law, periods):
     return t0
 
 
-def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, law="log", harmonics=6,
-          points=None, step=None, periods=8.0, start_time=None, channel=None) -> SweepResult:
+def sweep(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | None = None, *,
+          drive: ArrayLike | Channel | None = None, f_start: float | None = None, f_end: float | None = None,
+          rate: float | None = None, law: str = "log", harmonics: int = 6, points: int | None = None,
+          step: float | None = None, periods: float = 8.0, start_time: float | None = None,
+          channel: str | None = None) -> SweepResult:
     """Amplitude and phase of every harmonic through a swept-sine record.
 
     Parameters
@@ -349,20 +512,34 @@ def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, l
         The drive, sampled with the signal: the fundamental's phase is its phase, and each point
         reports the gain and phase of A_1 against it. Excludes ``f_start``/``f_end``/``rate``.
     f_start, f_end, rate, law : float, float, float, {"log", "linear"}
-        The sweep law as a controller specifies it: ``rate`` in octaves/min (log) or Hz/s (linear).
+        The sweep law as a controller specifies it: ``rate`` in octaves/min (log) or Hz/s (linear);
+        ``law`` defaults to ``"log"``.
     harmonics : int
-        N, harmonics 1..N estimated.
+        N, harmonics 1..N estimated (default 6).
     points, step : int or float, optional
         The output points: ``points`` frequencies spaced as the law (log or linear), or one every
         ``step`` Hz; default 50 points.
     periods : float
-        Window length in periods of the local fundamental (at least 2).
+        Window length in periods of the local fundamental (at least 2; default 8).
     start_time : float, optional
         When the sweep starts [s from the first sample]; default: found from the record.
-    """
-    from .io import Channel
-    from .estimation import _record
+    channel : str, optional
+        The channel of a file to read.
 
+    Returns
+    -------
+    SweepResult
+        The harmonics point by point.
+
+    Raises
+    ------
+    InvalidParameterError
+        A setting out of range, the sweep law and a drive both given (or neither), or a drive not sampled
+        with the signal.
+    InvalidSignalError
+        A drive without a tone below Nyquist, a record that does not sweep between ``f_start`` and ``f_end``,
+        or no point with a whole window inside the record.
+    """
     record = _record(signal, fs, channel)
     if record is not None:
         fs = record.fs if fs is None else fs
@@ -376,11 +553,15 @@ def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, l
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
     periods = _validate.positive_float(periods, "periods")
     if periods < MIN_PERIODS:
-        raise InvalidParameterError(f"periods={periods:g} is too short; a window needs at least {MIN_PERIODS:g} periods")
+        raise InvalidParameterError(f"periods={periods:g} is too short; a window needs at least {MIN_PERIODS:g} "
+                                    "periods")
     if points is not None and step is not None:
         raise InvalidParameterError("give points or step, not both")
     warnings = list(record.warnings) if record is not None else []
     drive_channel = None
+    theta_all: NDArray[np.float64] | None
+    f_all: NDArray[np.float64] | None
+    t0: float | None
     if drive is not None:
         if any(v is not None for v in (f_start, f_end, rate)):
             raise InvalidParameterError("a drive channel gives the sweep's phase: leave f_start, f_end and rate out")
@@ -442,6 +623,7 @@ def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, l
             targets = np.geomspace(lo_f, hi_f, count)
     # Where the sweep passes each target (its frequency is monotonic in time along the record).
     if source == "drive":
+        assert f_all is not None  # the drive's, found above
         f_smooth = f_all.copy()  # the analytic signal's ends are not the drive's frequency
         if x.size > 2 * edge + 8:
             f_smooth[:edge], f_smooth[x.size - edge:] = f_all[edge], f_all[x.size - edge - 1]
@@ -449,6 +631,7 @@ def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, l
         f_track = np.maximum.accumulate(f_smooth) if rising else np.maximum.accumulate(-f_smooth)
         centres = [int(np.searchsorted(f_track, f if rising else -f)) for f in targets]
     else:
+        assert f_start is not None and f_end is not None and rate is not None and t0 is not None  # the law's
         times = _law_time(targets, f_start=f_start, rate=rate, law=law, start_time=t0)
         centres = [int(round(t * fs)) for t in times]
     out = []
@@ -462,14 +645,16 @@ def sweep(signal, fs=None, *, drive=None, f_start=None, f_end=None, rate=None, l
         if a < 0 or b > x.size or (b - a) < 2 * (6 * harmonics + 3):
             skipped += 1
             continue
-        if source == "law" and (a < t0 * fs - 0.5 or b > sweep_end * fs + 0.5):
+        if source == "law" and t0 is not None and (a < t0 * fs - 0.5 or b > sweep_end * fs + 0.5):
             skipped += 1  # the window would reach over the sweep's start or end, where its rate jumps
             continue
         if source == "drive":
+            assert theta_all is not None
             u = (np.arange(a, b) - k) / (b - a)
             theta = _fit_drive_phase(d[a:b], theta_all[a:b], u)
             f_k = float((theta[k - a + 1] - theta[k - a - 1]) * fs / (4.0 * math.pi))
         else:
+            assert f_start is not None and f_end is not None and rate is not None and t0 is not None
             theta, f_here = sweep_phase(np.arange(a, b) / fs, f_start=f_start, f_end=f_end, rate=rate, law=law,
                                         start_time=t0)
             f_k = float(f_here[k - a])

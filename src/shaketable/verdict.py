@@ -30,10 +30,16 @@ import math
 import numbers
 import os
 import re
+import tomllib
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 from .errors import InvalidParameterError, InvalidTypeError, MissingFileError
+from .harmonics import HarmonicEstimate
+from .stepped import DwellResult
+from .sweeps import SweepPoint, SweepResult
 
 __all__ = ["Check", "Spec", "Verdict", "evaluate", "parse_harmonic_limit"]
 
@@ -56,7 +62,7 @@ KEYS = tuple(OPTIONS) + ("name", "description")
 _HARMONIC = re.compile(r"^\s*([+-]?\d+)\s*=\s*(.*?)\s*(%?)\s*$")
 
 
-def _number(value, key: str) -> float:
+def _number(value: object, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidTypeError(f"{key}={value!r} is not a number")
     try:
@@ -65,7 +71,7 @@ def _number(value, key: str) -> float:
         raise InvalidParameterError(f"{key} is too large to be a float") from None
 
 
-def _limit(value, key: str, unit: str, maximum: float | None, what: str = "a limit") -> float:
+def _limit(value: object, key: str, unit: str, maximum: float | None, what: str = "a limit") -> float:
     """A limit > 0 (and <= maximum): a zero limit is met only by a noiseless record, a negative or NaN one never."""
     value = _number(value, key)
     upper = f" and <= {maximum:g}" if maximum is not None else ""
@@ -77,7 +83,27 @@ def _limit(value, key: str, unit: str, maximum: float | None, what: str = "a lim
 
 
 def parse_harmonic_limit(text: str, where: str = "--max-harmonic") -> tuple[int, float, bool]:
-    """``"N=LIMIT"`` (absolute, in the signal's unit) or ``"N=LIMIT%"`` (percent of A1) -> (order, limit, percent)."""
+    """``"N=LIMIT"`` (absolute, in the signal's unit) or ``"N=LIMIT%"`` (percent of A1) -> (order, limit, percent).
+
+    Parameters
+    ----------
+    text : str
+        ``"N=LIMIT"`` or ``"N=LIMIT%"``, e.g. ``"3=5%"`` (5 % of A1) or ``"5=0.1"`` (in the signal's unit).
+    where : str
+        Where the text came from, for the error message (default ``"--max-harmonic"``).
+
+    Returns
+    -------
+    tuple of (int, float, bool)
+        The harmonic order, the limit, and whether the limit is a percentage of A1.
+
+    Raises
+    ------
+    InvalidTypeError
+        ``text`` is not a string.
+    InvalidParameterError
+        ``text`` is not of the form ``N=LIMIT`` or ``N=LIMIT%``.
+    """
     if not isinstance(text, str):
         raise InvalidTypeError(f"{where} {text!r} is not text; give N=LIMIT or N=LIMIT%")
     m = _HARMONIC.match(text)
@@ -91,14 +117,15 @@ def parse_harmonic_limit(text: str, where: str = "--max-harmonic") -> tuple[int,
     return order, limit, bool(m.group(3))
 
 
-def _harmonic_value(value, order, where: str) -> tuple[float, bool]:
+def _harmonic_value(value: object, order: object, where: str) -> tuple[float, bool]:
     """A ``max_harmonic`` table's value: a number (absolute) or a string ``"LIMIT"`` / ``"LIMIT%"``."""
     if isinstance(value, str):
-        return parse_harmonic_limit(f"{order}={value}", where)[1:]
+        _, limit, percent = parse_harmonic_limit(f"{order}={value}", where)
+        return limit, percent
     return _number(value, f"max_harmonic {order}"), False
 
 
-def _order(key, where: str) -> int:
+def _order(key: object, where: str) -> int:
     if isinstance(key, bool) or not isinstance(key, (numbers.Integral, str)):
         raise InvalidTypeError(f"{where}: harmonic order {key!r} is not an integer")
     try:
@@ -108,7 +135,7 @@ def _order(key, where: str) -> int:
             from None
 
 
-def _harmonic_items(value, where: str) -> list[tuple[int, float, bool]]:
+def _harmonic_items(value: object, where: str) -> list[tuple[int, float, bool]]:
     """``max_harmonic`` as a table ``{3 = "5%", 5 = 0.1}``, a list of ``"N=LIMIT[%]"`` or one such string."""
     if isinstance(value, str):
         value = [value]
@@ -120,8 +147,9 @@ def _harmonic_items(value, where: str) -> list[tuple[int, float, bool]]:
                            "or a list of \"N=LIMIT[%]\"")
 
 
-def _collect(items, where: str) -> dict:
-    out = {}
+def _collect(items: Iterable[tuple[int, float, bool]], where: str) -> dict[int, tuple[float, bool]]:
+    """Order -> (limit, percent), each order once."""
+    out: dict[int, tuple[float, bool]] = {}
     for order, limit, percent in items:
         if order in out:
             raise InvalidParameterError(f"{where}: harmonic {order} is given twice; give each order once")
@@ -154,13 +182,13 @@ class Spec:
     expect_amplitude: float | None = None
     amplitude_tolerance: float | None = None
     max_thd: float | None = None
-    max_harmonic: dict = field(default_factory=dict)
+    max_harmonic: Mapping[int, tuple[float, bool]] = field(default_factory=dict)
     phase_tolerance: float | None = None
     expect_phase: float = 0.0
     name: str = ""
     description: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.expect_amplitude is not None:
             object.__setattr__(self, "expect_amplitude", _limit(self.expect_amplitude, "expect_amplitude", "", None,
                                                                 "the expected amplitude"))
@@ -186,7 +214,7 @@ class Spec:
         object.__setattr__(self, "expect_phase", phase)
         if not isinstance(self.max_harmonic, (dict, MappingProxyType)):
             raise InvalidTypeError(f"max_harmonic={self.max_harmonic!r} must be a mapping of order -> (limit, percent)")
-        limits = {}
+        limits: dict[int, tuple[float, bool]] = {}
         for order, value in sorted(self.max_harmonic.items()):
             if isinstance(order, bool) or not isinstance(order, numbers.Integral):
                 raise InvalidTypeError(f"max_harmonic: order {order!r} is not an integer")
@@ -207,7 +235,7 @@ class Spec:
             if not isinstance(getattr(self, key), str):
                 raise InvalidTypeError(f"{key}={getattr(self, key)!r} must be text")
 
-    def __hash__(self):
+    def __hash__(self) -> int:
         return hash((self.expect_amplitude, self.amplitude_tolerance, self.max_thd,
                      tuple(self.max_harmonic.items()), self.phase_tolerance, self.expect_phase,
                      self.name, self.description))
@@ -225,12 +253,27 @@ class Spec:
 
     @property
     def needs_reference(self) -> bool:
+        """True when it checks the phase (then the analysis needs a reference channel)."""
         return self.phase_tolerance is not None
 
     def require(self, *, harmonics: int, reference: bool) -> None:
-        """Refuse, before anything is estimated, a specification the analysis cannot check: a harmonic
-        above the ``harmonics`` estimated, a phase check without a reference channel, or a THD limit on an
-        estimate of the fundamental alone."""
+        """Refuse, before anything is estimated, a specification the analysis cannot check.
+
+        That is a harmonic above the ``harmonics`` estimated, a phase check without a reference channel, or a
+        THD limit on an estimate of the fundamental alone.
+
+        Parameters
+        ----------
+        harmonics : int
+            N, the harmonics the analysis estimates.
+        reference : bool
+            Whether the analysis has a reference channel.
+
+        Raises
+        ------
+        InvalidParameterError
+            The analysis cannot check one of the limits.
+        """
         if self.max_order > harmonics:
             raise InvalidParameterError(
                 f"max_harmonic sets a limit on harmonic {self.max_order}, but only {harmonics} harmonics are "
@@ -243,11 +286,16 @@ class Spec:
                 f"max_thd needs harmonics above the fundamental; only {harmonics} harmonic is estimated, whose THD "
                 "is 0 by construction: raise --harmonics (6 is the default)")
 
-    def to_dict(self) -> dict:
-        """The keys of a specification file that are set (``max_harmonic`` as ``{"3": "5%", "5": 0.1}``): plain data,
-        which :meth:`from_dict` reads back."""
-        out = {k: getattr(self, k) for k in ("expect_amplitude", "amplitude_tolerance", "max_thd", "phase_tolerance")
-               if getattr(self, k) is not None}
+    def to_dict(self) -> dict[str, Any]:
+        """The keys of a specification file that are set, as plain data, which :meth:`from_dict` reads back.
+
+        Returns
+        -------
+        dict
+            Key -> value; ``max_harmonic`` as ``{"3": "5%", "5": 0.1}``.
+        """
+        out: dict[str, Any] = {k: getattr(self, k) for k in ("expect_amplitude", "amplitude_tolerance", "max_thd",
+                                                             "phase_tolerance") if getattr(self, k) is not None}
         if self.phase_tolerance is not None:
             out["expect_phase"] = self.expect_phase
         if self.max_harmonic:
@@ -257,8 +305,28 @@ class Spec:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict, *, where: str = "spec") -> Spec:
-        """A specification from a specification file's keys (see :meth:`from_toml`); unknown keys are refused."""
+    def from_dict(cls, data: Mapping[str, Any], *, where: str = "spec") -> Spec:
+        """A specification from a specification file's keys (see :meth:`from_toml`); unknown keys are refused.
+
+        Parameters
+        ----------
+        data : mapping
+            The keys (:data:`KEYS`) and their values, as a specification file holds them.
+        where : str
+            Where the keys came from, for the error messages (default ``"spec"``).
+
+        Returns
+        -------
+        Spec
+            The specification.
+
+        Raises
+        ------
+        InvalidTypeError
+            ``data`` is not a mapping, or a value is of the wrong type.
+        InvalidParameterError
+            An unknown key, an impossible limit, or ``expect_phase`` without ``phase_tolerance``.
+        """
         if not isinstance(data, dict):
             raise InvalidTypeError(f"{where}: a specification is a table of keys, not {type(data).__name__}")
         unknown = [k for k in data if k not in KEYS]
@@ -275,8 +343,10 @@ class Spec:
             raise type(exc)(f"{where}: {exc}") from None
 
     @classmethod
-    def from_toml(cls, path) -> Spec:
-        """Read a specification file (TOML, with :mod:`tomllib`)::
+    def from_toml(cls, path: str | os.PathLike[str]) -> Spec:
+        """Read a specification file (TOML, with :mod:`tomllib`).
+
+        A file reads::
 
             name = "table acceptance, 5 Hz"
             expect_amplitude = 4.0        # A1, in the unit of the numbers reported
@@ -287,14 +357,31 @@ class Spec:
             expect_phase = 0              # degrees
 
         Unknown keys and impossible limits are refused naming the key; a file that sets no limit too.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The TOML file.
+
+        Returns
+        -------
+        Spec
+            The specification the file sets.
+
+        Raises
+        ------
+        MissingFileError
+            There is no such file.
+        InvalidParameterError
+            The file is not valid TOML, sets an unknown key or an impossible limit, or sets no limit.
+        InvalidTypeError
+            A value is of the wrong type.
         """
         return cls._read(path)[0]
 
     @classmethod
-    def _read(cls, path) -> tuple[Spec, set]:
+    def _read(cls, path: str | os.PathLike[str]) -> tuple[Spec, set[str]]:
         """The file's specification, and the keys it sets."""
-        import tomllib
-
         path = os.fspath(path)
         try:
             with open(path, "rb") as fh:
@@ -312,14 +399,40 @@ class Spec:
         return spec, set(data)
 
     @classmethod
-    def from_options(cls, *, expect_amplitude=None, amplitude_tolerance=None, max_thd=None, max_harmonic=(),
-                     phase_tolerance=None, expect_phase=None, spec=None) -> Spec:
-        """A specification from the command-line options (``max_harmonic`` as ``["3=5%", "5=0.1"]``), joined with
-        a specification file (a path) or a :class:`Spec` ``spec``.
+    def from_options(cls, *, expect_amplitude: float | None = None, amplitude_tolerance: float | None = None,
+                     max_thd: float | None = None,
+                     max_harmonic: Mapping[Any, Any] | str | Sequence[str] | None = (),
+                     phase_tolerance: float | None = None, expect_phase: float | None = None,
+                     spec: Spec | str | os.PathLike[str] | None = None) -> Spec:
+        """A specification from the command-line options, joined with a specification file or a :class:`Spec`.
 
         An option that sets a key the file sets too (for ``max_harmonic``, the same order) is refused, whatever
         the values; a file is checked on its own first (an expected value and its tolerance come together).
+
+        Parameters
+        ----------
+        expect_amplitude, amplitude_tolerance, max_thd, phase_tolerance, expect_phase : float, optional
+            The limits of the options of the same names (see :class:`Spec`).
+        max_harmonic : sequence of str, str or mapping
+            Harmonic limits as ``["3=5%", "5=0.1"]`` (or one such string, or a table as a file has it).
+        spec : Spec, str or path-like, optional
+            A specification file (a path) or a :class:`Spec` the options are joined with.
+
+        Returns
+        -------
+        Spec
+            The specification of the options and ``spec`` together.
+
+        Raises
+        ------
+        InvalidParameterError
+            An option sets a limit ``spec`` sets too, an order is given twice, or a limit is impossible.
+        InvalidTypeError
+            A value is of the wrong type.
+        MissingFileError
+            ``spec`` names no file.
         """
+        keys: set[str]
         if spec is None:
             base, where, keys = cls(), "", set()
         elif isinstance(spec, Spec):
@@ -334,7 +447,7 @@ class Spec:
             if key in keys:
                 raise InvalidParameterError(f"{OPTIONS[key]} and {key} in {where} set the same limit; give it in one "
                                             "place")
-        items = max_harmonic if isinstance(max_harmonic, (dict, str)) else list(max_harmonic or ())
+        items: object = max_harmonic if isinstance(max_harmonic, (dict, str)) else list(max_harmonic or ())
         harmonics = _collect(_harmonic_items(items, "--max-harmonic"), "--max-harmonic")
         both = sorted(set(base.max_harmonic) & set(harmonics))
         if both:
@@ -343,7 +456,7 @@ class Spec:
         if "expect_phase" in given and given.get("phase_tolerance", base.phase_tolerance) is None:
             raise InvalidParameterError("--expect-phase needs --phase-tolerance: the phase is checked against an "
                                         "expected value within a tolerance")
-        kwargs = {k: getattr(base, k) for k in KEYS if k != "max_harmonic"}
+        kwargs: dict[str, Any] = {k: getattr(base, k) for k in KEYS if k != "max_harmonic"}
         kwargs.update(given)
         kwargs["max_harmonic"] = {**base.max_harmonic, **harmonics}
         return cls(**kwargs)
@@ -358,6 +471,23 @@ class Check:
     not None: the amplitude, the phase) when ``|measured - expected| <= limit`` (for the phase,
     the difference wrapped to [-180, 180)). ``measured`` is None when the quantity is undefined
     (no fundamental, no reference phase); the check then fails and ``note`` says why.
+
+    Attributes
+    ----------
+    name : str
+        The quantity checked: ``"amplitude"``, ``"thd"``, ``"harmonic_N"`` or ``"phase"``.
+    measured : float or None
+        Its measured value, in ``unit`` (None: undefined).
+    limit : float
+        The largest value (or the largest difference from ``expected``) that passes, in ``unit``.
+    unit : str
+        The unit of the numbers.
+    passed : bool
+        Whether the measurement is within the limit.
+    expected : float or None
+        The expected value of a two-sided check (None: a maximum).
+    note : str
+        Why ``measured`` is undefined ("" when it is not).
     """
 
     name: str  # "amplitude", "thd", "harmonic_N", "phase"
@@ -375,13 +505,14 @@ class Check:
             return "A" + self.name.removeprefix("harmonic_")
         return {"amplitude": "A1", "thd": "THD_F"}.get(self.name, self.name)
 
-    def _unit(self, with_space=True) -> str:
+    def _unit(self, with_space: bool = True) -> str:
         if not self.unit:
             return ""
         return f" {self.unit}" if with_space else self.unit
 
     @property
     def measured_text(self) -> str:
+        """The measured value with its unit, as a report shows it (``"undefined"`` when it is)."""
         if self.measured is None:
             return "undefined"
         if self.name == "phase":
@@ -390,6 +521,7 @@ class Check:
 
     @property
     def limit_text(self) -> str:
+        """The limit with its unit, as a report shows it: ``<= 5 %`` or ``4 +- 0.2 m/s^2 (5 %)``."""
         if self.expected is None:
             return f"<= {self.limit:.6g}{self._unit()}"
         text = f"{self.expected:.6g} +- {self.limit:.6g}{self._unit()}"
@@ -399,38 +531,56 @@ class Check:
 
     @property
     def outcome(self) -> str:
+        """``"pass"`` or ``"fail"``."""
         return "pass" if self.passed else "fail"
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The check as plain data.
+
+        Returns
+        -------
+        dict
+            ``name, measured, limit, unit, passed, expected, note``.
+        """
         return {"name": self.name, "measured": self.measured, "limit": self.limit, "unit": self.unit,
                 "passed": self.passed, "expected": self.expected, "note": self.note}
 
 
 @dataclass(frozen=True)
 class Verdict:
-    """The checks of a specification on one result (``checks``), or on each part of one (``parts``: the dwells
-    of a stepped sine, the points of a sweep, each a Verdict with its ``label``). It passes when every check
-    passes."""
+    """The checks of a specification on one result, or on each part of one; it passes when every check passes.
 
-    checks: tuple = ()
-    parts: tuple = ()
+    Attributes
+    ----------
+    checks : tuple of Check
+        The checks on the result itself.
+    parts : tuple of Verdict
+        The verdicts of its parts (the dwells of a stepped sine, the points of a sweep), each with its ``label``.
+    label : str
+        What this verdict is of, as a part ("" for the whole).
+    """
+
+    checks: tuple[Check, ...] = ()
+    parts: tuple[Verdict, ...] = ()
     label: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "checks", tuple(self.checks))
         object.__setattr__(self, "parts", tuple(self.parts))
 
     @property
-    def all_checks(self) -> tuple:
+    def all_checks(self) -> tuple[Check, ...]:
         """Every check, the parts' included."""
         return self.checks + tuple(c for p in self.parts for c in p.all_checks)
 
     @property
-    def failed(self) -> tuple:
+    def failed(self) -> tuple[Check, ...]:
+        """The checks that failed, the parts' included."""
         return tuple(c for c in self.all_checks if not c.passed)
 
     @property
     def passed(self) -> bool:
+        """True when every check passes."""
         return not self.failed
 
     @property
@@ -453,9 +603,15 @@ class Verdict:
         where = f" in {len(parts)} of {len(self.parts)} parts" if self.parts else ""
         return f"FAIL: {len(self.failed)} of {checks} failed{where} ({', '.join(names)})"
 
-    def to_dict(self) -> dict:
-        """``{"verdict": "pass"|"fail", "checks": [...]}`` (and ``"parts"``, each with its ``"label"``)."""
-        out = {"verdict": self.outcome, "checks": [c.to_dict() for c in self.checks]}
+    def to_dict(self) -> dict[str, Any]:
+        """The verdict as plain data.
+
+        Returns
+        -------
+        dict
+            ``{"verdict": "pass"|"fail", "checks": [...]}`` (and ``"parts"``, each with its ``"label"``).
+        """
+        out: dict[str, Any] = {"verdict": self.outcome, "checks": [c.to_dict() for c in self.checks]}
         if self.parts:
             out["parts"] = [{"label": p.label, **p.to_dict()} for p in self.parts]
         return out
@@ -468,7 +624,7 @@ class Verdict:
 class _Measured:
     """What the checks read from a result: one estimate, one dwell or one sweep point."""
 
-    amplitudes: tuple  # A_1..A_N, NaN where not estimated
+    amplitudes: tuple[float, ...]  # A_1..A_N, NaN where not estimated
     thd: float  # fraction, NaN when undefined
     no_fundamental: str  # why there is none ("" when there is)
     phase: float | None  # the fundamental's against the reference [rad]
@@ -476,10 +632,11 @@ class _Measured:
     unit: str
 
 
-def _checks(m: _Measured, spec: Spec) -> tuple:
+def _checks(m: _Measured, spec: Spec) -> tuple[Check, ...]:
+    """One check per limit of ``spec`` on what was measured."""
     out = []
     a1 = m.amplitudes[0]
-    if spec.expect_amplitude is not None:
+    if spec.expect_amplitude is not None and spec.amplitude_tolerance is not None:  # set together (__post_init__)
         half = spec.expect_amplitude * spec.amplitude_tolerance / 100.0
         out.append(Check("amplitude", float(a1), half, m.unit, bool(abs(a1 - spec.expect_amplitude) <= half),
                          expected=spec.expect_amplitude))
@@ -514,13 +671,13 @@ def _checks(m: _Measured, spec: Spec) -> tuple:
     return tuple(out)
 
 
-def _from_estimate(est, no_phase: str) -> _Measured:
+def _from_estimate(est: HarmonicEstimate, no_phase: str) -> _Measured:
     ref = est.reference
     return _Measured(tuple(float(a) for a in est.amplitudes), float(est.thd), est.fundamental_missing,
                      None if ref is None else float(ref["phase"]), "" if ref is not None else no_phase, est.unit or "")
 
 
-def _from_point(p, unit, drive: bool) -> _Measured:
+def _from_point(p: SweepPoint, unit: str | None, drive: bool) -> _Measured:
     a1 = float(p.amplitudes[0])
     missing = "" if a1 > 0 and math.isfinite(p.thd) else f"A1 = {a1:.3g} at this point"
     phase = p.phase_lag if drive and p.phase_lag is not None and math.isfinite(p.phase_lag) else None
@@ -528,16 +685,30 @@ def _from_point(p, unit, drive: bool) -> _Measured:
                      "" if phase is not None else "no drive phase at this point", unit or "")
 
 
-def evaluate(result, spec: Spec) -> Verdict | None:
-    """The verdict of ``spec`` on ``result``: a :class:`~shaketable.harmonics.HarmonicEstimate`, a
-    :class:`~shaketable.stepped.DwellResult` (a part per dwell; it fails when any dwell fails) or a
-    :class:`~shaketable.sweeps.SweepResult` (a part per point; the phase is ``phase_lag``, against the drive).
-    ``None`` when ``spec`` sets no limit. A harmonic order above the result's N, or a phase check on a result
-    without a reference, is refused (``InvalidParameterError``)."""
-    from .harmonics import HarmonicEstimate
-    from .stepped import DwellResult
-    from .sweeps import SweepResult
+def evaluate(result: HarmonicEstimate | DwellResult | SweepResult, spec: Spec) -> Verdict | None:
+    """The verdict of ``spec`` on ``result``.
 
+    Parameters
+    ----------
+    result : HarmonicEstimate, DwellResult or SweepResult
+        A :class:`~shaketable.harmonics.HarmonicEstimate`, a :class:`~shaketable.stepped.DwellResult` (a part
+        per dwell; it fails when any dwell fails) or a :class:`~shaketable.sweeps.SweepResult` (a part per
+        point; the phase is ``phase_lag``, against the drive).
+    spec : Spec
+        The limits.
+
+    Returns
+    -------
+    Verdict or None
+        One check per limit (per part for a stepped sine or a sweep); ``None`` when ``spec`` sets no limit.
+
+    Raises
+    ------
+    InvalidParameterError
+        A harmonic order above the result's N, or a phase check on a result without a reference.
+    InvalidTypeError
+        ``spec`` is not a :class:`Spec`, or ``result`` is of no type above.
+    """
     if not isinstance(spec, Spec):
         raise InvalidTypeError(f"spec={spec!r} is not a Spec (Spec.from_toml(path), Spec.from_options(...))")
     if spec.empty:
@@ -551,16 +722,16 @@ def evaluate(result, spec: Spec) -> Verdict | None:
             raise InvalidParameterError("--phase-tolerance needs a reference phase, and no dwell has one: give "
                                         "--reference CH (reference= in Python) with a tone at the dwells' f0")
         no_phase = "this dwell has no reference phase: the reference holds no tone at its f0"
-        return Verdict(parts=[Verdict(_checks(_from_estimate(d.estimate, no_phase), spec),
-                                      label=f"dwell {i} ({d.f0:.6g} Hz)")
-                              for i, d in enumerate(result.dwells, start=1)])
+        return Verdict(parts=tuple(Verdict(_checks(_from_estimate(d.estimate, no_phase), spec),
+                                           label=f"dwell {i} ({d.f0:.6g} Hz)")
+                                   for i, d in enumerate(result.dwells, start=1)))
     if isinstance(result, SweepResult):
         if spec.needs_reference and result.source != "drive":
             raise InvalidParameterError("a phase check on a sweep needs its phase from a drive channel (--drive CH, "
                                         "drive= in Python): the phase checked is phase_lag, against the drive")
         spec.require(harmonics=result.harmonics, reference=True)
-        return Verdict(parts=[Verdict(_checks(_from_point(p, result.unit, result.source == "drive"), spec),
-                                      label=f"point {i} ({p.f0:.6g} Hz)")
-                              for i, p in enumerate(result.points, start=1)])
+        return Verdict(parts=tuple(Verdict(_checks(_from_point(p, result.unit, result.source == "drive"), spec),
+                                           label=f"point {i} ({p.f0:.6g} Hz)")
+                                   for i, p in enumerate(result.points, start=1)))
     raise InvalidTypeError(f"cannot evaluate a {type(result).__name__}; give a HarmonicEstimate, DwellResult or "
                            "SweepResult")
