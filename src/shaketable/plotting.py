@@ -1,75 +1,113 @@
-"""Figures. The only module that imports matplotlib (no pyplot, no global state)."""
+"""Figures. The only module that imports matplotlib (no pyplot, no global state).
+
+matplotlib is imported inside the functions that draw, so that importing this module stays cheap; the result
+types are named for annotations only.
+"""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from . import units
 from .errors import InvalidParameterError
 
-__all__ = ["plot_estimate", "estimate_figure", "save_estimate_figure", "track_figure", "track_panel", "single_panel_figure"]
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure, SubFigure
+    from matplotlib.legend import Legend
+
+    from .cancellation import CancellationResult
+    from .harmonics import HarmonicEstimate
+    from .plant import SimulationResult
+    from .sweeps import SweepResult
+    from .tracking import Track
+    from .trends import TrendResult
+
+__all__ = ["plot_estimate", "estimate_figure", "save_estimate_figure", "track_figure", "track_panel",
+           "single_panel_figure"]
+
+PathLike = str | os.PathLike[str]
 
 
-def _spectrum(signal: np.ndarray, fs: float):
+def _spectrum(signal: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
     """Single-sided peak-amplitude spectrum of the Hann-windowed, offset-removed signal."""
     window = np.hanning(signal.size)
     spectrum = np.fft.rfft((signal - signal.mean()) * window)
     return np.fft.rfftfreq(signal.size, 1.0 / fs), 2.0 * np.abs(spectrum) / window.sum()
 
 
-def _unit(thing) -> str:
+def _unit(thing: Any) -> str:
     """`` [unit]`` of an estimate or a track (its final estimate), ``""`` without one."""
-    from .units import label
-
     unit = getattr(thing, "unit", None)
     if unit is None and hasattr(thing, "final"):
         unit = thing.final.unit
-    return label(unit or "")
+    return units.label(unit or "")
 
 
-def _quantity(thing) -> str:
+def _quantity(thing: Any) -> str:
     """An axis label for the record's values: ``acceleration [m/s^2]``, ``signal [V]``, ``signal``."""
-    from .units import is_acceleration
-
     unit = getattr(thing, "unit", None) or (thing.final.unit if hasattr(thing, "final") else "")
-    return ("acceleration" if is_acceleration(unit) or not unit else "signal") + _unit(thing)
+    return ("acceleration" if units.is_acceleration(unit) or not unit else "signal") + _unit(thing)
 
 
-def _thd_text(estimate) -> str:
+def _thd_text(estimate: HarmonicEstimate) -> str:
+    """THD in percent for a title, or why it is undefined."""
     return "undefined (no fundamental)" if estimate.fundamental_missing else f"{100 * estimate.thd:.2f} %"
 
 
 DPI = 150  # every figure written to a file
 
 
-def _legend(ax, **options):
+def _legend(ax: Axes, **options: Any) -> Legend:
     """A legend beside the axes, outside the data (constrained layout makes room for it)."""
     options.setdefault("fontsize", "small")
     return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **options)
 
 
-def _grid(ax):
+def _grid(ax: Axes) -> Axes:
+    """A light major grid on ``ax``; returns it."""
     ax.grid(True, which="major", alpha=0.35)
     return ax
 
 
-def _finish(fig):
+def _finish(fig: Figure) -> Figure:
     """A grid on every axes of ``fig``; returns it."""
     for ax in fig.axes:
         _grid(ax)
     return fig
 
 
-def _spectrum_right(estimate) -> float:
+def _spectrum_right(estimate: HarmonicEstimate) -> float:
     """The spectrum's axis drawn past the N-th harmonic (at least N f0, and 1.5 f0 beyond it)."""
     return (estimate.harmonics + 1.5) * estimate.f0
 
 
-def plot_estimate(estimate, signal=None, *, ax=None):
+def plot_estimate(estimate: HarmonicEstimate, signal: ArrayLike | None = None, *,
+                  ax: Axes | None = None) -> Figure | SubFigure:
     """Time-domain plot of the reconstruction (and the record) on ``ax``.
 
-    Without ``ax`` a new figure is made with :func:`estimate_figure`; the figure is returned.
+    Without ``ax`` a new figure is made with :func:`estimate_figure`.
+
+    Parameters
+    ----------
+    estimate : HarmonicEstimate
+        The estimate to draw.
+    signal : array_like, optional
+        The record it was estimated from, drawn behind the reconstruction.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or matplotlib.figure.SubFigure
+        The figure drawn on (``ax``'s, or the new one).
     """
     if ax is None:
         return estimate_figure(estimate, signal)
@@ -84,8 +122,21 @@ def plot_estimate(estimate, signal=None, *, ax=None):
     return ax.figure
 
 
-def estimate_figure(estimate, signal=None):
-    """Figure with the record and reconstruction, each harmonic, and the spectrum."""
+def estimate_figure(estimate: HarmonicEstimate, signal: ArrayLike | None = None) -> Figure:
+    """Figure with the record and reconstruction, each harmonic, and the spectrum.
+
+    Parameters
+    ----------
+    estimate : HarmonicEstimate
+        The estimate to draw.
+    signal : array_like, optional
+        The record it was estimated from (its first five periods and its spectrum are drawn).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9.0, 8.0), constrained_layout=True)
@@ -121,12 +172,33 @@ def estimate_figure(estimate, signal=None):
     return _finish(fig)
 
 
-def save_estimate_figure(estimate, signal, path) -> Path:
-    """Write :func:`estimate_figure` to ``path`` (format from the extension)."""
+def save_estimate_figure(estimate: HarmonicEstimate, signal: ArrayLike | None, path: PathLike) -> Path:
+    """Write :func:`estimate_figure` to ``path`` (format from the extension).
+
+    Parameters
+    ----------
+    estimate : HarmonicEstimate
+        The estimate to draw.
+    signal : array_like or None
+        The record it was estimated from.
+    path : str or path-like
+        The file; its extension names the format (png, pdf, svg, ...).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    InvalidParameterError
+        The extension names no format matplotlib writes.
+    """
     return _save(estimate_figure(estimate, signal), path)
 
 
-def _save(fig, path):
+def _save(fig: Figure, path: PathLike) -> Path:
+    """Write ``fig`` to ``path``, the format from its extension."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     path = Path(path)
@@ -134,17 +206,39 @@ def _save(fig, path):
     fmt = path.suffix.lstrip(".").lower()
     supported = fig.canvas.get_supported_filetypes()
     if fmt not in supported:
-        raise InvalidParameterError(f"plot file {path}: format {fmt or '(none)'!r} is not one of {', '.join(sorted(supported))}")
+        raise InvalidParameterError(f"plot file {path}: format {fmt or '(none)'!r} is not one of "
+                                    f"{', '.join(sorted(supported))}")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
     return path
 
 
-def track_panel(ax, tracks, quantity, *, given=None, orders=None):
+def track_panel(ax: Axes, tracks: Sequence[Track], quantity: str, *, given: Iterable[float] | None = None,
+                orders: Sequence[int] | None = None) -> Axes:
     """Draw one quantity of one or more tracks against time on ``ax``.
 
-    ``quantity`` is ``"amplitudes"``, ``"phases"``, ``"error"``, ``"tve"`` or ``"harmonics"``;
-    ``given`` draws reference values (amplitudes or phases) as dashed lines.
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    tracks : sequence of Track
+        The tracks (one line style each).
+    quantity : str
+        ``"amplitudes"``, ``"phases"``, ``"error"``, ``"abs_error"``, ``"tve"`` or ``"harmonics"``.
+    given : sequence of float, optional
+        Reference values (amplitudes or phases) drawn as dashed lines.
+    orders : sequence of int, optional
+        The harmonic orders drawn of amplitudes or phases (default all).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``quantity`` is none of the above.
     """
     styles = ["-", "--", ":", "-."]
     for i, tr in enumerate(tracks):
@@ -153,7 +247,8 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
         if quantity in ("amplitudes", "phases"):
             values = tr.amplitudes if quantity == "amplitudes" else tr.phases
             for n in range(values.shape[1]) if orders is None else [o - 1 for o in orders]:
-                ax.plot(tr.t, values[:, n], ls, color=f"C{n}", lw=1.1, label=f"{label} n={n + 1}" if len(tracks) > 1 else f"n={n + 1}")
+                ax.plot(tr.t, values[:, n], ls, color=f"C{n}", lw=1.1,
+                        label=f"{label} n={n + 1}" if len(tracks) > 1 else f"n={n + 1}")
             ax.set_ylabel("amplitude" + _unit(tr) if quantity == "amplitudes" else "phase [rad]")
         elif quantity == "error":
             ax.plot(tr.t, tr.error, ls, lw=0.9, label=label)
@@ -170,8 +265,8 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
                 ax.plot(tr.t, tr.harmonic(n), lw=0.9, label=f"n={n}")
             ax.set_ylabel("harmonic (eq. 13)" + _unit(tr))
         else:
-            raise InvalidParameterError(f"quantity={quantity!r} is not one of amplitudes, phases, error, abs_error, tve, "
-                                        "harmonics")
+            raise InvalidParameterError(f"quantity={quantity!r} is not one of amplitudes, phases, error, abs_error, "
+                                        "tve, harmonics")
     if given is not None:
         for n, value in enumerate(given):
             ax.axhline(value, color=f"C{n}", lw=0.7, ls=(0, (2, 3)), alpha=0.8)
@@ -192,8 +287,21 @@ def track_panel(ax, tracks, quantity, *, given=None, orders=None):
     return _grid(ax)
 
 
-def track_figure(tracks, *, path=None):
-    """Amplitudes, phases, TVE and error of one or more tracks; written to ``path`` if given."""
+def track_figure(tracks: Sequence[Track], *, path: PathLike | None = None) -> Figure:
+    """Amplitudes, phases, TVE and error of one or more tracks; written to ``path`` if given.
+
+    Parameters
+    ----------
+    tracks : sequence of Track
+        The tracks.
+    path : str or path-like, optional
+        Also write the figure there (format from the extension).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9.0, 10.0), constrained_layout=True)
@@ -210,8 +318,28 @@ def track_figure(tracks, *, path=None):
     return fig
 
 
-def single_panel_figure(tracks, quantity, path, *, title, given=None):
-    """One quantity against time, as one of the paper's figures."""
+def single_panel_figure(tracks: Sequence[Track], quantity: str, path: PathLike, *, title: str,
+                        given: Iterable[float] | None = None) -> Path:
+    """One quantity against time, as one of the paper's figures, written to ``path``.
+
+    Parameters
+    ----------
+    tracks : sequence of Track
+        The tracks.
+    quantity : str
+        As :func:`track_panel`.
+    path : str or path-like
+        The file (format from the extension).
+    title : str
+        The figure's title.
+    given : sequence of float, optional
+        Reference values drawn as dashed lines.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8.0, 4.5), constrained_layout=True)
@@ -221,14 +349,32 @@ def single_panel_figure(tracks, quantity, path, *, title, given=None):
     return _save(_finish(fig), path)
 
 
-def _spectrum_top(result, f0=None, orders=12) -> float:
+def _spectrum_top(result: Any, f0: float | None = None, orders: int = 12) -> float:
     """The spectrum drawn to at least ``orders`` harmonics of the command (the whole band without one)."""
     f0 = f0 if f0 is not None else getattr(result, "f0", None)
     return result.fs / 2 if f0 is None else min(result.fs / 2, (orders + 0.5) * f0)
 
 
-def simulation_figure(result, *, path=None, periods=None, f0=None):
-    """Command and response against time, and the response's spectrum (Figures 9 and 10)."""
+def simulation_figure(result: SimulationResult, *, path: PathLike | None = None, periods: float | None = None,
+                      f0: float | None = None) -> Figure:
+    """Command and response against time, and the response's spectrum (Figures 9 and 10).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation.
+    path : str or path-like, optional
+        Also write the figure there (format from the extension).
+    periods : float, optional
+        Not used: the whole run is drawn.
+    f0 : float, optional
+        The command's frequency [Hz]: the spectrum is drawn to its 20th harmonic (default: to Nyquist).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9.0, 7.0), constrained_layout=True)
@@ -252,8 +398,25 @@ def simulation_figure(result, *, path=None, periods=None, f0=None):
     return fig
 
 
-def single_axes_time(result, path, *, title, periods=5):
-    """Command and response over the last ``periods`` periods of a simulation (Figure 9)."""
+def single_axes_time(result: SimulationResult, path: PathLike, *, title: str, periods: float = 5) -> Path:
+    """Command and response over the last ``periods`` periods of a simulation (Figure 9), written to ``path``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation (a 5 Hz command).
+    path : str or path-like
+        The file (format from the extension).
+    title : str
+        The figure's title.
+    periods : float
+        Periods of 5 Hz drawn (default 5).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8.0, 4.5), constrained_layout=True)
@@ -269,9 +432,31 @@ def single_axes_time(result, path, *, title, periods=5):
     return _save(_finish(fig), path)
 
 
-def single_axes_spectrum(result, path, *, title, f0=5.0, orders=20):
-    """Amplitude spectrum of a simulated response (Figure 10), drawn to ``orders`` harmonics of ``f0``
-    (the paper cuts it at 40 Hz, which hid the higher harmonics of an earlier model)."""
+def single_axes_spectrum(result: SimulationResult, path: PathLike, *, title: str, f0: float = 5.0,
+                         orders: int = 20) -> Path:
+    """Amplitude spectrum of a simulated response (Figure 10), written to ``path``.
+
+    It is drawn to ``orders`` harmonics of ``f0`` (the paper cuts it at 40 Hz, which hid the higher harmonics of
+    an earlier model).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The simulation (its last two thirds are analysed).
+    path : str or path-like
+        The file (format from the extension).
+    title : str
+        The figure's title.
+    f0 : float
+        The command's frequency [Hz] (default 5).
+    orders : int
+        Harmonics of ``f0`` the axis reaches (default 20).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8.0, 4.5), constrained_layout=True)
@@ -286,8 +471,21 @@ def single_axes_spectrum(result, path, *, title, f0=5.0, orders=20):
     return _save(_finish(fig), path)
 
 
-def sweep_figure(result, *, path=None):
-    """A swept-sine analysis: each harmonic's amplitude, and THD_F and the distortion, against frequency (log)."""
+def sweep_figure(result: SweepResult, *, path: PathLike | None = None) -> Figure:
+    """A swept-sine analysis: each harmonic's amplitude, and THD_F and the distortion, against frequency (log).
+
+    Parameters
+    ----------
+    result : SweepResult
+        The swept-sine analysis.
+    path : str or path-like, optional
+        Also write the figure there (format from the extension).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9.0, 7.0), dpi=DPI, constrained_layout=True)
@@ -313,8 +511,21 @@ def sweep_figure(result, *, path=None):
     return fig
 
 
-def plot_trend(result, *, path=None):
-    """THD over time: THD_F and the distortion, each harmonic's amplitude (log) and f0, against time."""
+def plot_trend(result: TrendResult, *, path: PathLike | None = None) -> Figure:
+    """THD over time: THD_F and the distortion, each harmonic's amplitude (log) and f0, against time.
+
+    Parameters
+    ----------
+    result : TrendResult
+        The windows' harmonics.
+    path : str or path-like, optional
+        Also write the figure there (format from the extension).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9.0, 8.0), dpi=DPI, constrained_layout=True)
@@ -345,8 +556,21 @@ def plot_trend(result, *, path=None):
     return fig
 
 
-def cancellation_figure(result, *, path=None):
-    """Waveform and spectrum before (the uncancelled run) and after cancellation, and the harmonics over time."""
+def cancellation_figure(result: CancellationResult, *, path: PathLike | None = None) -> Figure:
+    """Waveform and spectrum before (the uncancelled run) and after cancellation, and the harmonics over time.
+
+    Parameters
+    ----------
+    result : CancellationResult
+        The cancellation run.
+    path : str or path-like, optional
+        Also write the figure there (format from the extension).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9.0, 10.0), constrained_layout=True)
@@ -362,9 +586,10 @@ def cancellation_figure(result, *, path=None):
                    f"{100 * result.total_distortion_before:.1f} % -> {100 * result.total_distortion_after:.2f} %")
     _legend(ax_w)
     one = int(result.fs)
-    for segment, color, label in ((result.reference[-one:], "C3", "before"), (result.acceleration[-one:], "C0", "after")):
+    for segment, color, name in ((result.reference[-one:], "C3", "before"),
+                                 (result.acceleration[-one:], "C0", "after")):
         freqs, amps = _spectrum(np.asarray(segment), result.fs)
-        ax_s.semilogy(freqs, np.maximum(amps, 1e-6), color=color, lw=1.0, label=label)
+        ax_s.semilogy(freqs, np.maximum(amps, 1e-6), color=color, lw=1.0, label=name)
     ax_s.axvline(result.limit, color="0.5", lw=0.8, ls=":")
     ax_s.set_xlim(0, min(result.fs / 2, max(result.limit * 1.3, 12.5 * result.f0)))
     ax_s.set_xlabel("frequency [Hz] (dotted: the highest harmonic driven)")
@@ -388,8 +613,23 @@ def cancellation_figure(result, *, path=None):
 REPORT_FIGURES = ("signal", "spectrum", "amplitudes", "phases", "harmonics", "residual")
 
 
-def report_figures(estimate, signal, tracks) -> dict:
-    """The report's figures: record and reconstruction, spectrum, SA against RLS, harmonics, residual."""
+def report_figures(estimate: HarmonicEstimate, signal: ArrayLike, tracks: Sequence[Track]) -> dict[str, Figure]:
+    """The report's figures: record and reconstruction, spectrum, SA against RLS, harmonics, residual.
+
+    Parameters
+    ----------
+    estimate : HarmonicEstimate
+        The estimate the report shows.
+    signal : array_like
+        The samples it was estimated from.
+    tracks : sequence of Track
+        The SA track first, then RLS.
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        Name (:data:`REPORT_FIGURES`) -> figure.
+    """
     from matplotlib.figure import Figure
 
     signal = np.asarray(signal, dtype=float)
@@ -441,13 +681,44 @@ def report_figures(estimate, signal, tracks) -> dict:
     return {name: _finish(fig) for name, fig in figs.items()}
 
 
-def save_figure(fig, path) -> Path:
-    """Write any figure of this module to ``path`` (format from the extension)."""
+def save_figure(fig: Figure, path: PathLike) -> Path:
+    """Write any figure of this module to ``path`` (format from the extension).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or path-like
+        The file; its extension names the format.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    InvalidParameterError
+        The extension names no format matplotlib writes.
+    """
     return _save(fig, path)
 
 
-def batch_figure(table, *, path=None):
-    """THD_F [%] of every ok row of a batch table, one bar per file and channel, in the table's order."""
+def batch_figure(table: pd.DataFrame, *, path: PathLike | None = None) -> Figure:
+    """THD_F [%] of every ok row of a batch table, one bar per file and channel, in the table's order.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A batch table (``status``, ``file``, ``channel``, ``thd`` columns).
+    path : str or path-like, optional
+        Also write the figure there (format from the extension).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.figure import Figure
 
     ok = table[table["status"] == "ok"]
@@ -466,8 +737,19 @@ def batch_figure(table, *, path=None):
     return fig
 
 
-def thd_map_figure(table):
-    """Heat map of THD_F [%] over command frequency x amplitude; saturated points marked, failed ones blank."""
+def thd_map_figure(table: pd.DataFrame) -> Figure:
+    """Heat map of THD_F [%] over command frequency x amplitude; saturated points marked, failed ones blank.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A simulated sweep's table (``f0``, ``amplitude``, ``thd``, ``status``, ``saturated`` columns).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
@@ -498,5 +780,19 @@ def thd_map_figure(table):
     return fig
 
 
-def save_thd_map(table, path) -> Path:
+def save_thd_map(table: pd.DataFrame, path: PathLike) -> Path:
+    """Write :func:`thd_map_figure` to ``path`` (format from the extension).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        As :func:`thd_map_figure`.
+    path : str or path-like
+        The file; its extension names the format.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     return _save(thd_map_figure(table), path)

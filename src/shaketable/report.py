@@ -72,7 +72,7 @@ class _CheckLike(Protocol):
     def passed(self) -> bool: ...
 
 
-class VerdictLike(Protocol):
+class _VerdictLike(Protocol):
     """What a report reads of a verdict: an ``outcome`` and ``checks`` (:class:`shaketable.verdict.Verdict`)."""
 
     @property
@@ -161,7 +161,7 @@ def _metadata_html(sections: Sequence[tuple[str, Rows]]) -> str:
     return '<table id="metadata">\n' + "\n".join(rows) + "\n</table>"
 
 
-def _verdict_html(verdict: VerdictLike | None) -> str:
+def _verdict_html(verdict: _VerdictLike | None) -> str:
     """The banner (green PASS, red FAIL) and the table of checks of a verdict.
 
     The verdict is an object with ``outcome`` and ``checks``, each check with ``name, measured, limit, unit,
@@ -372,9 +372,9 @@ def _analyse(channel: Channel, *, f0: float | str, refine: bool = False, harmoni
              seed: int | None = 0, start: float | None = None, end: float | None = None,
              reference: Channel | ArrayLike | None = None, test_id: str | None = None, operator: str | None = None,
              notes: str | None = None, command: str | Sequence[object] | None = None,
-             verdict: VerdictLike | None = None, spec: Spec | None = None, created: datetime | None = None,
+             verdict: _VerdictLike | None = None, spec: Spec | None = None, created: datetime | None = None,
              figures_dir: PathLike | None = None,
-             progress: Progress | None = None) -> tuple[str, HarmonicEstimate, VerdictLike | None]:
+             progress: Progress | None = None) -> tuple[str, HarmonicEstimate, _VerdictLike | None]:
     """The report's text, the estimate it shows and its verdict (``verdict`` as given, or ``spec``'s on it)."""
     from .plotting import report_figures
 
@@ -442,7 +442,7 @@ def build_report(channel: Channel, *, f0: float | str, refine: bool = False, har
                  seed: int | None = 0, start: float | None = None, end: float | None = None,
                  reference: Channel | ArrayLike | None = None, test_id: str | None = None,
                  operator: str | None = None, notes: str | None = None, command: str | Sequence[object] | None = None,
-                 verdict: VerdictLike | None = None, spec: Spec | None = None, created: datetime | None = None,
+                 verdict: _VerdictLike | None = None, spec: Spec | None = None, created: datetime | None = None,
                  figures_dir: PathLike | None = None, progress: Progress | None = None) -> str:
     """The HTML lab report of one channel: verdict, metadata and settings, the harmonic table, THD, figures.
 
@@ -506,7 +506,7 @@ class WrittenReport:
 
     path: Path
     estimate: HarmonicEstimate
-    verdict: VerdictLike | None
+    verdict: _VerdictLike | None
 
 
 def write_lab_report(channel: Channel, path: PathLike, *, table: PathLike | None = None,
@@ -608,7 +608,7 @@ def _sweep_table_html(result: SweepResult) -> str:
 
 def build_sweep_report(result: SweepResult, *, test_id: str | None = None, operator: str | None = None,
                        notes: str | None = None, command: str | Sequence[object] | None = None,
-                       verdict: VerdictLike | None = None, created: datetime | None = None) -> str:
+                       verdict: _VerdictLike | None = None, created: datetime | None = None) -> str:
     """The HTML lab report of a :class:`shaketable.sweeps.SweepResult`.
 
     It holds the verdict, metadata and settings, each harmonic's amplitude and THD against frequency (log

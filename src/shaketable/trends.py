@@ -12,17 +12,47 @@ close their windows come to those of one process.
 
 from __future__ import annotations
 
+import copy
+import json
 import math
+import multiprocessing
 import os
+import threading
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
+from multiprocessing import shared_memory
+from types import TracebackType
+from typing import IO, TYPE_CHECKING, Any, Literal, NamedTuple, Protocol, Self
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _validate
+from ._blas import single_thread
 from ._tables import write_table
+from .batch._execute import (
+    SchedulerError,
+    _main_without_script,
+    _one_line,
+    check_address,
+    connect,
+    one_thread_per_worker,
+)
+from .batch._jobs import worker_init
 from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError
-from .harmonics import FUNDAMENTAL_FLOOR, NOISE_STANDARD_ERRORS
+from .estimation import estimate
+from .frequency import _interpolated_peak
+from .harmonics import FUNDAMENTAL_FLOOR, NOISE_STANDARD_ERRORS, wrap_phase
+from .io.stream import RecordStream, open_stream
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+    from .io import Channel
 
 __all__ = ["trend", "TrendResult"]
 
@@ -49,15 +79,41 @@ FORK_SERVER_PRELOAD = ["shaketable.batch._jobs", "shaketable.io", "shaketable.ba
 JOURNAL_VERSION = 2  # the journal's entries: a chunk each, in any order, with its seed; the first line the plan
 
 
-def _finite(v):
+def _finite(v: float) -> float | None:
+    """``v`` as a float, None when it is not finite (JSON has no NaN)."""
     v = float(v)
     return v if math.isfinite(v) else None
 
 
 @dataclass(frozen=True, eq=False)
 class TrendResult:
-    """The harmonics window by window: ``start``, ``end`` [s], ``f0`` [Hz], ``amplitudes`` and ``phases`` (windows x
-    N), ``thd``, ``distortion`` (fractions), ``residual_rms``."""
+    """The harmonics window by window.
+
+    Attributes
+    ----------
+    start, end : numpy.ndarray
+        Each window's first sample and its end [s from the record's first sample].
+    f0 : numpy.ndarray
+        Each window's fundamental [Hz] (NaN where the fit failed).
+    amplitudes, phases : numpy.ndarray
+        (windows, N): A_n and phi_n [rad] (at the window's first sample, the sine convention of eq. 5).
+    thd, distortion : numpy.ndarray
+        THD_F (eq. 14) and the noise-inclusive distortion, fractions (NaN without a fundamental).
+    residual_rms : numpy.ndarray
+        The RMS of each window's residual, in the signal's unit.
+    fs : float
+        Sampling frequency [Hz].
+    window, hop : float
+        Window length and step [s].
+    harmonics : int
+        N, the harmonics fitted in each window.
+    f0_nominal : float
+        The f0 the record starts at [Hz] (given or found).
+    unit, file, channel : str
+        The record's unit, file and channel ("" when not known).
+    warnings : tuple of Diagnostic
+        What the analysis has to say.
+    """
 
     start: np.ndarray
     end: np.ndarray
@@ -75,12 +131,20 @@ class TrendResult:
     unit: str = ""
     file: str = ""
     channel: str = ""
-    warnings: tuple = field(default=())
+    warnings: tuple[Diagnostic, ...] = field(default=())
 
     def __len__(self) -> int:
         return int(self.start.size)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The result as plain data (``--json``), NaN as None.
+
+        Returns
+        -------
+        dict
+            The record and settings, ``windows`` (start, end, f0, harmonics, thd, distortion, residual_rms of
+            each) and the warnings.
+        """
         windows = []
         for i in range(len(self)):
             harmonics = [{"order": n + 1, "frequency": _finite((n + 1) * self.f0[i]),
@@ -93,8 +157,14 @@ class TrendResult:
                 "hop": self.hop, "harmonics": self.harmonics, "f0_nominal": self.f0_nominal, "windows": windows,
                 "warnings": as_json(self.warnings)}
 
-    def to_dataframe(self):
-        """One row per window: start, end, f0, thd, distortion, residual_rms, A1..AN, phi1..phiN."""
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per window: start, end, f0, thd, distortion, residual_rms, A1..AN, phi1..phiN.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table, one row per window.
+        """
         import pandas as pd
 
         data = {"start": self.start, "end": self.end, "f0": self.f0, "thd": self.thd, "distortion": self.distortion,
@@ -103,12 +173,29 @@ class TrendResult:
         data.update({f"phi{n + 1}": self.phases[:, n] for n in range(self.harmonics)})
         return pd.DataFrame(data)
 
-    def write(self, path) -> None:
-        """The window table as CSV or Parquet, by the file's suffix."""
+    def write(self, path: str | os.PathLike[str]) -> None:
+        """Write the window table (:meth:`to_dataframe`) as CSV or Parquet, by the file's suffix.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file (``.csv`` or ``.parquet``).
+        """
         write_table(self.to_dataframe(), path)
 
-    def plot(self, *, path=None):
-        """THD and each harmonic's amplitude against time."""
+    def plot(self, *, path: str | os.PathLike[str] | None = None) -> Figure:
+        """THD and each harmonic's amplitude against time.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            Also write the figure there (format from the extension).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure (:func:`shaketable.plotting.plot_trend`).
+        """
         from . import plotting
 
         return plotting.plot_trend(self, path=path)
@@ -116,11 +203,15 @@ class TrendResult:
     def __repr__(self) -> str:
         span = f"{self.start[0]:g}-{self.end[-1]:g} s" if len(self) else "no windows"
         return (f"TrendResult: {len(self)} windows of {self.window:g} s every {self.hop:g} s, {span}, "
-                f"THD {100 * np.nanmin(self.thd):.3g}-{100 * np.nanmax(self.thd):.3g} %, {len(self.warnings)} warning(s)")
+                f"THD {100 * np.nanmin(self.thd):.3g}-{100 * np.nanmax(self.thd):.3g} %, "
+                f"{len(self.warnings)} warning(s)")
 
 
-def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=None, follow=True, seed=None,
-          progress=None, journal=None, workers=None, scheduler=None, timeout=10.0, security=None) -> TrendResult:
+def trend(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | None = None, *, f0: float | str,
+          window: float = 1.0, hop: float | None = None, harmonics: int = 6, channel: str | None = None,
+          follow: bool = True, seed: int | None = None, progress: Callable[[int, int], object] | None = None,
+          journal: str | os.PathLike[str] | None = None, workers: int | None = None, scheduler: str | None = None,
+          timeout: float = 10.0, security: Any = None) -> TrendResult:
     """The harmonics of every window of a record: THD over time.
 
     Parameters
@@ -129,6 +220,8 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         The record; a ``.npy`` file (give ``fs``), an HDF5 dataset (give ``fs`` and ``channel``), a TDMS
         channel or a raw binary file is read a chunk at a time (:func:`shaketable.io.open_stream`), any other
         file whole (:func:`shaketable.read_signal`).
+    fs : float, optional
+        Sampling frequency [Hz] (required for an array, a ``.npy`` file, an HDF5 dataset).
     f0 : float or "auto"
         The fundamental [Hz] where the record starts (``"auto"``: found in its first windows); with
         ``follow`` each window's f0 is fitted from its neighbour's.
@@ -136,7 +229,9 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         Window length and step [s] (hop defaults to the window: windows side by side). A window holds at
         least two periods of f0.
     harmonics : int
-        N, the harmonics fitted in each window (N f0 below Nyquist).
+        N, the harmonics fitted in each window (N f0 below Nyquist; default 6).
+    channel : str, optional
+        The channel (a file's column or dataset) to read.
     follow : bool
         Fit f0 in every window (default); False keeps it at ``f0``.
     seed : optional
@@ -150,8 +245,8 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         have given); a journal of other settings or another record is refused. The caller removes it when the
         result is safe.
     workers : int, optional
-        Processes that fit the windows (default 1: this process alone; a pool adds about 100 MB). The windows are split
-        into ``workers`` contiguous ranges, each fitted in order by one process from a spectral start (see
+        Processes that fit the windows (default 1: this process alone; a pool adds about 100 MB). The windows are
+        split into ``workers`` contiguous ranges, each fitted in order by one process from a spectral start (see
         docs/trend.md); while the processes start, this one fits windows itself. A record of fewer than
         ``POOL_MIN_CHUNKS`` chunks (``CHUNK_SAMPLES`` samples each) per process has fewer processes, down to
         none (this process). An array in memory is copied once into shared memory for them.
@@ -161,15 +256,24 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
         the same file there). Samples held in memory are refused. Not with ``workers``.
     timeout : float
         Seconds to wait for the scheduler, and for a first worker when it has none
-        (:class:`~shaketable.batch.SchedulerError` after; 0 < timeout <= 3600).
+        (:class:`~shaketable.batch.SchedulerError` after; 0 < timeout <= 3600; default 10).
     security : distributed.Security, optional
         TLS settings for a ``tls://`` scheduler (default: from the Dask configuration).
+
+    Returns
+    -------
+    TrendResult
+        The harmonics window by window.
+
+    Raises
+    ------
+    InvalidParameterError
+        A setting out of range (a window of fewer than two periods, N f0 at or above Nyquist, ...), a journal of
+        another record or other settings, or samples in memory with ``scheduler``.
+    shaketable.batch.SchedulerError
+        The scheduler does not answer, has no worker, or is lost mid-run.
     """
-    from .io.stream import open_stream
-
     if scheduler is not None:
-        from .batch._execute import check_address
-
         if workers is not None:
             raise InvalidParameterError(f"workers={workers!r} is for the local process pool; a Dask cluster "
                                         "(scheduler=) has its own workers")
@@ -195,8 +299,6 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     if isinstance(f0, str):
         if f0 != "auto":
             raise InvalidParameterError(f"f0={f0!r} is not valid; give a frequency in Hz or 'auto'")
-        from .estimation import estimate
-
         first = src.read(0, min(src.n, max(length, int(10 * fs))))
         f0 = estimate(first, fs, f0="auto", harmonics=harmonics, method="ls", seed=seed).f0
     f0 = _validate.positive_float(f0, "f0", "Hz")
@@ -215,8 +317,6 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
     windows = _Windows(layout)
     client = None
     if scheduler is not None:  # before anything is written: a scheduler that does not answer leaves nothing
-        from .batch._execute import connect
-
         client = connect(scheduler, timeout=timeout, security=security)
     log = None
     try:
@@ -229,14 +329,12 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
                    "harmonics": harmonics, "f0": f0, "follow": bool(follow), "per_chunk": per_chunk,
                    "stamp": src.stamp(), "journal": JOURNAL_VERSION}
             saved = _resume(journal, key, windows)
-            if windows.done:
+            if windows.done and saved is not None:  # chunks done: the journal has its plan
                 plan = saved
             log = _open_journal(journal, key, plan, fresh=not windows.done)
             if progress is not None and windows.done:
                 progress(windows.done, count)
         windows.log, windows.progress = log, progress
-        from ._blas import single_thread
-
         with single_thread(), _backend(src, layout, windows, plan, processes, client) as backend:
             _fit(backend, windows, plan)
     finally:  # interrupted too: what is journalled stays journalled
@@ -249,11 +347,11 @@ def trend(signal, fs=None, *, f0, window=1.0, hop=None, harmonics=6, channel=Non
                    follow, notes)
 
 
-def _cluster_threads(client, address, timeout) -> int:
-    """The worker threads of the cluster (one range each), waiting up to ``timeout`` for a first worker (an
-    adaptive cluster may start with none)."""
-    from .batch._execute import SchedulerError
+def _cluster_threads(client: Any, address: object, timeout: float) -> int:
+    """The worker threads of the cluster (one range each).
 
+    It waits up to ``timeout`` for a first worker (an adaptive cluster may start with none).
+    """
     if not client.nthreads():
         try:
             client.wait_for_workers(1, timeout=timeout)
@@ -291,6 +389,7 @@ class _Layout:
 
     @property
     def chunks(self) -> int:
+        """How many chunks the windows make."""
         return -(-self.count // self.per_chunk)
 
     def bounds(self, c: int) -> tuple[int, int]:
@@ -304,18 +403,31 @@ class _Layout:
         return first * self.step, (last - 1) * self.step + self.length
 
 
-def _fit_chunk(source, layout: _Layout, c: int, seed: float, spectral: bool):
-    """What a worker runs: :func:`_fit_source` on the record it was sent (its file kept open), BLAS on one
-    thread."""
-    from ._blas import single_thread
+class _Readable(Protocol):
+    """A record a chunk is read from: a :class:`~shaketable.io.stream.RecordStream` or a :class:`_SharedRecord`."""
 
+    def read(self, start: int, stop: int) -> np.ndarray: ...
+
+
+class _ChunkFit(NamedTuple):
+    """One chunk's fit, as :meth:`_Windows.put` takes it."""
+
+    chunk: int
+    seed: float  # the f0 the chunk's first window started from
+    spectral: bool  # whether that seed was its first window's spectral peak
+    f0: NDArray[np.float64]
+    coef: NDArray[np.float64]
+    rss: NDArray[np.float64]
+
+
+def _fit_chunk(source: _Readable, layout: _Layout, c: int, seed: float, spectral: bool) -> _ChunkFit:
+    """What a worker runs: :func:`_fit_source` on the record it was sent (its file kept open), BLAS on one thread."""
     with single_thread():
         return _fit_source(_opened(source), layout, c, seed, spectral)
 
 
-def _fit_source(source, layout: _Layout, c: int, seed: float, spectral: bool):
-    """Fit chunk ``c`` from ``seed`` (with ``spectral``: from its first window's spectral peak near the nominal
-    f0); returns (c, the seed used, spectral, f0, coef, rss)."""
+def _fit_source(source: _Readable, layout: _Layout, c: int, seed: float, spectral: bool) -> _ChunkFit:
+    """Fit chunk ``c`` from ``seed`` (with ``spectral``: from its first window's spectral peak near the nominal f0)."""
     from ._kernels.trend import fit_windows
 
     first, last = layout.bounds(c)
@@ -331,7 +443,7 @@ def _fit_source(source, layout: _Layout, c: int, seed: float, spectral: bool):
     with _one_kernel_thread():
         fit_windows(x, local, layout.length, layout.fs, np.array([float(seed)]), layout.harmonics, layout.follow,
                     f0, coef, rss)
-    return c, float(seed), bool(spectral), f0, coef, rss
+    return _ChunkFit(c, float(seed), bool(spectral), f0, coef, rss)
 
 
 class _Windows:
@@ -347,9 +459,12 @@ class _Windows:
         self.seed = np.full(self.chunks, np.nan)
         self.spectral = np.zeros(self.chunks, dtype=bool)
         self.done = 0  # windows
-        self.log = self.progress = None
+        self.log: IO[str] | None = None
+        self.progress: Callable[[int, int], object] | None = None
 
-    def put(self, c, seed, spectral, f0, coef, rss, *, record=True) -> None:
+    def put(self, c: int, seed: float, spectral: bool, f0: NDArray[np.float64], coef: NDArray[np.float64],
+            rss: NDArray[np.float64], *, record: bool = True) -> None:
+        """Take chunk ``c``'s fit (journalled and reported unless ``record`` is off: a journal read back)."""
         first, last = self.layout.bounds(c)
         self.f0[first:last] = f0
         self.coef[first:last] = coef
@@ -369,8 +484,10 @@ class _Windows:
         return float(f) if math.isfinite(f) else float(self.seed[c])
 
     def opening(self, c: int, head: bool) -> tuple[float, bool]:
-        """(seed, spectral) of chunk ``c`` when a range of the plan starts there (``head``) or continues from
-        its predecessor (which is done)."""
+        """(seed, spectral) of chunk ``c``.
+
+        That is when a range of the plan starts there (``head``) or continues from its predecessor (which is done).
+        """
         if not self.layout.follow or c == 0:
             return self.layout.f0, False
         if head:
@@ -378,9 +495,11 @@ class _Windows:
         return self.carry(c - 1), False
 
     def invalid(self, c: int) -> bool:
-        """Whether chunk ``c`` (done, as its predecessor is) disagrees with its predecessor: a range's spectral
-        start more than JUMP from the f0 before it, or a chunk started from an f0 its predecessor no longer
-        ends on (that predecessor was refitted)."""
+        """Whether chunk ``c`` (done, as its predecessor is) disagrees with its predecessor.
+
+        That is a range's spectral start more than JUMP from the f0 before it, or a chunk started from an f0 its
+        predecessor no longer ends on (that predecessor was refitted).
+        """
         if not self.layout.follow or c == 0:
             return False
         if self.spectral[c]:
@@ -390,7 +509,8 @@ class _Windows:
         expected = self.carry(c - 1)
         return not abs(self.seed[c] - expected) <= JOIN * abs(expected)
 
-    def first_invalid(self):
+    def first_invalid(self) -> int | None:
+        """The first chunk done that disagrees with its predecessor (done too), None when none does."""
         for c in range(1, self.chunks):
             if self.have[c] and self.have[c - 1] and self.invalid(c):
                 return c
@@ -398,18 +518,25 @@ class _Windows:
 
 
 class _Chain:
-    """Chunks fitted one after another, each from the f0 its predecessor ended on: a range of the plan (up to
-    ``end``), or a refit (``repair``: on while the next chunk disagrees with the one refitted)."""
+    """Chunks fitted one after another, each from the f0 its predecessor ended on.
 
-    def __init__(self, c: int, end: int, seed: float, spectral: bool, *, repair=False):
-        self.next, self.end, self.seed, self.spectral, self.repair = c, end, seed, spectral, repair
+    That is a range of the plan (up to ``end``), or a refit (``repair``: on while the next chunk disagrees with
+    the one refitted).
+    """
+
+    def __init__(self, c: int, end: int, seed: float, spectral: bool, *, repair: bool = False) -> None:
+        self.next: int | None = c
+        self.end, self.seed, self.spectral, self.repair = end, seed, spectral, repair
         self.fitted = 0
 
-    def task(self) -> tuple:
+    def task(self) -> tuple[int, float, bool]:
+        """(chunk, seed, spectral) of the next chunk to fit."""
+        assert self.next is not None  # a chain is fitted while it has a next chunk
         return self.next, self.seed, self.spectral
 
     def advance(self, windows: _Windows) -> None:
         """After chunk ``self.next`` is put: the next chunk to fit, or None."""
+        assert self.next is not None
         c, n = self.next, self.next + 1
         self.fitted += 1
         more = n < self.end and (windows.invalid(n) if self.repair else not windows.have[n])
@@ -419,16 +546,17 @@ class _Chain:
             self.next = None
 
 
-def _plan(chunks: int, parallel: int, *, minimum: int) -> list:
+def _plan(chunks: int, parallel: int, *, minimum: int) -> list[int]:
     """The chunk each range starts at: ``parallel`` ranges of at least ``minimum`` chunks (one when fewer)."""
     ranges = max(1, min(parallel, chunks // max(1, minimum)))
     return [chunks * k // ranges for k in range(ranges)]
 
 
-def _fit(backend, windows: _Windows, plan) -> None:
+def _fit(backend: _InProcess | _Dask, windows: _Windows, plan: list[int]) -> None:
     """Every chunk not done: the plan's ranges (split where chunks are already done), then the refits."""
     heads = set(plan)
-    chains, c = [], 0
+    chains: list[_Chain] = []
+    c = 0
     while c < windows.chunks:
         if windows.have[c]:
             c += 1
@@ -440,14 +568,16 @@ def _fit(backend, windows: _Windows, plan) -> None:
         c = end
     if chains:
         backend.run(chains, windows)
-    while (c := windows.first_invalid()) is not None:
-        backend.run([_Chain(c, windows.chunks, windows.carry(c - 1), False, repair=True)], windows)
+    while (bad := windows.first_invalid()) is not None:
+        backend.run([_Chain(bad, windows.chunks, windows.carry(bad - 1), False, repair=True)], windows)
 
 
 # -- where the chunks are fitted -----------------------------------------------------------------------------
 
 
-def _backend(src, layout, windows, plan, processes, client):
+def _backend(src: RecordStream, layout: _Layout, windows: _Windows, plan: list[int], processes: int,
+             client: Any) -> _InProcess | _Dask:
+    """Where the chunks are fitted: the Dask cluster of ``client``, a pool of processes, or this process."""
     if client is not None:
         return _Dask(client, _portable(src), layout)
     todo = int(windows.chunks - windows.have.sum())
@@ -460,52 +590,60 @@ def _backend(src, layout, windows, plan, processes, client):
 class _InProcess:
     """Every chunk fitted here, in order."""
 
-    def __init__(self, src, layout):
-        self.src, self.layout, self.warnings = src, layout, []
+    def __init__(self, src: RecordStream, layout: _Layout) -> None:
+        self.src, self.layout = src, layout
+        self.warnings: list[Diagnostic] = []
 
-    def fit(self, chain):
+    def fit(self, chain: _Chain) -> _ChunkFit:
+        """Fit the chain's next chunk here."""
         return _fit_source(self.src, self.layout, *chain.task())
 
-    def run(self, chains, windows) -> None:
+    def run(self, chains: list[_Chain], windows: _Windows) -> None:
+        """Fit every chain to its end."""
         for chain in chains:
             while chain.next is not None:
                 windows.put(*self.fit(chain))
                 chain.advance(windows)
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> Literal[False]:
         return False
 
 
 class _Pool(_InProcess):
-    """A pool of ``size`` processes (forkserver), one chain of chunks in flight per process. While the processes
-    start (importing numpy and numba, loading the kernel: a second or two) this process fits chunks itself,
-    the chain furthest behind first. A worker that dies breaks the pool: its chunks in flight are fitted again
-    on a new pool (the same numbers: a chunk is a function of its samples and seed); three pools in a row
-    that give nothing, and the rest is fitted here (``pool_fallback``); a chunk in flight at two breaks is
-    fitted here."""
+    """A pool of ``size`` processes (forkserver), one chain of chunks in flight per process.
 
-    def __init__(self, src, layout, size):
+    While the processes start (importing numpy and numba, loading the kernel: a second or two) this process fits
+    chunks itself, the chain furthest behind first. A worker that dies breaks the pool: its chunks in flight are
+    fitted again on a new pool (the same numbers: a chunk is a function of its samples and seed); three pools in a
+    row that give nothing, and the rest is fitted here (``pool_fallback``); a chunk in flight at two breaks is
+    fitted here.
+    """
+
+    def __init__(self, src: RecordStream, layout: _Layout, size: int) -> None:
         super().__init__(src, layout)
         self.size = size
-        self.remote = None
-        self.pool = None
-        self.starter = None  # the thread making the pool
-        self.made = None  # what it made: (pool, warm-up futures, error)
-        self.starting = set()  # futures of the workers' warm-up, not finished yet
+        self.remote: _Readable | None = None
+        self.pool: ProcessPoolExecutor | None = None
+        self.starter: threading.Thread | None = None  # the thread making the pool
+        # what it made: (pool, warm-up futures, error)
+        self.made: tuple[ProcessPoolExecutor | None, set[Future[int]], Exception | None] | None = None
+        self.starting: set[Future[int]] = set()  # futures of the workers' warm-up, not finished yet
         self.ready = 0  # workers warmed up
         self.gave = False  # this pool has returned a chunk
         self.fruitless = 0  # pools in a row that broke before returning anything
         self.usable = True
-        self.crashes = {}  # chunk -> breaks it was in flight at
+        self.crashes: dict[int | None, int] = {}  # chunk -> breaks it was in flight at
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         self.remote = _portable(self.src) if self.src.kind != "memory" else _SharedRecord(self.src.read(0, self.src.n))
         return self
 
-    def __exit__(self, kind, value, traceback):
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> Literal[False]:
         try:
             if self.starter is not None:  # a pool being made: take it, to end it
                 self._started(wait=True)
@@ -521,20 +659,17 @@ class _Pool(_InProcess):
         return False
 
     def _start(self) -> None:
-        """Make the pool in a thread: its first process waits for the fork server to import numpy and numba (about
-        a second), and this process fits chunks meanwhile."""
-        import threading
+        """Make the pool in a thread.
 
+        Its first process waits for the fork server to import numpy and numba (about a second), and this process
+        fits chunks meanwhile.
+        """
         self.made = None
         self.starter = threading.Thread(target=self._open, name="shaketable-trend-pool", daemon=True)
         self.starter.start()
 
     def _open(self) -> None:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        from .batch._execute import _main_without_script, one_thread_per_worker
-
+        """Make the pool (in the starter thread) and start its workers' warm-up; ``made`` says what came of it."""
         pool = None
         try:
             context = multiprocessing.get_context("forkserver")
@@ -556,6 +691,7 @@ class _Pool(_InProcess):
             return
         self.starter.join()
         self.starter = None
+        assert self.made is not None  # the thread has ended: it made something
         pool, starting, error = self.made
         self.ready, self.gave = 0, False
         if error is None:
@@ -564,15 +700,18 @@ class _Pool(_InProcess):
             self._gave_nothing()
 
     def _gave_nothing(self) -> None:
+        """A pool ended (or never started) without a chunk: three in a row, and the rest is fitted here."""
         self.fruitless = 0 if self.gave else self.fruitless + 1
         if self.fruitless >= 3:
             self.usable = False
             self.warnings.append(Diagnostic(WarningCode.POOL_FALLBACK, f"the {self.size} worker processes could "
                                             "not start; the windows were fitted in this process"))
 
-    def _broken(self, flight, waiting, windows) -> None:
-        """The pool broke: its chains in flight wait again (their chunk not advanced; one that finished before the
-        break is taken), and the next turn makes a new pool."""
+    def _broken(self, flight: dict[Future[_ChunkFit], _Chain], waiting: list[_Chain], windows: _Windows) -> None:
+        """The pool broke: its chains in flight wait again, and the next turn makes a new pool.
+
+        A chain's chunk is not advanced; one that finished before the break is taken.
+        """
         for future, chain in flight.items():
             if future.done() and future.exception() is None:
                 self._took(future.result(), chain, waiting, windows)
@@ -580,15 +719,15 @@ class _Pool(_InProcess):
             self.crashes[chain.next] = self.crashes.get(chain.next, 0) + 1
             waiting.append(chain)
         flight.clear()
-        _end_pool(self.pool)
+        if self.pool is not None:
+            _end_pool(self.pool)
         self.pool, self.starting, self.ready = None, set(), 0
         self._gave_nothing()
 
-    def _harvest(self, flight, waiting, windows, *, block: bool) -> None:
-        from concurrent.futures import FIRST_COMPLETED, wait
-        from concurrent.futures.process import BrokenProcessPool
-
-        pending = set(flight) | self.starting
+    def _harvest(self, flight: dict[Future[_ChunkFit], _Chain], waiting: list[_Chain], windows: _Windows, *,
+                 block: bool) -> None:
+        """Take what has finished (``block``: wait for something to finish): warm-ups and chunks."""
+        pending: set[Future[Any]] = set(flight) | self.starting
         if not pending:
             return
         finished = wait(pending, return_when=FIRST_COMPLETED)[0] if block else {f for f in pending if f.done()}
@@ -612,18 +751,20 @@ class _Pool(_InProcess):
         if broken:
             self._broken(flight, waiting, windows)
 
-    def _took(self, result, chain, waiting, windows) -> None:
+    def _took(self, result: _ChunkFit, chain: _Chain, waiting: list[_Chain], windows: _Windows) -> None:
+        """A chunk's fit taken: its chain waits again for its next chunk, if it has one."""
         windows.put(*result)
         self.gave = True
         chain.advance(windows)
         if chain.next is not None:
             waiting.append(chain)
 
-    def run(self, chains, windows) -> None:
-        from concurrent.futures.process import BrokenProcessPool
-
+    def run(self, chains: list[_Chain], windows: _Windows) -> None:
+        """Fit every chain to its end, on the pool and (while it starts, or when it cannot) here."""
+        remote = self.remote
+        assert remote is not None  # made on entering the context
         waiting = [chain for chain in chains if chain.next is not None]
-        flight = {}  # future -> chain
+        flight: dict[Future[_ChunkFit], _Chain] = {}  # future -> chain
         while waiting or flight:
             if self.usable and self.pool is None and self.starter is None:
                 self._start()
@@ -635,7 +776,7 @@ class _Pool(_InProcess):
                     break
                 waiting.remove(chain)
                 try:
-                    future = self.pool.submit(_fit_chunk, self.remote, self.layout, *chain.task())
+                    future = self.pool.submit(_fit_chunk, remote, self.layout, *chain.task())
                 except BrokenProcessPool:  # it broke since the harvest: a worker died a moment ago
                     waiting.append(chain)
                     self._broken(flight, waiting, windows)
@@ -655,9 +796,11 @@ class _Pool(_InProcess):
                 self._started(wait=True)
 
 
-def _end_pool(pool) -> None:
-    """End a pool's workers now (they ignore SIGINT) and wait for its manager thread to see them gone: its queues'
-    semaphores are released then, not reported leaked at exit."""
+def _end_pool(pool: ProcessPoolExecutor) -> None:
+    """End a pool's workers now (they ignore SIGINT) and wait for its manager thread to see them gone.
+
+    Its queues' semaphores are released then, not reported leaked at exit.
+    """
     processes = list((getattr(pool, "_processes", None) or {}).values())
     for process in processes:
         process.terminate()
@@ -667,28 +810,31 @@ def _end_pool(pool) -> None:
 
 
 class _Dask:
-    """The chains on a Dask cluster: one chunk of each in flight, the next submitted when it returns. The
-    scheduler reruns the tasks of a worker that dies; a chunk that has killed several (``KilledWorker``) stops
-    the run, the chunks done kept in the journal."""
+    """The chains on a Dask cluster: one chunk of each in flight, the next submitted when it returns.
 
-    def __init__(self, client, remote, layout):
-        self.client, self.remote, self.layout, self.warnings = client, remote, layout, []
+    The scheduler reruns the tasks of a worker that dies; a chunk that has killed several (``KilledWorker``) stops
+    the run, the chunks done kept in the journal.
+    """
 
-    def __enter__(self):
+    def __init__(self, client: Any, remote: RecordStream, layout: _Layout) -> None:
+        self.client, self.remote, self.layout = client, remote, layout
+        self.warnings: list[Diagnostic] = []
+
+    def __enter__(self) -> Self:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> Literal[False]:
         return False
 
-    def run(self, chains, windows) -> None:
+    def run(self, chains: list[_Chain], windows: _Windows) -> None:
+        """Fit every chain to its end on the cluster."""
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
-        from .batch._execute import SchedulerError, _one_line
+        flight: dict[Any, _Chain] = {}
 
-        flight = {}
-
-        def submit(chain):
+        def submit(chain: _Chain) -> Any:
             future = self.client.submit(_fit_chunk, self.remote, self.layout, *chain.task(), pure=False)
             flight[future.key] = chain
             return future
@@ -700,6 +846,7 @@ class _Dask:
                 try:
                     result = future.result()
                 except KilledWorker:
+                    assert chain.next is not None  # it was in flight
                     first, last = self.layout.bounds(chain.next)
                     raise SchedulerError(f"the chunk of windows {first}..{last - 1} killed every Dask worker it ran on "
                                          "(KilledWorker); the windows done are kept in the journal") from None
@@ -715,39 +862,37 @@ class _Dask:
 # -- what the workers read -----------------------------------------------------------------------------------
 
 
-def _portable(src):
+def _portable(src: RecordStream) -> RecordStream:
     """The stream as a worker gets it: its file by absolute path (a worker's directory may be another)."""
-    import copy
-
     remote = copy.copy(src)
     remote.file = os.path.abspath(src.file)
     return remote
 
 
 class _SharedRecord:
-    """Samples held in memory, copied once into shared memory for the pool's processes; each read maps the block
-    and copies out its chunk."""
+    """Samples held in memory, copied once into shared memory for the pool's processes.
 
-    def __init__(self, values):
-        from multiprocessing import shared_memory
+    Each read maps the block and copies out its chunk.
+    """
 
+    def __init__(self, values: ArrayLike) -> None:
         values = np.ascontiguousarray(values, dtype=np.float64)
-        self._block = shared_memory.SharedMemory(create=True, size=max(8, values.nbytes))
+        self._block: shared_memory.SharedMemory | None = shared_memory.SharedMemory(create=True,
+                                                                                   size=max(8, values.nbytes))
         self.name, self.n = self._block.name, int(values.size)
         view = np.ndarray((self.n,), dtype=np.float64, buffer=self._block.buf)
         view[:] = values
         del view
 
-    def __getstate__(self):
+    def __getstate__(self) -> dict[str, object]:
         return {"name": self.name, "n": self.n}
 
-    def __setstate__(self, state):
+    def __setstate__(self, state: dict[str, object]) -> None:
         self.__dict__.update(state)
         self._block = None
 
     def read(self, start: int, stop: int) -> np.ndarray:
-        from multiprocessing import shared_memory
-
+        """Samples ``start`` to ``stop``, copied out of the shared block."""
         block = shared_memory.SharedMemory(name=self.name)
         try:
             view = np.ndarray((self.n,), dtype=np.float64, buffer=block.buf)
@@ -758,19 +903,19 @@ class _SharedRecord:
         return out
 
     def release(self) -> None:
+        """Free the shared block (in the process that made it)."""
         if self._block is not None:
             self._block.close()
             self._block.unlink()
             self._block = None
 
 
-_OPENED = {}  # in a worker: the stream it has open (an HDF5 or TDMS file stays open from chunk to chunk)
+# In a worker: the stream it has open (an HDF5 or TDMS file stays open from chunk to chunk).
+_OPENED: dict[str, tuple[tuple[object, ...], RecordStream]] = {}
 
 
-def _opened(source):
+def _opened(source: _Readable) -> _Readable:
     """``source`` as this process reads it: a worker keeps the file of the last stream it was given open."""
-    from .io.stream import RecordStream
-
     if not isinstance(source, RecordStream) or source.kind not in ("hdf5", "tdms") or source._handle is not None:
         return source
     key = (source.kind, source.file, source.channel, source.n, str(source.stamp()))
@@ -786,13 +931,14 @@ def _opened(source):
 class _one_kernel_thread:
     """The kernel fits one run at a time: numba's other threads stay asleep (restored on the way out)."""
 
-    def __enter__(self):
+    def __enter__(self) -> None:
         import numba
 
         self.saved = numba.get_num_threads()
         numba.set_num_threads(1)
 
-    def __exit__(self, *exc):
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 traceback: TracebackType | None) -> Literal[False]:
         import numba
 
         numba.set_num_threads(self.saved)
@@ -801,10 +947,6 @@ class _one_kernel_thread:
 
 def _worker_init(parent: int) -> None:
     """A pool worker: ends with the process that made it, ignores Ctrl-C (batch's rule), loads the kernel."""
-    import multiprocessing
-
-    from .batch._jobs import worker_init
-
     worker_init(parent)
     # numba guards its threading layer's start with a multiprocessing lock when processes are forked ("fork" is in
     # "forkserver"); a worker ended mid-chunk (Ctrl-C, an error elsewhere) would leave that named semaphore to the
@@ -817,6 +959,7 @@ def _worker_init(parent: int) -> None:
 
 
 def _warm_kernel() -> None:
+    """Compile (or load from numba's cache) the trend kernel on a tiny record."""
     from ._kernels.trend import fit_windows
 
     x = np.sin(2.0 * math.pi * 5.0 * np.arange(400) / 400.0)
@@ -825,10 +968,11 @@ def _warm_kernel() -> None:
 
 
 def _spectral_seed(window: np.ndarray, fs: float, near: float) -> float:
-    """The strongest line within +-25 % of ``near`` in a window's Hann-windowed spectrum (8 x zero-padded,
-    the peak interpolated): a start for Gauss-Newton when the neighbour's f0 is not known yet."""
-    from .frequency import _interpolated_peak
+    """The strongest line within +-25 % of ``near`` in a window's Hann-windowed spectrum.
 
+    The spectrum is 8 x zero-padded and the peak interpolated: a start for Gauss-Newton when the neighbour's f0
+    is not known yet.
+    """
     size = 8 * window.size
     power = np.abs(np.fft.rfft((window - window.mean()) * np.hanning(window.size), size)) ** 2
     freqs = np.fft.rfftfreq(size, 1.0 / fs)
@@ -839,15 +983,19 @@ def _spectral_seed(window: np.ndarray, fs: float, near: float) -> float:
     return float(_interpolated_peak(power, i) * fs / size)
 
 
-def _workers(workers) -> int:
-    """Processes to fit with: 1 by default (a pool's fork server and workers each load numpy and numba, about
-    100 MB in all: the 24-hour run stays within 300 MB and 60 s in one process), else as asked."""
+def _workers(workers: object) -> int:
+    """Processes to fit with: 1 by default, else as asked.
+
+    A pool's fork server and workers each load numpy and numba, about 100 MB in all: the 24-hour run stays
+    within 300 MB and 60 s in one process.
+    """
     if workers is None:
         return 1
     return _validate.integer(workers, "workers", minimum=1, maximum=256)
 
 
-def _timeout(timeout) -> float:
+def _timeout(timeout: object) -> float:
+    """The scheduler's timeout, checked: 0 < timeout <= MAX_TIMEOUT [s]."""
     timeout = _validate.positive_float(timeout, "timeout", "s")
     if timeout > MAX_TIMEOUT:
         raise InvalidParameterError(f"timeout={timeout:g} s is out of range; 0 < timeout <= {MAX_TIMEOUT:g} s")
@@ -857,11 +1005,11 @@ def _timeout(timeout) -> float:
 # -- the journal ---------------------------------------------------------------------------------------------
 
 
-def _resume(path, key, windows: _Windows):
-    """Fill the chunks a journal holds (in any order; a chunk's last entry wins); returns the journal's plan (None
-    when it holds no chunk)."""
-    import json
+def _resume(path: str | os.PathLike[str], key: dict[str, Any], windows: _Windows) -> list[int] | None:
+    """Fill the chunks a journal holds (in any order; a chunk's last entry wins).
 
+    Returns the journal's plan (None when it holds no chunk).
+    """
     if not os.path.exists(path):
         return None
     with open(path, encoding="utf-8") as f:
@@ -900,9 +1048,8 @@ def _resume(path, key, windows: _Windows):
     return plan
 
 
-def _open_journal(path, key, plan, *, fresh):
-    import json
-
+def _open_journal(path: str | os.PathLike[str], key: dict[str, Any], plan: list[int], *, fresh: bool) -> IO[str]:
+    """The journal open for appending (``fresh``: written anew, its first line the settings and the plan)."""
     log = open(path, "w" if fresh else "a", encoding="utf-8")
     if fresh:
         log.write(json.dumps({"trend": key, "plan": [int(c) for c in plan]}) + "\n")
@@ -910,9 +1057,8 @@ def _open_journal(path, key, plan, *, fresh):
     return log
 
 
-def _record_chunk(log, c, windows: _Windows) -> None:
-    import json
-
+def _record_chunk(log: IO[str], c: int, windows: _Windows) -> None:
+    """Append chunk ``c``'s entry to the journal."""
     first, last = windows.layout.bounds(c)
     entry = {"chunk": int(c), "first": first, "last": last, "seed": float(windows.seed[c]),
              "spectral": bool(windows.spectral[c]), "f0": windows.f0[first:last].tolist(),  # NaN as JSON's NaN
@@ -921,9 +1067,10 @@ def _record_chunk(log, c, windows: _Windows) -> None:
     log.flush()
 
 
-def _result(src, starts, length, fs, window, hop, harmonics, f0, out_f0, coef, rss, follow, notes=()) -> TrendResult:
-    from .harmonics import wrap_phase
-
+def _result(src: RecordStream, starts: NDArray[np.int64], length: int, fs: float, window: float, hop: float,
+            harmonics: int, f0: float, out_f0: NDArray[np.float64], coef: NDArray[np.float64],
+            rss: NDArray[np.float64], follow: bool, notes: Iterable[Diagnostic] = ()) -> TrendResult:
+    """The windows' numbers as a :class:`TrendResult`: amplitudes and phases (eq. 12), THD, and the warnings."""
     m = 2 * harmonics
     x1, x2 = coef[:, 0:m:2], coef[:, 1:m:2]
     amplitudes = np.hypot(x1, x2)
