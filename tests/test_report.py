@@ -4,6 +4,7 @@ import json
 import re
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -77,3 +78,13 @@ def test_report_with_f0_found_and_refined(capsys, record, tmp_path):
 def test_report_figures_path_is_checked_first(capsys, record, tmp_path):
     assert main(["report", str(record), "--f0", "5", "-o", str(tmp_path / "r.html"), "--figures", str(record)]) == 2
     assert "is a file" in capsys.readouterr().err
+
+
+def test_the_result_and_report_modules_load_neither_matplotlib_nor_numba():
+    """plotting imports matplotlib inside the functions that draw, the kernels load when they run: importing the
+    report, the figures and the analyses they show stays cheap (a fresh process, so nothing else loaded them)."""
+    code = ("import sys, shaketable.plotting, shaketable.report, shaketable.verdict, shaketable.sweeps, "
+            "shaketable.stepped, shaketable.trends; "
+            "print(sorted(m for m in ('matplotlib', 'numba') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -11,6 +11,7 @@ import pytest
 import shaketable.trends as trend_module
 from shaketable import estimate
 from shaketable.cli import main
+from shaketable.diagnostics import WarningCode
 from shaketable.errors import InvalidParameterError
 from shaketable.trends import trend
 
@@ -178,12 +179,16 @@ def test_noise_has_no_fundamental_and_json_survives_nan(tmp_path, capsys):
     r = trend(noise, FS, f0=5.0)
     assert np.isnan(r.thd).all() and "fundamental_missing" in [w.code.value for w in r.warnings]
     json.dumps(r.to_dict(), allow_nan=False)  # NaN as null
+    # f0 steps from 5 to 7 Hz at 10 s: a step, not a drift, that windows following f0 from 5 Hz cannot fit
     stepped = np.concatenate([np.sin(2 * np.pi * 5 * np.arange(10_000) / FS),
                               np.sin(2 * np.pi * 7 * np.arange(10_000) / FS)])
     s = trend(stepped, FS, f0=5.0)
     json.dumps(s.to_dict(), allow_nan=False)
-    if np.isnan(s.f0).any():
-        assert any("could not be fitted (the first at" in w.message for w in s.warnings)
+    failed = np.isnan(s.f0)
+    assert failed.any() and not failed[s.end <= 10.0].any()  # the windows before the step are fitted
+    (note,) = [w for w in s.warnings if w.code == WarningCode.NOT_CONVERGED]
+    assert f"{failed.sum()} of {len(s)} windows could not be fitted (the first at {s.start[failed][0]:g} s)" \
+        in note.message
 
 
 def test_a_large_offset_costs_no_digits():

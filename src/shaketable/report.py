@@ -23,8 +23,6 @@ from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
-from numpy.typing import ArrayLike
-
 from . import __version__
 from ._numbers import with_uncertainty
 from ._tables import harmonic_table, significant, write_table
@@ -40,6 +38,7 @@ from .verdict import Spec, evaluate
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike
 
     from .io import Channel
     from .progress import Progress

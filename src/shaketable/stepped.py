@@ -23,7 +23,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from numpy.typing import ArrayLike, NDArray
 
 from . import _validate
 from ._tables import harmonic_columns, write_table
@@ -34,6 +33,7 @@ from .harmonics import HarmonicEstimate
 
 if TYPE_CHECKING:
     import pandas as pd
+    from numpy.typing import ArrayLike, NDArray
 
     from .io import Channel
 

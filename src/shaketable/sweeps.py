@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from numpy.typing import ArrayLike, NDArray
 
 from . import _validate
 from ._tables import harmonic_columns, write_table
@@ -38,6 +37,7 @@ from .uncertainty import propagate
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "sweep_phase"]
 

@@ -27,7 +27,6 @@ from types import TracebackType
 from typing import IO, TYPE_CHECKING, Any, Literal, NamedTuple, Protocol, Self
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
 
 from . import _validate
 from ._blas import single_thread
@@ -51,6 +50,7 @@ from .io.stream import RecordStream, open_stream
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike, NDArray
 
     from .io import Channel
 

@@ -30,7 +30,6 @@ import math
 import numbers
 import os
 import re
-import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -382,6 +381,8 @@ class Spec:
     @classmethod
     def _read(cls, path: str | os.PathLike[str]) -> tuple[Spec, set[str]]:
         """The file's specification, and the keys it sets."""
+        import tomllib  # read a specification file only when one is given
+
         path = os.fspath(path)
         try:
             with open(path, "rb") as fh:
