@@ -351,7 +351,8 @@ def test_sweep_report_api_with_a_passing_verdict(sweep_record):
 
     result = shaketable.sweep(shaketable.read_signal(sweep_record, column="accel"),
                               drive=shaketable.read_signal(sweep_record, column="drive"), harmonics=3, points=6)
-    verdict = SimpleNamespace(outcome="pass", checks=[_Check(name="THD", measured=11.2, limit=15, unit="%", passed=True)])
+    verdict = SimpleNamespace(outcome="pass",
+                              checks=[_Check(name="THD", measured=11.2, limit=15, unit="%", passed=True)])
     text = build_sweep_report(result, verdict=verdict, test_id="S-2")
     assert re.search(r'<div id="verdict" class="verdict pass" data-outcome="pass"><strong>PASS</strong> all 1 checks',
                      text)
@@ -365,7 +366,8 @@ def test_sweep_report_api_with_a_passing_verdict(sweep_record):
 
 def test_sweep_report_options_are_checked_first(sweep_record, tmp_path, capsys):
     law = ["sweep", str(sweep_record), "--channel", "accel", "--from", "2", "--to", "50", "--rate", "8"]
-    for extra, message in ((["--report", str(tmp_path / "same.png"), "--plot", str(tmp_path / "same.png")], "same file"),
+    for extra, message in ((["--report", str(tmp_path / "same.png"), "--plot", str(tmp_path / "same.png")],
+                            "same file"),
                            (["--test-id", "S-3"], "are for --report"),
                            (["--report", str(tmp_path)], "is a directory")):
         assert main(law + extra) == 2
@@ -392,8 +394,8 @@ def test_sweep_report_renders_in_headless_chromium(sweep_record, tmp_path, capsy
     assert len(sizes) == 1 and int(sizes[0][0]) >= 9 * 150 - 1 and int(sizes[0][1]) >= 7 * 150 - 1
     console = [line for line in dom.stderr.splitlines() if "CONSOLE" in line and ("rror" in line or "Uncaught" in line)]
     assert console == []
-    assert len(re.findall(r"<tr><td>", re.search(r'<table id="points">.*?</table>', dom.stdout, re.DOTALL).group(0))) == len(
-        points) >= 6
+    table = re.search(r'<table id="points">.*?</table>', dom.stdout, re.DOTALL).group(0)
+    assert len(re.findall(r"<tr><td>", table)) == len(points) >= 6
 
 
 def test_report_shows_the_measures_and_uncertainties(made):
