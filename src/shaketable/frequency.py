@@ -285,12 +285,12 @@ def refine_f0(signal, fs, start, *, band, harmonics=6, offset=True, detrend=Fals
     # Stop annealing once the step is 1 % of the harmonics' resolution fs / (n N):
     # well inside the Gauss-Newton basin.
     ftol = 1e-2 * fs / (a.size * harmonics)
-    f_sa, _, evals, _ = projection.anneal_frequency(
-        a, fs, int(harmonics), int(bool(offset)), int(bool(detrend)), lo, hi, float(start), np.uint64(seed),
-        _ALPHA, _MOVES, 0.95, 0.3, _GAIN, ftol, _MAX_EVALS,
-    )
+    search = projection.frequency_search(harmonics=int(harmonics), offset=bool(offset), trend=bool(detrend), lo=lo,
+                                         hi=hi, alpha=_ALPHA, moves=_MOVES, initial_acceptance=0.95, target=0.3,
+                                         gain=_GAIN, ftol=ftol, max_evals=_MAX_EVALS)
+    found = projection.anneal_frequency(a=a, fs=fs, start=float(start), seed=seed, settings=search)
     try:
-        f0, f0_std = gauss_newton_f0(a, fs, float(f_sa), harmonics=harmonics, offset=offset, detrend=detrend)
+        f0, f0_std = gauss_newton_f0(a, fs, found.f0, harmonics=harmonics, offset=offset, detrend=detrend)
     except np.linalg.LinAlgError:
         raise NoFundamentalError(
             f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the joint fit of f0 and the "
@@ -303,7 +303,7 @@ def refine_f0(signal, fs, start, *, band, harmonics=6, offset=True, detrend=Fals
         raise NoFundamentalError(
             f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the fit left the band (reached {f0:g} Hz)"
         )
-    return f0, f0_std, int(evals)
+    return f0, f0_std, found.evaluations
 
 
 def residual_tone(residual, fs, *, level) -> float | None:

@@ -1,9 +1,11 @@
 """Simulated-annealing kernels (numba, cached on disk).
 
 Imported only when annealing is first needed, so ``import shaketable`` and the
-CLI's ``--help`` never load numba or compile anything. The Metropolis test and
-the step adaptation are shared by every annealer in the project: the weight
-annealer here and the frequency annealer in ``projection.py``. The module also
+CLI's ``--help`` never load numba or compile anything. The schedule (Metropolis
+test, step adaptation, initial temperature, cooling, stopping rule) and the
+generator are ``primitives.py``'s, shared by every annealer in the project: the
+weight annealer here, the frequency annealer in ``projection.py``, the online
+annealers in ``trackers.py`` and ``optimize.anneal``. The module also
 runs interpreted (``_jit.interpreted``), the same functions without numba: a
 fresh process that anneals one small problem does not load numba at all
 (``estimators/sa.py``), and gets the same bits.
@@ -25,65 +27,10 @@ import math
 import numpy as np
 
 from ._jit import njit
+from .layout import ANNEALING, ANNEALING_RESULT, AnnealOutcome, Stop, record
+from .primitives import RUNNING, adapt_step, cool, initial_temperature, metropolis, rng_state, rng_uniform, stopping
 
 _EPS = 2.220446049250313e-16
-# The generator's uint64 constants, made once: numba takes a global as a compile-time constant, and
-# the interpreted module does not build a numpy scalar (about 1 us) at every use.
-_U5, _U7, _U9, _U11, _U17, _U45, _U64 = (np.uint64(k) for k in (5, 7, 9, 11, 17, 45, 64))
-_TWO_TO_MINUS_53 = 1.0 / 9007199254740992.0
-
-
-@njit(cache=True, inline="always")
-def _rotl(x, k):
-    return (x << k) | (x >> (_U64 - k))
-
-
-@njit(cache=True)
-def rng_state(seed):
-    """xoshiro256** state from a 64-bit seed via splitmix64 (Vigna's recommended seeding)."""
-    state = np.empty(4, dtype=np.uint64)
-    z = np.uint64(seed)
-    for i in range(4):
-        z = z + np.uint64(0x9E3779B97F4A7C15)
-        y = z
-        y = (y ^ (y >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        y = (y ^ (y >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        state[i] = y ^ (y >> np.uint64(31))
-    return state
-
-
-@njit(cache=True, inline="always")
-def rng_uniform(state):
-    """Next uniform double in [0, 1) from a xoshiro256** state (advanced in place)."""
-    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
-    result = _rotl(s1 * _U5, _U7) * _U9
-    t = s1 << _U17
-    s2 ^= s0
-    s3 ^= s1
-    s1 ^= s2
-    s0 ^= s3
-    s2 ^= t
-    s3 = _rotl(s3, _U45)
-    state[0], state[1], state[2], state[3] = s0, s1, s2, s3
-    return float(result >> _U11) * _TWO_TO_MINUS_53
-
-
-@njit(cache=True, inline="always")
-def metropolis(df, temperature, state):
-    """Metropolis criterion: accept a downhill move, an uphill one with probability exp(-df / T)."""
-    if df <= 0.0:
-        return True
-    if temperature > 0.0 and df < 700.0 * temperature:
-        return rng_uniform(state) < math.exp(-df / temperature)
-    return False
-
-
-@njit(cache=True, inline="always")
-def adapt_step(step, rate, target, gain, step_max):
-    """Grow a step when more than `target` of its moves were accepted, shrink it when fewer
-    (after Corana et al. 1987), never beyond `step_max`."""
-    step *= math.exp(gain * (rate - target))
-    return step if step < step_max else step_max
 
 
 @njit(cache=True)
@@ -97,13 +44,39 @@ def _refresh_gradient(G, x, g):
         g[i] = v
 
 
-@njit(cache=True)
-def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, xtol, max_moves, trace):
-    """Simulated annealing on f(x) = c - 2 b'x + x'Gx (eq. 11 as a quadratic form).
+def anneal(*, gram: np.ndarray, b: np.ndarray, c: float, x0: np.ndarray, seed: int, settings: np.ndarray,
+           trace: np.ndarray) -> AnnealOutcome:
+    """Simulated annealing on f(x) = c - 2 b'x + x'Gx (eq. 11 as a quadratic form): the kernel's Python face.
 
-    Returns ``(x, stages, moves, accepted, t0, first_acceptance, converged, n_trace)``.
-    ``trace`` (shape (K, 2)) receives (coordinate, step) of the first K accepted moves.
+    ``settings`` is a :data:`layout.ANNEALING` record (:func:`annealing_settings`); ``trace`` (shape (K, 2))
+    receives (coordinate, step) of the first K accepted moves.
     """
+    result = np.zeros(1, dtype=ANNEALING_RESULT)
+    x = _anneal(gram, b, float(c), x0, np.uint64(seed), settings, trace, result)
+    r = result[0]
+    return AnnealOutcome(x=x, stages=int(r["stages"]), moves=int(r["moves"]), accepted=int(r["accepted"]),
+                         initial_temperature=float(r["initial_temperature"]),
+                         first_acceptance=float(r["first_acceptance"]), stop=Stop(int(r["stop"])),
+                         n_trace=int(r["n_trace"]))
+
+
+def annealing_settings(*, alpha: float, sweeps: int, initial_acceptance: float, target: float, gain: float,
+                       xtol: float, max_moves: int) -> np.ndarray:
+    """The :data:`layout.ANNEALING` record of the weight annealer's settings (see :func:`anneal`)."""
+    return record(ANNEALING, alpha=alpha, sweeps=sweeps, initial_acceptance=initial_acceptance, target=target,
+                  gain=gain, xtol=xtol, max_moves=max_moves)
+
+
+@njit(cache=True)
+def _anneal(G, b, c, x0, seed, settings, trace, result):
+    """The kernel of :func:`anneal`: returns x, writes the run's counts and its stop into ``result``."""
+    s = settings[0]
+    alpha = float(s["alpha"])
+    sweeps = int(s["sweeps"])
+    target = float(s["target"])
+    gain = float(s["gain"])
+    xtol = float(s["xtol"])
+    max_moves = int(s["max_moves"])
     m = b.shape[0]
     state = rng_state(seed)
     x = x0.copy()
@@ -124,9 +97,7 @@ def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, x
         step_max[i] = 4.0 * step[i]
         weight_scale = max(weight_scale, step[i])
 
-    # Initial temperature: the mean uphill change of trial moves from x0 is accepted
-    # with probability `initial_acceptance` (paper: "high enough to allow acceptance
-    # of any new state in the first step").
+    # Initial temperature from trial moves around x0 (primitives.initial_temperature).
     uphill = 0.0
     n_uphill = 0
     for k in range(8 * m):
@@ -136,7 +107,7 @@ def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, x
         if df > 0.0:
             uphill += df
             n_uphill += 1
-    temperature = (uphill / n_uphill) / -math.log(initial_acceptance) if n_uphill > 0 else 1.0
+    temperature = initial_temperature(uphill, n_uphill, float(s["initial_acceptance"]), 1.0)
     t0 = temperature
 
     accepted_here = np.zeros(m, dtype=np.int64)
@@ -145,8 +116,8 @@ def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, x
     n_trace = 0
     stages = 0
     first_acceptance = 0.0
-    converged = False
-    while moves < max_moves:
+    stop = RUNNING
+    while stop == RUNNING:
         stages += 1
         accepted_here[:] = 0
         # A fixed number of neighbour solutions per temperature: `sweeps` passes over
@@ -174,7 +145,7 @@ def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, x
             step[i] = adapt_step(step[i], accepted_here[i] / sweeps, target, gain, step_max[i])
             x_max = max(x_max, abs(x[i]))
         _refresh_gradient(G, x, g)
-        temperature *= alpha  # geometric cooling, T <- alpha T
+        temperature = cool(temperature, alpha)
 
         # Converged when every step and every coordinate's distance to its own
         # minimum, |g_i - b_i| / G_ii, are below xtol of the weights' size (floored at
@@ -186,6 +157,13 @@ def anneal(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, x
             if step[i] > xtol * scale or abs(g[i] - b[i]) > xtol * scale * G[i, i] + rounding:
                 converged = False
                 break
-        if converged:
-            break
-    return x, stages, moves, accepted, t0, first_acceptance, converged, n_trace
+        stop = stopping(converged, moves, max_moves)
+    r = result[0]
+    r["stages"] = stages
+    r["moves"] = moves
+    r["accepted"] = accepted
+    r["initial_temperature"] = t0
+    r["first_acceptance"] = first_acceptance
+    r["stop"] = stop
+    r["n_trace"] = n_trace
+    return x

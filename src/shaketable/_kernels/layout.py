@@ -1,15 +1,18 @@
-"""What crosses the Python / numba boundary of the plant kernels: named records, one layout.
+"""What crosses the Python / numba boundary of the kernels: named records, one layout.
 
 Each record is a one-element numpy structured array; the kernels read fields by name
-(``p.area``), the Python side fills them by name (``plant.simulation`` and friends build
-them from the frozen dataclasses). Status comes back in a :data:`STATUS` record and is
-decoded once into :class:`Status`. Units are SI; the spool position and the valve
+(``p.area``, or ``s["alpha"]`` in a kernel that also runs interpreted, where a record is a
+numpy void), the Python side fills them by name (``plant.simulation`` and friends build
+them from the frozen dataclasses; the annealers and trackers in their wrappers). Status
+comes back in a :data:`STATUS` record and is decoded once into :class:`Status`; an
+annealer's stop into :class:`Stop`. Units are SI; the spool position and the valve
 command are fractions of full scale.
 """
 
 from __future__ import annotations
 
 import enum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -90,6 +93,117 @@ STATUS = np.dtype([
     ("diverged", np.int64),  # the state is no longer finite
     ("diverged_at", np.int64),  # the control period where it stopped
 ])
+
+# The weight annealer's settings (estimators.SimulatedAnnealing, _kernels.annealing.anneal).
+ANNEALING = np.dtype([
+    ("alpha", _F),  # cooling factor, T <- alpha T after each stage
+    ("sweeps", np.int64),  # passes over the m coordinates per temperature stage
+    ("initial_acceptance", _F),  # probability with which the mean uphill trial move is accepted at T0
+    ("target", _F),  # acceptance rate the per-coordinate steps steer towards
+    ("gain", _F),  # of the step adaptation
+    ("xtol", _F),  # relative tolerance on the weights
+    ("max_moves", np.int64),  # budget of neighbour evaluations
+])
+
+# What a run of the weight annealer reports (decoded into AnnealOutcome).
+ANNEALING_RESULT = np.dtype([
+    ("stages", np.int64),  # temperature stages run
+    ("moves", np.int64),  # neighbour evaluations
+    ("accepted", np.int64),  # accepted moves
+    ("initial_temperature", _F),  # T0
+    ("first_acceptance", _F),  # acceptance rate of the first stage
+    ("stop", np.int64),  # a Stop
+    ("n_trace", np.int64),  # accepted moves written to the trace
+])
+
+# The frequency annealer's settings (frequency.refine_f0, _kernels.projection.anneal_frequency).
+FREQUENCY_SEARCH = np.dtype([
+    ("harmonics", np.int64),  # N
+    ("offset", np.int64),  # 1: an offset column
+    ("trend", np.int64),  # 1: a centred ramp column
+    ("lo", _F), ("hi", _F),  # the searched interval [Hz]
+    ("alpha", _F),  # cooling factor
+    ("moves", np.int64),  # evaluations of r(f0) per temperature stage (and trial moves for T0)
+    ("initial_acceptance", _F),
+    ("target", _F), ("gain", _F),  # step adaptation
+    ("ftol", _F),  # stop once the step is below this [Hz]
+    ("max_evals", np.int64),  # budget of evaluations of r(f0)
+])
+
+# What a tracker's kernel needs besides its state arrays (tracking.*; _kernels.trackers).
+TRACKER = np.dtype([
+    ("ratio", _F),  # f0 / fs
+    ("harmonics", np.int64),  # N
+    ("offset", np.int64),  # 1: the last weight is an offset
+    ("beta", _F),  # memory of the running statistics
+    ("forgetting", _F),  # rls, sa: lambda
+    ("mu", _F), ("eps", _F),  # nlms
+    ("q", _F), ("r", _F),  # kalman: random-walk and measurement variances
+    ("moves", np.int64),  # sa: coordinate moves per sample
+    ("innovation_moves", np.int64),  # sa, whitened: moves along the sample's direction
+    ("theta", _F),  # sa: temperature as a fraction of the noise variance
+    ("target", _F), ("gain", _F), ("rate_memory", _F),  # sa: step adaptation
+])
+
+
+class Stop(enum.IntEnum):
+    """Why an annealer stopped (``primitives.stopping``; the values are the kernels')."""
+
+    RUNNING = 0
+    CONVERGED = 1
+    BUDGET_EXHAUSTED = 2
+
+
+class AnnealOutcome(NamedTuple):
+    """What one run of the weight annealer gives back (``_kernels.annealing.anneal``).
+
+    Attributes
+    ----------
+    x : numpy.ndarray
+        The final weights.
+    stages, moves, accepted : int
+        Temperature stages, neighbour evaluations, accepted moves.
+    initial_temperature : float
+        T0.
+    first_acceptance : float
+        Acceptance rate of the first stage.
+    stop : Stop
+        CONVERGED, or BUDGET_EXHAUSTED.
+    n_trace : int
+        Accepted moves written to the trace.
+    """
+
+    x: np.ndarray
+    stages: int
+    moves: int
+    accepted: int
+    initial_temperature: float
+    first_acceptance: float
+    stop: Stop
+    n_trace: int
+
+
+class FrequencyOutcome(NamedTuple):
+    """What the frequency annealer gives back (``_kernels.projection.anneal_frequency``).
+
+    Attributes
+    ----------
+    f0 : float
+        The best fundamental found [Hz].
+    residual : float
+        r(f0) there.
+    evaluations, stages : int
+        Evaluations of r and temperature stages.
+    stop : Stop
+        CONVERGED (the step fell below ``ftol``) or BUDGET_EXHAUSTED.
+    """
+
+    f0: float
+    residual: float
+    evaluations: int
+    stages: int
+    stop: Stop
+
 
 # The state vector of the integrator, by index.
 (SPOOL, LOAD_PRESSURE, PISTON, PISTON_VELOCITY, TABLE, TABLE_VELOCITY, FRICTION, SPECIMEN, SPECIMEN_VELOCITY,

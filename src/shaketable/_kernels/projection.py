@@ -8,7 +8,8 @@ model linearly, so the best residual of eq. (11) at that frequency is
 with the weights solved exactly. G comes from closed-form sums (Dirichlet
 kernels), b from one pass over the samples, so one evaluation costs O(n N).
 ``anneal_frequency`` minimises r(f0) over an interval with the project's
-annealing rules (Metropolis test, geometric cooling, adaptive step).
+annealing schedule (``primitives``: Metropolis test, initial temperature,
+geometric cooling, adaptive step, stopping rule).
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .annealing import adapt_step, metropolis, rng_state, rng_uniform
+from .layout import FREQUENCY_SEARCH, FrequencyOutcome, Stop, record
+from .primitives import RUNNING, adapt_step, cool, initial_temperature, metropolis, rng_state, rng_uniform, stopping
 
 # Re-anchor the sample phasor exp(j theta k) with an exact sin/cos this often, so
 # the recurrence's rounding never accumulates over long records.
@@ -184,14 +186,41 @@ def projected_residual(a, fs, f0, harmonics, offset, trend):
     return r
 
 
-@njit(cache=True)
-def anneal_frequency(a, fs, harmonics, offset, trend, lo, hi, f_start, seed, alpha, moves, initial_acceptance,
-                     target, gain, ftol, max_evals):
-    """Anneal f0 in [lo, hi] on the projected residual r(f0).
+def frequency_search(*, harmonics: int, offset: bool, trend: bool, lo: float, hi: float, alpha: float, moves: int,
+                     initial_acceptance: float, target: float, gain: float, ftol: float,
+                     max_evals: int) -> np.ndarray:
+    """The :data:`layout.FREQUENCY_SEARCH` record of :func:`anneal_frequency`'s settings."""
+    return record(FREQUENCY_SEARCH, harmonics=harmonics, offset=int(bool(offset)), trend=int(bool(trend)), lo=lo,
+                  hi=hi, alpha=alpha, moves=moves, initial_acceptance=initial_acceptance, target=target, gain=gain,
+                  ftol=ftol, max_evals=max_evals)
 
-    Returns ``(best_f0, best_r, evaluations, stages)``. Stops once the step is below
-    ``ftol`` [Hz] or after ``max_evals`` evaluations of r.
+
+def anneal_frequency(*, a: np.ndarray, fs: float, start: float, seed: int, settings: np.ndarray) -> FrequencyOutcome:
+    """Anneal f0 in [lo, hi] on the projected residual r(f0): the kernel's Python face.
+
+    ``settings`` is a :func:`frequency_search` record. Stops once the step is below ``ftol`` [Hz]
+    (``Stop.CONVERGED``) or after ``max_evals`` evaluations of r (``Stop.BUDGET_EXHAUSTED``).
     """
+    best_f, best_r, evals, stages, stop = _anneal_frequency(a, float(fs), float(start), np.uint64(seed), settings)
+    return FrequencyOutcome(f0=float(best_f), residual=float(best_r), evaluations=int(evals), stages=int(stages),
+                            stop=Stop(int(stop)))
+
+
+@njit(cache=True)
+def _anneal_frequency(a, fs, f_start, seed, settings):
+    """The kernel of :func:`anneal_frequency`; returns (best_f0, best_r, evaluations, stages, stop)."""
+    s = settings[0]
+    harmonics = int(s["harmonics"])
+    offset = int(s["offset"])
+    trend = int(s["trend"])
+    lo = float(s["lo"])
+    hi = float(s["hi"])
+    alpha = float(s["alpha"])
+    moves = int(s["moves"])
+    target = float(s["target"])
+    gain = float(s["gain"])
+    ftol = float(s["ftol"])
+    max_evals = int(s["max_evals"])
     state = rng_state(seed)
     width = hi - lo
     f = min(max(f_start, lo), hi)
@@ -202,8 +231,7 @@ def anneal_frequency(a, fs, harmonics, offset, trend, lo, hi, f_start, seed, alp
     step = 0.25 * width
     step_max = 0.5 * width
 
-    # Initial temperature: the mean uphill change of trial moves is accepted with
-    # probability `initial_acceptance`.
+    # Initial temperature from trial moves over the interval (primitives.initial_temperature).
     uphill = 0.0
     n_uphill = 0
     for _ in range(moves):
@@ -216,10 +244,11 @@ def anneal_frequency(a, fs, harmonics, offset, trend, lo, hi, f_start, seed, alp
         if rc > r and rc < math.inf:
             uphill += rc - r
             n_uphill += 1
-    temperature = (uphill / n_uphill) / -math.log(initial_acceptance) if n_uphill > 0 else 0.0
+    temperature = initial_temperature(uphill, n_uphill, float(s["initial_acceptance"]), 0.0)
 
     stages = 0
-    while evals < max_evals:
+    stop = stopping(False, evals, max_evals)
+    while stop == RUNNING:
         stages += 1
         accepted = 0
         for _ in range(moves):
@@ -238,7 +267,6 @@ def anneal_frequency(a, fs, harmonics, offset, trend, lo, hi, f_start, seed, alp
                     best_f = f
                     best_r = r
         step = adapt_step(step, accepted / moves, target, gain, step_max)
-        temperature *= alpha  # geometric cooling
-        if step < ftol:
-            break
-    return best_f, best_r, evals, stages
+        temperature = cool(temperature, alpha)
+        stop = stopping(step < ftol, evals, max_evals)
+    return best_f, best_r, evals, stages, stop

@@ -6,6 +6,11 @@ regressor row h(k) of eq. (9) is computed from the sample index k (phase
 2 pi frac(k f0 / fs), then angle addition for the harmonics), so nothing drifts
 however long a tracker runs. Each kernel records the a-priori error
 e(k) = a(k) - h(k)'x(k-1), the prediction error before sample k is used.
+
+Each kernel has one Python face here (``rls``, ``nlms``, ``kalman``, ``sa_whitened``,
+``sa_coordinate``), called with keywords: the tracker's settings in one
+:data:`layout.TRACKER` record (built once per tracker by ``Tracker._kernel_settings``), its state
+arrays by name.
 """
 
 from __future__ import annotations
@@ -15,8 +20,39 @@ import math
 import numpy as np
 from numba import njit
 
-from .annealing import adapt_step, metropolis, rng_uniform
-from .primitives import dot, harmonic_row, potter
+from .primitives import adapt_step, dot, harmonic_row, metropolis, potter, rng_uniform
+
+def rls(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, S: np.ndarray, stats: np.ndarray,
+        history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`rls_run` on a block, in place on the state (x, S, stats) and the history."""
+    rls_run(samples, k0, settings, x, S, stats, history, errors)
+
+
+def nlms(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, stats: np.ndarray,
+         history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`nlms_run` on a block, in place on the state (x, stats) and the history."""
+    nlms_run(samples, k0, settings, x, stats, history, errors)
+
+
+def kalman(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, P: np.ndarray, stats: np.ndarray,
+           history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`kalman_run` on a block, in place on the state (x, P, stats) and the history."""
+    kalman_run(samples, k0, settings, x, P, stats, history, errors)
+
+
+def sa_whitened(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, S: np.ndarray,
+                r: np.ndarray, state: np.ndarray, steps: np.ndarray, rates: np.ndarray, rng: np.ndarray,
+                stats: np.ndarray, counters: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`sa_whitened_run` on a block, in place on the state and the history."""
+    sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, stats, history, errors, counters)
+
+
+def sa_coordinate(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, G: np.ndarray,
+                  b: np.ndarray, state: np.ndarray, steps: np.ndarray, rates: np.ndarray, rng: np.ndarray,
+                  stats: np.ndarray, counters: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`sa_coordinate_run` on a block, in place on the state and the history."""
+    sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, stats, history, errors, counters)
+
 
 @njit(cache=True, inline="always")
 def _record(i, x, e, stats, beta, a, hist_w, hist_e):
@@ -32,13 +68,15 @@ def _record(i, x, e, stats, beta, a, hist_w, hist_e):
 
 
 @njit(cache=True)
-def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist_e):
+def rls_run(samples, k0, settings, x, S, stats, hist_w, hist_e):
     """Recursive least squares with forgetting ``lam`` in Potter's square-root form.
 
     The covariance is kept as P = S S', symmetric and positive semi-definite by
     construction: with phi = S'h, alpha = lam + phi'phi, the gain is S phi / alpha and
     S <- (S - beta_p (S phi) phi') / sqrt(lam), beta_p = 1 / (alpha (1 + sqrt(lam / alpha))).
     """
+    p = settings[0]
+    ratio, nh, offset, beta, lam = p.ratio, p.harmonics, p.offset, p.beta, p.forgetting
     m = x.shape[0]
     h = np.empty(m)
     phi = np.empty(m)
@@ -54,8 +92,10 @@ def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist
 
 
 @njit(cache=True)
-def nlms_run(samples, k0, ratio, nh, offset, x, mu, eps, stats, beta, hist_w, hist_e):
+def nlms_run(samples, k0, settings, x, stats, hist_w, hist_e):
     """Normalised LMS: x <- x + mu e h / (eps + h'h)."""
+    p = settings[0]
+    ratio, nh, offset, beta, mu, eps = p.ratio, p.harmonics, p.offset, p.beta, p.mu, p.eps
     m = x.shape[0]
     h = np.empty(m)
     for i in range(samples.shape[0]):
@@ -69,11 +109,13 @@ def nlms_run(samples, k0, ratio, nh, offset, x, mu, eps, stats, beta, hist_w, hi
 
 
 @njit(cache=True)
-def kalman_run(samples, k0, ratio, nh, offset, x, P, q, r, stats, beta, hist_w, hist_e):
+def kalman_run(samples, k0, settings, x, P, stats, hist_w, hist_e):
     """Kalman filter on a random-walk weight state: x(k) = x(k-1) + w, a(k) = h'x + v.
 
     Var(w) = q I, Var(v) = r. The covariance is re-symmetrised after every update.
     """
+    p = settings[0]
+    ratio, nh, offset, beta, q, r = p.ratio, p.harmonics, p.offset, p.beta, p.q, p.r
     m = x.shape[0]
     h = np.empty(m)
     ph = np.empty(m)
@@ -107,8 +149,7 @@ def _adapt_rates(j, tried, taken, rates, steps, rate_memory, target, gain):
 
 
 @njit(cache=True)
-def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, innovation_moves, theta, target,
-                    gain, steps, rates, rate_memory, rng, stats, beta, hist_w, hist_e, counters):
+def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, stats, hist_w, hist_e, counters):
     """The paper's SA online, in whitened coordinates z with x = x* + S (z - z*), S S' = G^-1.
 
     The objective J_k(x) = sum_i lam^(k-i) e_i(x)^2 + lam^k x'x / prior is kept up to
@@ -127,6 +168,10 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
     ``state`` holds (J, n_eff, recent mean squared prediction error); ``counters``
     accumulates (moves, accepted).
     """
+    p = settings[0]
+    ratio, nh, offset, beta, lam = p.ratio, p.harmonics, p.offset, p.beta, p.forgetting
+    moves, innovation_moves, theta = p.moves, p.innovation_moves, p.theta
+    target, gain, rate_memory = p.target, p.gain, p.rate_memory
     m = x.shape[0]
     h = np.empty(m)
     phi = np.empty(m)
@@ -192,8 +237,7 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
 
 
 @njit(cache=True)
-def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves, theta, target, gain, steps, rates,
-                      rate_memory, rng, stats, beta, hist_w, hist_e, counters):
+def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, stats, hist_w, hist_e, counters):
     """The paper's SA online with moves in the weight coordinates, as the batch annealer.
 
     J_k = c - 2 b'x + x'G x with G <- lam G + h h', b <- lam b + a h (G starts at the
@@ -201,6 +245,10 @@ def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves
     Metropolis at T = theta J_min / (n_eff - m) with J_min estimated as
     J(x) - sum_j d_j^2 / G_jj. ``state`` holds (c, n_eff).
     """
+    p = settings[0]
+    ratio, nh, offset, beta, lam = p.ratio, p.harmonics, p.offset, p.beta, p.forgetting
+    moves, theta = p.moves, p.theta
+    target, gain, rate_memory = p.target, p.gain, p.rate_memory
     m = x.shape[0]
     h = np.empty(m)
     d = np.empty(m)

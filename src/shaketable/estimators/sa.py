@@ -11,17 +11,28 @@ the optimum geometrically. See ``docs/paper-notes.md``.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
+from types import ModuleType
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from .. import _validate
+from .._kernels import _jit
+from .._kernels.layout import AnnealOutcome, Stop
 from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InvalidParameterError
 from ._base import Fit, Problem
 
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
 _NO_TRACE = np.empty((0, 2))
 _KERNELS = "shaketable._kernels.annealing"
+_PRIMITIVES = "shaketable._kernels.primitives"
+# The random start's stream: the seed's bits flipped, so it is not the chain's own stream.
+_START_STREAM = 0xFFFF_FFFF_FFFF_FFFF
 # Moves a process anneals interpreted (``_kernels/_jit.py``: the same kernel without numba), in all,
 # before it loads the compiled kernel: numba's import, registries and cache cost about 0.9 s in a fresh
 # process; an interpreted move costs about 10 us with 6 harmonics (a problem of about 5000 moves, 50 ms),
@@ -37,14 +48,53 @@ _interpreted_moves = 0
 
 @dataclass(frozen=True)
 class AnnealingInfo:
-    """What one annealing run did."""
+    """What one annealing run did.
+
+    Attributes
+    ----------
+    stages : int
+        Temperature stages run.
+    moves : int
+        Neighbour evaluations.
+    accepted : int
+        Accepted moves.
+    initial_temperature : float
+        T0.
+    first_stage_acceptance : float
+        Acceptance rate of the first stage.
+    stop : Stop
+        ``Stop.CONVERGED``, or ``Stop.BUDGET_EXHAUSTED`` when ``max_moves`` ran out first.
+    """
 
     stages: int
     moves: int
     accepted: int
     initial_temperature: float
     first_stage_acceptance: float
-    converged: bool
+    stop: Stop
+
+    @property
+    def converged(self) -> bool:
+        """Whether the chain met its tolerance before the budget ran out."""
+        return self.stop is Stop.CONVERGED
+
+
+class Annealed(NamedTuple):
+    """What :meth:`SimulatedAnnealing.anneal` gives back.
+
+    Attributes
+    ----------
+    x : numpy.ndarray
+        The final weights.
+    info : AnnealingInfo
+        What the run did.
+    n_trace : int
+        Accepted moves written to the trace.
+    """
+
+    x: NDArray[np.float64]
+    info: AnnealingInfo
+    n_trace: int
 
 
 @dataclass(frozen=True)
@@ -95,31 +145,70 @@ class SimulatedAnnealing:
         if self.start not in ("zero", "random"):
             raise InvalidParameterError(f"start={self.start!r} is not known; use 'zero' or 'random'")
 
-    def anneal(self, gram, b, c, seed: int, *, x0=None, trace=None):
-        """Run the kernel on a prebuilt quadratic form; returns ``(x, AnnealingInfo, n_trace)``."""
+    def anneal(self, gram: NDArray[np.float64], b: NDArray[np.float64], c: float, seed: int, *,
+               x0: NDArray[np.float64] | None = None, trace: NDArray[np.float64] | None = None) -> Annealed:
+        """Run the kernel on a prebuilt quadratic form f(x) = c - 2 b'x + x'Gx.
+
+        Parameters
+        ----------
+        gram : numpy.ndarray
+            G = H'H, shape (m, m).
+        b : numpy.ndarray
+            H'a, shape (m,).
+        c : float
+            a'a.
+        seed : int
+            Seed of the chain (and of the random start).
+        x0 : numpy.ndarray, optional
+            Starting point; default by ``start``.
+        trace : numpy.ndarray, optional
+            Shape (K, 2): receives (coordinate, step) of the first K accepted moves.
+
+        Returns
+        -------
+        Annealed
+            The final weights, what the run did, and how many moves the trace holds.
+        """
         gram = np.ascontiguousarray(gram, dtype=np.float64)
         b = np.ascontiguousarray(b, dtype=np.float64)
         if x0 is None:
             x0 = np.zeros(b.size)
             if self.start == "random":
-                # A seeded random point at the scale of the weights, |x_i| ~ sqrt(c / G_ii).
-                scale = np.sqrt(max(c, 0.0) / np.maximum(np.diag(gram), 1e-300))
-                x0 = np.random.default_rng(seed).uniform(-1.0, 1.0, b.size) * scale
+                x0 = _random_start(gram, b, c, seed)
         x0 = np.ascontiguousarray(x0, dtype=np.float64)
-        trace = _NO_TRACE if trace is None else trace
-        args = (gram, b, float(c), x0, np.uint64(seed), float(self.alpha), int(self.sweeps),
-                float(self.initial_acceptance), float(self.target_acceptance), float(self.step_gain),
-                float(self.xtol))
-        out = _interpreted(args, int(self.max_moves), trace)
+        inputs = {"gram": gram, "b": b, "c": float(c), "x0": x0, "seed": int(seed),
+                  "trace": _NO_TRACE if trace is None else trace}
+        out = _interpreted(self, inputs)
         if out is None:
             from .._kernels import annealing  # numba is loaded on first use only
 
-            out = annealing.anneal(*args, int(self.max_moves), trace)
-        x, stages, moves, accepted, t0, first, converged, n_trace = out
-        info = AnnealingInfo(int(stages), int(moves), int(accepted), float(t0), float(first), bool(converged))
-        return x, info, int(n_trace)
+            out = annealing.anneal(settings=self._settings(annealing, int(self.max_moves)), **inputs)
+        info = AnnealingInfo(out.stages, out.moves, out.accepted, out.initial_temperature, out.first_acceptance,
+                             out.stop)
+        return Annealed(out.x, info, out.n_trace)
+
+    def _settings(self, kernels: ModuleType, max_moves: int) -> NDArray[np.void]:
+        """The kernel's settings record, with a budget of ``max_moves``."""
+        return kernels.annealing_settings(
+            alpha=float(self.alpha), sweeps=int(self.sweeps), initial_acceptance=float(self.initial_acceptance),
+            target=float(self.target_acceptance), gain=float(self.step_gain), xtol=float(self.xtol),
+            max_moves=max_moves)
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
+        """Anneal eq. (11) on ``problem`` to its least-squares optimum.
+
+        Parameters
+        ----------
+        problem : Problem
+            The record and the model.
+        seed : int, optional
+            The chain's seed (the same seed gives the same bits).
+
+        Returns
+        -------
+        Fit
+            Weights, offset and trend; warns ``NOT_CONVERGED`` when the budget ran out.
+        """
         seed = _validate.seed_value(seed)
         # Centre (when an offset is estimated) and scale the record first, so the
         # quadratic form neither cancels on a large offset nor over/underflows; the
@@ -150,26 +239,32 @@ class SimulatedAnnealing:
         return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)
 
 
+def _random_start(gram: NDArray[np.float64], b: NDArray[np.float64], c: float, seed: int) -> NDArray[np.float64]:
+    """A seeded random point at the scale of the weights, |x_i| ~ sqrt(c / G_ii), from the kernels' generator."""
+    primitives = _jit.interpreted(_PRIMITIVES)
+    with np.errstate(over="ignore"):  # the generator's uint64 arithmetic wraps, as compiled
+        state = primitives.rng_state(np.uint64(int(seed) ^ _START_STREAM))
+        u = np.array([primitives.rng_uniform(state) for _ in range(b.size)])
+    scale = np.sqrt(max(c, 0.0) / np.maximum(np.diag(gram), 1e-300))
+    return (2.0 * u - 1.0) * scale
+
+
 def _compiled_loaded() -> bool:
     """Whether this process has imported the compiled kernels (and so numba) already."""
-    import sys
-
     return _KERNELS in sys.modules
 
 
-def _interpreted(args, max_moves: int, trace):
+def _interpreted(sa: SimulatedAnnealing, inputs: dict) -> AnnealOutcome | None:
     """The annealing kernel's result, run interpreted, while the process's budget of interpreted moves
     lasts and the compiled kernel is not loaded yet; None when it is to run compiled."""
     global _interpreted_moves
 
     budget = INTERPRETED_MOVES - _interpreted_moves
-    if budget <= 0 or args[1].size > INTERPRETED_UNKNOWNS or _compiled_loaded():
+    if budget <= 0 or inputs["b"].size > INTERPRETED_UNKNOWNS or _compiled_loaded():
         return None
-    from .._kernels._jit import interpreted
-
-    limit = min(max_moves, budget)
+    twin = _jit.interpreted(_KERNELS)
+    limit = min(int(sa.max_moves), budget)
     with np.errstate(over="ignore"):  # the generator's uint64 arithmetic wraps, as compiled
-        out = interpreted(_KERNELS).anneal(*args, limit, trace)
-    _interpreted_moves += int(out[2])
-    converged = bool(out[6])
-    return out if converged or limit == max_moves else None
+        out = twin.anneal(settings=sa._settings(twin, limit), **inputs)
+    _interpreted_moves += out.moves
+    return out if out.stop is Stop.CONVERGED or limit == sa.max_moves else None

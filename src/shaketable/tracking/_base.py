@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from .. import _validate
+from .._kernels.layout import TRACKER, record
 from ..errors import InvalidParameterError, InvalidSignalError
 from ..harmonics import HarmonicEstimate
 
@@ -14,6 +15,9 @@ from ..harmonics import HarmonicEstimate
 MAX_TRACKED_HARMONICS = 200
 _NO_HISTORY = np.empty((0, 1))
 _NO_ERRORS = np.empty(0)
+# The TRACKER record's method fields, 0 where a method does not use them.
+_NOT_USED = {"forgetting": 0.0, "mu": 0.0, "eps": 0.0, "q": 0.0, "r": 0.0, "moves": 0, "innovation_moves": 0,
+             "theta": 0.0, "target": 0.0, "gain": 0.0, "rate_memory": 0.0}
 
 
 def forgetting_factor(value, name: str = "forgetting") -> float:
@@ -138,6 +142,12 @@ class Tracker:
                 f"+-{_validate.MAX_ABS_SAMPLE:g} (the tracker's state is unchanged)"
             )
         return block
+
+    def _kernel_settings(self, **method: float) -> np.ndarray:
+        """The kernel's :data:`~shaketable._kernels.layout.TRACKER` record: the regressor's and the running
+        statistics' settings, and the method's own by name (the fields other methods use are 0)."""
+        return record(TRACKER, **{**_NOT_USED, **method, "ratio": self.ratio, "harmonics": self.harmonics,
+                                  "offset": int(self.offset), "beta": self.statistics_memory})
 
     def _run(self, block, history, errors):  # pragma: no cover - abstract
         raise NotImplementedError

@@ -33,6 +33,7 @@ class KalmanTracker(Tracker):
         if self.prior > 1e20:
             raise InvalidParameterError(f"prior={prior:g} is out of range; it must be in (0, 1e20]")
         self._P = np.eye(self.unknowns) * (self.prior * self.r)
+        self._settings = self._kernel_settings(q=self.q * self.r, r=self.r)
 
     @property
     def covariance(self) -> np.ndarray:
@@ -41,5 +42,5 @@ class KalmanTracker(Tracker):
     def _run(self, block, history, errors):
         from .._kernels import trackers
 
-        trackers.kalman_run(block, self._k, self.ratio, self.harmonics, self.offset, self._x, self._P,
-                            self.q * self.r, self.r, self._stats, self.statistics_memory, history, errors)
+        trackers.kalman(samples=block, k0=self._k, settings=self._settings, x=self._x, P=self._P, stats=self._stats,
+                        history=history, errors=errors)

@@ -27,9 +27,10 @@ class NLMSTracker(Tracker):
             raise InvalidParameterError(f"mu={mu} is outside the stable range of NLMS; it must be in (0, 2)")
         self.mu = mu
         self.eps = _validate.positive_float(eps, "eps")
+        self._settings = self._kernel_settings(mu=self.mu, eps=self.eps)
 
     def _run(self, block, history, errors):
         from .._kernels import trackers
 
-        trackers.nlms_run(block, self._k, self.ratio, self.harmonics, self.offset, self._x, self.mu, self.eps,
-                          self._stats, self.statistics_memory, history, errors)
+        trackers.nlms(samples=block, k0=self._k, settings=self._settings, x=self._x, stats=self._stats,
+                      history=history, errors=errors)

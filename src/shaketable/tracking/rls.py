@@ -31,6 +31,7 @@ class RLSTracker(Tracker):
         if self.prior > 1e20:
             raise InvalidParameterError(f"prior={prior:g} is out of range; it must be in (0, 1e20]")
         self._S = np.eye(self.unknowns) * math.sqrt(self.prior)  # P = S S'
+        self._settings = self._kernel_settings(forgetting=self.forgetting)
 
     @property
     def covariance(self) -> np.ndarray:
@@ -44,5 +45,5 @@ class RLSTracker(Tracker):
     def _run(self, block, history, errors):
         from .._kernels import trackers
 
-        trackers.rls_run(block, self._k, self.ratio, self.harmonics, self.offset, self._x, self._S, self.forgetting,
-                         self._stats, self.statistics_memory, history, errors)
+        trackers.rls(samples=block, k0=self._k, settings=self._settings, x=self._x, S=self._S, stats=self._stats,
+                     history=history, errors=errors)

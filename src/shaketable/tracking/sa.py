@@ -58,7 +58,7 @@ class SATracker(Tracker):
                  proposal="whitened", innovation_moves=32, theta=0.1, target_acceptance=0.3, step_gain=1.0,
                  rate_memory=0.5, seed=None):
         super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
-        from .._kernels.annealing import rng_state
+        from .._kernels.primitives import rng_state
 
         self.forgetting = forgetting_factor(forgetting)
         self.prior = _validate.positive_float(prior, "prior")
@@ -91,6 +91,9 @@ class SATracker(Tracker):
         self._rates = np.full(m + 1, self.target_acceptance)
         self._rng = rng_state(np.uint64(self.seed))
         self._counters = np.zeros(2, dtype=np.int64)
+        self._settings = self._kernel_settings(
+            forgetting=self.forgetting, moves=self.moves, innovation_moves=self.innovation_moves, theta=self.theta,
+            target=self.target_acceptance, gain=self.step_gain, rate_memory=self.rate_memory)
 
     @property
     def statistics_memory(self) -> float:
@@ -104,13 +107,10 @@ class SATracker(Tracker):
     def _run(self, block, history, errors):
         from .._kernels import trackers
 
-        common = (block, self._k, self.ratio, self.harmonics, self.offset, self._x)
-        tail = (self._rng, self._stats, self.statistics_memory, history, errors, self._counters)
+        common = {"samples": block, "k0": self._k, "settings": self._settings, "x": self._x, "state": self._state,
+                  "steps": self._steps, "rates": self._rates, "rng": self._rng, "stats": self._stats,
+                  "counters": self._counters, "history": history, "errors": errors}
         if self.proposal == "whitened":
-            trackers.sa_whitened_run(*common, self._S, self._r, self._state, self.forgetting, self.moves,
-                                     self.innovation_moves, self.theta, self.target_acceptance, self.step_gain,
-                                     self._steps, self._rates, self.rate_memory, *tail)
+            trackers.sa_whitened(S=self._S, r=self._r, **common)
         else:
-            trackers.sa_coordinate_run(*common, self._G, self._b, self._state, self.forgetting, self.moves,
-                                       self.theta, self.target_acceptance, self.step_gain, self._steps, self._rates,
-                                       self.rate_memory, *tail)
+            trackers.sa_coordinate(G=self._G, b=self._b, **common)
