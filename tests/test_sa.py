@@ -137,3 +137,38 @@ def test_large_offset_costs_no_precision(offset):
         est = estimate(a, 1000.0, f0=5.0, seed=0, method=method)
         np.testing.assert_allclose(est.amplitudes, amps, rtol=0, atol=1e-9 * max(1.0, offset / 1e3))
         assert est.offset == pytest.approx(offset, rel=1e-12)
+
+
+# --------------------------------------------------------------- optimize.anneal, the black-box annealer
+
+def _bowl(x):
+    return float((x[0] - 0.3) ** 2 + 4.0 * (x[1] + 1.2) ** 2)
+
+
+def test_black_box_annealing_finds_the_minimum_within_the_bounds():
+    from shaketable.optimize import anneal
+
+    seen = []
+    result = anneal(lambda x: seen.append(x.copy()) or _bowl(x), [2.0, 2.0], [(-1.0, 3.0), (-2.0, 2.0)], seed=4,
+                    evaluations=600)
+    assert result.evaluations == len(seen) == result.history.size == 600
+    assert all(-1.0 <= v[0] <= 3.0 and -2.0 <= v[1] <= 2.0 for v in seen)
+    assert np.all(np.diff(result.history) <= 0) and result.history[-1] == result.fun == _bowl(result.x)
+    assert 0 < result.accepted < result.evaluations
+    np.testing.assert_allclose(result.x, [0.3, -1.2], rtol=0, atol=2e-2)
+
+
+def test_black_box_annealing_is_seeded_by_the_kernels_generator():
+    from shaketable.optimize import anneal
+
+    one, two = (anneal(_bowl, [0.0, 0.0], [(-1.0, 3.0), (-2.0, 2.0)], seed=11, evaluations=80) for _ in range(2))
+    other = anneal(_bowl, [0.0, 0.0], [(-1.0, 3.0), (-2.0, 2.0)], seed=12, evaluations=80)
+    assert one.x.tobytes() == two.x.tobytes() and one.history.tobytes() == two.history.tobytes()
+    assert one.x.tobytes() != other.x.tobytes()
+
+
+def test_random_start_draws_from_the_kernels_generator_not_numpy_random(quadratic, monkeypatch):
+    gram, b, c, x_ls = quadratic
+    expected = SimulatedAnnealing(start="random").anneal(gram, b, c, seed=5).x
+    monkeypatch.setattr(np.random, "default_rng", None)  # the generator numpy.random would give is not used
+    np.testing.assert_array_equal(SimulatedAnnealing(start="random").anneal(gram, b, c, seed=5).x, expected)

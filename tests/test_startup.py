@@ -16,11 +16,13 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from shaketable import regressor
 from shaketable._kernels import _jit
+from shaketable._kernels.layout import Stop, record
 from shaketable.estimators import SimulatedAnnealing
 from shaketable.estimators import sa as sa_module
 from shaketable.io import _tabletext, csvfile
 
 KERNELS = "shaketable._kernels.annealing"
+PRIMITIVES = "shaketable._kernels.primitives"
 # What a small `shaketable estimate` must not import (each costs from 0.05 to 0.5 s to load).
 HEAVY = ("pandas", "scipy", "numba", "llvmlite", "matplotlib", "pyarrow", "h5py", "nptdms", "distributed", "dask",
          "pyuff", "lvm_read")
@@ -35,16 +37,16 @@ def _quadratic(harmonics, seed, n=600, fs=1000.0, f0=5.0, noise=0.05):
     return h.T @ h, h.T @ a, float(a @ a)
 
 
-def _args(gram, b, c, seed, x0=None, sa=SimulatedAnnealing()):
+def _inputs(gram, b, c, seed, x0=None, trace=None):
     x0 = np.zeros(b.size) if x0 is None else x0
-    return (np.ascontiguousarray(gram), b, c, x0, np.uint64(seed), sa.alpha, sa.sweeps, sa.initial_acceptance,
-            sa.target_acceptance, sa.step_gain, sa.xtol)
+    return {"gram": np.ascontiguousarray(gram), "b": b, "c": c, "x0": x0, "seed": seed,
+            "trace": np.empty((0, 2)) if trace is None else trace}
 
 
 def _same_run(interpreted, compiled):
     """Every output of the kernel, the same bits."""
-    assert interpreted[0].tobytes() == compiled[0].tobytes()
-    assert [float(v) for v in interpreted[1:]] == [float(v) for v in compiled[1:]]
+    assert interpreted.x.tobytes() == compiled.x.tobytes()
+    assert interpreted._replace(x=None) == compiled._replace(x=None)
 
 
 @pytest.mark.parametrize("harmonics, seed, start, max_moves", [
@@ -57,35 +59,56 @@ def test_the_interpreted_kernel_gives_the_compiled_bits(harmonics, seed, start, 
 
     gram, b, c = _quadratic(harmonics, seed)
     x0 = None if start == "zero" else np.random.default_rng(seed).uniform(-1, 1, b.size)
-    args = _args(gram, b, c, seed, x0)
     trace_i, trace_c = np.zeros((500, 2)), np.zeros((500, 2))
+    twin = _jit.interpreted(KERNELS)
+    settings = SimulatedAnnealing()._settings(annealing, max_moves)
     with np.errstate(over="ignore"):
-        interpreted = _jit.interpreted(KERNELS).anneal(*args, max_moves, trace_i)
-    compiled = annealing.anneal(*args, max_moves, trace_c)
+        interpreted = twin.anneal(settings=settings, **_inputs(gram, b, c, seed, x0, trace_i))
+    compiled = annealing.anneal(settings=settings, **_inputs(gram, b, c, seed, x0, trace_c))
     _same_run(interpreted, compiled)
     assert trace_i.tobytes() == trace_c.tobytes()
-    assert bool(compiled[6]) == (max_moves > 1000)
+    assert compiled.stop is (Stop.CONVERGED if max_moves > 1000 else Stop.BUDGET_EXHAUSTED)
 
 
 def test_the_interpreted_generator_is_the_compiled_stream():
-    from shaketable._kernels import annealing
+    from shaketable._kernels import primitives
 
-    twin = _jit.interpreted(KERNELS)
+    twin = _jit.interpreted(PRIMITIVES)
     for seed in (0, 1, 2**63 + 12345, 2**64 - 1):
         with np.errstate(over="ignore"):  # uint64 arithmetic wraps, as compiled
             s_i = twin.rng_state(np.uint64(seed))
-            s_c = annealing.rng_state(np.uint64(seed))
+            s_c = primitives.rng_state(np.uint64(seed))
             assert s_i.tobytes() == s_c.tobytes()
             drawn = [twin.rng_uniform(s_i) for _ in range(300)]
-        assert drawn == [annealing.rng_uniform(s_c) for _ in range(300)]
+        assert drawn == [primitives.rng_uniform(s_c) for _ in range(300)]
 
 
 def test_the_interpreted_module_is_the_kernel_source_without_numba():
     twin = _jit.interpreted(KERNELS)
     assert twin is _jit.interpreted(KERNELS)  # executed once
     assert twin.__file__ == __import__(KERNELS, fromlist=["_"]).__file__  # one definition, not a copy
-    assert type(twin.anneal) is type(_quadratic)  # a plain function
+    assert type(twin._anneal) is type(_quadratic)  # a plain function
     assert KERNELS + _jit._TWIN not in sys.modules
+
+
+def test_the_twins_primitives_are_the_primitives_twin():
+    """The annealing twin's ``from .primitives import ...`` gives the interpreted primitives, not numba's."""
+    twin, primitives = _jit.interpreted(KERNELS), _jit.interpreted(PRIMITIVES)
+    for name in ("rng_state", "rng_uniform", "metropolis", "adapt_step", "initial_temperature", "cool", "stopping"):
+        assert getattr(twin, name) is getattr(primitives, name)
+        assert type(getattr(primitives, name)) is type(_quadratic)
+    assert twin.record is record  # layout is shared as it is
+    assert PRIMITIVES + _jit._TWIN not in sys.modules
+
+
+def test_the_stop_codes_are_the_kernels():
+    from shaketable._kernels import primitives
+
+    assert [Stop.RUNNING, Stop.CONVERGED, Stop.BUDGET_EXHAUSTED] == [
+        primitives.RUNNING, primitives.CONVERGED, primitives.BUDGET_EXHAUSTED]
+    assert primitives.stopping(True, 10, 5) == Stop.CONVERGED  # a converged chain counts as converged at its budget
+    assert primitives.stopping(False, 5, 5) == Stop.BUDGET_EXHAUSTED
+    assert primitives.stopping(False, 4, 5) == Stop.RUNNING
 
 
 @pytest.fixture
@@ -104,19 +127,19 @@ def test_the_estimator_gives_the_same_bits_either_way(fresh_process, budget):
     assert sa_module._interpreted_moves == 0
     fresh_process.setattr(sa_module, "INTERPRETED_MOVES", budget)
     interpreted = SimulatedAnnealing().anneal(gram, b, c, seed=9)
-    assert interpreted[0].tobytes() == compiled[0].tobytes() and interpreted[1:] == compiled[1:]
-    moves = compiled[1].moves
+    assert interpreted.x.tobytes() == compiled.x.tobytes() and interpreted[1:] == compiled[1:]
+    moves = compiled.info.moves
     if budget > moves:
         assert sa_module._interpreted_moves == moves
     else:  # the budget is spent on the run it cut short: the next problem runs compiled
         assert budget <= sa_module._interpreted_moves < moves
-        assert sa_module._interpreted(_args(gram, b, c, 1), 20_000_000, np.empty((0, 2))) is None
+        assert sa_module._interpreted(SimulatedAnnealing(), _inputs(gram, b, c, 1)) is None
 
 
 def test_a_large_problem_runs_compiled_from_the_start(fresh_process):
     gram, b, c = _quadratic(12, 0)  # 25 unknowns
     assert b.size > sa_module.INTERPRETED_UNKNOWNS
-    assert sa_module._interpreted(_args(gram, b, c, 1), 20_000_000, np.empty((0, 2))) is None
+    assert sa_module._interpreted(SimulatedAnnealing(), _inputs(gram, b, c, 1)) is None
     assert sa_module._interpreted_moves == 0
 
 
@@ -126,7 +149,7 @@ def test_a_loaded_compiled_kernel_is_used(monkeypatch):
     monkeypatch.setattr(sa_module, "_interpreted_moves", 0)
     assert sa_module._compiled_loaded()
     gram, b, c = _quadratic(2, 0)
-    assert sa_module._interpreted(_args(gram, b, c, 1), 20_000_000, np.empty((0, 2))) is None
+    assert sa_module._interpreted(SimulatedAnnealing(), _inputs(gram, b, c, 1)) is None
     assert sa_module._interpreted_moves == 0
 
 
