@@ -141,11 +141,21 @@ def kalman_run(samples, k0, settings, x, P, stats, hist_w, hist_e):
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
 
 
+# What the two online annealers (sa_whitened_run, sa_coordinate_run) share: the temperature from the noise
+# variance, and each step's adaptation on its remembered acceptance rate.
 @njit(cache=True, inline="always")
-def _adapt_rates(j, tried, taken, rates, steps, rate_memory, target, gain):
-    if tried > 0.0:
-        rates[j] = rate_memory * rates[j] + (1.0 - rate_memory) * (taken / tried)
-        steps[j] = max(adapt_step(steps[j], rates[j], target, gain, 2.0), 1e-12)
+def _noise_variance(energy, excess, n_eff, m):
+    """J_min / (n_eff - m), with J_min = J(x) - (its excess over the optimum); 0 until n_eff exceeds m + 1."""
+    dof = n_eff - m
+    return max(energy - excess, 0.0) / dof if dof > 1.0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _adapt_rate(j, rate, rates, steps, rate_memory, target, gain):
+    """Remember step j's acceptance rate (memory ``rate_memory``) and adapt the step towards ``target`` (within
+    [1e-12, 2] of the length scale)."""
+    rates[j] = rate_memory * rates[j] + (1.0 - rate_memory) * rate
+    steps[j] = max(adapt_step(steps[j], rates[j], target, gain, 2.0), 1e-12)
 
 
 @njit(cache=True)
@@ -173,6 +183,7 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
     moves, innovation_moves, theta = p.moves, p.innovation_moves, p.theta
     target, gain, rate_memory = p.target, p.gain, p.rate_memory
     m = x.shape[0]
+    gain_per_move = gain / max(moves // m, 1)  # a coordinate's step adapts after each of its moves
     h = np.empty(m)
     phi = np.empty(m)
     sphi = np.empty(m)
@@ -188,8 +199,7 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
         state[0] = lam * state[0] + e * e  # J_k at the current x
         state[1] = lam * state[1] + 1.0  # n_eff
         excess = dot(r, r)
-        dof = state[1] - m
-        noise = max(state[0] - excess, 0.0) / dof if dof > 1.0 else 0.0
+        noise = _noise_variance(state[0], excess, state[1], m)
         # J carries the rounding of its own large early values; the recent mean squared
         # prediction error bounds the noise variance too, and falls to zero on a
         # noiseless signal, so the smaller of the two sets the temperature.
@@ -216,7 +226,8 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
                     rv += step
                     state[0] += df
                     taken_v += 1.0
-        _adapt_rates(m, tried_v, taken_v, rates, steps, rate_memory, target, gain)
+        if tried_v > 0.0:
+            _adapt_rate(m, taken_v / tried_v, rates, steps, rate_memory, target, gain)
         for t in range(moves):
             j = t % m
             step = steps[j] * length * (2.0 * rng_uniform(rng) - 1.0)
@@ -227,10 +238,9 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
                 r[j] += step
                 state[0] += df
                 accepted += 1
-                rates[j] = rate_memory * rates[j] + (1.0 - rate_memory)
+                _adapt_rate(j, 1.0, rates, steps, rate_memory, target, gain_per_move)
             else:
-                rates[j] = rate_memory * rates[j]
-            steps[j] = max(adapt_step(steps[j], rates[j], target, gain / max(moves // m, 1), 2.0), 1e-12)
+                _adapt_rate(j, 0.0, rates, steps, rate_memory, target, gain_per_move)
         counters[0] += moves + int(tried_v)
         counters[1] += accepted + int(taken_v)
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
@@ -250,6 +260,7 @@ def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, 
     moves, theta = p.moves, p.theta
     target, gain, rate_memory = p.target, p.gain, p.rate_memory
     m = x.shape[0]
+    gain_per_move = gain / max(moves // m, 1)  # a coordinate's step adapts after each of its moves
     h = np.empty(m)
     d = np.empty(m)
     for i in range(samples.shape[0]):
@@ -273,8 +284,7 @@ def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, 
         excess = 0.0
         for j in range(m):
             excess += d[j] * d[j] / G[j, j]
-        dof = state[1] - m
-        noise = max(energy - excess, 0.0) / dof if dof > 1.0 else 0.0
+        noise = _noise_variance(energy, excess, state[1], m)
         temperature = theta * noise
         length = math.sqrt(excess / m + temperature)
         accepted = 0
@@ -287,10 +297,9 @@ def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, 
                 for q in range(m):
                     d[q] += step * G[q, j]
                 accepted += 1
-                rates[j] = rate_memory * rates[j] + (1.0 - rate_memory)
+                _adapt_rate(j, 1.0, rates, steps, rate_memory, target, gain_per_move)
             else:
-                rates[j] = rate_memory * rates[j]
-            steps[j] = max(adapt_step(steps[j], rates[j], target, gain / max(moves // m, 1), 2.0), 1e-12)
+                _adapt_rate(j, 0.0, rates, steps, rate_memory, target, gain_per_move)
         counters[0] += moves
         counters[1] += accepted
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
