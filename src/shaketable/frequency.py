@@ -20,12 +20,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from . import _validate
 from .errors import InvalidParameterError, InvalidSignalError
-from .harmonics import trend_column
+from .harmonics import regressor, trend_column
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "NoFundamentalError",
@@ -91,7 +95,7 @@ class F0Estimate:
         return "found" if self.nominal is None else "refined"
 
 
-def _check_band(band, fs: float, harmonics: int, n_samples: int) -> tuple[float, float]:
+def _check_band(band: Sequence[float], fs: float, harmonics: int, n_samples: int) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in band)
     except (TypeError, ValueError):
@@ -113,7 +117,27 @@ def _check_band(band, fs: float, harmonics: int, n_samples: int) -> tuple[float,
 
 
 def default_band(fs: float, n_samples: int, harmonics: int) -> tuple[float, float]:
-    """The whole band: at least 1.5 periods in the record, every harmonic below Nyquist."""
+    """The whole band: at least 1.5 periods in the record, every harmonic below Nyquist.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate [Hz].
+    n_samples : int
+        Length of the record.
+    harmonics : int
+        Harmonics in the model, N.
+
+    Returns
+    -------
+    tuple of float
+        (low, high) [Hz].
+
+    Raises
+    ------
+    InvalidSignalError
+        When the record is too short for any fundamental.
+    """
     fs = _validate.positive_float(fs, "fs", "Hz")
     lo = MIN_PERIODS * fs / n_samples
     hi = fs / (2.0 * harmonics) * (1.0 - 1e-9)
@@ -126,7 +150,29 @@ def default_band(fs: float, n_samples: int, harmonics: int) -> tuple[float, floa
 
 
 def nominal_band(nominal: float, fs: float, harmonics: int, n_samples: int | None = None) -> tuple[float, float]:
-    """``nominal`` +-10 %, checked against Nyquist (and against the record length if given)."""
+    """``nominal`` +-10 %, checked against Nyquist (and against the record length if given).
+
+    Parameters
+    ----------
+    nominal : float
+        The nominal fundamental [Hz].
+    fs : float
+        Sampling rate [Hz].
+    harmonics : int
+        Harmonics in the model, N.
+    n_samples : int, optional
+        Length of the record.
+
+    Returns
+    -------
+    tuple of float
+        (low, high) [Hz].
+
+    Raises
+    ------
+    InvalidParameterError
+        When the band puts harmonic N at or above Nyquist, or holds fewer than 1.5 periods.
+    """
     lo, hi = nominal * (1 - REFINE_SPAN), nominal * (1 + REFINE_SPAN)
     if n_samples is not None and lo < MIN_PERIODS * fs / n_samples:
         raise InvalidParameterError(
@@ -157,7 +203,8 @@ def _interpolated_peak(power: np.ndarray, i: int) -> float:
     return float(i + 0.5 * (left - right) / denom) if denom < 0 else float(i)
 
 
-def spectral_f0(signal, fs, *, band, harmonics=6, detrend=False, search="near") -> float:
+def spectral_f0(signal: ArrayLike, fs: float, *, band: tuple[float, float], harmonics: int = 6,
+                detrend: bool = False, search: str = "near") -> float:
     """The fundamental from the spectrum, searched in ``band`` (Hz).
 
     ``search="near"`` takes the strongest peak in the band (a nominal value is
@@ -165,7 +212,32 @@ def spectral_f0(signal, fs, *, band, harmonics=6, detrend=False, search="near") 
     and takes the lowest that stands out (amplitude >= 10 % of the peak and clear
     of the noise), so a dominant harmonic is not mistaken for the fundamental.
 
-    Raises :class:`NoFundamentalError` when no peak in the band stands out of the noise.
+    Parameters
+    ----------
+    signal : array_like
+        The record.
+    fs : float
+        Sampling rate [Hz].
+    band : tuple of float
+        (low, high) [Hz] to search.
+    harmonics : int
+        Harmonics in the model (the sub-multiples looked at).
+    detrend : bool
+        Remove a linear trend before the spectrum (the offset is always removed).
+    search : {"near", "whole"}
+        The strongest peak, or the lowest sub-multiple of it that stands out.
+
+    Returns
+    -------
+    float
+        The interpolated peak [Hz].
+
+    Raises
+    ------
+    NoFundamentalError
+        When no peak in the band stands out of the noise.
+    InvalidParameterError
+        For a bad band or ``search``.
     """
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
@@ -186,7 +258,8 @@ def spectral_f0(signal, fs, *, band, harmonics=6, detrend=False, search="near") 
     df = fs / nfft
     i_lo, i_hi = max(int(math.ceil(lo / df)), 1), min(int(math.floor(hi / df)), power.size - 1)
     if i_hi < i_lo:
-        raise NoFundamentalError(f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the band is narrower than the spectrum's grid")
+        raise NoFundamentalError(f"no fundamental found in the searched band {lo:g}..{hi:g} Hz: the band is narrower "
+                                 "than the spectrum's grid")
 
     def stands_out(i: int) -> bool:
         return power[i] >= DETECTION_RATIO * floor
@@ -215,34 +288,85 @@ def spectral_f0(signal, fs, *, band, harmonics=6, detrend=False, search="near") 
     return _interpolated_peak(power, i_peak) * df
 
 
-def projected_residual(signal, fs, f0, *, harmonics=6, offset=True, detrend=False) -> float:
-    """The variable-projection objective r(f0): eq. (11) minimised over all linear terms."""
+def projected_residual(signal: ArrayLike, fs: float, f0: float, *, harmonics: int = 6, offset: bool = True,
+                       detrend: bool = False) -> float:
+    """The variable-projection objective r(f0): eq. (11) minimised over all linear terms.
+
+    Parameters
+    ----------
+    signal : array_like
+        The record.
+    fs : float
+        Sampling rate [Hz].
+    f0 : float
+        The candidate fundamental [Hz].
+    harmonics : int
+        Harmonics in the model, N.
+    offset : bool
+        Whether an offset is among the linear terms.
+    detrend : bool
+        Whether a linear trend is among the linear terms.
+
+    Returns
+    -------
+    float
+        r(f0), the least sum of squared errors at ``f0``; +inf where the Gram matrix is singular.
+    """
     from ._kernels import projection
 
     a = _validate.signal_array(signal)
-    return float(projection.projected_residual(a, float(fs), float(f0), int(harmonics), int(bool(offset)), int(bool(detrend))))
+    return float(projection.projected_residual(a, float(fs), float(f0), int(harmonics), int(bool(offset)),
+                                               int(bool(detrend))))
 
 
-def _design(a, fs, f0, harmonics, offset, detrend):
-    """The regressor of the linear terms at ``f0`` (the estimators' own)."""
-    from .estimators import Problem
+def _design(a: NDArray[np.float64], fs: float, f0: float, harmonics: int, offset: bool,
+            detrend: bool) -> NDArray[np.float64]:
+    """The regressor of the linear terms at ``f0``, in the estimators' column order (``estimators.Problem.design``).
 
-    return Problem(signal=a, fs=fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend).design
+    Eq. (9)'s sine/cosine columns, then the offset column (``offset``), then the trend column (``detrend``), from
+    harmonics.py, the model's one home.
+    """
+    h = regressor(np.arange(a.size) / fs, f0, harmonics, offset=offset)
+    if detrend:
+        h = np.column_stack([h, trend_column(a.size, fs)])
+    return h
 
 
-def _f0_jacobian(h, x, t, harmonics):
+def _f0_jacobian(h: np.ndarray, x: np.ndarray, t: np.ndarray, harmonics: int) -> np.ndarray:
     """d/df0 of sum_n x_n1 sin(2 pi n f0 t) + x_n2 cos(2 pi n f0 t) = 2 pi t sum_n n (x_n1 cos - x_n2 sin)."""
     m = 2 * harmonics
     orders = np.arange(1, harmonics + 1)
     return (2.0 * np.pi * t) * ((h[:, 1:m:2] * x[0:m:2] - h[:, 0:m:2] * x[1:m:2]) @ orders)
 
 
-def gauss_newton_f0(a, fs, f0, *, harmonics, offset, detrend, max_iter=30):
+def gauss_newton_f0(a: NDArray[np.float64], fs: float, f0: float, *, harmonics: int, offset: bool, detrend: bool,
+                    max_iter: int = 30) -> tuple[float, float]:
     """Polish f0 jointly with all linear terms (IEEE 1057 four-parameter fit, N harmonics).
 
     Each iteration linearises the model in f0 around the current estimate and solves
-    for the linear terms and the frequency step together. Returns ``(f0, f0_std)``,
-    the standard deviation from ``sigma^2 (A'A)^-1`` with ``A = [H, d/df0]``.
+    for the linear terms and the frequency step together.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        The record.
+    fs : float
+        Sampling rate [Hz].
+    f0 : float
+        The starting fundamental [Hz].
+    harmonics : int
+        Harmonics in the model, N.
+    offset : bool
+        Whether an offset is among the linear terms.
+    detrend : bool
+        Whether a linear trend is among the linear terms.
+    max_iter : int
+        Iterations at most (it stops once the step is below 1e-14 of f0).
+
+    Returns
+    -------
+    tuple of float
+        ``(f0, f0_std)``, the standard deviation from ``sigma^2 (A'A)^-1`` with ``A = [H, d/df0]``.
     """
     n = a.size
     t = np.arange(n) / fs
@@ -269,12 +393,41 @@ def gauss_newton_f0(a, fs, f0, *, harmonics, offset, detrend, max_iter=30):
     return float(f0), float(math.sqrt(sigma2 * var))
 
 
-def refine_f0(signal, fs, start, *, band, harmonics=6, offset=True, detrend=False, seed=None,
-              accept=None) -> tuple[float, float, int]:
+def refine_f0(signal: ArrayLike, fs: float, start: float, *, band: tuple[float, float], harmonics: int = 6,
+              offset: bool = True, detrend: bool = False, seed: int | np.random.Generator | None = None,
+              accept: tuple[float, float] | None = None) -> tuple[float, float, int]:
     """Anneal f0 over ``band`` from ``start`` on r(f0), then polish by Gauss-Newton.
 
-    The polished f0 must lie in ``accept`` (default ``band``). Returns
-    ``(f0, f0_std, evaluations)``.
+    Parameters
+    ----------
+    signal : array_like
+        The record.
+    fs : float
+        Sampling rate [Hz].
+    start : float
+        Where the annealing starts [Hz] (the spectral estimate).
+    band : tuple of float
+        (low, high) [Hz] the annealing searches.
+    harmonics : int
+        Harmonics in the model, N.
+    offset : bool
+        Whether an offset is among the linear terms.
+    detrend : bool
+        Whether a linear trend is among the linear terms.
+    seed : None, int or numpy.random.Generator
+        The annealer's seed (the same seed gives the same bits).
+    accept : tuple of float, optional
+        The band the polished f0 must lie in; default ``band``.
+
+    Returns
+    -------
+    tuple
+        ``(f0, f0_std, evaluations)``: [Hz], [Hz], evaluations of r(f0).
+
+    Raises
+    ------
+    NoFundamentalError
+        When the joint fit is singular, diverges or leaves ``accept``.
     """
     from ._kernels import projection
 
@@ -306,11 +459,25 @@ def refine_f0(signal, fs, start, *, band, harmonics=6, offset=True, detrend=Fals
     return f0, f0_std, found.evaluations
 
 
-def residual_tone(residual, fs, *, level) -> float | None:
+def residual_tone(residual: ArrayLike, fs: float, *, level: float) -> float | None:
     """Frequency [Hz] of a tone that stands out of a residual's spectrum, or None.
 
     A tone counts when its power is 300 times the spectrum's median and its peak
     amplitude at least 1e-6 of ``level`` (the record's RMS), so rounding noise never does.
+
+    Parameters
+    ----------
+    residual : array_like
+        The residual of a fit.
+    fs : float
+        Sampling rate [Hz].
+    level : float
+        The record's RMS.
+
+    Returns
+    -------
+    float or None
+        The tone's frequency [Hz] (on the FFT's grid), or None.
     """
     x = np.asarray(residual, dtype=np.float64)
     x = x - x.mean()
@@ -327,8 +494,42 @@ def residual_tone(residual, fs, *, level) -> float | None:
     return None
 
 
-def find_f0(signal, fs, *, nominal=None, band=None, harmonics=6, offset=True, detrend=False, seed=None) -> F0Estimate:
-    """Find the fundamental: near ``nominal`` (+-10 %) if given, else over ``band`` (default: the whole band)."""
+def find_f0(signal: ArrayLike, fs: float, *, nominal: float | None = None, band: tuple[float, float] | None = None,
+            harmonics: int = 6, offset: bool = True, detrend: bool = False,
+            seed: int | np.random.Generator | None = None) -> F0Estimate:
+    """Find the fundamental: near ``nominal`` (+-10 %) if given, else over ``band`` (default: the whole band).
+
+    Parameters
+    ----------
+    signal : array_like
+        The record.
+    fs : float
+        Sampling rate [Hz].
+    nominal : float, optional
+        The nominal fundamental [Hz]; searched within +-10 %.
+    band : tuple of float, optional
+        (low, high) [Hz] to search without a nominal value; default :func:`default_band`.
+    harmonics : int
+        Harmonics in the model, N.
+    offset : bool
+        Whether an offset is among the linear terms.
+    detrend : bool
+        Whether a linear trend is among the linear terms.
+    seed : None, int or numpy.random.Generator
+        The annealer's seed (the same seed gives the same bits).
+
+    Returns
+    -------
+    F0Estimate
+        The fundamental, its standard deviation, the spectral start and the band.
+
+    Raises
+    ------
+    NoFundamentalError
+        When no fundamental stands out in the band or the fit fails there.
+    InvalidParameterError
+        For a band with a nominal value, or a band that puts a harmonic above Nyquist.
+    """
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1)

@@ -35,7 +35,7 @@ _EPS = 2.220446049250313e-16
 
 @njit(cache=True)
 def _refresh_gradient(G, x, g):
-    """g = G x, recomputed exactly (removes the drift of incremental updates)."""
+    """G = G x, recomputed exactly (removes the drift of incremental updates)."""
     m = x.shape[0]
     for i in range(m):
         v = 0.0

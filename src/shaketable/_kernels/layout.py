@@ -219,7 +219,7 @@ COLUMNS = ("command", "displacement_reference", "velocity_reference", "accelerat
 
 def record(dtype: np.dtype, **values) -> np.ndarray:
     """A one-element record of ``dtype`` with every field given by name (a missing or unknown one is an error)."""
-    names = set(dtype.names)
+    names = set(dtype.names or ())
     if set(values) != names:
         missing, extra = sorted(names - set(values)), sorted(set(values) - names)
         raise KeyError(f"record fields missing {missing} or unknown {extra}")

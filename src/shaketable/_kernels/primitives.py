@@ -1,10 +1,11 @@
-"""Primitives the kernels share: the regressor row of eq. (9), a dot product, Potter's square-root RLS update, the
-one random generator (xoshiro256**), and the one annealing schedule (Metropolis test, step adaptation, initial
-temperature, geometric cooling, stopping rule).
+"""Primitives the kernels share: the regressor row, Potter's update, the generator, the annealing schedule.
 
-Public within the package, so no kernel imports another's privates. Decorated with ``_jit.njit``: compiled (and
-cached on disk) when imported as usual, plain Python functions in the interpreted twin (``_jit.interpreted``), so
-the annealing kernel's twin and ``optimize.anneal`` use this very source without numba.
+The regressor row of eq. (9), a dot product, Potter's square-root RLS update, the one random
+generator (xoshiro256**), and the one annealing schedule (Metropolis test, step adaptation,
+initial temperature, geometric cooling, stopping rule). Public within the package, so no
+kernel imports another's privates. Decorated with ``_jit.njit``: compiled (and cached on disk)
+when imported as usual, plain Python functions in the interpreted twin (``_jit.interpreted``),
+so the annealing kernel's twin and ``optimize.anneal`` use this very source without numba.
 """
 
 from __future__ import annotations
@@ -130,17 +131,21 @@ def metropolis(df, temperature, state):
 
 @njit(cache=True, inline="always")
 def adapt_step(step, rate, target, gain, step_max):
-    """Grow a step when more than `target` of its moves were accepted, shrink it when fewer
-    (after Corana et al. 1987), never beyond `step_max`."""
+    """Grow a step when more than `target` of its moves were accepted, shrink it when fewer.
+
+    After Corana et al. (1987); never beyond `step_max`.
+    """
     step *= math.exp(gain * (rate - target))
     return step if step < step_max else step_max
 
 
 @njit(cache=True, inline="always")
 def initial_temperature(uphill, n_uphill, initial_acceptance, fallback):
-    """T0 at which the mean uphill change of trial moves, ``uphill / n_uphill``, is accepted with probability
-    ``initial_acceptance`` (paper: "high enough to allow acceptance of any new state in the first step");
-    ``fallback`` when no trial move went uphill."""
+    """The initial temperature: the mean uphill trial change is accepted with probability ``initial_acceptance``.
+
+    T0 = (uphill / n_uphill) / -ln(initial_acceptance) (paper: "high enough to allow acceptance
+    of any new state in the first step"); ``fallback`` when no trial move went uphill.
+    """
     return (uphill / n_uphill) / -math.log(initial_acceptance) if n_uphill > 0 else fallback
 
 
@@ -152,8 +157,11 @@ def cool(temperature, alpha):
 
 @njit(cache=True, inline="always")
 def stopping(converged, used, budget):
-    """The stopping rule after a stage: CONVERGED once the search's own tolerance is met, BUDGET_EXHAUSTED once
-    ``used`` evaluations reach ``budget``, else RUNNING."""
+    """The stopping rule, after each stage.
+
+    CONVERGED once the search's own tolerance is met, BUDGET_EXHAUSTED once ``used``
+    evaluations reach ``budget``, else RUNNING.
+    """
     if converged:
         return CONVERGED
     if used >= budget:

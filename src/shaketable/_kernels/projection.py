@@ -43,8 +43,11 @@ def _dirichlet(phi, n):
 # a'a, sum a, sum u, sum u^2, sum u a.
 @njit(cache=True, nogil=True)
 def _block_sums(a, theta, nh, trend, start, stop, out):
-    """Add the sums of samples start..stop-1 into ``out`` (layout above); the phasor exp(j theta k) is re-anchored
-    with an exact sin/cos at every multiple of _ANCHOR, so a block's sums do not depend on where it starts."""
+    """Add the sums of samples start..stop-1 into ``out`` (layout above).
+
+    The phasor exp(j theta k) is re-anchored with an exact sin/cos at every multiple of
+    _ANCHOR, so a block's sums do not depend on where it starts.
+    """
     n = a.shape[0]
     step_re = math.cos(theta)
     step_im = math.sin(theta)

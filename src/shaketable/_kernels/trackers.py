@@ -22,6 +22,7 @@ from numba import njit
 
 from .primitives import adapt_step, dot, harmonic_row, metropolis, potter, rng_uniform
 
+
 def rls(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, S: np.ndarray, stats: np.ndarray,
         history: np.ndarray, errors: np.ndarray) -> None:
     """Run :func:`rls_run` on a block, in place on the state (x, S, stats) and the history."""
@@ -152,8 +153,10 @@ def _noise_variance(energy, excess, n_eff, m):
 
 @njit(cache=True, inline="always")
 def _adapt_rate(j, rate, rates, steps, rate_memory, target, gain):
-    """Remember step j's acceptance rate (memory ``rate_memory``) and adapt the step towards ``target`` (within
-    [1e-12, 2] of the length scale)."""
+    """Remember step j's acceptance rate and adapt the step towards ``target``.
+
+    The rate is averaged with memory ``rate_memory``; the step stays within [1e-12, 2] of the length scale.
+    """
     rates[j] = rate_memory * rates[j] + (1.0 - rate_memory) * rate
     steps[j] = max(adapt_step(steps[j], rates[j], target, gain, 2.0), 1e-12)
 

@@ -31,12 +31,15 @@ _ANCHOR = 64
 
 @njit(cache=True, nogil=True)
 def _pass(x, start, length, fs, f0, harmonics, coef, with_f0, mean):
-    """One pass over x[start:start + length] (centred on ``mean``): the normal equations (gram, rhs) of the
-    model's columns at ``f0`` (and, with ``with_f0``, of the d/df0 column at the coefficients ``coef``), and
-    x'x. Each sample's row is built (the fundamental's sine and cosine from a rotation by w / fs per sample,
-    anchored every _ANCHOR samples) and summed at once; no design matrix is kept. The sums are by hand: BLAS
+    """One pass over x[start:start + length] (centred on ``mean``).
+
+    The normal equations (gram, rhs) of the model's columns at ``f0`` (and, with ``with_f0``, of the
+    d/df0 column at the coefficients ``coef``), and x'x. Each sample's row is built (the fundamental's
+    sine and cosine from a rotation by w / fs per sample, anchored every _ANCHOR samples) and summed at once;
+    no design matrix is kept. The sums are by hand: BLAS
     called from the kernel's threads contends on its own lock (measured: two runs 1.2-1.4x one with BLAS, 1.8x
-    without), and at 14 columns it is no faster."""
+    without), and at 14 columns it is no faster.
+    """
     m = 2 * harmonics
     p = m + 1 + (1 if with_f0 else 0)
     gram = np.zeros((p, p))
@@ -98,8 +101,11 @@ def _solve(gram, rhs, p):
 
 @njit(cache=True, nogil=True)
 def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start):
-    """Fit one window; returns (f0, rss, iterations). ``out_coef`` gets the 2N weights (phases at the window's
-    centre) and the offset; with ``have_start`` it holds the neighbour's, the Gauss-Newton start."""
+    """Fit one window; returns (f0, rss, iterations).
+
+    ``out_coef`` gets the 2N weights (phases at the window's centre) and the offset; with
+    ``have_start`` it holds the neighbour's, the Gauss-Newton start.
+    """
     m = 2 * harmonics
     mean = 0.0
     for k in range(length):
@@ -144,9 +150,11 @@ def fit_window(x, start, length, fs, f0, harmonics, follow, out_coef, have_start
 
 @njit(cache=True, nogil=True, parallel=True)
 def fit_windows(x, starts, length, fs, seeds, harmonics, follow, out_f0, out_coef, out_rss):
-    """Every window of ``starts`` (indices into x), in ``seeds.size`` contiguous runs fitted in parallel, each run
-    following f0 (and starting Gauss-Newton from the coefficients) from window to window; run g's first window
-    from ``seeds[g]``."""
+    """Fit every window of ``starts`` (indices into x), in ``seeds.size`` contiguous runs in parallel.
+
+    Each run follows f0 (and starts Gauss-Newton from the coefficients) from window to window; run g's
+    first window from ``seeds[g]``.
+    """
     count = starts.size
     groups = seeds.size
     per = (count + groups - 1) // groups

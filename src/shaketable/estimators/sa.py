@@ -14,7 +14,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 from types import ModuleType
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -80,9 +80,9 @@ class AnnealingInfo:
 
 
 class Annealed(NamedTuple):
-    """What :meth:`SimulatedAnnealing.anneal` gives back.
+    """What :meth:`SimulatedAnnealing.anneal` gives back (unpacks as ``x, info, n_trace``).
 
-    Attributes
+    Parameters
     ----------
     x : numpy.ndarray
         The final weights.
@@ -119,7 +119,12 @@ class SimulatedAnnealing:
     max_moves : int
         Budget of neighbour evaluations; the result warns when it runs out.
     start : {"zero", "random"}
-        Start from the zero vector or from a seeded random point.
+        Start from the zero vector or from a seeded random point (drawn from the kernels'
+        xoshiro256** generator, on a stream apart from the chain's).
+    name : str
+        The registry's name of the method.
+    stochastic : bool
+        Whether the result depends on the seed (it does, in its last bits).
     """
 
     alpha: float = 0.3
@@ -133,7 +138,7 @@ class SimulatedAnnealing:
     name: str = "sa"
     stochastic: bool = True
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("alpha", "initial_acceptance", "target_acceptance"):
             value = _validate.positive_float(getattr(self, name), name)
             if value >= 1.0:
@@ -176,7 +181,7 @@ class SimulatedAnnealing:
             if self.start == "random":
                 x0 = _random_start(gram, b, c, seed)
         x0 = np.ascontiguousarray(x0, dtype=np.float64)
-        inputs = {"gram": gram, "b": b, "c": float(c), "x0": x0, "seed": int(seed),
+        inputs: dict[str, Any] = {"gram": gram, "b": b, "c": float(c), "x0": x0, "seed": int(seed),
                   "trace": _NO_TRACE if trace is None else trace}
         out = _interpreted(self, inputs)
         if out is None:
@@ -228,7 +233,7 @@ class SimulatedAnnealing:
             gram, b, c = problem.gram, h.T @ a, float(a @ a)
         x, info, _ = self.anneal(gram, b, c, seed)
         x = x * scale
-        warnings = ()
+        warnings: tuple[Diagnostic, ...] = ()
         if not info.converged:
             warnings = (Diagnostic(
                 WarningCode.NOT_CONVERGED,
@@ -254,9 +259,12 @@ def _compiled_loaded() -> bool:
     return _KERNELS in sys.modules
 
 
-def _interpreted(sa: SimulatedAnnealing, inputs: dict) -> AnnealOutcome | None:
-    """The annealing kernel's result, run interpreted, while the process's budget of interpreted moves
-    lasts and the compiled kernel is not loaded yet; None when it is to run compiled."""
+def _interpreted(sa: SimulatedAnnealing, inputs: dict[str, Any]) -> AnnealOutcome | None:
+    """The annealing kernel's result, run interpreted; None when it is to run compiled.
+
+    Interpreted while the process's budget of interpreted moves lasts and the compiled kernel
+    is not loaded yet.
+    """
     global _interpreted_moves
 
     budget = INTERPRETED_MOVES - _interpreted_moves

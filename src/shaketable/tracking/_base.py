@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -10,6 +11,9 @@ from .. import _validate
 from .._kernels.layout import TRACKER, record
 from ..errors import InvalidParameterError, InvalidSignalError
 from ..harmonics import HarmonicEstimate
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 # Trackers keep (2N+1)^2 state and cost as much per sample.
 MAX_TRACKED_HARMONICS = 200
@@ -20,8 +24,26 @@ _NOT_USED = {"forgetting": 0.0, "mu": 0.0, "eps": 0.0, "q": 0.0, "r": 0.0, "move
              "theta": 0.0, "target": 0.0, "gain": 0.0, "rate_memory": 0.0}
 
 
-def forgetting_factor(value, name: str = "forgetting") -> float:
-    """A forgetting factor in (0, 1]."""
+def forgetting_factor(value: float, name: str = "forgetting") -> float:
+    """A forgetting factor in (0, 1].
+
+    Parameters
+    ----------
+    value : float
+        The factor.
+    name : str
+        The option's name, for the error.
+
+    Returns
+    -------
+    float
+        ``value``, checked.
+
+    Raises
+    ------
+    InvalidParameterError
+        When it is not in (0, 1].
+    """
     value = _validate.positive_float(value, name)
     if value > 1.0:
         raise InvalidParameterError(f"{name}={value} is out of range; a forgetting factor must be in (0, 1]")
@@ -35,12 +57,23 @@ class Tracker:
     ``_run(block, history, errors)``, which calls their compiled kernel.
     ``update(samples)`` takes one sample or a block; the result is the same as
     feeding the samples one by one.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate [Hz].
+    f0 : float
+        The fundamental [Hz] (known).
+    harmonics : int
+        Harmonics tracked, N (all below Nyquist).
+    offset : bool
+        Whether an offset is tracked too (the last weight).
     """
 
     name = ""
     stochastic = False
 
-    def __init__(self, *, fs, f0, harmonics=6, offset=True):
+    def __init__(self, *, fs: float, f0: float, harmonics: int = 6, offset: bool = True) -> None:
         self.fs = _validate.positive_float(fs, "fs", "Hz")
         self.f0 = _validate.positive_float(f0, "f0", "Hz")
         # The per-sample cost and state grow as (2N)^2: 200 harmonics is 1.3 MB and ~40 us.
@@ -71,6 +104,7 @@ class Tracker:
 
     @property
     def ratio(self) -> float:
+        """f0 / fs, the fundamental in cycles per sample."""
         return self.f0 / self.fs
 
     @property
@@ -78,18 +112,49 @@ class Tracker:
         """Factor of the running RMS values of the estimate (the forgetting factor, or 0.999)."""
         return 0.999
 
-    def update(self, samples) -> HarmonicEstimate:
+    def update(self, samples: ArrayLike) -> HarmonicEstimate:
         """Feed one sample or a block of samples; returns the current estimate.
 
         A block with a NaN or Inf is rejected whole and the state is left untouched.
+
+        Parameters
+        ----------
+        samples : float or array_like
+            One sample or a 1-D block.
+
+        Returns
+        -------
+        HarmonicEstimate
+            The estimate after the block.
+
+        Raises
+        ------
+        InvalidSignalError
+            For a sample that is not finite, or a block on which the tracker diverges (state restored).
         """
         block = self._block(samples)
         if block.size:
             self._guarded_run(block, _NO_HISTORY, _NO_ERRORS)
         return self.estimate
 
-    def run(self, samples) -> tuple[np.ndarray, np.ndarray]:
-        """Feed a block and return its history: weights incl. offset (n, m) and a-priori errors (n,)."""
+    def run(self, samples: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Feed a block and return its history.
+
+        Parameters
+        ----------
+        samples : float or array_like
+            One sample or a 1-D block.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            The weights incl. offset after each sample (n, m) and the a-priori errors (n,).
+
+        Raises
+        ------
+        InvalidSignalError
+            For a sample that is not finite, or a block on which the tracker diverges (state restored).
+        """
         block = self._block(samples)
         history = np.empty((block.size, self.unknowns))
         errors = np.empty(block.size)
@@ -97,7 +162,7 @@ class Tracker:
             self._guarded_run(block, history, errors)
         return history, errors
 
-    def _guarded_run(self, block, history, errors):
+    def _guarded_run(self, block: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
         """Run the kernel; if the estimate stops being finite, restore the state and say so."""
         saved = {k: v.copy() for k, v in vars(self).items() if isinstance(v, np.ndarray)}
         self._run(block, history, errors)
@@ -124,7 +189,7 @@ class Tracker:
 
     # --- helpers ---------------------------------------------------------------------
     @staticmethod
-    def _block(samples) -> np.ndarray:
+    def _block(samples: ArrayLike) -> np.ndarray:
         if samples is None or isinstance(samples, (bool, np.bool_, str)):
             raise InvalidSignalError(f"samples={samples!r} cannot be tracked; give a number or a 1-D block of numbers")
         raw = np.atleast_1d(np.asarray(samples))
@@ -144,10 +209,13 @@ class Tracker:
         return block
 
     def _kernel_settings(self, **method: float) -> np.ndarray:
-        """The kernel's :data:`~shaketable._kernels.layout.TRACKER` record: the regressor's and the running
-        statistics' settings, and the method's own by name (the fields other methods use are 0)."""
+        """The kernel's :data:`~shaketable._kernels.layout.TRACKER` record, built once per tracker.
+
+        The regressor's and the running statistics' settings, and the method's own by name
+        (the fields other methods use are 0).
+        """
         return record(TRACKER, **{**_NOT_USED, **method, "ratio": self.ratio, "harmonics": self.harmonics,
                                   "offset": int(self.offset), "beta": self.statistics_memory})
 
-    def _run(self, block, history, errors):  # pragma: no cover - abstract
+    def _run(self, block: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:  # pragma: no cover - abstract
         raise NotImplementedError

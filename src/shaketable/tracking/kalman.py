@@ -14,6 +14,14 @@ class KalmanTracker(Tracker):
 
     Parameters
     ----------
+    fs : float
+        Sampling rate [Hz].
+    f0 : float
+        The fundamental [Hz] (known).
+    harmonics : int
+        Harmonics tracked, N (all below Nyquist).
+    offset : bool
+        Whether an offset is tracked too (the last weight).
     q : float
         Variance of each weight's random-walk step per sample, relative to ``r``.
     r : float
@@ -25,7 +33,8 @@ class KalmanTracker(Tracker):
 
     name = "kalman"
 
-    def __init__(self, *, fs, f0, harmonics=6, offset=True, q=1e-6, r=1.0, prior=1e6):
+    def __init__(self, *, fs: float, f0: float, harmonics: int = 6, offset: bool = True, q: float = 1e-6,
+                 r: float = 1.0, prior: float = 1e6) -> None:
         super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
         self.r = _validate.positive_float(r, "r")
         self.q = _validate.positive_float(q, "q") if q != 0 else 0.0
@@ -37,9 +46,10 @@ class KalmanTracker(Tracker):
 
     @property
     def covariance(self) -> np.ndarray:
+        """P, the weights' error covariance (a copy)."""
         return self._P.copy()
 
-    def _run(self, block, history, errors):
+    def _run(self, block: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
         from .._kernels import trackers
 
         trackers.kalman(samples=block, k0=self._k, settings=self._settings, x=self._x, P=self._P, stats=self._stats,

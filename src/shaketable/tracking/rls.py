@@ -16,6 +16,14 @@ class RLSTracker(Tracker):
 
     Parameters
     ----------
+    fs : float
+        Sampling rate [Hz].
+    f0 : float
+        The fundamental [Hz] (known).
+    harmonics : int
+        Harmonics tracked, N (all below Nyquist).
+    offset : bool
+        Whether an offset is tracked too (the last weight).
     forgetting : float
         Forgetting factor in (0, 1]; 1 is growing-window least squares.
     prior : float
@@ -24,7 +32,8 @@ class RLSTracker(Tracker):
 
     name = "rls"
 
-    def __init__(self, *, fs, f0, harmonics=6, offset=True, forgetting=0.999, prior=1e14):
+    def __init__(self, *, fs: float, f0: float, harmonics: int = 6, offset: bool = True, forgetting: float = 0.999,
+                 prior: float = 1e14) -> None:
         super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
         self.forgetting = forgetting_factor(forgetting)
         self.prior = _validate.positive_float(prior, "prior")
@@ -40,9 +49,10 @@ class RLSTracker(Tracker):
 
     @property
     def statistics_memory(self) -> float:
+        """Factor of the running RMS values: the forgetting factor."""
         return self.forgetting
 
-    def _run(self, block, history, errors):
+    def _run(self, block: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
         from .._kernels import trackers
 
         trackers.rls(samples=block, k0=self._k, settings=self._settings, x=self._x, S=self._S, stats=self._stats,

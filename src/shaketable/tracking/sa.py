@@ -27,6 +27,14 @@ class SATracker(Tracker):
 
     Parameters
     ----------
+    fs : float
+        Sampling rate [Hz].
+    f0 : float
+        The fundamental [Hz] (known).
+    harmonics : int
+        Harmonics tracked, N (all below Nyquist).
+    offset : bool
+        Whether an offset is tracked too (the last weight).
     forgetting : float
         Forgetting factor in (0, 1].
     prior : float
@@ -54,9 +62,10 @@ class SATracker(Tracker):
     name = "sa"
     stochastic = True
 
-    def __init__(self, *, fs, f0, harmonics=6, offset=True, forgetting=0.999, prior=1e11, moves=None,
-                 proposal="whitened", innovation_moves=32, theta=0.1, target_acceptance=0.3, step_gain=1.0,
-                 rate_memory=0.5, seed=None):
+    def __init__(self, *, fs: float, f0: float, harmonics: int = 6, offset: bool = True, forgetting: float = 0.999,
+                 prior: float = 1e11, moves: int | None = None, proposal: str = "whitened", innovation_moves: int = 32,
+                 theta: float = 0.1, target_acceptance: float = 0.3, step_gain: float = 1.0, rate_memory: float = 0.5,
+                 seed: int | np.random.Generator | None = None) -> None:
         super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
         from .._kernels.primitives import rng_state
 
@@ -97,6 +106,7 @@ class SATracker(Tracker):
 
     @property
     def statistics_memory(self) -> float:
+        """Factor of the running RMS values: the forgetting factor."""
         return self.forgetting
 
     @property
@@ -104,7 +114,7 @@ class SATracker(Tracker):
         """(neighbour evaluations, accepted moves) so far."""
         return int(self._counters[0]), int(self._counters[1])
 
-    def _run(self, block, history, errors):
+    def _run(self, block: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
         from .._kernels import trackers
 
         common = {"samples": block, "k0": self._k, "settings": self._settings, "x": self._x, "state": self._state,
