@@ -144,6 +144,26 @@ def test_sa_tracker_converges_through_accepted_moves(proposal, within):
     assert not np.array_equal(sa.weights, other.weights)
 
 
+@pytest.mark.parametrize("method, options, fields", [
+    ("rls", {"forgetting": 0.99}, {"forgetting": 0.99}),
+    ("nlms", {"mu": 0.25, "eps": 1e-3}, {"mu": 0.25, "eps": 1e-3}),
+    ("kalman", {"q": 1e-4, "r": 0.5}, {"q": 0.5e-4, "r": 0.5}),  # the kernel's q is the variance q r
+    ("sa", {"forgetting": 0.99, "theta": 0.2, "innovation_moves": 5, "moves": 7, "seed": 0},
+     {"forgetting": 0.99, "theta": 0.2, "innovation_moves": 5, "moves": 7, "target": 0.3, "gain": 1.0,
+      "rate_memory": 0.5}),
+])
+def test_the_kernels_settings_record_holds_the_options_by_name(method, options, fields):
+    tr = tracker(method, fs=FS, f0=F0, harmonics=4, offset=False, **options)
+    record = tr._settings[0]
+    assert record["ratio"] == F0 / FS and record["harmonics"] == 4 and record["offset"] == 0
+    assert record["beta"] == tr.statistics_memory
+    for name in record.dtype.names:
+        if name in fields:
+            assert record[name] == pytest.approx(fields[name], rel=1e-15), name
+        elif name not in ("ratio", "harmonics", "offset", "beta"):
+            assert record[name] == 0, f"{method} sets {name}, which it does not use"
+
+
 def test_sa_tracker_stays_on_the_optimum_under_noise():
     _, a = paper_signal(duration=3.0, snr_db=40, seed=8)
     sa = track(a, FS, f0=F0, method="sa", offset=False, reference=TRUTH, seed=0)
