@@ -1,5 +1,13 @@
 """``sa``: the paper's simulated annealing, online.
 
+Plainly: the default (``proposal="whitened"``) moves are preconditioned by the RLS
+covariance's square root (Potter's S), their length is scaled by the whitened gradient's
+norm, and its innovation moves follow the RLS gain direction, so it converges like RLS
+with annealing noise on top (1 % TVE on the paper's signal in 0.062 s noiseless, 0.149 s
+at 40 dB; ``rls`` 0.045 s and 0.150 s); the paper-faithful form, moves in the weight
+coordinates (``proposal="coordinate"``), needs 0.181 s and 0.187 s
+(benchmarks/bench_tracking.py).
+
 After every sample the objective J_k(x) = sum_i forgetting^(k-i) (a_i - h_i'x)^2,
 plus the same prior as ``rls``, is brought up to date recursively and annealed for a
 fixed budget of neighbour evaluations, warm-started from the previous estimate.
