@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from shaketable import estimate, paper, regressor
+from shaketable.diagnostics import WarningCode, codes
 from shaketable.errors import InvalidParameterError
 from shaketable.estimators import SimulatedAnnealing
-from shaketable.diagnostics import WarningCode, codes
 
 
 @pytest.fixture

@@ -12,11 +12,12 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from shaketable import regressor
 from shaketable._kernels import _jit
-from shaketable._kernels.layout import Stop, record
+from shaketable._kernels.layout import AnnealOutcome, Stop
 from shaketable.estimators import SimulatedAnnealing
 from shaketable.estimators import sa as sa_module
 from shaketable.io import _tabletext, csvfile
@@ -61,7 +62,7 @@ def test_the_interpreted_kernel_gives_the_compiled_bits(harmonics, seed, start, 
     x0 = None if start == "zero" else np.random.default_rng(seed).uniform(-1, 1, b.size)
     trace_i, trace_c = np.zeros((500, 2)), np.zeros((500, 2))
     twin = _jit.interpreted(KERNELS)
-    settings = SimulatedAnnealing()._settings(annealing, max_moves)
+    settings = SimulatedAnnealing()._settings(max_moves)
     with np.errstate(over="ignore"):
         interpreted = twin.anneal(settings=settings, **_inputs(gram, b, c, seed, x0, trace_i))
     compiled = annealing.anneal(settings=settings, **_inputs(gram, b, c, seed, x0, trace_c))
@@ -97,7 +98,7 @@ def test_the_twins_primitives_are_the_primitives_twin():
     for name in ("rng_state", "rng_uniform", "metropolis", "adapt_step", "initial_temperature", "cool", "stopping"):
         assert getattr(twin, name) is getattr(primitives, name)
         assert type(getattr(primitives, name)) is type(_quadratic)
-    assert twin.record is record  # layout is shared as it is
+    assert twin.AnnealOutcome is AnnealOutcome and twin.Stop is Stop  # layout is shared as it is
     assert PRIMITIVES + _jit._TWIN not in sys.modules
 
 

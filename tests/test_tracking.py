@@ -202,7 +202,8 @@ def test_convergence_after_a_step():
     amps = np.array(paper.TABLE2_AMPLITUDES)
     stepped = amps.copy()
     stepped[4] *= 1.5
-    w1, w2 = amplitude_phase_to_weights(amps, paper.TABLE2_PHASES), amplitude_phase_to_weights(stepped, paper.TABLE2_PHASES)
+    w1 = amplitude_phase_to_weights(amps, paper.TABLE2_PHASES)
+    w2 = amplitude_phase_to_weights(stepped, paper.TABLE2_PHASES)
     from shaketable.harmonics import synthesize
 
     a = np.where(t < 1.0, synthesize(t, w1, F0), synthesize(t, w2, F0))

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ._jit import njit
-from .layout import ANNEALING, ANNEALING_RESULT, AnnealOutcome, Stop, record
+from .layout import AnnealOutcome, Stop
 from .primitives import RUNNING, adapt_step, cool, initial_temperature, metropolis, rng_state, rng_uniform, stopping
 
 _EPS = 2.220446049250313e-16
@@ -48,35 +48,31 @@ def anneal(*, gram: np.ndarray, b: np.ndarray, c: float, x0: np.ndarray, seed: i
            trace: np.ndarray) -> AnnealOutcome:
     """Simulated annealing on f(x) = c - 2 b'x + x'Gx (eq. 11 as a quadratic form): the kernel's Python face.
 
-    ``settings`` is a :data:`layout.ANNEALING` record (:func:`annealing_settings`); ``trace`` (shape (K, 2))
-    receives (coordinate, step) of the first K accepted moves.
+    ``settings`` is a :data:`layout.ANNEALING` record; ``trace`` (shape (K, 2)) receives (coordinate, step)
+    of the first K accepted moves.
     """
-    result = np.zeros(1, dtype=ANNEALING_RESULT)
-    x = _anneal(gram, b, float(c), x0, np.uint64(seed), settings, trace, result)
-    r = result[0]
-    return AnnealOutcome(x=x, stages=int(r["stages"]), moves=int(r["moves"]), accepted=int(r["accepted"]),
-                         initial_temperature=float(r["initial_temperature"]),
-                         first_acceptance=float(r["first_acceptance"]), stop=Stop(int(r["stop"])),
-                         n_trace=int(r["n_trace"]))
+    x, stages, moves, accepted, t0, first, stop, n_trace = _anneal(gram, b, c, x0, np.uint64(seed), settings, trace)
+    # (x, stages, moves, accepted, initial_temperature, first_acceptance, stop, n_trace), by position once, here
+    return AnnealOutcome(x, stages, moves, accepted, t0, first, _STOPS[stop], n_trace)
 
 
-def annealing_settings(*, alpha: float, sweeps: int, initial_acceptance: float, target: float, gain: float,
-                       xtol: float, max_moves: int) -> np.ndarray:
-    """The :data:`layout.ANNEALING` record of the weight annealer's settings (see :func:`anneal`)."""
-    return record(ANNEALING, alpha=alpha, sweeps=sweeps, initial_acceptance=initial_acceptance, target=target,
-                  gain=gain, xtol=xtol, max_moves=max_moves)
+_STOPS = tuple(Stop)  # by value: Stop(k) is _STOPS[k], without the enum's lookup
 
 
 @njit(cache=True)
-def _anneal(G, b, c, x0, seed, settings, trace, result):
-    """The kernel of :func:`anneal`: returns x, writes the run's counts and its stop into ``result``."""
+def _anneal(G, b, c, x0, seed, settings, trace):
+    """The kernel of :func:`anneal`: its settings read from the record, the run on scalars.
+
+    Reading the fields in the function that holds the loops made the trackers' kernels slower.
+    """
     s = settings[0]
-    alpha = float(s["alpha"])
-    sweeps = int(s["sweeps"])
-    target = float(s["target"])
-    gain = float(s["gain"])
-    xtol = float(s["xtol"])
-    max_moves = int(s["max_moves"])
+    return _anneal_run(G, b, c, x0, seed, s["alpha"], s["sweeps"], s["initial_acceptance"], s["target"], s["gain"],
+                       s["xtol"], s["max_moves"], trace)
+
+
+@njit(cache=True)
+def _anneal_run(G, b, c, x0, seed, alpha, sweeps, initial_acceptance, target, gain, xtol, max_moves, trace):
+    """Returns ``(x, stages, moves, accepted, t0, first_acceptance, stop, n_trace)``."""
     m = b.shape[0]
     state = rng_state(seed)
     x = x0.copy()
@@ -107,7 +103,7 @@ def _anneal(G, b, c, x0, seed, settings, trace, result):
         if df > 0.0:
             uphill += df
             n_uphill += 1
-    temperature = initial_temperature(uphill, n_uphill, float(s["initial_acceptance"]), 1.0)
+    temperature = initial_temperature(uphill, n_uphill, initial_acceptance, 1.0)
     t0 = temperature
 
     accepted_here = np.zeros(m, dtype=np.int64)
@@ -158,12 +154,4 @@ def _anneal(G, b, c, x0, seed, settings, trace, result):
                 converged = False
                 break
         stop = stopping(converged, moves, max_moves)
-    r = result[0]
-    r["stages"] = stages
-    r["moves"] = moves
-    r["accepted"] = accepted
-    r["initial_temperature"] = t0
-    r["first_acceptance"] = first_acceptance
-    r["stop"] = stop
-    r["n_trace"] = n_trace
-    return x
+    return x, stages, moves, accepted, t0, first_acceptance, stop, n_trace

@@ -105,17 +105,6 @@ ANNEALING = np.dtype([
     ("max_moves", np.int64),  # budget of neighbour evaluations
 ])
 
-# What a run of the weight annealer reports (decoded into AnnealOutcome).
-ANNEALING_RESULT = np.dtype([
-    ("stages", np.int64),  # temperature stages run
-    ("moves", np.int64),  # neighbour evaluations
-    ("accepted", np.int64),  # accepted moves
-    ("initial_temperature", _F),  # T0
-    ("first_acceptance", _F),  # acceptance rate of the first stage
-    ("stop", np.int64),  # a Stop
-    ("n_trace", np.int64),  # accepted moves written to the trace
-])
-
 # The frequency annealer's settings (frequency.refine_f0, _kernels.projection.anneal_frequency).
 FREQUENCY_SEARCH = np.dtype([
     ("harmonics", np.int64),  # N

@@ -68,16 +68,23 @@ def _record(i, x, e, stats, beta, a, hist_w, hist_e):
         hist_e[i] = e
 
 
+# Each kernel reads its record in a thin entry and runs on scalars: reading the fields in the function that holds
+# the loops made it slower (measured: the Kalman kernel 0.40 against 0.36 us per sample, sa's about 8 %).
 @njit(cache=True)
 def rls_run(samples, k0, settings, x, S, stats, hist_w, hist_e):
+    """:func:`_rls_run` with its settings read from the record."""
+    p = settings[0]
+    _rls_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.forgetting, x, S, stats, hist_w, hist_e)
+
+
+@njit(cache=True)
+def _rls_run(samples, k0, ratio, nh, offset, beta, lam, x, S, stats, hist_w, hist_e):
     """Recursive least squares with forgetting ``lam`` in Potter's square-root form.
 
     The covariance is kept as P = S S', symmetric and positive semi-definite by
     construction: with phi = S'h, alpha = lam + phi'phi, the gain is S phi / alpha and
     S <- (S - beta_p (S phi) phi') / sqrt(lam), beta_p = 1 / (alpha (1 + sqrt(lam / alpha))).
     """
-    p = settings[0]
-    ratio, nh, offset, beta, lam = p.ratio, p.harmonics, p.offset, p.beta, p.forgetting
     m = x.shape[0]
     h = np.empty(m)
     phi = np.empty(m)
@@ -94,9 +101,14 @@ def rls_run(samples, k0, settings, x, S, stats, hist_w, hist_e):
 
 @njit(cache=True)
 def nlms_run(samples, k0, settings, x, stats, hist_w, hist_e):
-    """Normalised LMS: x <- x + mu e h / (eps + h'h)."""
+    """:func:`_nlms_run` with its settings read from the record."""
     p = settings[0]
-    ratio, nh, offset, beta, mu, eps = p.ratio, p.harmonics, p.offset, p.beta, p.mu, p.eps
+    _nlms_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.mu, p.eps, x, stats, hist_w, hist_e)
+
+
+@njit(cache=True)
+def _nlms_run(samples, k0, ratio, nh, offset, beta, mu, eps, x, stats, hist_w, hist_e):
+    """Normalised LMS: x <- x + mu e h / (eps + h'h)."""
     m = x.shape[0]
     h = np.empty(m)
     for i in range(samples.shape[0]):
@@ -111,12 +123,17 @@ def nlms_run(samples, k0, settings, x, stats, hist_w, hist_e):
 
 @njit(cache=True)
 def kalman_run(samples, k0, settings, x, P, stats, hist_w, hist_e):
+    """:func:`_kalman_run` with its settings read from the record."""
+    p = settings[0]
+    _kalman_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.q, p.r, x, P, stats, hist_w, hist_e)
+
+
+@njit(cache=True)
+def _kalman_run(samples, k0, ratio, nh, offset, beta, q, r, x, P, stats, hist_w, hist_e):
     """Kalman filter on a random-walk weight state: x(k) = x(k-1) + w, a(k) = h'x + v.
 
     Var(w) = q I, Var(v) = r. The covariance is re-symmetrised after every update.
     """
-    p = settings[0]
-    ratio, nh, offset, beta, q, r = p.ratio, p.harmonics, p.offset, p.beta, p.q, p.r
     m = x.shape[0]
     h = np.empty(m)
     ph = np.empty(m)
@@ -152,17 +169,27 @@ def _noise_variance(energy, excess, n_eff, m):
 
 
 @njit(cache=True, inline="always")
-def _adapt_rate(j, rate, rates, steps, rate_memory, target, gain):
-    """Remember step j's acceptance rate and adapt the step towards ``target``.
+def _adapt(j, rate, rates, steps, target, gain):
+    """Remember step j's acceptance rate (averaged by the caller) and adapt the step towards ``target``.
 
-    The rate is averaged with memory ``rate_memory``; the step stays within [1e-12, 2] of the length scale.
+    The step stays within [1e-12, 2] of the length scale.
     """
-    rates[j] = rate_memory * rates[j] + (1.0 - rate_memory) * rate
-    steps[j] = max(adapt_step(steps[j], rates[j], target, gain, 2.0), 1e-12)
+    rates[j] = rate
+    steps[j] = max(adapt_step(steps[j], rate, target, gain, 2.0), 1e-12)
 
 
 @njit(cache=True)
 def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, stats, hist_w, hist_e, counters):
+    """:func:`_sa_whitened_run` with its settings read from the record."""
+    p = settings[0]
+    _sa_whitened_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.forgetting, p.moves, p.innovation_moves,
+                     p.theta, p.target, p.gain, p.rate_memory, x, S, r, state, steps, rates, rng, stats, hist_w,
+                     hist_e, counters)
+
+
+@njit(cache=True)
+def _sa_whitened_run(samples, k0, ratio, nh, offset, beta, lam, moves, innovation_moves, theta, target, gain,
+                     rate_memory, x, S, r, state, steps, rates, rng, stats, hist_w, hist_e, counters):
     """The paper's SA online, in whitened coordinates z with x = x* + S (z - z*), S S' = G^-1.
 
     The objective J_k(x) = sum_i lam^(k-i) e_i(x)^2 + lam^k x'x / prior is kept up to
@@ -181,10 +208,6 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
     ``state`` holds (J, n_eff, recent mean squared prediction error); ``counters``
     accumulates (moves, accepted).
     """
-    p = settings[0]
-    ratio, nh, offset, beta, lam = p.ratio, p.harmonics, p.offset, p.beta, p.forgetting
-    moves, innovation_moves, theta = p.moves, p.innovation_moves, p.theta
-    target, gain, rate_memory = p.target, p.gain, p.rate_memory
     m = x.shape[0]
     gain_per_move = gain / max(moves // m, 1)  # a coordinate's step adapts after each of its moves
     h = np.empty(m)
@@ -230,7 +253,7 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
                     state[0] += df
                     taken_v += 1.0
         if tried_v > 0.0:
-            _adapt_rate(m, taken_v / tried_v, rates, steps, rate_memory, target, gain)
+            _adapt(m, rate_memory * rates[m] + (1.0 - rate_memory) * (taken_v / tried_v), rates, steps, target, gain)
         for t in range(moves):
             j = t % m
             step = steps[j] * length * (2.0 * rng_uniform(rng) - 1.0)
@@ -241,9 +264,9 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
                 r[j] += step
                 state[0] += df
                 accepted += 1
-                _adapt_rate(j, 1.0, rates, steps, rate_memory, target, gain_per_move)
+                _adapt(j, rate_memory * rates[j] + (1.0 - rate_memory), rates, steps, target, gain_per_move)
             else:
-                _adapt_rate(j, 0.0, rates, steps, rate_memory, target, gain_per_move)
+                _adapt(j, rate_memory * rates[j], rates, steps, target, gain_per_move)
         counters[0] += moves + int(tried_v)
         counters[1] += accepted + int(taken_v)
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
@@ -251,6 +274,15 @@ def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, st
 
 @njit(cache=True)
 def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, stats, hist_w, hist_e, counters):
+    """:func:`_sa_coordinate_run` with its settings read from the record."""
+    p = settings[0]
+    _sa_coordinate_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.forgetting, p.moves, p.theta, p.target,
+                       p.gain, p.rate_memory, x, G, b, state, steps, rates, rng, stats, hist_w, hist_e, counters)
+
+
+@njit(cache=True)
+def _sa_coordinate_run(samples, k0, ratio, nh, offset, beta, lam, moves, theta, target, gain, rate_memory, x, G, b,
+                       state, steps, rates, rng, stats, hist_w, hist_e, counters):
     """The paper's SA online with moves in the weight coordinates, as the batch annealer.
 
     J_k = c - 2 b'x + x'G x with G <- lam G + h h', b <- lam b + a h (G starts at the
@@ -258,10 +290,6 @@ def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, 
     Metropolis at T = theta J_min / (n_eff - m) with J_min estimated as
     J(x) - sum_j d_j^2 / G_jj. ``state`` holds (c, n_eff).
     """
-    p = settings[0]
-    ratio, nh, offset, beta, lam = p.ratio, p.harmonics, p.offset, p.beta, p.forgetting
-    moves, theta = p.moves, p.theta
-    target, gain, rate_memory = p.target, p.gain, p.rate_memory
     m = x.shape[0]
     gain_per_move = gain / max(moves // m, 1)  # a coordinate's step adapts after each of its moves
     h = np.empty(m)
@@ -300,9 +328,9 @@ def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, 
                 for q in range(m):
                     d[q] += step * G[q, j]
                 accepted += 1
-                _adapt_rate(j, 1.0, rates, steps, rate_memory, target, gain_per_move)
+                _adapt(j, rate_memory * rates[j] + (1.0 - rate_memory), rates, steps, target, gain_per_move)
             else:
-                _adapt_rate(j, 0.0, rates, steps, rate_memory, target, gain_per_move)
+                _adapt(j, rate_memory * rates[j], rates, steps, target, gain_per_move)
         counters[0] += moves
         counters[1] += accepted
         _record(i, x, e, stats, beta, a, hist_w, hist_e)

@@ -11,16 +11,16 @@ the optimum geometrically. See ``docs/paper-notes.md``.
 
 from __future__ import annotations
 
+import functools
 import sys
-from dataclasses import dataclass
-from types import ModuleType
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from .. import _validate
 from .._kernels import _jit
-from .._kernels.layout import AnnealOutcome, Stop
+from .._kernels.layout import ANNEALING, AnnealOutcome, Stop, record
 from ..diagnostics import Diagnostic, WarningCode
 from ..errors import InvalidParameterError
 from ._base import Fit, Problem
@@ -137,6 +137,7 @@ class SimulatedAnnealing:
     start: str = "zero"
     name: str = "sa"
     stochastic: bool = True
+    _record: np.ndarray = field(init=False, repr=False, compare=False)  # the kernel's settings, set once
 
     def __post_init__(self) -> None:
         for name in ("alpha", "initial_acceptance", "target_acceptance"):
@@ -147,6 +148,10 @@ class SimulatedAnnealing:
         _validate.positive_float(self.xtol, "xtol")
         _validate.integer(self.sweeps, "sweeps", minimum=1)
         _validate.integer(self.max_moves, "max_moves", minimum=1)
+        # The kernel's settings record, built once per annealer (building one costs a tenth of a small run).
+        object.__setattr__(self, "_record", _settings_record(
+            float(self.alpha), int(self.sweeps), float(self.initial_acceptance), float(self.target_acceptance),
+            float(self.step_gain), float(self.xtol), int(self.max_moves)))
         if self.start not in ("zero", "random"):
             raise InvalidParameterError(f"start={self.start!r} is not known; use 'zero' or 'random'")
 
@@ -181,23 +186,23 @@ class SimulatedAnnealing:
             if self.start == "random":
                 x0 = _random_start(gram, b, c, seed)
         x0 = np.ascontiguousarray(x0, dtype=np.float64)
-        inputs: dict[str, Any] = {"gram": gram, "b": b, "c": float(c), "x0": x0, "seed": int(seed),
+        inputs: dict[str, Any] = {"gram": gram, "b": b, "c": float(c), "x0": x0, "seed": seed,
                   "trace": _NO_TRACE if trace is None else trace}
         out = _interpreted(self, inputs)
         if out is None:
             from .._kernels import annealing  # numba is loaded on first use only
 
-            out = annealing.anneal(settings=self._settings(annealing, int(self.max_moves)), **inputs)
-        info = AnnealingInfo(out.stages, out.moves, out.accepted, out.initial_temperature, out.first_acceptance,
-                             out.stop)
+            out = annealing.anneal(settings=self._settings(self.max_moves), **inputs)
+        info = AnnealingInfo(int(out.stages), int(out.moves), int(out.accepted), float(out.initial_temperature),
+                             float(out.first_acceptance), out.stop)
         return Annealed(out.x, info, out.n_trace)
 
-    def _settings(self, kernels: ModuleType, max_moves: int) -> NDArray[np.void]:
-        """The kernel's settings record, with a budget of ``max_moves``."""
-        return kernels.annealing_settings(
-            alpha=float(self.alpha), sweeps=int(self.sweeps), initial_acceptance=float(self.initial_acceptance),
-            target=float(self.target_acceptance), gain=float(self.step_gain), xtol=float(self.xtol),
-            max_moves=max_moves)
+    def _settings(self, max_moves: int) -> NDArray[np.void]:
+        """The kernel's :data:`~shaketable._kernels.layout.ANNEALING` record, with a budget of ``max_moves``."""
+        if max_moves == self.max_moves:
+            return self._record
+        return _settings_record(float(self.alpha), int(self.sweeps), float(self.initial_acceptance),
+                                float(self.target_acceptance), float(self.step_gain), float(self.xtol), max_moves)
 
     def fit(self, problem: Problem, seed: int | None = None) -> Fit:
         """Anneal eq. (11) on ``problem`` to its least-squares optimum.
@@ -244,6 +249,17 @@ class SimulatedAnnealing:
         return Fit(weights=weights, offset=offset + mean, trend=trend, warnings=warnings)
 
 
+@functools.lru_cache(maxsize=64)
+def _settings_record(alpha: float, sweeps: int, initial_acceptance: float, target: float, gain: float, xtol: float,
+                     max_moves: int) -> NDArray[np.void]:
+    """The ANNEALING record of these settings, built once: building one costs about a tenth of a small run.
+
+    The kernel only reads it (it is not made read-only: numba dispatches a read-only array about 8 us slower).
+    """
+    return record(ANNEALING, alpha=alpha, sweeps=sweeps, initial_acceptance=initial_acceptance, target=target,
+                  gain=gain, xtol=xtol, max_moves=max_moves)
+
+
 def _random_start(gram: NDArray[np.float64], b: NDArray[np.float64], c: float, seed: int) -> NDArray[np.float64]:
     """A seeded random point at the scale of the weights, |x_i| ~ sqrt(c / G_ii), from the kernels' generator."""
     primitives = _jit.interpreted(_PRIMITIVES)
@@ -273,6 +289,6 @@ def _interpreted(sa: SimulatedAnnealing, inputs: dict[str, Any]) -> AnnealOutcom
     twin = _jit.interpreted(_KERNELS)
     limit = min(int(sa.max_moves), budget)
     with np.errstate(over="ignore"):  # the generator's uint64 arithmetic wraps, as compiled
-        out = twin.anneal(settings=sa._settings(twin, limit), **inputs)
+        out = twin.anneal(settings=sa._settings(limit), **inputs)
     _interpreted_moves += out.moves
     return out if out.stop is Stop.CONVERGED or limit == sa.max_moves else None
