@@ -4,13 +4,13 @@ import numpy as np
 import pytest
 
 from shaketable import estimate, paper, regressor
+from shaketable.diagnostics import WarningCode, codes
 from shaketable.errors import InvalidParameterError, InvalidSignalError
-from shaketable.frequency import NoFundamentalError, find_f0, projected_residual, spectral_f0, default_band
+from shaketable.frequency import NoFundamentalError, default_band, find_f0, projected_residual, spectral_f0
 from shaketable.harmonics import trend_column
 from shaketable.signals import harmonic_signal, paper_signal
 
 from .conftest import assert_phase_close
-from shaketable.diagnostics import WarningCode, codes
 
 FS = 1000.0
 A = np.array(paper.TABLE2_AMPLITUDES)
