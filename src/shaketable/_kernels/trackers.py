@@ -6,6 +6,11 @@ regressor row h(k) of eq. (9) is computed from the sample index k (phase
 2 pi frac(k f0 / fs), then angle addition for the harmonics), so nothing drifts
 however long a tracker runs. Each kernel records the a-priori error
 e(k) = a(k) - h(k)'x(k-1), the prediction error before sample k is used.
+
+Each kernel has one Python face here (``rls``, ``nlms``, ``kalman``, ``sa_whitened``,
+``sa_coordinate``), called with keywords: the tracker's settings in one
+:data:`layout.TRACKER` record (built once per tracker by ``Tracker._kernel_settings``), its state
+arrays by name.
 """
 
 from __future__ import annotations
@@ -15,8 +20,40 @@ import math
 import numpy as np
 from numba import njit
 
-from .annealing import adapt_step, metropolis, rng_uniform
-from .primitives import dot, harmonic_row, potter
+from .primitives import adapt_step, dot, harmonic_row, metropolis, potter, rng_uniform
+
+
+def rls(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, S: np.ndarray, stats: np.ndarray,
+        history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`rls_run` on a block, in place on the state (x, S, stats) and the history."""
+    rls_run(samples, k0, settings, x, S, stats, history, errors)
+
+
+def nlms(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, stats: np.ndarray,
+         history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`nlms_run` on a block, in place on the state (x, stats) and the history."""
+    nlms_run(samples, k0, settings, x, stats, history, errors)
+
+
+def kalman(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, P: np.ndarray, stats: np.ndarray,
+           history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`kalman_run` on a block, in place on the state (x, P, stats) and the history."""
+    kalman_run(samples, k0, settings, x, P, stats, history, errors)
+
+
+def sa_whitened(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, S: np.ndarray,
+                r: np.ndarray, state: np.ndarray, steps: np.ndarray, rates: np.ndarray, rng: np.ndarray,
+                stats: np.ndarray, counters: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`sa_whitened_run` on a block, in place on the state and the history."""
+    sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, stats, history, errors, counters)
+
+
+def sa_coordinate(*, samples: np.ndarray, k0: int, settings: np.ndarray, x: np.ndarray, G: np.ndarray,
+                  b: np.ndarray, state: np.ndarray, steps: np.ndarray, rates: np.ndarray, rng: np.ndarray,
+                  stats: np.ndarray, counters: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
+    """Run :func:`sa_coordinate_run` on a block, in place on the state and the history."""
+    sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, stats, history, errors, counters)
+
 
 @njit(cache=True, inline="always")
 def _record(i, x, e, stats, beta, a, hist_w, hist_e):
@@ -31,8 +68,17 @@ def _record(i, x, e, stats, beta, a, hist_w, hist_e):
         hist_e[i] = e
 
 
+# Each kernel reads its record in a thin entry and runs on scalars: reading the fields in the function that holds
+# the loops made it slower (measured: the Kalman kernel 0.40 against 0.36 us per sample, sa's about 8 %).
 @njit(cache=True)
-def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist_e):
+def rls_run(samples, k0, settings, x, S, stats, hist_w, hist_e):
+    """:func:`_rls_run` with its settings read from the record."""
+    p = settings[0]
+    _rls_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.forgetting, x, S, stats, hist_w, hist_e)
+
+
+@njit(cache=True)
+def _rls_run(samples, k0, ratio, nh, offset, beta, lam, x, S, stats, hist_w, hist_e):
     """Recursive least squares with forgetting ``lam`` in Potter's square-root form.
 
     The covariance is kept as P = S S', symmetric and positive semi-definite by
@@ -54,7 +100,14 @@ def rls_run(samples, k0, ratio, nh, offset, x, S, lam, stats, beta, hist_w, hist
 
 
 @njit(cache=True)
-def nlms_run(samples, k0, ratio, nh, offset, x, mu, eps, stats, beta, hist_w, hist_e):
+def nlms_run(samples, k0, settings, x, stats, hist_w, hist_e):
+    """:func:`_nlms_run` with its settings read from the record."""
+    p = settings[0]
+    _nlms_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.mu, p.eps, x, stats, hist_w, hist_e)
+
+
+@njit(cache=True)
+def _nlms_run(samples, k0, ratio, nh, offset, beta, mu, eps, x, stats, hist_w, hist_e):
     """Normalised LMS: x <- x + mu e h / (eps + h'h)."""
     m = x.shape[0]
     h = np.empty(m)
@@ -69,7 +122,14 @@ def nlms_run(samples, k0, ratio, nh, offset, x, mu, eps, stats, beta, hist_w, hi
 
 
 @njit(cache=True)
-def kalman_run(samples, k0, ratio, nh, offset, x, P, q, r, stats, beta, hist_w, hist_e):
+def kalman_run(samples, k0, settings, x, P, stats, hist_w, hist_e):
+    """:func:`_kalman_run` with its settings read from the record."""
+    p = settings[0]
+    _kalman_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.q, p.r, x, P, stats, hist_w, hist_e)
+
+
+@njit(cache=True)
+def _kalman_run(samples, k0, ratio, nh, offset, beta, q, r, x, P, stats, hist_w, hist_e):
     """Kalman filter on a random-walk weight state: x(k) = x(k-1) + w, a(k) = h'x + v.
 
     Var(w) = q I, Var(v) = r. The covariance is re-symmetrised after every update.
@@ -99,16 +159,37 @@ def kalman_run(samples, k0, ratio, nh, offset, x, P, q, r, stats, beta, hist_w, 
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
 
 
+# What the two online annealers (sa_whitened_run, sa_coordinate_run) share: the temperature from the noise
+# variance, and each step's adaptation on its remembered acceptance rate.
 @njit(cache=True, inline="always")
-def _adapt_rates(j, tried, taken, rates, steps, rate_memory, target, gain):
-    if tried > 0.0:
-        rates[j] = rate_memory * rates[j] + (1.0 - rate_memory) * (taken / tried)
-        steps[j] = max(adapt_step(steps[j], rates[j], target, gain, 2.0), 1e-12)
+def _noise_variance(energy, excess, n_eff, m):
+    """J_min / (n_eff - m), with J_min = J(x) - (its excess over the optimum); 0 until n_eff exceeds m + 1."""
+    dof = n_eff - m
+    return max(energy - excess, 0.0) / dof if dof > 1.0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _adapt(j, rate, rates, steps, target, gain):
+    """Remember step j's acceptance rate (averaged by the caller) and adapt the step towards ``target``.
+
+    The step stays within [1e-12, 2] of the length scale.
+    """
+    rates[j] = rate
+    steps[j] = max(adapt_step(steps[j], rate, target, gain, 2.0), 1e-12)
 
 
 @njit(cache=True)
-def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, innovation_moves, theta, target,
-                    gain, steps, rates, rate_memory, rng, stats, beta, hist_w, hist_e, counters):
+def sa_whitened_run(samples, k0, settings, x, S, r, state, steps, rates, rng, stats, hist_w, hist_e, counters):
+    """:func:`_sa_whitened_run` with its settings read from the record."""
+    p = settings[0]
+    _sa_whitened_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.forgetting, p.moves, p.innovation_moves,
+                     p.theta, p.target, p.gain, p.rate_memory, x, S, r, state, steps, rates, rng, stats, hist_w,
+                     hist_e, counters)
+
+
+@njit(cache=True)
+def _sa_whitened_run(samples, k0, ratio, nh, offset, beta, lam, moves, innovation_moves, theta, target, gain,
+                     rate_memory, x, S, r, state, steps, rates, rng, stats, hist_w, hist_e, counters):
     """The paper's SA online, in whitened coordinates z with x = x* + S (z - z*), S S' = G^-1.
 
     The objective J_k(x) = sum_i lam^(k-i) e_i(x)^2 + lam^k x'x / prior is kept up to
@@ -128,6 +209,7 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
     accumulates (moves, accepted).
     """
     m = x.shape[0]
+    gain_per_move = gain / max(moves // m, 1)  # a coordinate's step adapts after each of its moves
     h = np.empty(m)
     phi = np.empty(m)
     sphi = np.empty(m)
@@ -143,8 +225,7 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
         state[0] = lam * state[0] + e * e  # J_k at the current x
         state[1] = lam * state[1] + 1.0  # n_eff
         excess = dot(r, r)
-        dof = state[1] - m
-        noise = max(state[0] - excess, 0.0) / dof if dof > 1.0 else 0.0
+        noise = _noise_variance(state[0], excess, state[1], m)
         # J carries the rounding of its own large early values; the recent mean squared
         # prediction error bounds the noise variance too, and falls to zero on a
         # noiseless signal, so the smaller of the two sets the temperature.
@@ -171,7 +252,8 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
                     rv += step
                     state[0] += df
                     taken_v += 1.0
-        _adapt_rates(m, tried_v, taken_v, rates, steps, rate_memory, target, gain)
+        if tried_v > 0.0:
+            _adapt(m, rate_memory * rates[m] + (1.0 - rate_memory) * (taken_v / tried_v), rates, steps, target, gain)
         for t in range(moves):
             j = t % m
             step = steps[j] * length * (2.0 * rng_uniform(rng) - 1.0)
@@ -182,18 +264,25 @@ def sa_whitened_run(samples, k0, ratio, nh, offset, x, S, r, state, lam, moves, 
                 r[j] += step
                 state[0] += df
                 accepted += 1
-                rates[j] = rate_memory * rates[j] + (1.0 - rate_memory)
+                _adapt(j, rate_memory * rates[j] + (1.0 - rate_memory), rates, steps, target, gain_per_move)
             else:
-                rates[j] = rate_memory * rates[j]
-            steps[j] = max(adapt_step(steps[j], rates[j], target, gain / max(moves // m, 1), 2.0), 1e-12)
+                _adapt(j, rate_memory * rates[j], rates, steps, target, gain_per_move)
         counters[0] += moves + int(tried_v)
         counters[1] += accepted + int(taken_v)
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
 
 
 @njit(cache=True)
-def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves, theta, target, gain, steps, rates,
-                      rate_memory, rng, stats, beta, hist_w, hist_e, counters):
+def sa_coordinate_run(samples, k0, settings, x, G, b, state, steps, rates, rng, stats, hist_w, hist_e, counters):
+    """:func:`_sa_coordinate_run` with its settings read from the record."""
+    p = settings[0]
+    _sa_coordinate_run(samples, k0, p.ratio, p.harmonics, p.offset, p.beta, p.forgetting, p.moves, p.theta, p.target,
+                       p.gain, p.rate_memory, x, G, b, state, steps, rates, rng, stats, hist_w, hist_e, counters)
+
+
+@njit(cache=True)
+def _sa_coordinate_run(samples, k0, ratio, nh, offset, beta, lam, moves, theta, target, gain, rate_memory, x, G, b,
+                       state, steps, rates, rng, stats, hist_w, hist_e, counters):
     """The paper's SA online with moves in the weight coordinates, as the batch annealer.
 
     J_k = c - 2 b'x + x'G x with G <- lam G + h h', b <- lam b + a h (G starts at the
@@ -202,6 +291,7 @@ def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves
     J(x) - sum_j d_j^2 / G_jj. ``state`` holds (c, n_eff).
     """
     m = x.shape[0]
+    gain_per_move = gain / max(moves // m, 1)  # a coordinate's step adapts after each of its moves
     h = np.empty(m)
     d = np.empty(m)
     for i in range(samples.shape[0]):
@@ -225,8 +315,7 @@ def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves
         excess = 0.0
         for j in range(m):
             excess += d[j] * d[j] / G[j, j]
-        dof = state[1] - m
-        noise = max(energy - excess, 0.0) / dof if dof > 1.0 else 0.0
+        noise = _noise_variance(energy, excess, state[1], m)
         temperature = theta * noise
         length = math.sqrt(excess / m + temperature)
         accepted = 0
@@ -239,10 +328,9 @@ def sa_coordinate_run(samples, k0, ratio, nh, offset, x, G, b, state, lam, moves
                 for q in range(m):
                     d[q] += step * G[q, j]
                 accepted += 1
-                rates[j] = rate_memory * rates[j] + (1.0 - rate_memory)
+                _adapt(j, rate_memory * rates[j] + (1.0 - rate_memory), rates, steps, target, gain_per_move)
             else:
-                rates[j] = rate_memory * rates[j]
-            steps[j] = max(adapt_step(steps[j], rates[j], target, gain / max(moves // m, 1), 2.0), 1e-12)
+                _adapt(j, rate_memory * rates[j], rates, steps, target, gain_per_move)
         counters[0] += moves
         counters[1] += accepted
         _record(i, x, e, stats, beta, a, hist_w, hist_e)

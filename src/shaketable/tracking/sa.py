@@ -1,5 +1,13 @@
 """``sa``: the paper's simulated annealing, online.
 
+Plainly: the default (``proposal="whitened"``) moves are preconditioned by the RLS
+covariance's square root (Potter's S), their length is scaled by the whitened gradient's
+norm, and its innovation moves follow the RLS gain direction, so it converges like RLS
+with annealing noise on top (1 % TVE on the paper's signal in 0.062 s noiseless, 0.149 s
+at 40 dB; ``rls`` 0.045 s and 0.150 s); the paper-faithful form, moves in the weight
+coordinates (``proposal="coordinate"``), needs 0.181 s and 0.187 s
+(benchmarks/bench_tracking.py).
+
 After every sample the objective J_k(x) = sum_i forgetting^(k-i) (a_i - h_i'x)^2,
 plus the same prior as ``rls``, is brought up to date recursively and annealed for a
 fixed budget of neighbour evaluations, warm-started from the previous estimate.
@@ -27,6 +35,14 @@ class SATracker(Tracker):
 
     Parameters
     ----------
+    fs : float
+        Sampling rate [Hz].
+    f0 : float
+        The fundamental [Hz] (known).
+    harmonics : int
+        Harmonics tracked, N (all below Nyquist).
+    offset : bool
+        Whether an offset is tracked too (the last weight).
     forgetting : float
         Forgetting factor in (0, 1].
     prior : float
@@ -54,11 +70,12 @@ class SATracker(Tracker):
     name = "sa"
     stochastic = True
 
-    def __init__(self, *, fs, f0, harmonics=6, offset=True, forgetting=0.999, prior=1e11, moves=None,
-                 proposal="whitened", innovation_moves=32, theta=0.1, target_acceptance=0.3, step_gain=1.0,
-                 rate_memory=0.5, seed=None):
+    def __init__(self, *, fs: float, f0: float, harmonics: int = 6, offset: bool = True, forgetting: float = 0.999,
+                 prior: float = 1e11, moves: int | None = None, proposal: str = "whitened", innovation_moves: int = 32,
+                 theta: float = 0.1, target_acceptance: float = 0.3, step_gain: float = 1.0, rate_memory: float = 0.5,
+                 seed: int | np.random.Generator | None = None) -> None:
         super().__init__(fs=fs, f0=f0, harmonics=harmonics, offset=offset)
-        from .._kernels.annealing import rng_state
+        from .._kernels.primitives import rng_state
 
         self.forgetting = forgetting_factor(forgetting)
         self.prior = _validate.positive_float(prior, "prior")
@@ -91,9 +108,13 @@ class SATracker(Tracker):
         self._rates = np.full(m + 1, self.target_acceptance)
         self._rng = rng_state(np.uint64(self.seed))
         self._counters = np.zeros(2, dtype=np.int64)
+        self._settings = self._kernel_settings(
+            forgetting=self.forgetting, moves=self.moves, innovation_moves=self.innovation_moves, theta=self.theta,
+            target=self.target_acceptance, gain=self.step_gain, rate_memory=self.rate_memory)
 
     @property
     def statistics_memory(self) -> float:
+        """Factor of the running RMS values: the forgetting factor."""
         return self.forgetting
 
     @property
@@ -101,16 +122,13 @@ class SATracker(Tracker):
         """(neighbour evaluations, accepted moves) so far."""
         return int(self._counters[0]), int(self._counters[1])
 
-    def _run(self, block, history, errors):
+    def _run(self, block: np.ndarray, history: np.ndarray, errors: np.ndarray) -> None:
         from .._kernels import trackers
 
-        common = (block, self._k, self.ratio, self.harmonics, self.offset, self._x)
-        tail = (self._rng, self._stats, self.statistics_memory, history, errors, self._counters)
+        common = {"samples": block, "k0": self._k, "settings": self._settings, "x": self._x, "state": self._state,
+                  "steps": self._steps, "rates": self._rates, "rng": self._rng, "stats": self._stats,
+                  "counters": self._counters, "history": history, "errors": errors}
         if self.proposal == "whitened":
-            trackers.sa_whitened_run(*common, self._S, self._r, self._state, self.forgetting, self.moves,
-                                     self.innovation_moves, self.theta, self.target_acceptance, self.step_gain,
-                                     self._steps, self._rates, self.rate_memory, *tail)
+            trackers.sa_whitened(S=self._S, r=self._r, **common)
         else:
-            trackers.sa_coordinate_run(*common, self._G, self._b, self._state, self.forgetting, self.moves,
-                                       self.theta, self.target_acceptance, self.step_gain, self._steps, self._rates,
-                                       self.rate_memory, *tail)
+            trackers.sa_coordinate(G=self._G, b=self._b, **common)
