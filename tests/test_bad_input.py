@@ -5,7 +5,7 @@ Files: empty, NaN, Inf, clipped, constant, a single sample, values near float ma
 numeric column, not UTF-8, a directory, a symbolic-link loop, no read permission, a file that
 changes while it is read. Parameters: NaN, Inf, negative, zero, near float max, not a number.
 Outputs: a directory, a folder without write permission. (``batch`` reports a bad *file* as an
-error row and goes on; its bad-input rows are its arguments; see tests/test_batch.py.)
+error row and goes on; its bad-input rows are its arguments; see tests/batch/test_batch.py.)
 """
 
 from __future__ import annotations
@@ -169,7 +169,7 @@ PARAMETER_COMMANDS = {
     "reproduce seed": (["reproduce", "table2", "--seed", "X"], "seed"),
 }
 # Values a parameter may take (zero seeds, ...). batch: whether an f0 suits a file depends on
-# that file's sampling, so a huge f0 gives an error row per file (tests/test_batch.py), not exit 2.
+# that file's sampling, so a huge f0 gives an error row per file (tests/batch/test_batch.py), not exit 2.
 ALLOWED = {("calibrate evaluations", "zero"), ("reproduce seed", "zero"), ("reproduce seed", "near float max"),
            ("reproduce seed", "NaN"), ("reproduce seed", "Inf"), ("batch f0", "near float max")}
 

@@ -11,7 +11,7 @@ about a second (numba's import, its target registries, the cache); a kernel whos
 few thousand cheap steps takes some tens of milliseconds interpreted, so a short-lived process (one
 small ``shaketable estimate``) is faster without numba. Floating-point arithmetic is IEEE double in
 both (numba does not reassociate or fuse without ``fastmath``, and calls the same libm), so the
-results are the same bits (tests/test_startup.py compares them).
+results are the same bits (tests/cli/test_startup.py compares them).
 """
 
 from __future__ import annotations

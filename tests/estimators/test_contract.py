@@ -14,7 +14,7 @@ from shaketable import available_methods, estimate
 from shaketable.estimators import Estimator, get_estimator
 from shaketable.signals import harmonic_signal
 
-from .conftest import assert_phase_close
+from ..conftest import assert_phase_close
 from shaketable.diagnostics import WarningCode, codes
 
 # Methods that recover the least-squares optimum on any record; fft only on whole periods.

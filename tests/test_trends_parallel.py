@@ -17,7 +17,7 @@ from shaketable.cli import main
 from shaketable.errors import InvalidParameterError
 from shaketable.trends import trend
 
-from .test_trend import FS, _record
+from .test_trends import FS, _record
 
 # The pool's windows against one process's (docs/trend.md): a range of the pool starts from a spectral peak
 # where one process starts from the neighbour's f0, and Gauss-Newton stops at a step of 1e-10 f0, so the two

@@ -30,7 +30,7 @@ from shaketable.plant import (
 from shaketable.plant.calibration import load, save, table3_model
 from shaketable.tracking import track
 
-from ._helpers import harmonic_lstsq
+from .._helpers import harmonic_lstsq
 
 LINEAR = Nonlinearities.linear()
 # A horizontal table without a specimen: the plant of eqs. (1)-(4) alone.
