@@ -8,9 +8,8 @@ import time
 
 import numpy as np
 
-from _report import Reporter
-
 import shaketable as st
+from _report import Reporter
 
 
 def main() -> int:

@@ -30,8 +30,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _validate, paper
 from .distortion import thd_f
-from .fitting import waveform
 from .errors import InvalidParameterError
+from .fitting import waveform
 from .optimize import anneal
 from .plant import ControllerParameters, Nonlinearities, PlantParameters, Sine, simulate
 from .plant.calibration import table3_model

@@ -17,10 +17,10 @@ import pytest
 from shaketable import estimate
 from shaketable.batch import SchedulerError, batch, discover, grid, thd_map
 from shaketable.cli import main
+from shaketable.diagnostics import WarningCode
 from shaketable.errors import InputFileError, InvalidParameterError, MissingFileError
 from shaketable.io import read_signal
 from shaketable.signals import harmonic_signal
-from shaketable.diagnostics import WarningCode
 
 AMPS = [4.0, 0.4, 0.3, 0.2, 0.5, 0.3]
 PHASES = [0.1, 0.9, -2.1, 0.4, 2.6, -1.3]

@@ -4,18 +4,17 @@ import math
 
 import numpy as np
 import pytest
-
-from shaketable.errors import InvalidSignalError
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import shaketable
 from shaketable import available_methods, estimate
+from shaketable.diagnostics import WarningCode, codes
+from shaketable.errors import InvalidSignalError
 from shaketable.estimators import Estimator, get_estimator
 from shaketable.signals import harmonic_signal
 
 from ..conftest import assert_phase_close
-from shaketable.diagnostics import WarningCode, codes
 
 # Methods that recover the least-squares optimum on any record; fft only on whole periods.
 EXACT = {"ls", "sa"}
