@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _validate
 from .errors import InvalidParameterError, InvalidSignalError
-from .harmonics import regressor, trend_column
+from .harmonics import f0_derivative, regressor, trend_column
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -332,13 +332,6 @@ def _design(a: NDArray[np.float64], fs: float, f0: float, harmonics: int, offset
     return h
 
 
-def _f0_jacobian(h: np.ndarray, x: np.ndarray, t: np.ndarray, harmonics: int) -> np.ndarray:
-    """d/df0 of sum_n x_n1 sin(2 pi n f0 t) + x_n2 cos(2 pi n f0 t) = 2 pi t sum_n n (x_n1 cos - x_n2 sin)."""
-    m = 2 * harmonics
-    orders = np.arange(1, harmonics + 1)
-    return (2.0 * np.pi * t) * ((h[:, 1:m:2] * x[0:m:2] - h[:, 0:m:2] * x[1:m:2]) @ orders)
-
-
 def gauss_newton_f0(a: NDArray[np.float64], fs: float, f0: float, *, harmonics: int, offset: bool, detrend: bool,
                     max_iter: int = 30) -> tuple[float, float]:
     """Polish f0 jointly with all linear terms (IEEE 1057 four-parameter fit, N harmonics).
@@ -373,7 +366,7 @@ def gauss_newton_f0(a: NDArray[np.float64], fs: float, f0: float, *, harmonics: 
     h = _design(a, fs, f0, harmonics, offset, detrend)
     x = np.linalg.lstsq(h, a, rcond=None)[0]
     for _ in range(max_iter):
-        full = np.column_stack([h, _f0_jacobian(h, x, t, harmonics)])
+        full = np.column_stack([h, f0_derivative(h, x[: 2 * harmonics], t)])
         # Normal equations of the column-equilibrated system: a small, well-scaled solve.
         scale = np.sqrt(np.einsum("ij,ij->j", full, full))
         scaled = full / scale
