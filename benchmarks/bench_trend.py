@@ -101,7 +101,6 @@ def main() -> int:
     scale = 24.0 / hours
     scaled = f"measured on {hours:g} h, scaled to 24 h" if scale != 1 else ""
     report = Reporter("trend")
-    cpus = len(os.sched_getaffinity(0))
     with tempfile.TemporaryDirectory() as folder:
         path = os.path.join(folder, "day.npy")
         out = os.path.join(folder, "trend.parquet")
@@ -162,7 +161,8 @@ def main() -> int:
     report.add("trend, 24 h: a pool of 2 processes against 1 process", ours=min(times[2]) * scale,
                anchor=min(times[1]) * scale, anchor_name="one process", unit="s", ratio=speedup, target=">= 1.7x",
                holds=speedup >= 1.7,
-               note=f"best of {ROUNDS} each, the pool's start in each (its fork server's in the first only); rounds {', '.join(f'{r:.2f}' for r in ratios)}; "
+               note=f"best of {ROUNDS} each, the pool's start in each (its fork server's in the first only); "
+                    f"rounds {', '.join(f'{r:.2f}' for r in ratios)}; "
                     f"machine ceiling (2 independent processes) {ceiling:.2f}x" + (f"; {scaled}" if scaled else ""))
     one, two = results[1], results[2]
     same = np.array_equal(one.start, two.start)
