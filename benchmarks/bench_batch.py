@@ -32,7 +32,8 @@ def write_recordings(folder: Path) -> None:
                    comments="", fmt="%.17g")
 
 
-SPIN = "import time\nt = time.perf_counter()\nx = 0\nfor i in range(10_000_000):\n    x += i\nprint(time.perf_counter() - t)"
+SPIN = ("import time\nt = time.perf_counter()\nx = 0\nfor i in range(10_000_000):\n    x += i\n"
+        "print(time.perf_counter() - t)")
 
 
 def machine_scaling() -> float:

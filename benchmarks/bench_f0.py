@@ -66,8 +66,9 @@ def main(argv=None) -> int:
                   f"CRB std {bound:.3g} Hz, {args.records} records)")
             print(f"{snr:.0f} dB {mode:6s} worst |f0 error| / CRB std: {worst / bound:.2f}   (target <= 5)")
             for figure, ours, limit in (("f0 error std / CRB std", std, 1.2), ("worst |f0 error| / CRB std", worst, 5)):
-                report.add(f"{figure}, {snr:.0f} dB, {mode}", ours=ours, anchor=bound, anchor_name="Cramer-Rao bound std",
-                           unit="Hz", ratio=ours / bound, target=f"<= {limit:g}", holds=ours / bound <= limit,
+                report.add(f"{figure}, {snr:.0f} dB, {mode}", ours=ours, anchor=bound,
+                           anchor_name="Cramer-Rao bound std", unit="Hz", ratio=ours / bound,
+                           target=f"<= {limit:g}", holds=ours / bound <= limit,
                            note=f"{args.records} records")
 
     _, a = paper_signal(f0=F0, snr_db=40.0, seed=1)

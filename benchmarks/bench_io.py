@@ -29,14 +29,16 @@ ch = read_signal(sys.argv[1])
 t1 = time.perf_counter()
 est = shaketable.estimate(ch.values, ch.fs, f0=5.0, method="sa", seed=0)
 t2 = time.perf_counter()
-print(json.dumps({"read": t1 - t0, "estimate": t2 - t1, "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+print(json.dumps({"read": t1 - t0, "estimate": t2 - t1,
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "a1": float(est.amplitudes[0]), "n": ch.n_samples}))
 """
 
 
 def main() -> int:
     t = np.arange(N) / FS
-    a = 4.0 * np.sin(2 * np.pi * F0 * t) + 0.4 * np.sin(2 * np.pi * 3 * F0 * t + 0.5) + np.random.default_rng(0).normal(0, 0.02, N)
+    a = (4.0 * np.sin(2 * np.pi * F0 * t) + 0.4 * np.sin(2 * np.pi * 3 * F0 * t + 0.5)
+         + np.random.default_rng(0).normal(0, 0.02, N))
     report = Reporter("io")
     with tempfile.TemporaryDirectory() as tmp:
         import h5py

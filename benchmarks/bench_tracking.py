@@ -91,8 +91,10 @@ def main(argv=None) -> int:
     sa_us, rls_us = cost_us("sa", clean, seed=0), cost_us("rls", clean)
     print("benchmark: paper signal at 1 kHz, 6 harmonics, 12 weights (no offset)")
     print(f"padasip FilterRLS per sample:        {pad_time * 1e6:.2f} us")
-    print(f"sa tracker per sample:               {sa_us:.2f} us = {sa_us / (pad_time * 1e6):.3f}x padasip  (target <= 0.2x)")
-    print(f"rls tracker per sample:              {rls_us:.2f} us = {rls_us / (pad_time * 1e6):.3f}x padasip  (target <= 0.2x)")
+    print(f"sa tracker per sample:               {sa_us:.2f} us = "
+          f"{sa_us / (pad_time * 1e6):.3f}x padasip  (target <= 0.2x)")
+    print(f"rls tracker per sample:              {rls_us:.2f} us = "
+          f"{rls_us / (pad_time * 1e6):.3f}x padasip  (target <= 0.2x)")
     print(f"share of a 1 kHz control period:     sa {sa_us / 1000:.2%}, rls {rls_us / 1000:.2%}")
     for name, us in (("sa", sa_us), ("rls", rls_us)):
         report.add(f"{name} tracker cost per sample / padasip", ours=us, anchor=pad_time * 1e6,
@@ -105,7 +107,8 @@ def main(argv=None) -> int:
                    "growing-window ls": []}
         for seed in seeds:
             _, a = paper_signal(duration=2.0, snr_db=snr, seed=100 + seed) if snr else (t, clean)
-            results["sa"].append(track(a, FS, f0=F0, method="sa", offset=False, reference=TRUTH, seed=seed).convergence_time)
+            results["sa"].append(
+                track(a, FS, f0=F0, method="sa", offset=False, reference=TRUTH, seed=seed).convergence_time)
             results["rls"].append(track(a, FS, f0=F0, method="rls", offset=False, reference=TRUTH).convergence_time)
             results["sa (coordinate moves)"].append(
                 track(a, FS, f0=F0, method="sa", offset=False, reference=TRUTH, seed=seed, proposal="coordinate",
@@ -136,7 +139,8 @@ def main(argv=None) -> int:
     ref = np.where((t < 1.0)[:, None], TRUTH, w2)
     for method in ("sa", "rls"):
         extra = {"seed": 0} if method == "sa" else {}
-        delay = track(a, FS, f0=F0, method=method, offset=False, reference=ref, forgetting=0.98, **extra).convergence_after(1.0)
+        delay = track(a, FS, f0=F0, method=method, offset=False, reference=ref, forgetting=0.98,
+                      **extra).convergence_after(1.0)
         print(f"step +50 % in A5 at 1 s, {method:3s}:       re-converged after "
               f"{seconds(delay)}  (forgetting 0.98; target <= 0.2 s)")
         report.add(f"{method} tracker re-convergence after a +50 % step in A5", ours=delay, unit="s",
@@ -149,7 +153,8 @@ def main(argv=None) -> int:
             if method == "rls":
                 eig = np.linalg.eigvalsh(tr.covariance)
                 note = f", covariance eigenvalues {eig.min():.2e}..{eig.max():.2e}"
-            print(f"soak 1e7 samples, {method:3s}, forgetting 0.999: finite {finite}, final TVE {tve:.2e}{note}, {us:.2f} us/sample")
+            print(f"soak 1e7 samples, {method:3s}, forgetting 0.999: finite {finite}, final TVE {tve:.2e}{note}, "
+                  f"{us:.2f} us/sample")
             report.add(f"{method} tracker soak 1e7 samples: final TVE", ours=tve, target="<= 0.01",
                        holds=finite and tve <= 0.01,
                        note=f"forgetting 0.999, weights finite {finite}, {us:.2f} us/sample{note}")

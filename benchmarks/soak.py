@@ -131,7 +131,8 @@ def soak_batch(report: Reporter) -> None:
                anchor_name="RSS after 500 files (MB)", unit="MB", ratio=tree1 / tree0,
                target="flat (<= 1.1x + 20 MB beyond the table), every file once",
                holds=ok and flat(tree0, tree1, table_mb),
-               note=f"{seconds:.0f} s; {len(r.table)} rows, {r.errors} errors; batch process {self0:.0f} -> {self1:.0f} MB")
+               note=f"{seconds:.0f} s; {len(r.table)} rows, {r.errors} errors; "
+                    f"batch process {self0:.0f} -> {self1:.0f} MB")
 
 
 def main() -> int:

@@ -112,7 +112,8 @@ def default_calls(harness: Harness):
         kw = harness.read_kwargs
         return [
             ("read_signal", lambda: check_channel(read_signal(path, **kw), path)),
-            ("read_signal(column=1, fs=1000)", lambda: check_channel(read_signal(path, column=1, fs=1000.0, **kw), path)),
+            ("read_signal(column=1, fs=1000)",
+             lambda: check_channel(read_signal(path, column=1, fs=1000.0, **kw), path)),
             ("list_channels", lambda: check_listing(list_channels(path), path)),
         ]
 

@@ -7,7 +7,8 @@ SEEDS = {
                             "2.020000,0.899312527,4.040\n2.030000,0.893996664,4.060\n",
     "semicolon_capital_time.csv": "Time;a\n0;1\n0.5;2\n1.0;3\n",
     "no_time.csv": "accel\n1\n2\n3\n",
-    "decimal_comma_comments.csv": "# DAQ export\n# channel: accel\nZeit;Beschleunigung\n0,000;1,5\n0,001;2,5\n0,002;3,5\n",
+    "decimal_comma_comments.csv": ("# DAQ export\n# channel: accel\nZeit;Beschleunigung\n"
+                                   "0,000;1,5\n0,001;2,5\n0,002;3,5\n"),
     "tab.csv": "time\taccel\n0\t1\n0.5\t2\n1.0\t3\n",
     "whitespace_no_header.csv": "1.0 2.0\n3.0 4.0\n5.0 6.0\n",
     "bom_blank_lines.csv": "\ufefft,a\n\n0,1\n\n0.1,2e-3\n0.2,-3.5E+2\n",

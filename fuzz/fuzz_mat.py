@@ -12,7 +12,8 @@ def seeds(folder):
     scipy.io.savemat(folder / "v4.mat", {"accel": x, "fs": 1000.0}, format="4")
     scipy.io.savemat(folder / "v7_compressed.mat", {"accel": x, "fs": 1000.0}, do_compression=True)
     scipy.io.savemat(folder / "rows.mat", {"acc": np.vstack([x, 2 * x]).astype(np.int32), "fs": np.uint16(50)})
-    scipy.io.savemat(folder / "struct_cell.mat", {"s": {"a": x[:4], "name": "run 1"}, "c": np.array([x[:3], "b"], dtype=object),
+    scipy.io.savemat(folder / "struct_cell.mat", {"s": {"a": x[:4], "name": "run 1"},
+                                                   "c": np.array([x[:3], "b"], dtype=object),
                                                    "fs": np.array([[1.0, 2.0]]), "z": x[:6] + 1j})
 
 

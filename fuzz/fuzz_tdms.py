@@ -9,7 +9,8 @@ def seeds(folder):
 
     x = np.sin(np.arange(24) / 3.0)
     with TdmsWriter(folder / "one.tdms") as w:
-        w.write_segment([ChannelObject("table", "accel", x, properties={"wf_increment": 0.001, "unit_string": "m/s^2"})])
+        w.write_segment([ChannelObject("table", "accel", x,
+                                       properties={"wf_increment": 0.001, "unit_string": "m/s^2"})])
     with TdmsWriter(folder / "two_segments.tdms") as w:
         w.write_segment([RootObject(properties={"name": "run"}), GroupObject("g", properties={"k": 1}),
                          ChannelObject("g", "a", x[:8].astype(np.int32), properties={"wf_increment": 0.01}),

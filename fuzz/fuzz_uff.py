@@ -27,8 +27,9 @@ def seeds(folder):
     x = np.sin(np.arange(16) / 3.0)
     pyuff.UFF(str(folder / "ascii.uff")).write_sets(_dataset58(x, 1000.0, 0, "table accel"), mode="overwrite")
     pyuff.UFF(str(folder / "binary.uff")).write_sets(_dataset58(x, 1000.0, 1, "table accel"), mode="overwrite")
-    pyuff.UFF(str(folder / "two.uff")).write_sets([_dataset58(x[:8], 500.0, 0, "a"), _dataset58(2 * x[:8], 500.0, 0, "b")],
-                                                   mode="overwrite")
+    pyuff.UFF(str(folder / "two.uff")).write_sets([_dataset58(x[:8], 500.0, 0, "a"),
+                                                   _dataset58(2 * x[:8], 500.0, 0, "b")],
+                                                  mode="overwrite")
     header = pyuff.prepare_151(model_name="shake", description="table", db_app="x", date_db_created="01-Jan-26",
                                time_db_created="00:00:00", version_db1=1, version_db2=0, file_type=0,
                                date_db_saved="01-Jan-26", time_db_saved="00:00:00", program="p",

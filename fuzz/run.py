@@ -59,7 +59,8 @@ def _say(text: str) -> None:
 
 
 def run_one(name: str, args, extra: list[str]) -> dict:
-    work = Path(tempfile.mkdtemp(prefix=f"shaketable-fuzz-{name}-", dir="/dev/shm" if Path("/dev/shm").is_dir() else None))
+    work = Path(tempfile.mkdtemp(prefix=f"shaketable-fuzz-{name}-",
+                                 dir="/dev/shm" if Path("/dev/shm").is_dir() else None))
     log = work / "log.txt"
     report = work / "report.jsonl"
     env = dict(os.environ, SHAKETABLE_FUZZ_DIR=str(work / "run"), SHAKETABLE_FUZZ_REPORT=str(report),

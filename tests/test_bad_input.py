@@ -25,7 +25,8 @@ SINE = 4.0 * np.sin(2 * np.pi * F0 * T) + 0.4 * np.sin(2 * np.pi * 3 * F0 * T + 
 
 
 def _csv(d, name, values, times=T):
-    lines = ["time,accel"] + [f"{float(t)!r},{v if isinstance(v, str) else repr(float(v))}" for t, v in zip(times, values)]
+    lines = ["time,accel"] + [f"{float(t)!r},{v if isinstance(v, str) else repr(float(v))}"
+                              for t, v in zip(times, values)]
     p = d / name
     p.write_text("\n".join(lines) + "\n")
     return p
@@ -149,7 +150,8 @@ PARAMETER_COMMANDS = {
     # command line with X where the bad value goes, and what the message must name
     "simulate f0": (["simulate", "--f0", "X", "--amplitude", "4", "-o", "{d}/r.csv"], "frequency"),
     "simulate amplitude": (["simulate", "--f0", "5", "--amplitude", "X", "-o", "{d}/r.csv"], "amplitude"),
-    "simulate duration": (["simulate", "--f0", "5", "--amplitude", "4", "--duration", "X", "-o", "{d}/r.csv"], "duration"),
+    "simulate duration": (["simulate", "--f0", "5", "--amplitude", "4", "--duration", "X", "-o", "{d}/r.csv"],
+                          "duration"),
     "cancel f0": (["cancel", "--f0", "X", "--amplitude", "4", "--duration", "1"], "frequency"),
     "cancel amplitude": (["cancel", "--f0", "5", "--amplitude", "X", "--duration", "1"], "amplitude"),
     "cancel mu": (["cancel", "--f0", "5", "--amplitude", "4", "--duration", "1", "--mu", "X"], "mu"),

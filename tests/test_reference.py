@@ -53,7 +53,8 @@ def test_cli_reference(tmp_path, capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["reference"]["channel"] == "drive" and d["reference"]["gain"] == pytest.approx(4 / 1.5)
     assert d["harmonics"][1]["relative_phase"] == pytest.approx(0.1, abs=1e-9)
-    assert main(["estimate", str(path), "--channel", "accel", "--reference", "drive", "--f0", "5", "--method", "ls"]) == 0
+    assert main(["estimate", str(path), "--channel", "accel", "--reference", "drive", "--f0", "5",
+                 "--method", "ls"]) == 0
     assert "reference       'drive': gain 2.666666667 +- " in capsys.readouterr().out
     assert main(["estimate", str(path), "--channel", "accel", "--reference", "accel", "--f0", "5"]) == 2
     assert "itself" in capsys.readouterr().err

@@ -123,7 +123,8 @@ def test_chunked_path_equals_the_direct_one(monkeypatch, offset, detrend, method
 
     t = np.arange(4000) / 1000.0
     rng = np.random.default_rng(3)
-    a = 3 * np.sin(2 * np.pi * 5.3 * t + 1) + 0.3 * np.cos(2 * np.pi * 10.6 * t) + 0.7 + 0.2 * t + rng.normal(0, 0.1, t.size)
+    a = (3 * np.sin(2 * np.pi * 5.3 * t + 1) + 0.3 * np.cos(2 * np.pi * 10.6 * t) + 0.7 + 0.2 * t
+         + rng.normal(0, 0.1, t.size))
     direct = estimate(a, 1000.0, f0=5.3, method=method, seed=0, offset=offset, detrend=detrend)
     monkeypatch.setattr(_base, "LARGE_REGRESSOR", 0)
     chunked = estimate(a, 1000.0, f0=5.3, method=method, seed=0, offset=offset, detrend=detrend)

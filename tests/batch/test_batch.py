@@ -521,8 +521,8 @@ def test_a_pool_that_cannot_start_falls_back_to_this_process_with_a_warning(reco
 
 
 def test_a_pool_from_a_script_read_on_stdin(recordings, tmp_path):
-    script = f"import shaketable.batch as b; r = b.batch({str(recordings)!r}, {str(tmp_path / 'o.csv')!r}, workers=2, " \
-             f"method='ls'); print(r.rows, r.errors, r.warnings)"
+    script = (f"import shaketable.batch as b; r = b.batch({str(recordings)!r}, {str(tmp_path / 'o.csv')!r}, "
+              f"workers=2, method='ls'); print(r.rows, r.errors, r.warnings)")
     result = subprocess.run([sys.executable, "-"], input=script, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["10", "0", "()"] and "Traceback" not in result.stderr

@@ -462,7 +462,8 @@ def test_trailing_separators_after_the_comment_label(tmp_path):
 def test_a_name_repeated_in_segments_is_ambiguous_not_missing(tmp_path):
     header = ("LabVIEW Measurement\t\nWriter_Version\t2\nReader_Version\t2\nSeparator\tTab\nDecimal_Separator\t.\n"
               "Multi_Headings\tYes\nX_Columns\tOne\nTime_Pref\tRelative\n***End_of_Header***\t\n\n")
-    segment = ("Channels\t1\t\nSamples\t4\t\nDate\t2024/01/01\t\nTime\t12:00:00.0\t\nY_Unit_Label\tm/s^2\t\nX_Dimension\tTime\t\nX0\t0.0\t\nDelta_X\t0.001\t\n"
+    segment = ("Channels\t1\t\nSamples\t4\t\nDate\t2024/01/01\t\nTime\t12:00:00.0\t\nY_Unit_Label\tm/s^2\t\n"
+               "X_Dimension\tTime\t\nX0\t0.0\t\nDelta_X\t0.001\t\n"
                "***End_of_Header***\t\t\nX_Value\tacc\tComment\n0\t1\n0.001\t2\n0.002\t3\n0.003\t4\n\n")
     path = tmp_path / "two.lvm"
     path.write_text(header + segment + segment)  # both start at X0 = 0: not one record, two
