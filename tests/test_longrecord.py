@@ -13,6 +13,7 @@ import pytest
 import shaketable as st
 from shaketable import blocksums, longrecord
 from shaketable.cli import main
+from shaketable.diagnostics import WarningCode, codes
 from shaketable.errors import InputFileError, InvalidParameterError, InvalidSignalError
 from shaketable.io.stream import open_stream
 
@@ -86,6 +87,20 @@ def test_refine_and_auto_on_moments_are_the_dense_fit(files, signal_, small_chun
     assert streamed.f0_u == pytest.approx(mem.f0_u, rel=1e-6)
     auto = st.estimate(files / "rec.npy", FS, f0="auto", method="ls", seed=1, stream=True)
     assert auto.f0 == pytest.approx(mem.f0, rel=1e-12) and auto.f0_source == "found"
+
+
+def test_a_short_streamed_record_with_f0_off_warns_as_in_memory(tmp_path):
+    """A streamed record short enough for the f0 search names the fundamental as the in-memory one does.
+
+    (The search once took the record stream for an array and stopped with InvalidTypeError.)
+    """
+    x = _record(n=20_000, seed=5)
+    np.save(tmp_path / "short.npy", x)
+    mem = st.estimate(x, FS, f0=5.0, method="ls")
+    streamed = st.estimate(tmp_path / "short.npy", FS, f0=5.0, method="ls", stream=True)
+    assert [w.code for w in streamed.warnings] == [w.code for w in mem.warnings]
+    assert WarningCode.F0_OFF in codes(streamed.warnings)
+    assert [w.message for w in streamed.warnings] == [w.message for w in mem.warnings]
 
 
 def test_an_in_memory_record_beyond_the_regressor_takes_refine(signal_):

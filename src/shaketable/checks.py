@@ -25,7 +25,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Iterator
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 
@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from .io.stream import RecordStream
 
     # A record in memory, or one read on demand (only the spans a check asks for).
-    Record = ArrayLike | RecordStream
+    Record: TypeAlias = ArrayLike | RecordStream
 
 __all__ = ["f0_offset", "f0_check", "beyond_n", "beyond_n_check", "drift", "drift_check", "model_residual"]
 
@@ -210,9 +210,12 @@ def f0_check(signal: Record, est: HarmonicEstimate, *, seed: int | None = None, 
     if not (math.isfinite(off) and abs(off) > F0_SIGNIFICANCE * std and drift > F0_DRIFT):
         return None
     found = est.f0 + off
-    if _samples(signal).size <= F0_SAMPLES:  # a better value than one linearised step, when the search finds one
+    samples = _samples(signal)
+    if samples.size <= F0_SAMPLES:  # a better value than one linearised step, when the search finds one
+        if hasattr(samples, "read"):  # a record read on demand: short enough to search whole
+            samples = samples.read(0, samples.size)
         try:  # (beyond F0_SAMPLES the search would build the whole regressor: the step is said instead)
-            found = find_f0(signal, est.fs, nominal=est.f0, harmonics=est.harmonics, offset=True,
+            found = find_f0(samples, est.fs, nominal=est.f0, harmonics=est.harmonics, offset=True,
                             detrend=bool(est.trend), seed=seed).f0
         except ValueError:
             pass
