@@ -140,7 +140,11 @@ def estimate(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | N
     if isinstance(streamed, Channel):  # a raw binary file short enough to hold: read whole
         signal, fs, channel = streamed, None, None
     record = _record(signal, fs, channel)
-    values, rate = (signal, fs) if record is None else (record.values, record.fs)
+    if record is None:  # _record read no file and found no Channel: an array, with fs given
+        assert fs is not None and not isinstance(signal, (Channel, str, os.PathLike))
+        values, rate = signal, fs
+    else:
+        values, rate = record.values, record.fs
     with single_thread():
         est = _estimate(values, rate, f0=f0, harmonics=harmonics, method=method, seed=seed,
                         offset=offset, refine=refine, detrend=detrend, band=band, robust=robust)
@@ -148,7 +152,7 @@ def estimate(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | N
         est = replace(est, unit=record.unit, file=record.source, channel=record.name,
                       warnings=merge(record.warnings, est.warnings))
     if reference is not None:
-        est = replace(est, reference=against_reference(est, reference, n_samples=len(values)))
+        est = replace(est, reference=against_reference(est, reference, n_samples=est.n_samples))
     return est
 
 
@@ -226,6 +230,7 @@ def against_reference(est: HarmonicEstimate, reference: ArrayLike | Channel, *,
     out = {"channel": name, "gain": gain, "phase": float(wrap_phase(est.phases[0] - ref.phases[0]))}
     if est.uncertainty is not None:  # the two channels' noises taken as independent
         u, ur = est.uncertainty, ref.uncertainty
+        assert ur is not None  # least_squares(uncertainty=True) attaches it
         out["gain_u"] = gain * math.hypot(u.amplitude[0] / est.amplitudes[0], ur.amplitude[0] / a_ref)
         # Both phases are measured at the same f0: its error shifts them alike and cancels in the difference.
         at_f0 = u.phase if u.phase_at_f0 is None else u.phase_at_f0
@@ -304,7 +309,7 @@ def _estimate_streamed(record: RecordStream, *, scheduler: str | None, timeout: 
 def _record(signal: Any, fs: float | None, channel: str | int | None) -> Channel | None:
     """The record as a Channel when it is one or a path to read (None for an array)."""
     if isinstance(signal, (str, os.PathLike)):
-        return read_signal(signal, column=channel, fs=fs)
+        return read_signal(Path(signal), column=channel, fs=fs)
     if channel is not None:
         raise InvalidParameterError("channel= names a channel of a file; give the file's path as the signal")
     if isinstance(signal, Channel):
@@ -337,11 +342,13 @@ def _estimate(signal: ArrayLike, fs: float, *, f0: float | str, harmonics: int, 
                                method=method, seed=seed, offset=offset, refine=refine, detrend=detrend, band=band)
     if search or refine:
         nominal = None if search else _validate.positive_float(f0, "f0", "Hz")
+        assert seed_used is not None  # drawn whenever f0 is searched or refined
         _validate.signal_length(a.size, 2 * harmonics + 1 + int(flag(offset, "offset")) + int(detrend))
         _validate.regressor_size(a.size, 2 * harmonics + 2 + int(detrend))
         found = find_f0(a, fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset, detrend=detrend,
                         seed=(seed_used + F0_STREAM) % (1 << 64))
         f0 = found.f0
+    assert not isinstance(f0, str)  # f0_search refused any string but "auto", which the search replaced
     problem = make_problem(a, fs, f0=f0, harmonics=harmonics, offset=offset, detrend=detrend, validated=True)
     if problem.cycles < MIN_RECORD_PERIODS:
         raise InvalidSignalError(
@@ -366,11 +373,13 @@ def _estimate(signal: ArrayLike, fs: float, *, f0: float | str, harmonics: int, 
         est = replace(est, residual_rms=robust_fit.scale,
                       robust={**robust_fit.summary(estimator.name), "residual_rms_all": est.residual_rms})
     if found is not None:
+        assert est.uncertainty is not None  # with_uncertainty attached it
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
     if robust_fit is None:
         notes = list(residual_checks(a, est, seed_used, problem, residual))
     else:  # the checks see the record as the M-estimate does: each sample moved towards the fit by its lost weight
         w = robust_fit.weights
+        assert residual is not None  # robust= refuses a problem too large to hold its residual
         notes = list(residual_checks(problem.signal - (1.0 - w) * residual, est, seed_used, problem, w * residual,
                              robust=robust_fit))
     if problem.cycles < SHORT_RECORD_PERIODS:

@@ -181,7 +181,7 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
     futures = [client.submit(_moments_of, record, a, b, theta0, harmonics, order, block, extremes, pure=False)
                for a, b in spans]
     where = {f.key: i for i, f in enumerate(futures)}
-    parts = [None] * len(spans)
+    parts: list[blocksums.Moments | None] = [None] * len(spans)
     try:  # a task of a worker that dies is run again on another: every chunk arrives, once
         for done, future in enumerate(as_completed(futures, loop=client.loop), 1):
             parts[where[future.key]] = future.result()
@@ -193,13 +193,17 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
     except (OSError, TimeoutError) as exc:
         raise SchedulerError(f"lost the Dask scheduler mid-run ({one_line(exc)}); run the same command again") \
             from None
-    return blocksums.concatenate(parts), len(spans)
+    arrived = [part for part in parts if part is not None]
+    assert len(arrived) == len(spans)  # as_completed yields every future, once
+    return blocksums.concatenate(arrived), len(spans)
 
 
-def _search_start(record: RecordStream, f0: float | str, *, search: bool, harmonics: int, offset: bool,
+def _search_start(record: RecordStream, nominal: float | None, *, harmonics: int, offset: bool,
                   detrend: bool, band: tuple[float, float] | None, seed: int) -> F0Estimate:
-    """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record)."""
-    nominal = None if search else f0
+    """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record).
+
+    ``nominal`` is the f0 [Hz] refined, None for an ``"auto"`` search.
+    """
     length = SEARCH_SAMPLES if nominal is None else max(SEARCH_SAMPLES, int(SEARCH_PERIODS * record.fs / nominal))
     segment = record.read(0, min(record.n, length))
     found = find_f0(segment, record.fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset,
@@ -226,17 +230,17 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
         raise InvalidParameterError(f"method={estimator.name!r} needs the whole record in memory; a record read a "
                                     "chunk at a time is estimated by 'ls' or 'sa'")
     search = f0_search(f0, refine, band)
-    if not search:
-        f0 = _validate.positive_float(f0, "f0", "Hz")
+    nominal = None if search else _validate.positive_float(f0, "f0", "Hz")
     _validate.signal_length(record.n, 2 * harmonics + int(offset) + int(detrend) + int(search or refine))
     seed_used = _validate.seed_value(seed) if (estimator.stochastic or search or refine) else None
     found = None
     at = []
     if search or refine:
-        found = _search_start(record, f0, search=search, harmonics=harmonics, offset=offset, detrend=detrend,
+        assert seed_used is not None  # drawn whenever f0 is searched or refined
+        found = _search_start(record, nominal, harmonics=harmonics, offset=offset, detrend=detrend,
                               band=band, seed=(seed_used + F0_STREAM) % (1 << 64))
-        if not search:
-            found = replace(found, band=nominal_band(f0, fs, harmonics, record.n))
+        if nominal is not None:
+            found = replace(found, band=nominal_band(nominal, fs, harmonics, record.n))
         f0 = start = found.f0
         passes = 0
         while True:
@@ -258,6 +262,8 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
                                      "trend)")
         found = replace(found, f0=f0)
     else:
+        assert nominal is not None  # neither searched nor refined: the f0 given
+        f0 = nominal
         passes, reach = 1, 0.0
         at.append(f0)
         # order 1 for the trend's sums; without one, order 0 (the f0 check reads its spans of the record)
@@ -272,6 +278,7 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
     est, _ = to_estimate(problem, estimator.name, fit, seed_used)
     est = with_uncertainty(problem, est, None, f0_estimated=found is not None)
     if found is not None:
+        assert est.uncertainty is not None  # with_uncertainty attached it
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
     notes = list(residual_checks(record, est, seed_used, problem, None))
     if problem.cycles < SHORT_RECORD_PERIODS:
