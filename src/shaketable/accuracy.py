@@ -36,6 +36,35 @@ def crb(amplitudes: ArrayLike, phases: ArrayLike, *, f0: float, fs: float, n_sam
     ``phases`` in the sine convention with the origin at the first sample; ``noise_std`` the
     standard deviation of the white Gaussian noise. With ``f0_known=False`` the bound
     includes f0 as a parameter and its own standard deviation is returned third.
+
+    Parameters
+    ----------
+    amplitudes, phases : array_like
+        Peak amplitudes (each > 0) and phases [rad] of harmonics 1..N.
+    f0 : float
+        Fundamental frequency [Hz].
+    fs : float
+        Sampling frequency [Hz].
+    n_samples : int
+        Samples of the record (at least 2 N + 2).
+    noise_std : float
+        Standard deviation of the noise.
+    offset : bool, optional
+        Whether the model has an offset column.
+    f0_known : bool, optional
+        Whether f0 is known (else it is a parameter of the bound).
+
+    Returns
+    -------
+    tuple
+        ``(amplitude_std, phase_std)`` (arrays over the harmonics; phases in rad), and ``f0_std`` [Hz] third
+        when ``f0_known=False``.
+
+    Raises
+    ------
+    InvalidParameterError
+        If amplitudes and phases are not two 1-D sequences of one length, an amplitude is not > 0, or a
+        number is out of range.
     """
     amplitudes = np.asarray(amplitudes, dtype=float)
     phases = np.asarray(phases, dtype=float)
@@ -81,7 +110,24 @@ TARGET = 1.1  # error std / CRB std, for sa and ls
 
 @dataclass(frozen=True)
 class CrbStudy:
-    """Ratios of error standard deviation to the bound: ``ratios[case][snr][method] = (amp[], phase[])``."""
+    """Ratios of error standard deviation to the bound: ``ratios[case][snr][method] = (amp[], phase[])``.
+
+    Attributes
+    ----------
+    ratios : dict
+        ``ratios[case][snr][method] = (amplitude ratios, phase ratios)`` over the harmonics; ``case`` is
+        ``"known"`` or ``"unknown"`` f0, ``snr`` in dB.
+    trials : int
+        Trials per case, SNR and method.
+    seed : int
+        The study's seed.
+    snrs : tuple of float
+        The SNRs [dB].
+    f0 : dict
+        The f0 [Hz] of each case.
+    crb : dict
+        ``crb[case][str(snr)] = {"amplitude_std": [...], "phase_std": [...]}``, the bounds.
+    """
 
     ratios: dict[str, dict[float, dict[str, tuple[np.ndarray, np.ndarray]]]]
     trials: int
@@ -161,6 +207,31 @@ def crb_study(*, trials: int = 1000, snrs: Iterable[float] = (10.0, 20.0, 40.0),
     Known f0: the paper's 5 Hz, 1 s at 1 kHz (whole periods). Unknown f0: the same harmonics at
     ``unknown_f0`` Hz (not whole periods), estimated with ``refine`` from the nominal 5 Hz. Each
     trial draws its own noise from ``seed``; trackers (forgetting 1) are read at the last sample.
+
+    Parameters
+    ----------
+    trials : int, optional
+        Trials per case, SNR and method (10 to 1,000,000).
+    snrs : iterable of float, optional
+        SNRs [dB].
+    seed : int, optional
+        Seed of the noise (>= 0).
+    unknown_f0 : float, optional
+        The f0 [Hz] of the unknown-f0 case.
+    methods : dict, optional
+        Methods of each case (default: :data:`STUDY_METHODS`).
+    progress : callable, optional
+        ``progress(done, total)`` in estimates.
+
+    Returns
+    -------
+    CrbStudy
+        The ratios and the bounds.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``trials`` or ``seed`` is out of range or an SNR is not finite.
     """
     trials = _validate.integer(trials, "trials", minimum=10, maximum=1_000_000)
     snrs = tuple(float(s) for s in snrs)

@@ -66,7 +66,15 @@ class WarningCode(enum.StrEnum):
 
 @dataclass(frozen=True)
 class Diagnostic:
-    """One warning: an enumerated ``code`` and a ``message`` that says what is wrong and what to do."""
+    """One warning: an enumerated ``code`` and a ``message`` that says what is wrong and what to do.
+
+    Attributes
+    ----------
+    code : WarningCode
+        The condition (a code's value, such as ``"f0_off"``, is turned into the member).
+    message : str
+        What is wrong and what to do, for a person.
+    """
 
     code: WarningCode
     message: str
@@ -89,12 +97,34 @@ class Diagnostic:
 
 
 def codes(warnings: Iterable[Diagnostic]) -> set[WarningCode]:
-    """The codes among ``warnings``."""
+    """The codes among ``warnings``.
+
+    Parameters
+    ----------
+    warnings : iterable of Diagnostic
+        The warnings.
+
+    Returns
+    -------
+    set of WarningCode
+        Their codes.
+    """
     return {w.code for w in warnings}
 
 
 def merge(*groups: Iterable[Diagnostic]) -> tuple[Diagnostic, ...]:
-    """The warnings of several groups, in order, each once."""
+    """The warnings of several groups, in order, each once.
+
+    Parameters
+    ----------
+    *groups : iterable of Diagnostic
+        The groups of warnings.
+
+    Returns
+    -------
+    tuple of Diagnostic
+        Every warning of the groups, in their order, a repeated one only at its first place.
+    """
     out: list[Diagnostic] = []
     for group in groups:
         for w in group:
@@ -104,10 +134,32 @@ def merge(*groups: Iterable[Diagnostic]) -> tuple[Diagnostic, ...]:
 
 
 def as_json(warnings: Iterable[Diagnostic]) -> list[dict[str, str]]:
-    """``[{"code", "message"}, ...]`` for ``--json``."""
+    """``[{"code", "message"}, ...]`` for ``--json``.
+
+    Parameters
+    ----------
+    warnings : iterable of Diagnostic
+        The warnings.
+
+    Returns
+    -------
+    list of dict
+        Each warning's :meth:`Diagnostic.to_dict`.
+    """
     return [w.to_dict() for w in warnings]
 
 
 def as_text(warnings: Iterable[Diagnostic]) -> str:
-    """One cell of a table (batch's ``warnings`` column): ``code: message; code: message``."""
+    """One cell of a table (batch's ``warnings`` column): ``code: message; code: message``.
+
+    Parameters
+    ----------
+    warnings : iterable of Diagnostic
+        The warnings.
+
+    Returns
+    -------
+    str
+        The warnings joined by ``"; "`` (``""`` for none).
+    """
     return "; ".join(f"{w.code.value}: {w.message}" for w in warnings)

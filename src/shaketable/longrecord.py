@@ -63,7 +63,19 @@ MAX_PASSES = 4
 
 @dataclass(frozen=True, eq=False)
 class StreamedProblem(Problem):
-    """A :class:`~shaketable.estimators.Problem` held as block moments: the estimators see its normal equations."""
+    """A :class:`~shaketable.estimators.Problem` held as block moments: the estimators see its normal equations.
+
+    Attributes
+    ----------
+    signal : numpy.ndarray
+        Empty: the record is held only as its moments.
+    fs, f0, harmonics, offset, detrend
+        As :class:`~shaketable.estimators.Problem` has them.
+    moments : blocksums.Moments
+        The record's block moments at f0.
+    count : int
+        Samples of the record.
+    """
 
     moments: blocksums.Moments | None = None
     count: int = 0
@@ -118,6 +130,18 @@ class StreamedProblem(Problem):
         return self._moments.lo, self._moments.hi
 
     def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
+        """J'J of the design's columns and d a_hat / d f0 at ``weights``, from the moments.
+
+        Parameters
+        ----------
+        weights : numpy.ndarray
+            The harmonic weights the derivative is taken at.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(unknowns + 1) x (unknowns + 1)``, the f0 column last.
+        """
         return blocksums.augmented_gram(self.sums, weights, self.harmonics, self.offset, self.detrend, self.fs)
 
 
@@ -168,6 +192,37 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
 
     The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
     (``client``), one task per chunk, each reading its own range; the same numbers either way.
+
+    Parameters
+    ----------
+    record : RecordStream
+        The record.
+    theta0 : float
+        The fundamental [rad/sample], ``2 pi f0 / fs``.
+    harmonics : int
+        N.
+    order : int
+        The moments' highest power ``q`` (3 for the Gauss-Newton fit of f0; 1 for a trend's sums, else 0).
+    extremes : bool, optional
+        Take the smallest and largest sample too.
+    client : distributed.Client, optional
+        A Dask client: one task per chunk on its workers.
+    progress : callable, optional
+        ``progress(done, total)`` in chunks.
+
+    Returns
+    -------
+    moments : blocksums.Moments
+        The block moments.
+    chunks : int
+        The chunks read.
+
+    Raises
+    ------
+    InvalidSignalError
+        If a sample is too large for its square to be finite.
+    SchedulerError
+        If the workers cannot read a chunk or the scheduler is lost.
     """
     block = blocksums.block_length(record.n, blocksums.MAX_BLOCKS if order < 2 else blocksums.MAX_BLOCKS // 2)
     if CHUNK_SAMPLES % block:
@@ -217,8 +272,41 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
                     progress: Callable[[int, int], object] | None = None) -> HarmonicEstimate:
     """Estimate a long record held as a :class:`~shaketable.io.stream.RecordStream` (see the module's text).
 
-    Returns the :class:`~shaketable.harmonics.HarmonicEstimate` :func:`shaketable.estimate` returns; its
-    ``streamed`` says how the record was read (passes, chunks, the f0 of each pass's moments, the scheduler).
+    Parameters
+    ----------
+    record : RecordStream
+        The record.
+    f0 : float or str
+        Fundamental frequency [Hz], or ``"auto"``.
+    harmonics : int, optional
+        N.
+    method : str or Estimator, optional
+        ``"ls"`` or ``"sa"`` (the estimators that work on normal equations).
+    seed : int, optional
+        Seed of the annealing and the f0 search.
+    offset, refine, detrend : bool, optional
+        As :func:`shaketable.estimate` takes them.
+    band : (float, float), optional
+        The band [Hz] an ``"auto"`` search is limited to.
+    client : distributed.Client, optional
+        A Dask client: the chunks are read and reduced to moments on its workers.
+    progress : callable, optional
+        ``progress(done, total)`` in chunks.
+
+    Returns
+    -------
+    HarmonicEstimate
+        What :func:`shaketable.estimate` returns; its ``streamed`` says how the record was read (passes, chunks,
+        the f0 of each pass's moments, the scheduler).
+
+    Raises
+    ------
+    InvalidParameterError
+        If a parameter is out of range or ``method`` needs the whole record in memory.
+    InvalidSignalError
+        If the record holds too few periods of f0 or a sample that is not finite.
+    NoFundamentalError
+        If the fit of f0 over the whole record diverges or leaves the searched band.
     """
     fs = record.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)

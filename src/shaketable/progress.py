@@ -7,7 +7,19 @@ from typing import TextIO
 
 
 class Progress:
-    """``step(label)`` advances one of ``total`` steps; draws on stderr when it is a terminal."""
+    """``step(label)`` advances one of ``total`` steps; draws on stderr when it is a terminal.
+
+    Parameters
+    ----------
+    total : int
+        Steps in all (at least 1 is counted).
+    quiet : bool, optional
+        Draw nothing.
+    stream : file, optional
+        Where to draw (default: stderr); only a terminal is drawn on.
+    width : int, optional
+        Characters of the bar.
+    """
 
     def __init__(self, total: int, *, quiet: bool = False, stream: TextIO | None = None, width: int = 30) -> None:
         self.total = max(int(total), 1)
@@ -34,7 +46,17 @@ class Progress:
             print(file=self.stream, flush=True)
 
     def callback(self, done: int, total: int, best: float) -> None:
-        """For optimisers that report (done, total, best)."""
+        """For optimisers that report (done, total, best).
+
+        Parameters
+        ----------
+        done : int
+            Steps done, this one included.
+        total : int
+            Steps in all.
+        best : float
+            The best value so far, shown as the step's label.
+        """
         self.total = max(total, 1)
         self.done = done - 1
         self.step(f"best {best:.3g}")
@@ -45,6 +67,19 @@ class JobProgress:
 
     Draws on ``stream`` (default stderr) when it is a terminal, at most ten times a second;
     ``force=True`` draws on any stream (tests, logs).
+
+    Parameters
+    ----------
+    unit : str, optional
+        What is counted, as the line names it.
+    quiet : bool, optional
+        Draw nothing.
+    stream : file, optional
+        Where to draw (default: stderr).
+    force : bool, optional
+        Draw on ``stream`` even when it is not a terminal.
+    width : int, optional
+        Characters of the bar.
     """
 
     def __init__(self, *, unit: str = "jobs", quiet: bool = False, stream: TextIO | None = None, force: bool = False,
@@ -88,7 +123,13 @@ class JobProgress:
             self._draw(final=self.done >= self.total)
 
     def line(self) -> str:
-        """``[####    ] 412/1000 files (12 done before)  35.1/s  1 s left``."""
+        """The progress line drawn.
+
+        Returns
+        -------
+        str
+            ``[####    ] 412/1000 files (12 done before)  35.1/s  1 s left``.
+        """
         total = max(self.total, 1)
         filled = int(self.width * self.done / total)
         elapsed = self._clock() - self._t0

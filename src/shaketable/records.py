@@ -25,7 +25,24 @@ MIN_CLIP_SAMPLES = 5
 
 
 def clipping(signal: ArrayLike) -> tuple[int, float, float] | None:
-    """``(samples, fraction, value)`` of the flattened extreme when ``signal`` looks clipped, else None."""
+    """``(samples, fraction, value)`` of the flattened extreme when ``signal`` looks clipped, else None.
+
+    Parameters
+    ----------
+    signal : array_like
+        The record.
+
+    Returns
+    -------
+    (int, float, float) or None
+        The samples sitting exactly at the extreme, their fraction of the record and the extreme's value,
+        when they are at least ``MIN_CLIP_SAMPLES`` and ``CLIP_FRACTION`` of the record; else None.
+
+    Raises
+    ------
+    InvalidTypeError, InvalidSignalError
+        If ``signal`` is not a one-dimensional array of finite real samples.
+    """
     a = _validate.signal_array(signal)
     if a.size < 2 * MIN_CLIP_SAMPLES:
         return None
@@ -40,6 +57,20 @@ def clipping_from_counts(n: int, lo: float, hi: float, at_lo: int, at_hi: int) -
 
     :func:`clipping`'s rule from a record's extremes and how many of its ``n`` samples sit at each (a record
     read a chunk at a time counts them chunk by chunk).
+
+    Parameters
+    ----------
+    n : int
+        Samples of the record.
+    lo, hi : float
+        Its minimum and maximum.
+    at_lo, at_hi : int
+        Samples exactly at each.
+
+    Returns
+    -------
+    (int, float, float) or None
+        As :func:`clipping` returns it.
     """
     if n < 2 * MIN_CLIP_SAMPLES or lo == hi:
         return None
@@ -55,6 +86,23 @@ def check_record(signal: ArrayLike, *, allow_clipped: bool = False) -> tuple[Dia
     A clipped record's harmonics are mostly those of the clipping (sensor or converter at its
     range), not the table's; ``allow_clipped=True`` analyses it anyway, and the CLIPPED warning
     returned (a tuple of :class:`~shaketable.diagnostics.Diagnostic`, empty otherwise) says so.
+
+    Parameters
+    ----------
+    signal : array_like
+        The record.
+    allow_clipped : bool, optional
+        Analyse a clipped record anyway.
+
+    Returns
+    -------
+    tuple of Diagnostic
+        The CLIPPED warning for a clipped record allowed, else empty.
+
+    Raises
+    ------
+    InvalidSignalError
+        If the record is constant, or clipped and not allowed.
     """
     a = _validate.signal_array(signal)
     if a.size and float(a.min()) == float(a.max()):
@@ -68,6 +116,23 @@ def clipped_outcome(clipped: tuple[int, float, float] | None, *, allow_clipped: 
 
     What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
     refuse the record.
+
+    Parameters
+    ----------
+    clipped : (int, float, float) or None
+        What :func:`clipping` (or :func:`clipping_from_counts`) found.
+    allow_clipped : bool
+        Analyse a clipped record anyway.
+
+    Returns
+    -------
+    tuple of Diagnostic
+        The CLIPPED warning for a clipped record allowed, else empty.
+
+    Raises
+    ------
+    InvalidSignalError
+        If the record is clipped and not allowed.
     """
     if clipped is not None and allow_clipped:
         count, fraction, value = clipped
@@ -89,6 +154,25 @@ def segment(signal: ArrayLike, fs: float, *, start: float | None = None, end: fl
     ``start`` is inclusive and ``end`` exclusive, both rounded to the nearest sample;
     ``None`` means the beginning or the end of the record. Phases estimated from the
     segment refer to its own first sample.
+
+    Parameters
+    ----------
+    signal : array_like
+        The record.
+    fs : float
+        Sampling frequency [Hz].
+    start, end : float, optional
+        Seconds after the first sample (default: the beginning, the end).
+
+    Returns
+    -------
+    numpy.ndarray
+        The segment's samples (a view of the record as float64).
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``start`` or ``end`` is not a time >= 0, ``start`` is beyond the record or the segment is empty.
     """
     a = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")

@@ -46,7 +46,25 @@ _MAD_TO_SIGMA = 1.0 / 0.6744897501960817
 
 @dataclass(frozen=True, eq=False)
 class RobustFit:
-    """The solution over the design's columns, the final weights and scale, and what the iteration did."""
+    """The solution over the design's columns, the final weights and scale, and what the iteration did.
+
+    Attributes
+    ----------
+    solution : numpy.ndarray
+        The M-estimate over the design's columns.
+    weights : numpy.ndarray
+        Each sample's final weight ``psi(u) / u`` (1 for a sample kept whole, 0 for one rejected).
+    scale : float
+        The final scale ``s`` (median |r| / 0.6745).
+    iterations : int
+        Iterations run (Huber's and Hampel's together).
+    converged : bool
+        Whether the iteration converged within its budget.
+    covariance_scale : float
+        Huber's covariance factor: it multiplies ``s^2 (H'H)^-1``.
+    estimator : str
+        ``"huber"`` or ``"hampel"``.
+    """
 
     solution: np.ndarray
     weights: np.ndarray
@@ -77,6 +95,23 @@ class RobustFit:
 
 
 def check_estimator(name: object) -> str:
+    """The name of an M-estimator shaketable has, refused otherwise.
+
+    Parameters
+    ----------
+    name : object
+        What ``robust=`` was given.
+
+    Returns
+    -------
+    str
+        ``name``, one of :data:`ESTIMATORS`.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``name`` is not one of them.
+    """
     if name not in ESTIMATORS:
         raise InvalidParameterError(f"robust={name!r} is not an M-estimator shaketable has; choose one of "
                                     f"{', '.join(ESTIMATORS)} (or None for least squares)")
@@ -112,6 +147,16 @@ def robust_sigma(residual: np.ndarray) -> float:
     The residuals' standard deviation as outliers leave it: median |r| / 0.6745, about zero, not about the
     residuals' median, since the fit is the centre (a record with an offset the model has no term for is then
     not "all outliers").
+
+    Parameters
+    ----------
+    residual : numpy.ndarray
+        The residuals.
+
+    Returns
+    -------
+    float
+        Their robust standard deviation.
     """
     return _median(np.abs(residual)) * _MAD_TO_SIGMA
 
@@ -182,6 +227,33 @@ def irls(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, start
     The M-estimate from ``start`` (Hampel after Huber): of the linear terms at ``f0``, or with ``fit_f0`` of them
     and f0 together; ``problem_at(f)`` gives the problem (its design) at frequency f. Returns the fit at the final
     f0, and that f0.
+
+    Parameters
+    ----------
+    problem_at : callable
+        ``problem_at(f)``: the problem at frequency ``f`` [Hz].
+    a : numpy.ndarray
+        The record.
+    f0 : float
+        The frequency [Hz] the iteration starts at (and stays at without ``fit_f0``).
+    start : numpy.ndarray
+        The starting solution over the design's columns.
+    estimator : str
+        ``"huber"`` or ``"hampel"``.
+    fit_f0 : bool, optional
+        Fit f0 with the linear terms.
+
+    Returns
+    -------
+    fit : RobustFit
+        The fit at the final f0.
+    f0 : float
+        That f0 [Hz].
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``estimator`` is not an M-estimator, or the record has fewer than twice as many samples as unknowns.
     """
     estimator = check_estimator(estimator)
     n, p = a.size, problem_at(f0).unknowns + int(fit_f0)

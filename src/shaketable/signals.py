@@ -27,7 +27,25 @@ MAX_SAMPLES = 100_000_000
 
 
 def noise_rms_for_snr(amplitudes: ArrayLike, snr_db: float) -> float:
-    """Noise RMS that gives ``snr_db`` against harmonics of peak ``amplitudes``."""
+    """Noise RMS that gives ``snr_db`` against harmonics of peak ``amplitudes``.
+
+    Parameters
+    ----------
+    amplitudes : array_like
+        Peak amplitudes of the harmonics (their power is ``sum A_n^2 / 2``).
+    snr_db : float
+        Signal-to-noise ratio [dB].
+
+    Returns
+    -------
+    float
+        The noise's RMS, in the amplitudes' units.
+
+    Raises
+    ------
+    InvalidParameterError
+        If ``snr_db`` is not finite.
+    """
     snr_db = float(snr_db)
     if not math.isfinite(snr_db):
         raise InvalidParameterError(f"snr_db={snr_db} must be a finite number of dB")
@@ -43,6 +61,40 @@ def harmonic_signal(amplitudes: ArrayLike, phases: ArrayLike, *, f0: float, fs: 
     Returns ``(t, a)`` with ``t = k / fs`` for ``k = 0 .. round(duration fs) - 1``; the
     duration need not hold a whole number of periods. Give the noise as ``noise_rms``
     or as ``snr_db`` (not both).
+
+    Parameters
+    ----------
+    amplitudes, phases : array_like
+        Peak amplitudes ``A_n`` and phases ``phi_n`` [rad] of harmonics 1..N (vectors of one length).
+    f0 : float
+        Fundamental frequency [Hz].
+    fs : float
+        Sampling frequency [Hz].
+    duration : float
+        Length of the record [s].
+    offset : float, optional
+        Constant added to the signal.
+    trend : float, optional
+        Slope [units/s] added to the signal.
+    noise_rms : float, optional
+        RMS of the noise.
+    snr_db : float, optional
+        The noise as a signal-to-noise ratio [dB] instead.
+    seed : int, optional
+        Seed of the noise (None: fresh entropy).
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Sample times [s].
+    a : numpy.ndarray
+        The samples.
+
+    Raises
+    ------
+    InvalidParameterError
+        If a parameter is out of range, a harmonic reaches Nyquist, both ``noise_rms`` and ``snr_db`` are given,
+        or the signal overflows.
     """
     fs = _validate.positive_float(fs, "fs", "Hz")
     f0 = _validate.positive_float(f0, "f0", "Hz")
@@ -96,5 +148,23 @@ def paper_signal(*, f0: float = paper.TABLE2_F0, fs: float = paper.TABLE2_FS, du
     ``f0`` moves the fundamental (the paper's is 5 Hz); ``noise`` takes the keyword
     arguments ``offset``, ``trend``, ``noise_rms``, ``snr_db`` and ``seed`` of
     :func:`harmonic_signal`.
+
+    Parameters
+    ----------
+    f0 : float, optional
+        Fundamental frequency [Hz].
+    fs : float, optional
+        Sampling frequency [Hz] (Table 2's).
+    duration : float, optional
+        Length of the record [s] (Table 2's).
+    **noise
+        ``offset``, ``trend``, ``noise_rms``, ``snr_db``, ``seed`` of :func:`harmonic_signal`.
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Sample times [s].
+    a : numpy.ndarray
+        The samples.
     """
     return harmonic_signal(paper.TABLE2_AMPLITUDES, paper.TABLE2_PHASES, f0=f0, fs=fs, duration=duration, **noise)

@@ -53,11 +53,18 @@ _BINS_PER_DOF = 1.8
 class ResidualSpectrum:
     """What the residual's Hann-windowed spectrum shows.
 
-    ``local_psd[n-1]``: the residual's power density near ``n f0`` relative to its mean
-    (white noise: 1), NaN when fewer than 4 bins there are clear of fitted lines; ``dc_psd``
-    the same near 0 Hz; ``spur_frequency`` and ``spur_amplitude`` [signal units, peak]: the
-    largest line of the residual clear of the fitted harmonics and DC (None for a record too
-    short to have one).
+    Attributes
+    ----------
+    local_psd : numpy.ndarray
+        ``local_psd[n-1]``: the residual's power density near ``n f0`` relative to its mean
+        (white noise: 1), NaN when fewer than 4 bins there are clear of fitted lines.
+    clear_bins : numpy.ndarray
+        The bins near each ``n f0`` clear of fitted lines, that ``local_psd`` is taken over.
+    dc_psd : float
+        The same as ``local_psd`` near 0 Hz.
+    spur_frequency, spur_amplitude : float or None
+        Frequency [Hz] and amplitude [signal units, peak] of the largest line of the residual clear
+        of the fitted harmonics and DC (None for a record too short to have one).
     """
 
     local_psd: np.ndarray
@@ -131,10 +138,29 @@ def _line(windowed: np.ndarray, gain: float, power: np.ndarray, i: int, bin_hz: 
 class Uncertainty:
     """Standard uncertainties (k = 1) of one estimate.
 
-    ``amplitude``, ``phase`` [rad], ``relative_phase`` [rad]: one per harmonic; ``thd``
-    (fraction), ``f0`` [Hz] (0 when f0 was given: taken as exact), ``offset``;
-    ``widening``: the factor each harmonic's u was multiplied by for correlated residuals
-    (1: white; NaN: too few clear bins to tell); ``dof``: n - p; ``method``: how it was made.
+    Attributes
+    ----------
+    amplitude : numpy.ndarray
+        u(A_n), one per harmonic.
+    phase : numpy.ndarray
+        u(phi_n) [rad], one per harmonic.
+    relative_phase : numpy.ndarray
+        u(phi_n - n phi_1) [rad], one per harmonic.
+    thd : float
+        u(THD_F) (fraction).
+    f0 : float
+        u(f0) [Hz] (0 when f0 was given: taken as exact).
+    offset : float
+        u of the offset.
+    widening : numpy.ndarray
+        The factor each harmonic's u was multiplied by for correlated residuals
+        (1: white; NaN: too few clear bins to tell).
+    dof : int
+        n - p.
+    method : str
+        How it was made.
+    phase_at_f0 : numpy.ndarray or None
+        u(phi_n) were f0 exact (the conditional covariance given f0).
     """
 
     amplitude: np.ndarray
@@ -188,6 +214,34 @@ def fit_uncertainty(jacobian_gram: np.ndarray, sigma2: float, weights: np.ndarra
 
     ``jacobian_gram`` is ``J'J`` over the columns [weights (2N), offset?, trend?, f0?]; ``scale``
     multiplies the covariance (an M-estimator's correction; 1 for least squares).
+
+    Parameters
+    ----------
+    jacobian_gram : numpy.ndarray
+        ``J'J`` over the columns [weights (2N), offset?, trend?, f0?].
+    sigma2 : float
+        The noise's variance (RSS / (n - p) for least squares).
+    weights : numpy.ndarray
+        The fitted weights (2N).
+    harmonics : int
+        N.
+    offset : bool
+        Whether the columns hold an offset.
+    f0_column : bool
+        Whether the last column is f0's (f0 estimated jointly).
+    spectrum : ResidualSpectrum or None
+        The residual's spectrum, that widens u for correlated residuals (None: not widened).
+    dof : int
+        n - p.
+    scale : float, optional
+        Multiplies the covariance.
+    how : str, optional
+        What the covariance is of, for ``method``.
+
+    Returns
+    -------
+    Uncertainty
+        The standard uncertainties.
     """
     m = 2 * harmonics
     p = jacobian_gram.shape[0]
@@ -230,6 +284,22 @@ def propagate(cov: np.ndarray, weights: np.ndarray,
     (u(A_n), u(phi_n), u(phi_n - n phi_1), u(THD_F)) from the covariance ``cov`` of a solution whose first 2N
     entries are the weights (GUM first order). Each gradient touches one harmonic's two weights, so only the
     2 x 2 blocks of ``cov`` are needed: A_n's gradient is (x_n1, x_n2) / A_n, phi_n's (-x_n2, x_n1) / A_n^2.
+
+    Parameters
+    ----------
+    cov : numpy.ndarray
+        Covariance of the solution.
+    weights : numpy.ndarray
+        The weights (2N).
+    harmonics : int
+        N.
+
+    Returns
+    -------
+    amplitude_u, phase_u, relative_phase_u : numpy.ndarray
+        u(A_n), u(phi_n), u(phi_n - n phi_1) (NaN for a phase of a harmonic of amplitude 0).
+    thd_u : float
+        u(THD_F) (NaN for one harmonic or no fundamental).
     """
     m = 2 * harmonics
     blocks = cov[:m, :m].reshape(harmonics, 2, harmonics, 2)

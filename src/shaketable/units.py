@@ -42,6 +42,16 @@ def canonical(unit: str | None) -> str:
 
     The canonical name of an acceleration unit (``"m/s²"`` -> ``"m/s^2"``, ``"gn"`` -> ``"g"``);
     any other unit stripped, as written; ``""`` for no unit.
+
+    Parameters
+    ----------
+    unit : str or None
+        The unit as a file or a user writes it.
+
+    Returns
+    -------
+    str
+        A key of :data:`ACCELERATION_UNITS`, the other unit as written (stripped), or ``""``.
     """
     if unit is None:
         return ""
@@ -60,16 +70,49 @@ def canonical(unit: str | None) -> str:
 
 
 def is_acceleration(unit: str | None) -> bool:
-    """Whether ``unit`` is one of the acceleration units (any spelling)."""
+    """Whether ``unit`` is one of the acceleration units (any spelling).
+
+    Parameters
+    ----------
+    unit : str or None
+        The unit.
+
+    Returns
+    -------
+    bool
+        True when its :func:`canonical` name is in :data:`ACCELERATION_UNITS`.
+    """
     return canonical(unit) in ACCELERATION_UNITS
 
 
 def factor(source: str | None, target: str | None) -> float:
-    """The number that turns samples in ``source`` into samples in ``target`` (both acceleration units)."""
+    """The number that turns samples in ``source`` into samples in ``target`` (both acceleration units).
+
+    Parameters
+    ----------
+    source, target : str or None
+        Acceleration units, in any spelling :func:`canonical` knows.
+
+    Returns
+    -------
+    float
+        The factor: samples in ``target`` are samples in ``source`` times it.
+    """
     return ACCELERATION_UNITS[canonical(source)] / ACCELERATION_UNITS[canonical(target)]
 
 
 def label(unit: str | None) -> str:
-    """A unit for an axis label or a column header: ``" [m/s^2]"``, or ``""`` when there is none."""
+    """A unit for an axis label or a column header: ``" [m/s^2]"``, or ``""`` when there is none.
+
+    Parameters
+    ----------
+    unit : str or None
+        The unit.
+
+    Returns
+    -------
+    str
+        Its :func:`canonical` name in brackets after a space, or ``""``.
+    """
     u = canonical(unit)
     return f" [{u}]" if u else ""
