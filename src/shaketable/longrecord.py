@@ -63,7 +63,19 @@ MAX_PASSES = 4
 
 @dataclass(frozen=True, eq=False)
 class StreamedProblem(Problem):
-    """A :class:`~shaketable.estimators.Problem` held as block moments: the estimators see its normal equations."""
+    """A :class:`~shaketable.estimators.Problem` held as block moments: the estimators see its normal equations.
+
+    Attributes
+    ----------
+    signal : numpy.ndarray
+        Empty: the record is held only as its moments.
+    fs, f0, harmonics, offset, detrend
+        As :class:`~shaketable.estimators.Problem` has them.
+    moments : blocksums.Moments
+        The record's block moments at f0.
+    count : int
+        Samples of the record.
+    """
 
     moments: blocksums.Moments | None = None
     count: int = 0
@@ -118,6 +130,18 @@ class StreamedProblem(Problem):
         return self._moments.lo, self._moments.hi
 
     def gram_with_f0(self, weights: np.ndarray) -> np.ndarray:
+        """J'J of the design's columns and d a_hat / d f0 at ``weights``, from the moments.
+
+        Parameters
+        ----------
+        weights : numpy.ndarray
+            The harmonic weights the derivative is taken at.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(unknowns + 1) x (unknowns + 1)``, the f0 column last.
+        """
         return blocksums.augmented_gram(self.sums, weights, self.harmonics, self.offset, self.detrend, self.fs)
 
 
@@ -168,6 +192,37 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
 
     The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
     (``client``), one task per chunk, each reading its own range; the same numbers either way.
+
+    Parameters
+    ----------
+    record : RecordStream
+        The record.
+    theta0 : float
+        The fundamental [rad/sample], ``2 pi f0 / fs``.
+    harmonics : int
+        N.
+    order : int
+        The moments' highest power ``q`` (3 for the Gauss-Newton fit of f0; 1 for a trend's sums, else 0).
+    extremes : bool, optional
+        Take the smallest and largest sample too.
+    client : distributed.Client, optional
+        A Dask client: one task per chunk on its workers.
+    progress : callable, optional
+        ``progress(done, total)`` in chunks.
+
+    Returns
+    -------
+    moments : blocksums.Moments
+        The block moments.
+    chunks : int
+        The chunks read.
+
+    Raises
+    ------
+    InvalidSignalError
+        If a sample is too large for its square to be finite.
+    SchedulerError
+        If the workers cannot read a chunk or the scheduler is lost.
     """
     block = blocksums.block_length(record.n, blocksums.MAX_BLOCKS if order < 2 else blocksums.MAX_BLOCKS // 2)
     if CHUNK_SAMPLES % block:
@@ -181,7 +236,7 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
     futures = [client.submit(_moments_of, record, a, b, theta0, harmonics, order, block, extremes, pure=False)
                for a, b in spans]
     where = {f.key: i for i, f in enumerate(futures)}
-    parts = [None] * len(spans)
+    parts: list[blocksums.Moments | None] = [None] * len(spans)
     try:  # a task of a worker that dies is run again on another: every chunk arrives, once
         for done, future in enumerate(as_completed(futures, loop=client.loop), 1):
             parts[where[future.key]] = future.result()
@@ -193,13 +248,17 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
     except (OSError, TimeoutError) as exc:
         raise SchedulerError(f"lost the Dask scheduler mid-run ({one_line(exc)}); run the same command again") \
             from None
-    return blocksums.concatenate(parts), len(spans)
+    arrived = [part for part in parts if part is not None]
+    assert len(arrived) == len(spans)  # as_completed yields every future, once
+    return blocksums.concatenate(arrived), len(spans)
 
 
-def _search_start(record: RecordStream, f0: float | str, *, search: bool, harmonics: int, offset: bool,
+def _search_start(record: RecordStream, nominal: float | None, *, harmonics: int, offset: bool,
                   detrend: bool, band: tuple[float, float] | None, seed: int) -> F0Estimate:
-    """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record)."""
-    nominal = None if search else f0
+    """f0 found on the record's first segment (the start of the Gauss-Newton fit on the whole record).
+
+    ``nominal`` is the f0 [Hz] refined, None for an ``"auto"`` search.
+    """
     length = SEARCH_SAMPLES if nominal is None else max(SEARCH_SAMPLES, int(SEARCH_PERIODS * record.fs / nominal))
     segment = record.read(0, min(record.n, length))
     found = find_f0(segment, record.fs, nominal=nominal, band=band, harmonics=harmonics, offset=offset,
@@ -213,8 +272,41 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
                     progress: Callable[[int, int], object] | None = None) -> HarmonicEstimate:
     """Estimate a long record held as a :class:`~shaketable.io.stream.RecordStream` (see the module's text).
 
-    Returns the :class:`~shaketable.harmonics.HarmonicEstimate` :func:`shaketable.estimate` returns; its
-    ``streamed`` says how the record was read (passes, chunks, the f0 of each pass's moments, the scheduler).
+    Parameters
+    ----------
+    record : RecordStream
+        The record.
+    f0 : float or str
+        Fundamental frequency [Hz], or ``"auto"``.
+    harmonics : int, optional
+        N.
+    method : str or Estimator, optional
+        ``"ls"`` or ``"sa"`` (the estimators that work on normal equations).
+    seed : int, optional
+        Seed of the annealing and the f0 search.
+    offset, refine, detrend : bool, optional
+        As :func:`shaketable.estimate` takes them.
+    band : (float, float), optional
+        The band [Hz] an ``"auto"`` search is limited to.
+    client : distributed.Client, optional
+        A Dask client: the chunks are read and reduced to moments on its workers.
+    progress : callable, optional
+        ``progress(done, total)`` in chunks.
+
+    Returns
+    -------
+    HarmonicEstimate
+        What :func:`shaketable.estimate` returns; its ``streamed`` says how the record was read (passes, chunks,
+        the f0 of each pass's moments, the scheduler).
+
+    Raises
+    ------
+    InvalidParameterError
+        If a parameter is out of range or ``method`` needs the whole record in memory.
+    InvalidSignalError
+        If the record holds too few periods of f0 or a sample that is not finite.
+    NoFundamentalError
+        If the fit of f0 over the whole record diverges or leaves the searched band.
     """
     fs = record.fs
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=MAX_HARMONICS)
@@ -226,17 +318,17 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
         raise InvalidParameterError(f"method={estimator.name!r} needs the whole record in memory; a record read a "
                                     "chunk at a time is estimated by 'ls' or 'sa'")
     search = f0_search(f0, refine, band)
-    if not search:
-        f0 = _validate.positive_float(f0, "f0", "Hz")
+    nominal = None if search else _validate.positive_float(f0, "f0", "Hz")
     _validate.signal_length(record.n, 2 * harmonics + int(offset) + int(detrend) + int(search or refine))
     seed_used = _validate.seed_value(seed) if (estimator.stochastic or search or refine) else None
     found = None
     at = []
     if search or refine:
-        found = _search_start(record, f0, search=search, harmonics=harmonics, offset=offset, detrend=detrend,
+        assert seed_used is not None  # drawn whenever f0 is searched or refined
+        found = _search_start(record, nominal, harmonics=harmonics, offset=offset, detrend=detrend,
                               band=band, seed=(seed_used + F0_STREAM) % (1 << 64))
-        if not search:
-            found = replace(found, band=nominal_band(f0, fs, harmonics, record.n))
+        if nominal is not None:
+            found = replace(found, band=nominal_band(nominal, fs, harmonics, record.n))
         f0 = start = found.f0
         passes = 0
         while True:
@@ -258,6 +350,8 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
                                      "trend)")
         found = replace(found, f0=f0)
     else:
+        assert nominal is not None  # neither searched nor refined: the f0 given
+        f0 = nominal
         passes, reach = 1, 0.0
         at.append(f0)
         # order 1 for the trend's sums; without one, order 0 (the f0 check reads its spans of the record)
@@ -272,6 +366,7 @@ def estimate_stream(record: RecordStream, *, f0: float | str, harmonics: int = 6
     est, _ = to_estimate(problem, estimator.name, fit, seed_used)
     est = with_uncertainty(problem, est, None, f0_estimated=found is not None)
     if found is not None:
+        assert est.uncertainty is not None  # with_uncertainty attached it
         est = replace(est, f0_source=found.source, f0_nominal=found.nominal, f0_std=est.uncertainty.f0)
     notes = list(residual_checks(record, est, seed_used, problem, None))
     if problem.cycles < SHORT_RECORD_PERIODS:
