@@ -30,7 +30,8 @@ lint: install
 	$(PY) -m ruff check src tests benchmarks fuzz
 	$(PY) -m mypy
 
-test: install
+# The style checks first, then every test, the package's doctests and the README's examples.
+test: lint
 	$(PY) -m pytest -q
 
 # Every benchmark runs, each in its own process; one table at the end (docs/benchmarks.md),

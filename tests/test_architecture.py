@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import enum
 import importlib
 import inspect
 import pkgutil
@@ -193,6 +194,8 @@ def test_public_api_has_numpydoc_sections():
                 named = {n.strip() for p in doc["Attributes"] + doc["Parameters"] for n in p.name.split(",")}
                 if {f.name for f in dataclasses.fields(obj) if f.init} <= named:
                     continue
+            if code == "PR01" and inspect.isclass(obj) and issubclass(obj, enum.Enum):
+                continue  # an enumeration's "parameters" are Enum's own constructor's; its members are the API
             if code in CHECKS:
                 missing.append(f"{qualname}: {code} {message}")
     assert not missing, f"{len(missing)} public docstrings lack a section:\n" + "\n".join(missing)
