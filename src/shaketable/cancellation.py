@@ -377,7 +377,7 @@ def identify(command: Sine, *, plant: PlantParameters | None = None, controller:
     return response
 
 
-def _check(command: Sine, duration: float, mu: float, forgetting: float | None, model_gain: float,
+def _check(command: Sine, duration: float, mu: float, forgetting: float, model_gain: float,
            model_phase: float, settle: float, target: float, limit: float | None,
            rate: float) -> tuple[float, float, float, float, float, float, float, float | None]:
     if not isinstance(command, Sine):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
@@ -305,6 +305,12 @@ def trend_column(n_samples: int, fs: float) -> np.ndarray:
     return (np.arange(n_samples) - (n_samples - 1) / 2.0) / fs
 
 
+@overload
+def wrap_phase(phase: float) -> float: ...
+@overload
+def wrap_phase(phase: np.ndarray) -> np.ndarray: ...  # (a 0-d array gives a float)
+@overload
+def wrap_phase(phase: ArrayLike) -> np.ndarray | float: ...
 def wrap_phase(phase: ArrayLike) -> np.ndarray | float:
     """Wrap phases [rad] to the interval (-pi, pi].
 

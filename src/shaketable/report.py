@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from . import __version__
 from ._numbers import with_uncertainty
-from ._tables import harmonic_table, significant, write_table
+from ._tables import DIGITS, harmonic_table, significant, write_table
 from .diagnostics import Diagnostic
 from .distortion import decibels
 from .errors import InvalidParameterError
@@ -113,8 +113,13 @@ def _value(x: object) -> str:
     if x is None:
         return "n/a"
     if isinstance(x, numbers.Real) and not isinstance(x, bool):
-        return significant(x)
+        return significant(float(x))
     return str(x)
+
+
+def _optional(x: float | None, digits: int = DIGITS) -> str:
+    """``significant(x, digits)``, ``"n/a"`` for None (as ``significant`` gives it)."""
+    return "n/a" if x is None else significant(x, digits)
 
 
 def _percent(fraction: float) -> str:
@@ -400,8 +405,8 @@ def _analyse(channel: Channel, *, f0: float | str, refine: bool = False, harmoni
     step("estimate")
     tracks = []
     for m in ("sa", "rls"):
-        tracks.append(track(part, f0=est.f0, method=m, harmonics=harmonics, reference=est.weights,
-                            **({"seed": seed} if m == "sa" else {})))
+        seeded: dict[str, Any] = {"seed": seed} if m == "sa" else {}  # rls takes no seed
+        tracks.append(track(part, f0=est.f0, method=m, harmonics=harmonics, reference=est.weights, **seeded))
         step(f"track {m}")
     images = {name: _png(fig) for name, fig in report_figures(est, values, tracks).items()}
     step("figures")
@@ -582,7 +587,7 @@ def _sweep_settings(result: SweepResult) -> Rows:
                 ("f_start", "Sweep start frequency [Hz]", f"{result.f_start:g}"),
                 ("f_end", "Sweep end frequency [Hz]", f"{result.f_end:g}"),
                 ("rate", f"Sweep rate [{rate}]", f"{result.rate:g}"),
-                ("start_time", "Sweep start [s from the first sample]", significant(result.start_time, 8))]
+                ("start_time", "Sweep start [s from the first sample]", _optional(result.start_time, 8))]
     return rows + [("harmonics", "Harmonics", str(result.harmonics)),
                    ("periods", "Window [periods of the local fundamental]", f"{result.periods:g}")]
 
@@ -600,7 +605,7 @@ def _sweep_table_html(result: SweepResult) -> str:
         cells = [significant(p.time, 6), significant(p.f0, 6), *(significant(a) for a in p.amplitudes),
                  significant(100 * p.thd), _dbc(p.thd), significant(100 * p.distortion)]
         if drive:
-            cells += [significant(p.gain), significant(None if p.phase_lag is None else math.degrees(p.phase_lag))]
+            cells += [_optional(p.gain), _optional(None if p.phase_lag is None else math.degrees(p.phase_lag))]
         rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     return f'<table id="points">{head}\n' + "\n".join(rows) + "</table>"
 

@@ -249,10 +249,9 @@ def dwells(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | Non
     record = _record(signal, fs, channel)
     if record is not None:
         fs = record.fs if fs is None else fs
-        values = record.values
+        x = _validate.signal_array(record.values)
     else:
-        values = signal
-    x = _validate.signal_array(values)
+        x = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
     tolerance = _validate.positive_float(tolerance, "tolerance")

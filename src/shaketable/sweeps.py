@@ -543,12 +543,11 @@ def sweep(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | None
     record = _record(signal, fs, channel)
     if record is not None:
         fs = record.fs if fs is None else fs
-        values = record.values
+        x = _validate.signal_array(record.values)
     else:
         if fs is None:
             raise InvalidParameterError("fs is required for an array of samples (give fs=, or pass a Channel)")
-        values = signal
-    x = _validate.signal_array(values)
+        x = _validate.signal_array(signal)
     fs = _validate.positive_float(fs, "fs", "Hz")
     harmonics = _validate.integer(harmonics, "harmonics", minimum=1, maximum=200)
     periods = _validate.positive_float(periods, "periods")

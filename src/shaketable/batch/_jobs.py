@@ -75,11 +75,12 @@ def _measures(row: Row, n: int, est: HarmonicEstimate | None = None) -> Row:
         return row
     for c in ("thd_dbc", "sinad_db", "snr_db", "sfdr_db", "enob"):  # the measures the estimate carries as such
         row[c] = float(getattr(est, c))
-    if est.uncertainty is not None:
-        row["f0_u"], row["thd_u"] = float(est.f0_u), float(est.thd_u)
+    u = est.uncertainty
+    if u is not None:  # what est.f0_u, est.thd_u, est.amplitude_u, est.phase_u give
+        row["f0_u"], row["thd_u"] = float(u.f0), float(u.thd)
         for k in range(n):
-            row[f"A{k + 1}_u"] = float(est.amplitude_u[k])
-            row[f"phi{k + 1}_u"] = float(est.phase_u[k])
+            row[f"A{k + 1}_u"] = float(u.amplitude[k])
+            row[f"phi{k + 1}_u"] = float(u.phase[k])
     return row
 
 MAP_COLUMNS = ["f0", "amplitude", "thd", "thd_r", "status"]
@@ -212,7 +213,9 @@ def _analyse_channel(job: Job, params: Params, column: str | int, reference: Cha
            "reference_gain": NAN if est.reference is None else float(est.reference["gain"]),
            "reference_phase": NAN if est.reference is None else float(est.reference["phase"])}
     if params.get("spec") is not None:
-        row["verdict"] = evaluate(est, Spec.from_dict(params["spec"])).outcome
+        verdict = evaluate(est, Spec.from_dict(params["spec"]))
+        assert verdict is not None  # the batch keeps a spec only when it sets a limit
+        row["verdict"] = verdict.outcome
     return _measures(_harmonics(row, params["harmonics"], est.amplitudes, est.phases), params["harmonics"], est)
 
 

@@ -47,8 +47,8 @@ def _cmd_dwells(args: argparse.Namespace) -> int:
         out = result.to_dict()
         if verdict is not None:
             out["verdict"] = verdict.outcome
-            for d, part in zip(out["dwells"], verdict.parts):
-                d.update(part.to_dict())
+            for d, dwell_verdict in zip(out["dwells"], verdict.parts):
+                d.update(dwell_verdict.to_dict())
         _print_json(out)
     else:
         unit = result.unit or ""

@@ -9,6 +9,7 @@ from pathlib import Path
 from ..errors import InvalidParameterError
 from ..progress import Progress
 from ..report import write_lab_report
+from ..verdict import Verdict
 from ._common import (
     EXIT_FAIL,
     _check_output_parent,
@@ -58,6 +59,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if args.table:
         print(f"harmonic table written to {args.table}")
     if made.verdict is not None:
+        # the report gives back the verdict it was given or made; here always spec's Verdict
+        assert isinstance(made.verdict, Verdict)
         print("\n".join(verdict_lines(made.verdict)))
         return 0 if made.verdict.passed else EXIT_FAIL
     return 0

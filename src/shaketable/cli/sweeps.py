@@ -81,6 +81,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 f"{a:>9.4g}" if math.isfinite(a) else f"{'-':>9}" for a in p.amplitudes[:shown])
             row += f"  {_pct(p.thd):>8}  {_pct(p.distortion):>10}"
             if result.source == "drive":
+                assert p.gain is not None and p.phase_lag is not None  # a drive sweep measures both at every point
                 row += f"  {p.gain:>8.4g}  {math.degrees(p.phase_lag):>9.2f}"
             print(row)
         if args.output is not None:

@@ -12,7 +12,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -165,6 +165,10 @@ def parse(text: str, path: Path) -> tuple[list, bool]:
     return segments, plain and headers == 1
 
 
+@overload
+def number(cell: str, decimal: str, where: str, path: Path, default: float) -> float: ...
+@overload
+def number(cell: str, decimal: str, where: str, path: Path, default: None = None) -> float | None: ...
 def number(cell: str, decimal: str, where: str, path: Path, default: float | None = None) -> float | None:
     if not cell:
         return default

@@ -109,6 +109,7 @@ class _Reader:
     def int32s(self) -> list[int]:
         # scipy reads the dimensions into a 128-byte buffer, refusing a longer element.
         mdtype, count, data = self.element(payload=True, max_count=MAX_DIMS_BYTES)
+        assert data is not None  # payload=True reads the bytes
         if mdtype not in (MI_INT32, MI_UINT32):
             raise _Stop
         values = list(struct.unpack(f"{self.order}{count // 4}i", data[: count // 4 * 4]))
@@ -118,6 +119,7 @@ class _Reader:
 
     def int8_string(self) -> bytes:
         mdtype, count, data = self.element(payload=True)
+        assert data is not None  # payload=True reads the bytes
         if mdtype == MI_UTF8 and any(b > 127 for b in data):
             raise _Stop
         if mdtype not in (MI_INT8, MI_UTF8):
@@ -194,6 +196,7 @@ def _struct_readable(reader: _Reader, dims: list[int], depth: int) -> bool:
         mdtype, count, data = reader.element(payload=True, max_count=4)
         if mdtype not in (MI_INT32, MI_UINT32) or count != 4:
             return False
+        assert data is not None  # payload=True reads the bytes
         (length,) = struct.unpack(reader.order + "i", data)
         if length <= 0:  # scipy divides the names' size by it
             return False

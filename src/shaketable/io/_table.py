@@ -220,8 +220,9 @@ def make_channel(array: np.ndarray, fs: float | str | None, name: str, path: Pat
         raise InputFileError(f"{path}: channel {quote(name)} holds no samples" + (f" ({cut})" if cut else ""))
     if fs is None:
         raise InputFileError(f"{path}: channel {quote(name)} carries no sampling; give the sampling frequency (fs)")
-    fs = (_validate.positive_float(fs, "fs", "Hz") if not isinstance(fs, str)
-          else stored_fs(fs, path, f"channel {quote(name)}"))
+    rate = (_validate.positive_float(fs, "fs", "Hz") if not isinstance(fs, str)
+            else stored_fs(fs, path, f"channel {quote(name)}"))
+    assert rate is not None  # stored_fs gives None only for an absent value, and fs is a string here
     if isinstance(unit, bytes):
         unit = unit.decode("utf-8", "replace")
     if not np.isfinite(array).all():
@@ -230,6 +231,6 @@ def make_channel(array: np.ndarray, fs: float | str | None, name: str, path: Pat
                              "all samples must be finite")
     if not math.isfinite(t0):
         t0 = 0.0  # a time base of huge values: its first time is no time
-    return Channel(values=array, fs=fs, name=name, t0=t0, source=str(path), unit_str=str(unit), warnings=warnings)
+    return Channel(values=array, fs=rate, name=name, t0=t0, source=str(path), unit_str=str(unit), warnings=warnings)
 
 

@@ -81,10 +81,12 @@ def npz_channels(path: Path) -> dict[str, TableEntry]:
     try:
         with archive:
             size = path.stat().st_size
-            for info in archive.zip.infolist():  # before numpy allocates what a header declares
+            members = archive.zip
+            assert members is not None  # numpy sets it to None only on close
+            for info in members.infolist():  # before numpy allocates what a header declares
                 key = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
                 try:
-                    with archive.zip.open(info) as member:
+                    with members.open(info) as member:
                         check_declared_size(member, _member_bytes(info, size), f"{path}: entry {quote(key)}")
                 except OSError as exc:
                     if exc.errno != errno.EINVAL:

@@ -77,7 +77,7 @@ class _Table:
     cells: list  # header cells as written ("Accel (g)"); "0", "1", ... without a header
     names: list  # bare names ("Accel")
     units: list  # units as written ("g"; "" when the file gives none)
-    frame: object  # the data rows, as strings (_Cells or _Frame)
+    frame: _Cells | _Frame  # the data rows, as strings
     lines: list  # the file's line number of each data row
     decimal: str
     encoding: str
@@ -196,7 +196,7 @@ class _Frame:
         return self._frame.iloc[:, index].astype(str).str.strip().tolist()
 
 
-def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> Any:
+def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> _Cells | None:
     """The table's lines split into cells, as pandas' C engine splits them, or None.
 
     None when this cannot be sure to split them so (a quote anywhere, a row of another width than
@@ -225,7 +225,7 @@ def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> Any:
     return _Cells(table, width)
 
 
-def _parse(rows: list[tuple[int, str]], sep: str, has_head: bool, path: Path) -> Any:
+def _parse(rows: list[tuple[int, str]], sep: str, has_head: bool, path: Path) -> _Cells | _Frame:
     """The table's lines as rows of strings.
 
     Split here when ``_split`` can, else by pandas' C engine (fast on a million rows).

@@ -121,6 +121,7 @@ def _step(times: np.ndarray) -> float | None:
 
 def _mismatch(step: float, col: _Column, what: str, flag: str) -> Diagnostic | None:
     """TIME_STEP_MISMATCH when ``step`` and the channel's Delta_X disagree by more than STEP_TOLERANCE."""
+    assert col.fs is not None  # compared for channels sampled in time only
     period = 1.0 / col.fs
     if abs(step - period) <= STEP_TOLERANCE * period:
         return None
@@ -154,7 +155,7 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
                 for c in chans}
     rows = seg.rows
     filled_rows = {c: filled(c, rows) for c in chans}
-    short = [c for c in chans if declared[c] is not None and len(filled_rows[c]) < declared[c]]
+    short = [c for c in chans if (want := declared[c]) is not None and len(filled_rows[c]) < want]
     if short and seg.cut:  # the file ends inside its last line: that line is cut too
         rows = rows[:-1]
         filled_rows = {c: filled(c, rows) for c in chans}
@@ -197,9 +198,9 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
                                           "Multi_Headings is Yes)" if seg.packets > 1 else "")))
         xc = max(x for x in x_cols if x < c)
         xcells = [cell(rows[k][1], xc) for k in idx]
-        x = None
+        x: np.ndarray | None = None
         if xcells and all(xcells):
-            x = _lvmtext.numbers(xcells, decimal, lambda k, xc=xc: f"line {rows[idx[k]][0]}: X column {xc}", path)
+            x = _lvmtext.numbers(xcells, decimal, lambda k: f"line {rows[idx[k]][0]}: X column {xc}", path)
         unit = "" if head["Y_Unit_Label"] == "Default SI Unit" else head["Y_Unit_Label"]  # spec: the default label
         timed = dimension.lower() == "time"
         columns.append(_Column(name, labels[c], [(seg.number, c)], values, fs, unit, x0 if timed else 0.0, start,
@@ -208,27 +209,32 @@ def _segment_columns(seg: _lvmtext.Segment, path: Path, many: bool, lvm_text: st
     return columns
 
 
-def _check_steps(columns: list, multi: bool, note: str) -> None:
+def _check_steps(columns: list[_Column], multi: bool, note: str) -> None:
     """TIME_STEP_MISMATCH warnings.
 
     X columns (Multi: each channel's own; One: the X column, which belongs to the first longest channel, for the
     channels sampled as that one) and a time channel.
     """
+    if not columns:
+        return
     timed = [c for c in columns if c.fs]
-    owner = max(columns, key=lambda c: c.values.size, default=None)
+    owner = max(columns, key=lambda c: c.values.size)
     for col in timed:
-        if col.x is not None and col.x.size >= 2 and (multi or (owner.fs and math.isclose(col.fs, owner.fs))):
+        same_rate = owner.fs and col.fs and math.isclose(col.fs, owner.fs)
+        if col.x is not None and col.x.size >= 2 and (multi or same_rate):
             step = _step(col.x)
             d = step and _mismatch(step, col, f"the X column{note}", "fs is taken from Delta_X (give "
                                    "--time-column X_Value to take it from the X column)")
             if d:
                 col.steps.append(("X_Value", d))
     clock = next((c for c in columns if c.label.lower() in TIME_NAMES and c.values.size >= 2), None)
-    step = clock and _step(clock.values)
+    step = _step(clock.values) if clock is not None else None
+    if clock is None or step is None:
+        return
     for col in timed:
-        d = step and col is not clock and _mismatch(step, col, f"channel {quote(clock.name)}{note}", "fs is taken "
-                                                    "from Delta_X (name that channel as the time column to take "
-                                                    "it from there)")
+        d = col is not clock and _mismatch(step, col, f"channel {quote(clock.name)}{note}", "fs is taken "
+                                           "from Delta_X (name that channel as the time column to take "
+                                           "it from there)")
         if d:
             col.steps.append((clock.origins[0], d))
 

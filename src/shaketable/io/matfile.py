@@ -122,7 +122,7 @@ def _variables(path: Path) -> tuple[list[_Variable], tuple]:
     return out, warnings
 
 
-def _loadmat(raw: bytes, names: list[str], structs: list[str]) -> tuple[dict[str, Any], tuple[Diagnostic, ...]]:
+def _loadmat(raw: bytes, names: list[str] | None, structs: list[str]) -> tuple[dict[str, Any], tuple[Diagnostic, ...]]:
     """Loadmat of the variables ``names`` and ``structs`` (structs as dicts).
 
     If a struct makes scipy raise (a field name that is not UTF-8, data that do not fill a field's shape), the others
@@ -226,6 +226,7 @@ def _tables(variables: list[_Variable], path: Path, time_column: str | int | Non
     for v in variables:
         if v.last.lower() in FS_NAMES:
             fs = stored_fs(v.value, path, f"variable {quote(v.name)}")
+            assert fs is not None  # a variable read from a file holds a value (stored_fs: None for an absent one)
             if v.scope in rates and not math.isclose(rates[v.scope][0], fs, rel_tol=1e-12):
                 first, where = rates[v.scope]
                 raise InputFileError(f"{path}: {quote(where)} = {first:g} Hz and {quote(v.name)} = {fs:g} Hz disagree; "

@@ -104,7 +104,7 @@ class RecordStream:
         self.kind, self.n, self.fs = kind, int(n), float(fs)
         self.file, self.channel, self.unit, self.warnings = str(file), str(channel), str(unit), tuple(warnings)
         self._values, self._offset, self._dtype = values, int(offset), dtype
-        self._handle = None  # an open HDF5 / TDMS file, kept while the stream is read (never pickled)
+        self._handle: Any = None  # an open HDF5 / TDMS file, kept while the stream is read (never pickled)
 
     # -- reading -----------------------------------------------------------------------------------------------
     def read(self, start: int, stop: int, *, check: bool = True) -> np.ndarray:
@@ -132,6 +132,7 @@ class RecordStream:
         if stop <= start:
             return np.empty(0)
         if self.kind == "memory":
+            assert self._values is not None  # a memory stream holds its samples
             return self._values[start:stop]
         if self.kind in ("npy", "raw"):
             with open(self.file, "rb") as f:
@@ -226,7 +227,9 @@ class RecordStream:
         if self._values is not None:
             import hashlib
 
-            return hashlib.blake2b(np.ascontiguousarray(self._values).view(np.uint8), digest_size=16).hexdigest()
+            # numpy's stubs declare the buffer protocol for Python >= 3.12 only (mypy checks 3.11)
+            samples = np.ascontiguousarray(self._values).view(np.uint8)
+            return hashlib.blake2b(samples, digest_size=16).hexdigest()  # type: ignore[arg-type]
         info = os.stat(self.file)
         return [info.st_size, info.st_mtime_ns]
 

@@ -108,7 +108,7 @@ def tdms_channels(path: Path) -> dict[str, TableEntry]:
         raise InputFileError(f"{path}: cannot be read ({exc.strerror})") from None
     held, skipped, said = _read(raw, path)
     how, where = _cut(raw)
-    promised = _promised(raw, where) if how == "data" else {}
+    promised = _promised(raw, where) if how == "data" and where is not None else {}
     if how:
         said = [m for m in said if not any(cut in m for cut in _CUT_MESSAGES)]  # said by the warning below
     library = reader_warning("npTDMS", said)
@@ -173,6 +173,7 @@ def _file_note(how: str, where: int | None, size: int, promised: dict[Any, int],
                skipped: dict[Any, int]) -> str:
     """What a cut file lost beyond the shortfall of each channel read ('' when nothing)."""
     if how == "lead-in":
+        assert where is not None  # segments_end names the byte of every cut
         return f"it ends {size - where} bytes into the lead-in of a segment at byte {where}, whose samples are missing"
     if how == "metadata":
         return f"it ends inside the metadata of the segment at byte {where}, whose samples are missing"
