@@ -250,7 +250,7 @@ class RecordStream:
 
 
 def open_stream(signal: str | os.PathLike[str] | Channel | ArrayLike, fs: float | None = None, *,
-                channel: str | None = None, dtype: str | None = None, header_bytes: int = 0) -> RecordStream:
+                channel: str | int | None = None, dtype: str | None = None, header_bytes: int = 0) -> RecordStream:
     """A :class:`RecordStream` of ``signal``: a path, a :class:`~shaketable.io.Channel` or an array.
 
     Parameters
@@ -317,7 +317,7 @@ def _need_fs(path: Path, fs: float | None, what: str) -> float:
     return _validate.positive_float(fs, "fs", "Hz")
 
 
-def _raw(path: Path, fs: float | None, dtype: str | None, header_bytes: int, channel: str | None) -> RecordStream:
+def _raw(path: Path, fs: float | None, dtype: str | None, header_bytes: int, channel: str | int | None) -> RecordStream:
     if dtype is None or fs is None:
         raise InvalidParameterError(f"{path}: a raw binary file declares neither its sample type nor its rate; "
                                     "give both --dtype (e.g. float64, <f4, int16) and --fs")
@@ -341,7 +341,7 @@ def _raw(path: Path, fs: float | None, dtype: str | None, header_bytes: int, cha
                         channel="0", offset=header, dtype=kind)
 
 
-def _npy(path: Path, fs: float | None, channel: str | None) -> RecordStream:
+def _npy(path: Path, fs: float | None, channel: str | int | None) -> RecordStream:
     fs = _need_fs(path, fs, "a .npy file")
     if channel not in (None, 0, "0"):
         raise InvalidParameterError(f"{path}: a .npy record of one channel has no channel {channel!r}")
@@ -363,7 +363,7 @@ def _npy(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     return RecordStream("npy", int(shape[0]), fs, file=path, channel="0", offset=offset, dtype=dtype)
 
 
-def _hdf5(path: Path, fs: float | None, channel: str | None) -> RecordStream:
+def _hdf5(path: Path, fs: float | None, channel: str | int | None) -> RecordStream:
     import h5py
 
     try:
@@ -400,7 +400,7 @@ def _hdf5(path: Path, fs: float | None, channel: str | None) -> RecordStream:
     return RecordStream("hdf5", n, _need_fs(path, fs, f"dataset {channel!r}"), file=path, channel=channel, unit=unit)
 
 
-def _tdms(path: Path, fs: float | None, channel: str | None) -> RecordStream:
+def _tdms(path: Path, fs: float | None, channel: str | int | None) -> RecordStream:
     from nptdms import TdmsFile
 
     with open(path, "rb") as f:
