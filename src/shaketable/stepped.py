@@ -30,6 +30,7 @@ from .diagnostics import Diagnostic, WarningCode, as_json
 from .errors import InvalidParameterError, InvalidSignalError
 from .estimation import _record, against_reference, check_reference, estimate
 from .harmonics import HarmonicEstimate
+from .verdict import Spec, Verdict, checks_of, from_estimate, register_evaluation
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -320,3 +321,16 @@ def dwells(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | Non
                        unit=record.unit if record is not None else None,
                        file=record.source if record is not None else None,
                        channel=record.name if record is not None else None, warnings=tuple(warnings))
+
+
+@register_evaluation(DwellResult)
+def _judge_dwells(result: DwellResult, spec: Spec) -> Verdict:
+    """The verdict of ``spec`` on a stepped sine: a part per dwell, failed when any dwell fails."""
+    spec.require(harmonics=result.harmonics, reference=True)
+    if spec.needs_reference and not any(d.estimate.reference is not None for d in result.dwells):
+        raise InvalidParameterError("--phase-tolerance needs a reference phase, and no dwell has one: give "
+                                    "--reference CH (reference= in Python) with a tone at the dwells' f0")
+    no_phase = "this dwell has no reference phase: the reference holds no tone at its f0"
+    return Verdict(parts=tuple(Verdict(checks_of(from_estimate(d.estimate, no_phase), spec),
+                                       label=f"dwell {i} ({d.f0:.6g} Hz)")
+                               for i, d in enumerate(result.dwells, start=1)))

@@ -33,6 +33,7 @@ from .estimation import _record
 from .harmonics import phase_regressor
 from .io import Channel
 from .uncertainty import propagate
+from .verdict import Measured, Spec, Verdict, checks_of, register_evaluation
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -694,3 +695,24 @@ def sweep(signal: ArrayLike | Channel | str | os.PathLike[str], fs: float | None
                        file=record.source if record is not None else None,
                        channel=record.name if record is not None else None, drive_channel=drive_channel,
                        warnings=tuple(warnings))
+
+
+def _measured_at(p: SweepPoint, unit: str | None, drive: bool) -> Measured:
+    """What the checks read from one sweep point (its phase is ``phase_lag``, against the drive)."""
+    a1 = float(p.amplitudes[0])
+    missing = "" if a1 > 0 and math.isfinite(p.thd) else f"A1 = {a1:.3g} at this point"
+    phase = p.phase_lag if drive and p.phase_lag is not None and math.isfinite(p.phase_lag) else None
+    return Measured(tuple(float(a) for a in p.amplitudes), float(p.thd), missing, phase,
+                    "" if phase is not None else "no drive phase at this point", unit or "")
+
+
+@register_evaluation(SweepResult)
+def _judge_sweep(result: SweepResult, spec: Spec) -> Verdict:
+    """The verdict of ``spec`` on a sweep: a part per point, failed when any point fails."""
+    if spec.needs_reference and result.source != "drive":
+        raise InvalidParameterError("a phase check on a sweep needs its phase from a drive channel (--drive CH, "
+                                    "drive= in Python): the phase checked is phase_lag, against the drive")
+    spec.require(harmonics=result.harmonics, reference=True)
+    return Verdict(parts=tuple(Verdict(checks_of(_measured_at(p, result.unit, result.source == "drive"), spec),
+                                       label=f"point {i} ({p.f0:.6g} Hz)")
+                               for i, p in enumerate(result.points, start=1)))

@@ -30,17 +30,20 @@ import math
 import numbers
 import os
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from .errors import InvalidParameterError, InvalidTypeError, MissingFileError
 from .harmonics import HarmonicEstimate
-from .stepped import DwellResult
-from .sweeps import SweepPoint, SweepResult
 
-__all__ = ["Check", "Spec", "Verdict", "evaluate", "parse_harmonic_limit"]
+if TYPE_CHECKING:
+    from .stepped import DwellResult
+    from .sweeps import SweepResult
+
+__all__ = ["Check", "Spec", "Verdict", "Measured", "checks_of", "evaluate", "from_estimate", "parse_harmonic_limit",
+           "register_evaluation"]
 
 MAX_PERCENT = 1000.0
 MAX_ORDER = 10_000  # estimation.MAX_HARMONICS
@@ -622,8 +625,24 @@ class Verdict:
 
 
 @dataclass(frozen=True)
-class _Measured:
-    """What the checks read from a result: one estimate, one dwell or one sweep point."""
+class Measured:
+    """What the checks read from a result: one estimate, one dwell or one sweep point.
+
+    Attributes
+    ----------
+    amplitudes : tuple of float
+        A_1..A_N, NaN where not estimated.
+    thd : float
+        THD_F as a fraction, NaN when undefined.
+    no_fundamental : str
+        Why there is no fundamental ("" when there is one).
+    phase : float or None
+        The fundamental's phase against the reference [rad].
+    no_phase : str
+        Why there is no phase ("" when there is one).
+    unit : str
+        The amplitudes' unit.
+    """
 
     amplitudes: tuple[float, ...]  # A_1..A_N, NaN where not estimated
     thd: float  # fraction, NaN when undefined
@@ -633,8 +652,21 @@ class _Measured:
     unit: str
 
 
-def _checks(m: _Measured, spec: Spec) -> tuple[Check, ...]:
-    """One check per limit of ``spec`` on what was measured."""
+def checks_of(m: Measured, spec: Spec) -> tuple[Check, ...]:
+    """One check per limit of ``spec`` on what was measured.
+
+    Parameters
+    ----------
+    m : Measured
+        What a result measured.
+    spec : Spec
+        The limits.
+
+    Returns
+    -------
+    tuple of Check
+        One per limit ``spec`` sets.
+    """
     out = []
     a1 = m.amplitudes[0]
     if spec.expect_amplitude is not None and spec.amplitude_tolerance is not None:  # set together (__post_init__)
@@ -672,18 +704,51 @@ def _checks(m: _Measured, spec: Spec) -> tuple[Check, ...]:
     return tuple(out)
 
 
-def _from_estimate(est: HarmonicEstimate, no_phase: str) -> _Measured:
+def from_estimate(est: HarmonicEstimate, no_phase: str) -> Measured:
+    """What the checks read from one estimate (a record's, or a dwell's).
+
+    Parameters
+    ----------
+    est : HarmonicEstimate
+        The estimate.
+    no_phase : str
+        Why there is no phase when the estimate has no reference ("" for a whole record's).
+
+    Returns
+    -------
+    Measured
+        Its amplitudes, THD and phase against the reference.
+    """
     ref = est.reference
-    return _Measured(tuple(float(a) for a in est.amplitudes), float(est.thd), est.fundamental_missing,
+    return Measured(tuple(float(a) for a in est.amplitudes), float(est.thd), est.fundamental_missing,
                      None if ref is None else float(ref["phase"]), "" if ref is not None else no_phase, est.unit or "")
 
 
-def _from_point(p: SweepPoint, unit: str | None, drive: bool) -> _Measured:
-    a1 = float(p.amplitudes[0])
-    missing = "" if a1 > 0 and math.isfinite(p.thd) else f"A1 = {a1:.3g} at this point"
-    phase = p.phase_lag if drive and p.phase_lag is not None and math.isfinite(p.phase_lag) else None
-    return _Measured(tuple(float(a) for a in p.amplitudes), float(p.thd), missing, phase,
-                     "" if phase is not None else "no drive phase at this point", unit or "")
+_Judge = TypeVar("_Judge", bound=Callable[[Any, "Spec"], "Verdict"])
+# How each result type other than a HarmonicEstimate is judged: its own module registers it (stepped, sweeps),
+# so this module imports neither; a result of a type exists only once its module has been imported.
+_EVALUATIONS: dict[type, Callable[[Any, Spec], Verdict]] = {}
+
+
+def register_evaluation(kind: type) -> Callable[[_Judge], _Judge]:
+    """Register how :func:`evaluate` judges results of type ``kind``.
+
+    Parameters
+    ----------
+    kind : type
+        A result type (``DwellResult``, ``SweepResult``).
+
+    Returns
+    -------
+    callable
+        A decorator for ``judge(result, spec) -> Verdict``, which it returns unchanged.
+    """
+
+    def register(judge: _Judge) -> _Judge:
+        _EVALUATIONS[kind] = judge
+        return judge
+
+    return register
 
 
 def evaluate(result: HarmonicEstimate | DwellResult | SweepResult, spec: Spec) -> Verdict | None:
@@ -716,23 +781,9 @@ def evaluate(result: HarmonicEstimate | DwellResult | SweepResult, spec: Spec) -
         return None
     if isinstance(result, HarmonicEstimate):
         spec.require(harmonics=result.harmonics, reference=result.reference is not None)
-        return Verdict(_checks(_from_estimate(result, ""), spec))
-    if isinstance(result, DwellResult):
-        spec.require(harmonics=result.harmonics, reference=True)
-        if spec.needs_reference and not any(d.estimate.reference is not None for d in result.dwells):
-            raise InvalidParameterError("--phase-tolerance needs a reference phase, and no dwell has one: give "
-                                        "--reference CH (reference= in Python) with a tone at the dwells' f0")
-        no_phase = "this dwell has no reference phase: the reference holds no tone at its f0"
-        return Verdict(parts=tuple(Verdict(_checks(_from_estimate(d.estimate, no_phase), spec),
-                                           label=f"dwell {i} ({d.f0:.6g} Hz)")
-                                   for i, d in enumerate(result.dwells, start=1)))
-    if isinstance(result, SweepResult):
-        if spec.needs_reference and result.source != "drive":
-            raise InvalidParameterError("a phase check on a sweep needs its phase from a drive channel (--drive CH, "
-                                        "drive= in Python): the phase checked is phase_lag, against the drive")
-        spec.require(harmonics=result.harmonics, reference=True)
-        return Verdict(parts=tuple(Verdict(_checks(_from_point(p, result.unit, result.source == "drive"), spec),
-                                           label=f"point {i} ({p.f0:.6g} Hz)")
-                                   for i, p in enumerate(result.points, start=1)))
+        return Verdict(checks_of(from_estimate(result, ""), spec))
+    for kind, judge in _EVALUATIONS.items():
+        if isinstance(result, kind):
+            return judge(result, spec)
     raise InvalidTypeError(f"cannot evaluate a {type(result).__name__}; give a HarmonicEstimate, DwellResult or "
                            "SweepResult")
