@@ -29,8 +29,8 @@ def single_thread() -> contextlib.AbstractContextManager[object]:
 def all_cores() -> contextlib.AbstractContextManager[object]:
     """A context in which numpy's BLAS runs on every core.
 
-    A context in which numpy's BLAS runs on every core (inside :func:`single_thread` too): for the one large
-    matrix product of a long record's block moments (:mod:`shaketable.blocksums`).
+    It holds inside :func:`single_thread` too: for the one large matrix product of a long record's block
+    moments (:mod:`shaketable.blocksums`).
     """
     import os
 

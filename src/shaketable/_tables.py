@@ -27,10 +27,10 @@ SUFFIXES = (".csv", ".parquet")
 DIGITS = 5  # significant digits of the numbers a report shows (files keep every digit)
 
 
-def significant(value: float, digits: int = DIGITS) -> str:
+def significant(value: float | None, digits: int = DIGITS) -> str:
     """``value`` to ``digits`` significant digits.
 
-    ``value`` to ``digits`` significant digits: positional from 1e-5 up to ``10**digits`` (``4.0002``,
+    Positional from 1e-5 up to ``10**digits`` (``4.0002``,
     ``0.000040123``, ``22.219``), scientific outside (``4.0123e-06``); ``"n/a"`` for NaN or None, ``"inf"``
     and ``"-inf"``. Trailing zeros are kept: they are significant digits too (``4.0000``).
     """

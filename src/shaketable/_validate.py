@@ -91,7 +91,7 @@ def signal_array(signal: object, name: str = "signal") -> np.ndarray:
 def work(n_samples: int, unknowns: int, *, moments: bool = False) -> None:
     """Refuse a model whose normal equations would take minutes to build.
 
-    Refuse a model whose normal equations would take minutes to build: samples x unknowns^2 multiply-adds
+    Samples x unknowns^2 multiply-adds
     for the whole regressor, samples x 2 unknowns for block moments (``moments``, :mod:`shaketable.blocksums`).
     """
     cost, how = (n_samples * 2 * unknowns, "2 unknowns") if moments else (n_samples * unknowns**2, "unknowns^2")

@@ -77,7 +77,7 @@ F0_BLOCKS = 64
 def _samples(signal: Record) -> Any:
     """The record as the checks index it.
 
-    The record as the checks index it: an array, or a record read on demand (:class:`~shaketable.io.stream.
+    An array, or a record read on demand (:class:`~shaketable.io.stream.
     RecordStream`, which reads only the spans asked for).
     """
     return signal if hasattr(signal, "read") else np.asarray(signal, dtype=np.float64)
@@ -313,8 +313,8 @@ def _padded_spectrum(x: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
 def _peaks_at(spectrum: np.ndarray, size: int, fs: float, frequencies: np.ndarray) -> np.ndarray:
     """The largest of the bins nearest each frequency and their neighbours.
 
-    The largest of the bins nearest each frequency and their neighbours (2x padding puts a bin within a
-    quarter of the record's resolution of each: Hann's scalloping there is under 0.5 dB).
+    2x padding puts a bin within a quarter of the record's resolution of each: Hann's scalloping there is
+    under 0.5 dB.
     """
     bins = np.rint(np.asarray(frequencies) * size / fs).astype(np.int64)
     bins = np.minimum(np.maximum(bins, 1), spectrum.size - 2)  # the neighbours stay inside the spectrum

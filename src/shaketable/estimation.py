@@ -403,7 +403,7 @@ def _robust_fit(problem: Problem, fit: Fit, robust: str, *,
                 found: F0Estimate | None) -> tuple[Problem, Fit, RobustFit, F0Estimate | None]:
     """The M-estimate from the estimator's ``fit``.
 
-    The M-estimate from the estimator's ``fit``: at the problem's f0, or, when f0 was searched (``found``), of f0
+    At the problem's f0, or, when f0 was searched (``found``), of f0
     and the linear terms together (IRLS with a weighted Gauss-Newton step, from the f0 the search found: the
     spikes moved it, the M-estimate moves it back). Returns (problem, fit, robust fit, f0 found).
     """

@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _validate
 from .errors import InvalidParameterError, InvalidSignalError
-from .harmonics import f0_derivative, regressor, trend_column
+from .harmonics import design, f0_derivative, trend_column
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -319,19 +319,6 @@ def projected_residual(signal: ArrayLike, fs: float, f0: float, *, harmonics: in
                                                int(bool(detrend))))
 
 
-def _design(a: NDArray[np.float64], fs: float, f0: float, harmonics: int, offset: bool,
-            detrend: bool) -> NDArray[np.float64]:
-    """The regressor of the linear terms at ``f0``, in the estimators' column order (``estimators.Problem.design``).
-
-    Eq. (9)'s sine/cosine columns, then the offset column (``offset``), then the trend column (``detrend``), from
-    harmonics.py, the model's one home.
-    """
-    h = regressor(np.arange(a.size) / fs, f0, harmonics, offset=offset)
-    if detrend:
-        h = np.column_stack([h, trend_column(a.size, fs)])
-    return h
-
-
 def gauss_newton_f0(a: NDArray[np.float64], fs: float, f0: float, *, harmonics: int, offset: bool, detrend: bool,
                     max_iter: int = 30) -> tuple[float, float]:
     """Polish f0 jointly with all linear terms (IEEE 1057 four-parameter fit, N harmonics).
@@ -363,7 +350,7 @@ def gauss_newton_f0(a: NDArray[np.float64], fs: float, f0: float, *, harmonics: 
     """
     n = a.size
     t = np.arange(n) / fs
-    h = _design(a, fs, f0, harmonics, offset, detrend)
+    h = design(a.size, fs, f0, harmonics, offset=offset, detrend=detrend)
     x = np.linalg.lstsq(h, a, rcond=None)[0]
     for _ in range(max_iter):
         full = np.column_stack([h, f0_derivative(h, x[: 2 * harmonics], t)])
@@ -374,7 +361,7 @@ def gauss_newton_f0(a: NDArray[np.float64], fs: float, f0: float, *, harmonics: 
         sol = np.linalg.solve(normal, scaled.T @ a) / scale
         x, step = sol[:-1], float(sol[-1])
         f0 += step
-        h = _design(a, fs, f0, harmonics, offset, detrend)
+        h = design(a.size, fs, f0, harmonics, offset=offset, detrend=detrend)
         if abs(step) <= 1e-14 * f0:
             break
     residual = a - h @ x

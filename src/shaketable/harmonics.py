@@ -40,6 +40,7 @@ __all__ = [
     "COS",
     "COLUMN_PHASORS",
     "column",
+    "design",
     "phasors_to_weights",
     "weights_to_phasors",
     "product_to_sum",
@@ -331,6 +332,38 @@ def wrap_phase(phase: ArrayLike) -> np.ndarray | float:
     """
     wrapped = np.pi - np.mod(np.pi - np.asarray(phase, dtype=np.float64), 2.0 * np.pi)
     return wrapped if np.ndim(wrapped) else float(wrapped)
+
+
+def design(n_samples: int, fs: float, f0: float, harmonics: int, *, offset: bool, detrend: bool) -> np.ndarray:
+    """The regressor of every linear term, in the estimators' column order.
+
+    Eq. (9)'s sine/cosine columns at ``t_k = k / fs``, then a column of ones (``offset``), then
+    :func:`trend_column` (``detrend``).
+
+    Parameters
+    ----------
+    n_samples : int
+        Number of samples.
+    fs : float
+        Sampling frequency [Hz].
+    f0 : float
+        Fundamental [Hz].
+    harmonics : int
+        Harmonics in the model, N.
+    offset : bool
+        Whether the offset column is there.
+    detrend : bool
+        Whether the trend column is there.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n_samples, 2N + offset + detrend)``.
+    """
+    h = regressor(np.arange(n_samples) / fs, f0, harmonics, offset=offset)
+    if detrend:
+        h = np.column_stack([h, trend_column(n_samples, fs)])
+    return h
 
 
 def weights_to_amplitude_phase(weights: ArrayLike) -> tuple[np.ndarray, np.ndarray]:

@@ -160,8 +160,8 @@ def _moments_of(record: RecordStream, start: int, stop: int, theta0: float, harm
                 extremes: bool, progress: Callable[..., object] | None = None) -> blocksums.Moments:
     """The moments of samples start .. stop of ``record``, read a chunk at a time.
 
-    The moments of samples start .. stop of ``record``, read a chunk at a time, the next chunk read on a thread
-    while this one's matrix product runs (here, and as a Dask task, which opens the record itself).
+    The next chunk is read on a thread while this one's matrix product runs (here, and as a Dask task, which
+    opens the record itself).
     """
     from concurrent.futures import ThreadPoolExecutor
 
@@ -190,7 +190,7 @@ def record_moments(record: RecordStream, theta0: float, harmonics: int, order: i
                    progress: Callable[[int, int], object] | None = None) -> tuple[blocksums.Moments, int]:
     """The block moments of the whole record at ``theta0``, and the chunks read.
 
-    The block moments of the whole record at ``theta0``, and the chunks read: here, or on a Dask cluster
+    Here, or on a Dask cluster
     (``client``), one task per chunk, each reading its own range; the same numbers either way.
 
     Parameters

@@ -114,8 +114,7 @@ def check_record(signal: ArrayLike, *, allow_clipped: bool = False) -> tuple[Dia
 def clipped_outcome(clipped: tuple[int, float, float] | None, *, allow_clipped: bool) -> tuple[Diagnostic, ...]:
     """What :func:`check_record` does with :func:`clipping`'s finding.
 
-    What :func:`check_record` does with :func:`clipping`'s finding: nothing, the CLIPPED warning (allowed), or
-    refuse the record.
+    Nothing, the CLIPPED warning (allowed), or refuse the record.
 
     Parameters
     ----------

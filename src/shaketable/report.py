@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from . import __version__
 from ._numbers import with_uncertainty
-from ._tables import DIGITS, harmonic_table, significant, write_table
+from ._tables import harmonic_table, significant, write_table
 from .diagnostics import Diagnostic
 from .distortion import decibels
 from .errors import InvalidParameterError
@@ -115,11 +115,6 @@ def _value(x: object) -> str:
     if isinstance(x, numbers.Real) and not isinstance(x, bool):
         return significant(float(x))
     return str(x)
-
-
-def _optional(x: float | None, digits: int = DIGITS) -> str:
-    """``significant(x, digits)``, ``"n/a"`` for None (as ``significant`` gives it)."""
-    return "n/a" if x is None else significant(x, digits)
 
 
 def _percent(fraction: float) -> str:
@@ -587,7 +582,7 @@ def _sweep_settings(result: SweepResult) -> Rows:
                 ("f_start", "Sweep start frequency [Hz]", f"{result.f_start:g}"),
                 ("f_end", "Sweep end frequency [Hz]", f"{result.f_end:g}"),
                 ("rate", f"Sweep rate [{rate}]", f"{result.rate:g}"),
-                ("start_time", "Sweep start [s from the first sample]", _optional(result.start_time, 8))]
+                ("start_time", "Sweep start [s from the first sample]", significant(result.start_time, 8))]
     return rows + [("harmonics", "Harmonics", str(result.harmonics)),
                    ("periods", "Window [periods of the local fundamental]", f"{result.periods:g}")]
 
@@ -605,7 +600,7 @@ def _sweep_table_html(result: SweepResult) -> str:
         cells = [significant(p.time, 6), significant(p.f0, 6), *(significant(a) for a in p.amplitudes),
                  significant(100 * p.thd), _dbc(p.thd), significant(100 * p.distortion)]
         if drive:
-            cells += [_optional(p.gain), _optional(None if p.phase_lag is None else math.degrees(p.phase_lag))]
+            cells += [significant(p.gain), significant(None if p.phase_lag is None else math.degrees(p.phase_lag))]
         rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     return f'<table id="points">{head}\n' + "\n".join(rows) + "</table>"
 

@@ -144,7 +144,7 @@ def _weights(u: np.ndarray, estimator: str) -> np.ndarray:
 def robust_sigma(residual: np.ndarray) -> float:
     """The residuals' standard deviation as outliers leave it.
 
-    The residuals' standard deviation as outliers leave it: median |r| / 0.6745, about zero, not about the
+    Median |r| / 0.6745, about zero, not about the
     residuals' median, since the fit is the centre (a record with an offset the model has no term for is then
     not "all outliers").
 
@@ -187,7 +187,7 @@ def _run(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, solut
          floor: float, *, fit_f0: bool) -> tuple[np.ndarray, float, np.ndarray, float, int, bool]:
     """IRLS from ``solution``.
 
-    IRLS from ``solution``: each iteration the weights of the current residual, then weighted least squares
+    Each iteration the weights of the current residual, then weighted least squares
     (with ``fit_f0``, a weighted Gauss-Newton step in the linear terms and f0 together).
     """
     weights = np.ones(a.size)
@@ -224,7 +224,7 @@ def irls(problem_at: Callable[[float], Problem], a: np.ndarray, f0: float, start
             fit_f0: bool = True) -> tuple[RobustFit, float]:
     """The M-estimate from ``start`` (Hampel after Huber).
 
-    The M-estimate from ``start`` (Hampel after Huber): of the linear terms at ``f0``, or with ``fit_f0`` of them
+    Of the linear terms at ``f0``, or with ``fit_f0`` of them
     and f0 together; ``problem_at(f)`` gives the problem (its design) at frequency f. Returns the fit at the final
     f0, and that f0.
 

@@ -124,7 +124,7 @@ def residual_spectrum(residual: np.ndarray, fs: float, f0: float, harmonics: int
 def _line(windowed: np.ndarray, gain: float, power: np.ndarray, i: int, bin_hz: float) -> tuple[float, float]:
     """Frequency and peak amplitude of the line at bin ``i``.
 
-    Frequency and peak amplitude of the line at bin ``i``: its peak interpolated by the spectral f0 search's
+    Its peak interpolated by the spectral f0 search's
     parabola through the log powers of three bins, then the windowed DTFT there, which for a tone is free of the
     up-to-1.4 dB scalloping of the bin itself.
     """

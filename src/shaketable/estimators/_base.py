@@ -13,7 +13,7 @@ from .. import blocksums
 from .._blas import all_cores
 from ..diagnostics import Diagnostic
 from ..errors import InvalidParameterError, InvalidTypeError
-from ..harmonics import f0_derivative, regressor, trend_column
+from ..harmonics import design, f0_derivative, regressor
 
 __all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "available_methods"]
 
@@ -78,10 +78,7 @@ class Problem:
     @cached_property
     def design(self) -> np.ndarray:
         """Regressor of eq. (9), then the offset column (``offset``), then the trend column (``detrend``)."""
-        h = regressor(self.t, self.f0, self.harmonics, offset=self.offset)
-        if self.detrend:
-            h = np.column_stack([h, trend_column(self.n_samples, self.fs)])
-        return h
+        return design(self.n_samples, self.fs, self.f0, self.harmonics, offset=self.offset, detrend=self.detrend)
 
     @cached_property
     def gram(self) -> np.ndarray:
