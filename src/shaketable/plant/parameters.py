@@ -215,7 +215,8 @@ class PlantParameters:
         numpy.ndarray
             Complex X_v / U.
         """
-        return 1.0 / (1.0 + 1j * np.asarray(frequencies, dtype=np.float64) / self.valve_bandwidth)
+        response = 1.0 / (1.0 + 1j * np.asarray(frequencies, dtype=np.float64) / self.valve_bandwidth)
+        return np.asarray(response, dtype=np.complex128)  # complex already; numpy's stubs read it as float
 
     def record(self) -> NDArray[Any]:
         """The kernels' PLANT record (``_kernels.layout``).
