@@ -12,8 +12,12 @@ import enum
 import importlib
 import inspect
 import pkgutil
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import shaketable
@@ -79,15 +83,53 @@ def _loads_numba(module: str) -> bool:
     return module.startswith(f"{PACKAGE}._kernels.") and ("from numba" in text or "from ._jit import njit" in text)
 
 
-# First-party modules a function may import when it runs: those that load numba (the compiled kernels),
-# and plotting, the one module that loads matplotlib (a result's ``.plot()`` hands off to it).
-LAZY = {m for m in MODULES if _loads_numba(m)} | {f"{PACKAGE}.plotting"}
+# First-party modules a function may import when it runs: those that load numba (the compiled kernels);
+# plotting, the one module that loads matplotlib (a result's ``.plot()`` hands off to it); the long-record path
+# (block moments, the streamed estimate, its Dask helpers), which only a record of 1e6 samples or more, a file
+# read a chunk at a time or a scheduler takes; and the verdict, which the CLI needs only when a limit is given.
+# docs/architecture.md gives each one's reason; LAZY_IMPORTERS says who may import the last two inside a function.
+LONG_RECORD = {f"{PACKAGE}.blocksums", f"{PACKAGE}.longrecord", f"{PACKAGE}._cluster"}
+LAZY = {m for m in MODULES if _loads_numba(m)} | {f"{PACKAGE}.plotting"} | LONG_RECORD | {f"{PACKAGE}.verdict"}
+LAZY_IMPORTERS = {
+    f"{PACKAGE}.blocksums": {f"{PACKAGE}.estimators._base"},
+    f"{PACKAGE}.longrecord": {f"{PACKAGE}.estimation"},
+    f"{PACKAGE}._cluster": {f"{PACKAGE}.estimation"},
+    f"{PACKAGE}.verdict": {f"{PACKAGE}.cli._common", f"{PACKAGE}.cli.estimate"},
+}
 
 
 def test_first_party_imports_are_at_module_level():
     hidden = [f"{MODULES[m].relative_to(SRC.parent)}:{line} imports {t}"
               for m in MODULES for line, t in _imports(m)[1] if t not in LAZY]
     assert not hidden, "function-local imports of first-party modules:\n" + "\n".join(hidden)
+
+
+def test_lazy_paths_are_imported_only_where_declared():
+    # The long-record path and the verdict are imported inside a function only by the modules that skip them on a
+    # small record's way; anywhere else they are imported at the top like any module.
+    stray = [f"{MODULES[m].relative_to(SRC.parent)}:{line} imports {t}"
+             for m in MODULES for line, t in _imports(m)[1] if t in LAZY_IMPORTERS and m not in LAZY_IMPORTERS[t]]
+    assert not stray, "function-local imports of the long-record path or the verdict outside their table:\n" + \
+        "\n".join(stray)
+
+
+def test_a_small_estimate_loads_neither_the_long_record_path_nor_the_verdict():
+    # A fresh process, as `shaketable estimate rec.csv` runs: the default method and the least squares.
+    code = ("import sys, contextlib, io; from shaketable.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    assert main(['estimate', sys.argv[1], '--f0', '5', '--seed', '1']) == 0\n"
+            "    assert main(['estimate', sys.argv[1], '--f0', '5', '--method', 'ls']) == 0\n"
+            "print(' '.join(sorted(m for m in sys.modules if m.startswith('shaketable'))))")
+    t = np.arange(1000) / 1000.0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "rec.csv"
+        np.savetxt(path, np.column_stack([t, 4 * np.sin(2 * np.pi * 5 * t) + 0.3 * np.sin(2 * np.pi * 15 * t)]),
+                   delimiter=",", header="time [s],accel [m/s^2]", comments="")
+        out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True,
+                             check=True).stdout.split()
+    assert f"{PACKAGE}.estimation" in out and f"{PACKAGE}.io.csvfile" in out  # the test reached the estimate
+    loaded = sorted((LONG_RECORD | {f"{PACKAGE}.verdict"}) & set(out))
+    assert not loaded, f"a 1e3-sample CSV's estimate loaded {loaded}"
 
 
 def test_no_import_cycle():

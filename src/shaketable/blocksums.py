@@ -43,7 +43,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .harmonics import COLUMN_PHASORS, COS, SIN, product_to_sum, weights_to_phasors
+from .harmonics import COLUMN_PHASORS, COS, SIN, linearised_step, product_to_sum, weights_to_phasors
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -672,42 +672,6 @@ def gauss_newton(moments: Moments, f0: float, fs: float, *, harmonics: int, offs
         if abs(step) <= 1e-14 * f0 or not math.isfinite(f0):
             break
     return float(f0), it, taylor_reach(moments, 2 * math.pi * f0 / fs)
-
-
-def linearised_step(normal: np.ndarray, rhs: np.ndarray, rss: float, n: int) -> tuple[float, float]:
-    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``.
-
-    Parameters
-    ----------
-    normal : numpy.ndarray
-        ``J'J``, the f0 column last.
-    rhs : numpy.ndarray
-        ``J'r``.
-    rss : float
-        The residual's sum of squares (giving sigma^2).
-    n : int
-        Samples.
-
-    Returns
-    -------
-    step, std : float
-        The step in the last unknown and its standard deviation (0 and inf when ``normal`` is singular).
-    """
-    p = normal.shape[0]
-    scale = np.sqrt(np.diag(normal))
-    if not np.all(scale > 0):
-        return 0.0, math.inf
-    scaled = normal / np.outer(scale, scale)  # equilibrated: a small, well-scaled solve
-    both = np.zeros((p, 2))
-    both[:, 0], both[-1, 1] = rhs / scale, 1.0  # the step, and the f0 row of the inverse
-    try:
-        solved = np.linalg.solve(scaled, both)
-    except np.linalg.LinAlgError:
-        return 0.0, math.inf
-    solution = solved[:, 0] / scale
-    var = float(solved[-1, 1]) / scale[-1] ** 2
-    sigma2 = max(rss - float(solution @ rhs), 0.0) / max(n - p, 1)
-    return float(solution[-1]), math.sqrt(max(sigma2 * var, 0.0))
 
 
 def f0_step(sums: NormalSums, solution: np.ndarray, harmonics: int, offset: bool, detrend: bool,

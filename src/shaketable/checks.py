@@ -29,10 +29,9 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 
 import numpy as np
 
-from .blocksums import linearised_step
 from .diagnostics import Diagnostic, WarningCode
 from .frequency import find_f0
-from .harmonics import f0_derivative, regressor
+from .harmonics import f0_derivative, linearised_step, regressor
 from .robust import robust_sigma
 
 if TYPE_CHECKING:

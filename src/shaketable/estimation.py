@@ -13,7 +13,6 @@ import numpy as np
 
 from . import _validate
 from ._blas import single_thread
-from ._cluster import check_address, connect
 from .diagnostics import Diagnostic, WarningCode, merge
 from .errors import InvalidParameterError, InvalidSignalError, InvalidTypeError
 from .estimators import Fit, Problem, get_estimator
@@ -37,13 +36,17 @@ from .frequency import F0Estimate, find_f0, residual_tone
 from .harmonics import HarmonicEstimate, wrap_phase
 from .io import Channel, read_signal
 from .io.stream import RAW_SUFFIXES, STREAM_SAMPLES, RecordStream, open_stream, streamable
-from .longrecord import estimate_stream
 from .robust import RobustFit, check_estimator, irls
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from .estimators import Estimator
+
+# The long-record path (shaketable.longrecord: a record read a chunk at a time, or one too long for one design
+# matrix; shaketable._cluster: its Dask scheduler and workers) is imported where a record takes it, not at the top:
+# a fresh `shaketable estimate` of a lab's CSV never does (docs/architecture.md gives the cost; tests/
+# test_architecture.py's LAZY lists it).
 
 # make_problem, least_squares, waveform, check_nyquist and MAX_HARMONICS live in shaketable.fitting (below
 # shaketable.longrecord, which this module calls); their names here are kept for the callers that use them.
@@ -262,6 +265,8 @@ def streamed_record(signal: Any, fs: float | None, channel: str | int | None, *,
     if stream is not None and not isinstance(stream, (bool, np.bool_)):
         raise InvalidTypeError(f"stream={stream!r} must be True, False or None")
     if scheduler is not None:
+        from ._cluster import check_address  # the long-record path (see the top)
+
         check_address(scheduler)
         if stream is False:
             raise InvalidParameterError("scheduler= reads the record a chunk at a time on the workers; drop "
@@ -293,6 +298,9 @@ def streamed_record(signal: Any, fs: float | None, channel: str | int | None, *,
 
 def _estimate_streamed(record: RecordStream, *, scheduler: str | None, timeout: float,
                        **options: Any) -> HarmonicEstimate:
+    from ._cluster import connect  # the long-record path (see the top)
+    from .longrecord import estimate_stream
+
     client = None
     if scheduler is not None:
         client = connect(scheduler, timeout=_validate.positive_float(timeout, "timeout", "s"))
@@ -338,6 +346,8 @@ def _estimate(signal: ArrayLike, fs: float, *, f0: float | str, harmonics: int, 
     found = None
     if (search or refine) and robust is None and \
             a.size * (2 * harmonics + 2 + int(detrend)) > LARGE_REGRESSOR:  # Gauss-Newton on block moments
+        from .longrecord import estimate_stream  # the long-record path (see the top)
+
         return estimate_stream(RecordStream("memory", a.size, fs, values=a), f0=f0, harmonics=harmonics,
                                method=method, seed=seed, offset=offset, refine=refine, detrend=detrend, band=band)
     if search or refine:

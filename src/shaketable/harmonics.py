@@ -45,6 +45,7 @@ __all__ = [
     "weights_to_phasors",
     "product_to_sum",
     "f0_derivative",
+    "linearised_step",
     "sample_times",
     "regressor",
     "weights_to_amplitude_phase",
@@ -193,6 +194,42 @@ def f0_derivative(h: np.ndarray, weights: np.ndarray, t: np.ndarray) -> np.ndarr
     m = weights.size
     orders = np.arange(1, m // 2 + 1)
     return (2.0 * math.pi * t) * ((h[:, COS:m:2] * weights[SIN:m:2] - h[:, SIN:m:2] * weights[COS:m:2]) @ orders)
+
+
+def linearised_step(normal: np.ndarray, rhs: np.ndarray, rss: float, n: int) -> tuple[float, float]:
+    """``(step, std)`` of the last unknown (f0) of the linearised joint fit ``normal [dx; df] = rhs``.
+
+    Parameters
+    ----------
+    normal : numpy.ndarray
+        ``J'J``, the f0 column last.
+    rhs : numpy.ndarray
+        ``J'r``.
+    rss : float
+        The residual's sum of squares (giving sigma^2).
+    n : int
+        Samples.
+
+    Returns
+    -------
+    step, std : float
+        The step in the last unknown and its standard deviation (0 and inf when ``normal`` is singular).
+    """
+    p = normal.shape[0]
+    scale = np.sqrt(np.diag(normal))
+    if not np.all(scale > 0):
+        return 0.0, math.inf
+    scaled = normal / np.outer(scale, scale)  # equilibrated: a small, well-scaled solve
+    both = np.zeros((p, 2))
+    both[:, 0], both[-1, 1] = rhs / scale, 1.0  # the step, and the f0 row of the inverse
+    try:
+        solved = np.linalg.solve(scaled, both)
+    except np.linalg.LinAlgError:
+        return 0.0, math.inf
+    solution = solved[:, 0] / scale
+    var = float(solved[-1, 1]) / scale[-1] ** 2
+    sigma2 = max(rss - float(solution @ rhs), 0.0) / max(n - p, 1)
+    return float(solution[-1]), math.sqrt(max(sigma2 * var, 0.0))
 
 
 def sample_times(n_samples: int, fs: float) -> np.ndarray:

@@ -15,14 +15,13 @@ import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .._tables import SUFFIXES
 from ..diagnostics import Diagnostic
 from ..errors import InvalidParameterError
 from ..io import Channel, read_signal
 from ..records import check_record
-from ..verdict import Spec, Verdict
 from ._arguments import (
     EXIT_FAIL,
     EXIT_USAGE,
@@ -32,6 +31,9 @@ from ._arguments import (
     add_test_arguments,
     add_verdict_arguments,
 )
+
+if TYPE_CHECKING:
+    from ..verdict import Spec, Verdict
 
 __all__ = [
     "EXIT_FAIL", "EXIT_USAGE", "_UsageError", "add_channel_options", "add_input_arguments",
@@ -67,6 +69,8 @@ def build_spec(args: argparse.Namespace, *, reference: bool | None = None) -> Sp
             v is None for v in (args.expect_amplitude, args.amplitude_tolerance, args.max_thd, args.phase_tolerance,
                                 args.expect_phase)):
         return None  # no limit given (what Spec.from_options would find)
+    from ..verdict import Spec  # judged only when a limit is given (docs/architecture.md)
+
     spec = Spec.from_options(expect_amplitude=args.expect_amplitude, amplitude_tolerance=args.amplitude_tolerance,
                              max_thd=args.max_thd, max_harmonic=args.max_harmonic or (),
                              phase_tolerance=args.phase_tolerance, expect_phase=args.expect_phase, spec=args.spec)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 from .._numbers import with_uncertainty
 from .._tables import harmonic_table, write_table
@@ -15,7 +16,6 @@ from ..io.stream import RecordStream
 from ..progress import JobProgress
 from ..records import clipped_outcome, clipping_from_counts
 from ..units import label
-from ..verdict import Spec, Verdict, evaluate
 from ._common import (
     EXIT_FAIL,
     _check_plot_path,
@@ -30,6 +30,9 @@ from ._common import (
     read_input,
     verdict_lines,
 )
+
+if TYPE_CHECKING:
+    from ..verdict import Spec, Verdict
 
 
 def _f0_line(est: HarmonicEstimate) -> str:
@@ -142,6 +145,8 @@ def _print_estimate(args: argparse.Namespace, est: HarmonicEstimate, spec: Spec 
     """The estimate as JSON or a table, with its verdict against ``spec`` and its warnings; returns the verdict."""
     verdict = None
     if spec is not None:
+        from ..verdict import evaluate  # judged only when a limit is given (docs/architecture.md)
+
         verdict = evaluate(est, spec)
     if args.json:
         out = est.to_dict()

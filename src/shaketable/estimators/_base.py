@@ -5,15 +5,17 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from .. import blocksums
 from .._blas import all_cores
 from ..diagnostics import Diagnostic
 from ..errors import InvalidParameterError, InvalidTypeError
 from ..harmonics import design, f0_derivative, regressor
+
+if TYPE_CHECKING:
+    from ..blocksums import NormalSums
 
 __all__ = ["Problem", "Fit", "Estimator", "register", "get_estimator", "available_methods"]
 
@@ -153,6 +155,8 @@ class Problem:
         product with the record, on every core), the sums a record read in chunks gets too.
         """
         if self.n_samples >= PARALLEL_SAMPLES:
+            from .. import blocksums  # the long-record path: imported where a record takes it (docs/architecture.md)
+
             return blocksums.normal_equations(self.sums, self.harmonics, self.offset, self.detrend, self.fs)
         from .._kernels import projection
 
@@ -167,11 +171,13 @@ class Problem:
         return G, b, float(c)
 
     @cached_property
-    def sums(self) -> blocksums.NormalSums:
+    def sums(self) -> NormalSums:
         """The record's :class:`~shaketable.blocksums.NormalSums` at f0, from block moments of order 1.
 
         One matrix product with the record, on every core: its normal equations and the check's f0 step.
         """
+        from .. import blocksums  # the long-record path (see normal_equations)
+
         theta = 2.0 * np.pi * self.f0 / self.fs
         with all_cores():
             moments = blocksums.chunk_moments(self.signal, 0, self.n_samples, theta, self.harmonics, 1,
@@ -194,6 +200,8 @@ class Problem:
         """
         if self.n_samples < PARALLEL_SAMPLES:
             return None
+        from .. import blocksums  # the long-record path (see normal_equations)
+
         return blocksums.f0_step(self.sums, solution, self.harmonics, self.offset, self.detrend, self.fs)
 
     def drift(self, solution: np.ndarray) -> tuple[float, float] | None:
@@ -212,6 +220,8 @@ class Problem:
         """
         if self.n_samples < PARALLEL_SAMPLES or self.detrend or self.sums.D.shape[0] < 2:
             return None
+        from .. import blocksums  # the long-record path (see normal_equations)
+
         return blocksums.drift(self.sums, solution, self.harmonics, self.offset, self.fs)
 
     def centred(self, mean: float) -> tuple[np.ndarray, np.ndarray, float]:

@@ -120,7 +120,7 @@ def is_units_row(cells: Sequence[str]) -> bool:
 
 
 _BRACKETED = re.compile(r"(?P<name>.*?\S)\s*(?:\[(?P<b>[^\[\]]*)\]|\((?P<p>[^()]*)\))", re.S)
-_SLASHED = re.compile(r"(?P<name>[^/]*?\S)\s*/\s*(?P<unit>\S.*)", re.S)
+_SLASHED = r"(?P<name>[^/]*?\S)\s*/\s*(?P<unit>\S.*)"  # compiled where first used, as _RATE
 
 
 def split_cell(cell: str) -> tuple[str, str]:
@@ -132,7 +132,7 @@ def split_cell(cell: str) -> tuple[str, str]:
     m = _BRACKETED.fullmatch(text)
     if m:
         return m["name"], (m["b"] if m["b"] is not None else m["p"]).strip()
-    m = _SLASHED.fullmatch(text)
+    m = re.fullmatch(_SLASHED, text, re.S)
     # "m/s^2" alone is a unit, not the quantity "m" in s^2; "x/y" is a name.
     if m and looks_like_unit(m["unit"]) and not looks_like_unit(m["name"]):
         return m["name"], m["unit"].strip()
@@ -297,15 +297,16 @@ def header_line_for_pandas(line: str) -> str:
 
 # ---------------------------------------------------------------- sampling rate in the preamble
 
-_RATE = re.compile(
+# Compiled where first used (re keeps it): most files have no preamble, and compiling it at import cost every
+# fresh CLI run 6 M instructions.
+_RATE = (
     r"""[\s#%;/*]*                                           # comment marks
         (?:sampl(?:e|ing)[\s_-]*(?:rate|frequency|freq)|scan[\s_-]*rate|samples[\s_-]*per[\s_-]*second|fs|sr)
         (?:\s*[\[(]\s*(?P<key_unit>(?-i:[kM])?Hz|S/s)\s*[\])])?   # Sample rate [Hz]
         (?:\s*[:=;,\t]\s*|\s+)                               # key and value apart
         (?P<value>\d+(?:[.,]\d+)?(?:[eE][+-]?\d+)?)
         (?:\s*(?P<unit>(?-i:[kM])?Hz|(?-i:[kM])?S/s|Sa/s|sps|samples?/s|1/s))?
-        [\s;,]*""",
-    re.I | re.X,
+        [\s;,]*"""
 )
 
 
@@ -317,10 +318,11 @@ def preamble_rate(lines: Iterable[str]) -> tuple[float, str] | None:
 
     Such as ``Sample rate: 1000 Hz``, ``fs=2000``, ``Sampling Frequency;500``, ``Scan rate: 2 kHz``.
     """
+    rate_line = re.compile(_RATE, re.I | re.X)
     for line in lines:
         if len(line) > MAX_RATE_LINE:
             continue
-        m = _RATE.fullmatch(line)
+        m = rate_line.fullmatch(line)
         if not m:
             continue
         rate = float(m["value"].replace(",", "."))

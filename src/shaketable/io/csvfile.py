@@ -60,14 +60,16 @@ UNIFORM_TOLERANCE = 0.05
 # A preamble's sampling rate and the time column's may differ by this fraction (a rate
 # printed with 3-4 digits, times rounded to the printed step) before it is worth a warning.
 RATE_TOLERANCE = 1e-3
-_NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$")
+# The patterns below are compiled where first used (re keeps them): most tables need none of them, and compiling
+# all three at import cost every fresh CLI run 2.5 M instructions.
+_NUMBER = r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$"
 # Tables up to this many lines are split without pandas (below, ``_split``).
 SPLIT_LINES = 100_000
 # A row of a white-space table the plain split reads as pandas does: numbers apart by spaces and tabs
 # (pandas' C engine splits there and nowhere else; str.split would split at any Unicode space too).
-_WHITE_NUMBERS = re.compile(r"[ \t]*[0-9.,eE+-]+(?:[ \t]+[0-9.,eE+-]+)*[ \t]*")
+_WHITE_NUMBERS = r"[ \t]*[0-9.,eE+-]+(?:[ \t]+[0-9.,eE+-]+)*[ \t]*"
 # A number written with '.' grouping thousands and a decimal comma, as European locales print it.
-_GROUPED = re.compile(r"[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?")
+_GROUPED = r"[+-]?\d{1,3}(?:\.\d{3})+(?:,\d*)?(?:[eE][+-]?\d+)?"
 
 
 @dataclass
@@ -109,7 +111,8 @@ def _table(path: Path, skip_rows: int | None = None) -> _Table:
     lines = [n for n, _ in rows]
     header_cells = [str(v).strip() for v in frame.first()]
     if has_header is None:
-        has_header = not all(_NUMBER.match(v) for v in header_cells if v)
+        number = re.compile(_NUMBER)
+        has_header = not all(number.match(v) for v in header_cells if v)
     row_units = None
     if has_header:
         frame, lines = frame.rest(), lines[1:]
@@ -159,7 +162,7 @@ def _dialect(rows: list[tuple[int, str]], head: str | None) -> tuple[str, str, b
         dotted = [c for c in sample if re.search(r"\d\.\d", c)]
         if commas and not dotted:
             decimal = ","
-        elif commas and all(_GROUPED.fullmatch(c) for c in dotted):
+        elif commas and all(re.fullmatch(_GROUPED, c) for c in dotted):
             decimal, thousands = ",", True  # 1.000,105: every '.' groups thousands
     return sep, decimal, thousands
 
@@ -212,7 +215,8 @@ def _split(rows: list[tuple[int, str]], sep: str, has_head: bool) -> _Cells | No
         # pandas reads the header's cells as tabletext.cells gives them (header_line_for_pandas quotes each)
         first = tabletext.cells(texts[0], sep) if has_head else None
         body = texts[1:] if has_head else texts
-        if not all(_WHITE_NUMBERS.fullmatch(ln) for ln in body):
+        white = re.compile(_WHITE_NUMBERS)
+        if not all(white.fullmatch(ln) for ln in body):
             return None
         table = [ln.split() for ln in body]
         if first is not None:
@@ -375,8 +379,9 @@ def _ungroup(values: np.ndarray, table: _Table, index: int, path: Path) -> np.nd
     A dot that does not group thousands is refused (1.5 in a table written 1.000,5 is not a number of that locale).
     """
     dotted = np.flatnonzero(np.char.find(values, ".") >= 0)
+    grouped = re.compile(_GROUPED)
     for r in dotted:
-        if not _GROUPED.fullmatch(str(values[r])):
+        if not grouped.fullmatch(str(values[r])):
             raise InputFileError(f"{path}: column {quote(table.names[index])} is not numeric: line {table.lines[r]} "
                                  f"holds {str(values[r])!r} in a table whose numbers group thousands with '.' "
                                  "and use a decimal comma")
