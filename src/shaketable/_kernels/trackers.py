@@ -264,9 +264,10 @@ def _sa_whitened_run(samples, k0, ratio, nh, offset, beta, lam, moves, innovatio
                 r[j] += step
                 state[0] += df
                 accepted += 1
-                _adapt(j, rate_memory * rates[j] + (1.0 - rate_memory), rates, steps, target, gain_per_move)
+                rate = rate_memory * rates[j] + (1.0 - rate_memory)
             else:
-                _adapt(j, rate_memory * rates[j], rates, steps, target, gain_per_move)
+                rate = rate_memory * rates[j]
+            _adapt(j, rate, rates, steps, target, gain_per_move)  # once, after the branch: one exp in the loop
         counters[0] += moves + int(tried_v)
         counters[1] += accepted + int(taken_v)
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
@@ -328,9 +329,10 @@ def _sa_coordinate_run(samples, k0, ratio, nh, offset, beta, lam, moves, theta, 
                 for q in range(m):
                     d[q] += step * G[q, j]
                 accepted += 1
-                _adapt(j, rate_memory * rates[j] + (1.0 - rate_memory), rates, steps, target, gain_per_move)
+                rate = rate_memory * rates[j] + (1.0 - rate_memory)
             else:
-                _adapt(j, rate_memory * rates[j], rates, steps, target, gain_per_move)
+                rate = rate_memory * rates[j]
+            _adapt(j, rate, rates, steps, target, gain_per_move)  # once, after the branch: one exp in the loop
         counters[0] += moves
         counters[1] += accepted
         _record(i, x, e, stats, beta, a, hist_w, hist_e)
