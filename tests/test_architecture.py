@@ -88,14 +88,13 @@ def _loads_numba(module: str) -> bool:
 # (block moments, the streamed estimate, its Dask helpers), which only a record of 1e6 samples or more, a file
 # read a chunk at a time or a scheduler takes; and the verdict, which the CLI needs only when a limit is given.
 # docs/architecture.md gives each one's reason; LAZY_IMPORTERS says who may import the last two inside a function.
-LONG_RECORD = {f"{PACKAGE}.blocksums", f"{PACKAGE}.longrecord", f"{PACKAGE}._cluster"}
-LAZY = {m for m in MODULES if _loads_numba(m)} | {f"{PACKAGE}.plotting"} | LONG_RECORD | {f"{PACKAGE}.verdict"}
 LAZY_IMPORTERS = {
     f"{PACKAGE}.blocksums": {f"{PACKAGE}.estimators._base"},
     f"{PACKAGE}.longrecord": {f"{PACKAGE}.estimation"},
     f"{PACKAGE}._cluster": {f"{PACKAGE}.estimation"},
     f"{PACKAGE}.verdict": {f"{PACKAGE}.cli._common", f"{PACKAGE}.cli.estimate"},
 }
+LAZY = {m for m in MODULES if _loads_numba(m)} | {f"{PACKAGE}.plotting"} | set(LAZY_IMPORTERS)
 
 
 def test_first_party_imports_are_at_module_level():
@@ -128,7 +127,7 @@ def test_a_small_estimate_loads_neither_the_long_record_path_nor_the_verdict():
         out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True,
                              check=True).stdout.split()
     assert f"{PACKAGE}.estimation" in out and f"{PACKAGE}.io.csvfile" in out  # the test reached the estimate
-    loaded = sorted((LONG_RECORD | {f"{PACKAGE}.verdict"}) & set(out))
+    loaded = sorted(set(LAZY_IMPORTERS) & set(out))
     assert not loaded, f"a 1e3-sample CSV's estimate loaded {loaded}"
 
 

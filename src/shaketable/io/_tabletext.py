@@ -297,8 +297,8 @@ def header_line_for_pandas(line: str) -> str:
 
 # ---------------------------------------------------------------- sampling rate in the preamble
 
-# Compiled where first used (re keeps it): most files have no preamble, and compiling it at import cost every
-# fresh CLI run 6 M instructions.
+# Compiled when a preamble line is first matched against it (re keeps it): most files have no preamble, and
+# compiling it at import, or on every call, cost a fresh CLI run about 5 M instructions (docs/benchmarks.md).
 _RATE = (
     r"""[\s#%;/*]*                                           # comment marks
         (?:sampl(?:e|ing)[\s_-]*(?:rate|frequency|freq)|scan[\s_-]*rate|samples[\s_-]*per[\s_-]*second|fs|sr)
@@ -318,11 +318,10 @@ def preamble_rate(lines: Iterable[str]) -> tuple[float, str] | None:
 
     Such as ``Sample rate: 1000 Hz``, ``fs=2000``, ``Sampling Frequency;500``, ``Scan rate: 2 kHz``.
     """
-    rate_line = re.compile(_RATE, re.I | re.X)
     for line in lines:
         if len(line) > MAX_RATE_LINE:
             continue
-        m = rate_line.fullmatch(line)
+        m = re.fullmatch(_RATE, line, re.I | re.X)
         if not m:
             continue
         rate = float(m["value"].replace(",", "."))

@@ -60,8 +60,8 @@ UNIFORM_TOLERANCE = 0.05
 # A preamble's sampling rate and the time column's may differ by this fraction (a rate
 # printed with 3-4 digits, times rounded to the printed step) before it is worth a warning.
 RATE_TOLERANCE = 1e-3
-# The patterns below are compiled where first used (re keeps them): most tables need none of them, and compiling
-# all three at import cost every fresh CLI run 2.5 M instructions.
+# The patterns below are compiled where first used (re keeps them): most tables need only the first, and
+# compiling all three at import cost every fresh CLI run (docs/benchmarks.md).
 _NUMBER = r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$"
 # Tables up to this many lines are split without pandas (below, ``_split``).
 SPLIT_LINES = 100_000
